@@ -1,0 +1,34 @@
+"""Exceptions raised by the firmware bridge.
+
+Every failure a caller can meet while talking to a target is one of these, so that the CLI
+and the GUI can report it in one clear line: ``LinkError`` when the bytes cannot get through
+(port gone, process killed, no answer in time), ``RemoteError`` when the firmware answered with
+an error code, ``ProtocolError`` when what came back makes no sense.
+"""
+
+from __future__ import annotations
+
+
+class TargetError(Exception):
+    """Base class of every error about a target."""
+
+
+class LinkError(TargetError):
+    """The link is down or did not deliver: closed port, dead peer, unreachable address."""
+
+
+class RequestTimeout(LinkError):
+    """No reply arrived in time, after all retries."""
+
+
+class ProtocolError(TargetError):
+    """The peer sent something that does not follow the protocol (bad handshake, short reply)."""
+
+
+class RemoteError(TargetError):
+    """The firmware refused a request with a status code (see docs/protocol.md)."""
+
+    def __init__(self, status: int, message: str, detail: bytes = b"") -> None:
+        super().__init__(message)
+        self.status = status
+        self.detail = detail

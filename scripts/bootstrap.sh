@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Set up everything the project needs on a fresh Debian machine: system packages (compilers,
+# gdb, cross toolchains for the test fixtures) and a virtual environment in .venv with the
+# project installed in editable mode. Safe to run again: it installs only what is missing.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$here"
+
+# System packages. "with_tests" adds what the test suite needs beyond running the app.
+apt_packages=(cmake gcc g++ make python3-venv)
+if [[ "${1:-}" == "--with-tests" ]]; then
+    apt_packages+=(gdb gdb-multiarch gcc-arm-none-eabi libnewlib-arm-none-eabi
+                   gcc-sh4-linux-gnu binutils-sh-elf)
+fi
+
+missing=()
+for pkg in "${apt_packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" \
+        || missing+=("$pkg")
+done
+if ((${#missing[@]})); then
+    sudo_cmd=()
+    [[ "$(id -u)" != 0 ]] && sudo_cmd=(sudo)
+    echo "bootstrap: installing system packages: ${missing[*]}"
+    "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+fi
+
+python="${PYTHON:-python3}"
+if [[ ! -x .venv/bin/python ]]; then
+    echo "bootstrap: creating .venv"
+    "$python" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+extras=""
+[[ "${1:-}" == "--with-tests" ]] && extras="[test]"
+echo "bootstrap: installing the workbench (builds the bundled firmware)"
+.venv/bin/python -m pip install -q -e ".${extras}"
