@@ -1,0 +1,136 @@
+/*
+ * fw_main.c - start-up, the control cycle and the core's own parameters (see fw_main.h).
+ *
+ * The control cycle does little yet: it counts, blinks the heartbeat, warns about overruns
+ * and slow cycles, and calls the hooks later modules register with sched_add_hook().
+ */
+#include "fw_main.h"
+
+#include "fw_config.h"
+#include "log.h"
+#include "mem.h"
+#include "param.h"
+#include "proto.h"
+#include "sched.h"
+#include "status.h"
+
+FW_ANCHOR_VISIBLE const fw_identity_t fw_identity = {"humanoid-core", "0.1.0"};
+
+volatile fw_flags_t fw_flags;
+volatile uint32_t fw_active_module;
+volatile uint8_t fw_led_on;
+
+static uint16_t fw_led_blink_ms;
+static uint8_t fw_warn_overruns;
+static float fw_cycle_warn_fraction;
+static uint32_t fw_cycle_period_us;
+
+static const param_def_t fw_params[] = {
+    {"core.led_blink_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
+     "Half period of the heartbeat LED", {.u = 20}, {.u = 5000}, {.u = 500}, &fw_led_blink_ms},
+    {"core.warn_overruns", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
+     "Log a warning in the cycle after a timer overrun", {.u = 0}, {.u = 1}, {.u = 1},
+     &fw_warn_overruns},
+    {"core.cycle_warn_fraction", PARAM_F32, PARAM_FLAG_PERSISTENT, "",
+     "Log a warning when a cycle's compute time sets a new maximum above this share of the period",
+     {.f = 0.05f}, {.f = 1.0f}, {.f = 0.8f}, &fw_cycle_warn_fraction},
+    {"core.cycle_period_us", PARAM_U32, PARAM_FLAG_READ_ONLY, "us",
+     "Control-cycle period of this build", {.u = FW_CYCLE_PERIOD_US},
+     {.u = FW_CYCLE_PERIOD_US}, {.u = FW_CYCLE_PERIOD_US}, &fw_cycle_period_us},
+};
+
+static uint32_t fw_led_elapsed_us;
+static uint32_t fw_overruns_seen;
+static uint32_t fw_max_warned_ns;
+
+static int platform_complete(const fw_platform_t *p)
+{
+    return p != 0 && p->time_us && p->clock_ns && p->pc_read && p->pc_write && p->pc_tx_space &&
+           p->bus_count && p->bus_write && p->bus_read && p->bus_busy && p->adc_read &&
+           p->storage_read && p->storage_write && p->irq_lock && p->irq_unlock && p->build_id &&
+           p->mem_regions;
+}
+
+/* The core's own share of the control cycle. */
+static void fw_core_cycle(void)
+{
+    uint32_t overruns = sched_stats.overruns;
+    fw_led_elapsed_us += FW_CYCLE_PERIOD_US;
+    if (fw_led_elapsed_us >= (uint32_t)fw_led_blink_ms * 1000u) {
+        fw_led_elapsed_us = 0;
+        fw_led_on = (uint8_t)!fw_led_on;
+    }
+    if (overruns != fw_overruns_seen) {
+        if (fw_warn_overruns) {
+            log_printf(LOG_LEVEL_WARNING, "%lu timer overrun(s), %lu in total",
+                       (unsigned long)(overruns - fw_overruns_seen), (unsigned long)overruns);
+        }
+        fw_overruns_seen = overruns;
+    }
+}
+
+/* After the cycle was timed: warn about a new slowest cycle that eats into the budget. */
+static void fw_check_cycle_time(void)
+{
+    uint32_t max_ns = sched_stats.max_cycle_ns;
+    float limit_ns = fw_cycle_warn_fraction * (float)FW_CYCLE_PERIOD_US * 1000.0f;
+    if (max_ns > fw_max_warned_ns && (float)max_ns > limit_ns) {
+        fw_max_warned_ns = max_ns;
+        log_printf(LOG_LEVEL_WARNING, "slowest cycle so far: %lu ns of %lu us",
+                   (unsigned long)max_ns, (unsigned long)FW_CYCLE_PERIOD_US);
+    }
+}
+
+int fw_init(const fw_platform_t *platform)
+{
+    unsigned i;
+    if (!platform_complete(platform)) {
+        return -1;
+    }
+    fw_flags.torque_on = 0;
+    fw_flags.estop = 0;
+    fw_flags.calibrating = 0;
+    fw_flags.link_up = 0;
+    fw_flags.mode = 0;
+    fw_active_module = 0;
+    fw_led_on = 0;
+    fw_led_elapsed_us = 0;
+    fw_overruns_seen = 0;
+    fw_max_warned_ns = 0;
+
+    sched_init(platform);
+    (void)mem_init(platform);
+    param_init(platform);
+    proto_init(platform);
+    log_init();
+    status_init();
+    for (i = 0; i < sizeof fw_params / sizeof fw_params[0]; i++) {
+        (void)param_register(&fw_params[i]);
+    }
+    (void)sched_add_hook(fw_core_cycle);
+
+    if (param_load() == FW_OK) {
+        log_printf(LOG_LEVEL_INFO, "firmware started, parameters loaded from storage");
+    } else {
+        log_printf(LOG_LEVEL_INFO, "firmware started, default parameters");
+    }
+    return 0;
+}
+
+void fw_poll(void)
+{
+    sched_update_uptime();
+    proto_poll();
+    if (sched_cycle_due()) {
+        sched_run_cycle();
+        fw_check_cycle_time();
+        proto_cycle();
+        status_cycle();
+    }
+}
+
+void fw_link_changed(int up)
+{
+    fw_flags.link_up = up ? 1u : 0u;
+    proto_link_reset();
+}

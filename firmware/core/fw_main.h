@@ -1,0 +1,60 @@
+/*
+ * fw_main.h - firmware start-up and the main loop's body.
+ *
+ * A platform calls fw_init() once with its hooks, then fw_poll() forever (and, from its timer
+ * interrupt, sched_timer_tick()). fw_init() sets every module's state explicitly, so calling it
+ * again restarts the firmware from scratch; the simulator relies on that to run many fresh
+ * robots in one process.
+ */
+#ifndef FW_MAIN_H
+#define FW_MAIN_H
+
+#include <stdint.h>
+
+#include "fw_platform.h"
+
+/*
+ * Exported from a shared library even when everything else is hidden, so the anchor is an
+ * ordinary global symbol (in .dynsym too) wherever the workbench or a script looks it up.
+ */
+#if defined(__GNUC__)
+#define FW_ANCHOR_VISIBLE __attribute__((visibility("default")))
+#else
+#define FW_ANCHOR_VISIBLE
+#endif
+
+/* The image's identity; its address is HELLO's anchor_address (the load-bias anchor). */
+typedef struct {
+    char name[16];
+    char version[12];
+} fw_identity_t;
+
+extern FW_ANCHOR_VISIBLE const fw_identity_t fw_identity;
+
+/* System state, one bit (or small field) per condition, for masked writes from the PC. */
+typedef struct {
+    unsigned torque_on : 1;
+    unsigned estop : 1;
+    unsigned calibrating : 1;
+    unsigned link_up : 1;
+    unsigned mode : 3;
+} fw_flags_t;
+
+extern volatile fw_flags_t fw_flags;
+
+/* ID of the active motion module, 0 = none (the motion framework sets it). */
+extern volatile uint32_t fw_active_module;
+
+/* Heartbeat LED state, toggled every core.led_blink_ms. */
+extern volatile uint8_t fw_led_on;
+
+/* Start (or restart) the firmware: 0 on success, -1 if the platform is incomplete. */
+int fw_init(const fw_platform_t *platform);
+
+/* One main-loop iteration: handle all PC bytes present, run the control cycle if it is due. */
+void fw_poll(void);
+
+/* The PC link came up or went down (a TCP client connected, say). */
+void fw_link_changed(int up);
+
+#endif /* FW_MAIN_H */

@@ -1,0 +1,52 @@
+/*
+ * log.c - formatting and sending of LOG messages (see log.h).
+ */
+#include "log.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+#include "fw_config.h"
+#include "param.h"
+#include "proto.h"
+#include "sched.h"
+#include "wire.h"
+
+#define LOG_HEADER_SIZE 5u
+
+uint8_t log_level;
+
+static const param_def_t log_level_param = {
+    "core.log_level", PARAM_U8, 0, "",
+    "Lowest priority of log messages sent to the PC: 0 debug, 1 info, 2 warning, 3 error, 4 off",
+    {LOG_LEVEL_DEBUG}, {LOG_LEVEL_OFF}, {LOG_LEVEL_INFO}, &log_level};
+
+/* +1 for the NUL vsnprintf always writes; it is not sent. */
+static char log_buf[LOG_HEADER_SIZE + FW_LOG_TEXT_MAX + 1u];
+
+void log_init(void)
+{
+    log_level = LOG_LEVEL_INFO;
+    (void)param_register(&log_level_param);
+}
+
+void log_printf(log_level_t level, const char *fmt, ...)
+{
+    va_list args;
+    int n;
+    size_t text_len;
+
+    if ((unsigned)level < log_level || level >= LOG_LEVEL_OFF) {
+        return;
+    }
+    log_buf[0] = (char)level;
+    wire_put_u32((uint8_t *)&log_buf[1], sched_stats.cycle_counter);
+    va_start(args, fmt);
+    n = vsnprintf(&log_buf[LOG_HEADER_SIZE], FW_LOG_TEXT_MAX + 1u, fmt, args);
+    va_end(args);
+    if (n < 0) {
+        return; /* an encoding error in the format: nothing sensible to send */
+    }
+    text_len = (size_t)n > FW_LOG_TEXT_MAX ? FW_LOG_TEXT_MAX : (size_t)n;
+    (void)proto_send(PROTO_MSG_LOG, (const uint8_t *)log_buf, LOG_HEADER_SIZE + text_len);
+}

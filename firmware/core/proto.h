@@ -1,0 +1,92 @@
+/*
+ * proto.h - the PC protocol (docs/protocol.md, version 1): request dispatch, replies,
+ * unsolicited messages, sequence numbers and link counters.
+ *
+ * Received bytes go through the frame decoder; every good frame is answered exactly once
+ * (a reply or an error reply). Frames the decoder drops are reported with FRAME_ERROR, at most
+ * once per control cycle so a noisy line cannot flood the link with error reports.
+ */
+#ifndef PROTO_H
+#define PROTO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "frame.h"
+#include "fw_platform.h"
+
+#define PROTO_VERSION 1u
+
+/* Requests (PC -> firmware). */
+#define PROTO_CMD_HELLO 0x01u
+#define PROTO_CMD_READ_MEM 0x02u
+#define PROTO_CMD_WRITE_MEM 0x03u
+#define PROTO_CMD_READ_MANY 0x04u
+#define PROTO_CMD_MASKED_WRITE 0x05u
+#define PROTO_CMD_STATUS_GET 0x06u
+#define PROTO_CMD_MEM_REGIONS 0x07u
+#define PROTO_CMD_PARAM_COUNT 0x10u
+#define PROTO_CMD_PARAM_INFO 0x11u
+#define PROTO_CMD_PARAM_GET 0x12u
+#define PROTO_CMD_PARAM_SET 0x13u
+#define PROTO_CMD_PARAM_SAVE 0x14u
+#define PROTO_CMD_PARAM_LOAD 0x15u
+#define PROTO_CMD_PARAM_DEFAULTS 0x16u
+#define PROTO_CMD_SET_LOG_LEVEL 0x20u
+#define PROTO_CMD_SET_STATUS_PERIOD 0x21u
+#define PROTO_CMD_REQUEST_LAST 0x5Fu
+
+#define PROTO_REPLY_FLAG 0x80u
+#define PROTO_CMD_ERROR 0xFFu
+
+/* Unsolicited messages (firmware -> PC). */
+#define PROTO_MSG_LOG 0xE0u
+#define PROTO_MSG_STATUS 0xE1u
+#define PROTO_MSG_FRAME_ERROR 0xE3u
+
+/* Capability bits of HELLO. */
+#define PROTO_CAP_MEMORY 0x001u
+#define PROTO_CAP_READ_MANY 0x002u
+#define PROTO_CAP_MASKED_WRITE 0x004u
+#define PROTO_CAP_PARAMS 0x008u
+#define PROTO_CAP_LOG 0x010u
+#define PROTO_CAP_STATUS 0x020u
+
+/* Bytes per address on the wire: the target's pointer size. */
+#ifndef PROTO_ADDRESS_SIZE
+#define PROTO_ADDRESS_SIZE sizeof(void *)
+#endif
+
+/* The link's state and counters; a global so the workbench can also read it from memory. */
+typedef struct {
+    frame_decoder_t decoder;  /* also counts good frames, CRC errors, bad frames, garbage */
+    uint8_t tx_seq;           /* SEQ of the next frame sent */
+    uint8_t rx_seq_valid;     /* a frame has been received since start or link reset */
+    uint8_t last_rx_seq;
+    uint8_t frame_error_pending; /* 0 or the status code to report in FRAME_ERROR */
+    uint32_t tx_frames;
+    uint32_t tx_dropped;
+    uint32_t rx_lost_frames;
+} proto_link_t;
+
+extern proto_link_t proto_link;
+
+void proto_init(const fw_platform_t *platform);
+
+/* A new PC connected (or the old one left): forget its SEQ and any partial frame. */
+void proto_link_reset(void);
+
+/* Read and handle every byte the platform has received. */
+void proto_poll(void);
+
+/* Once per control cycle: report dropped frames. */
+void proto_cycle(void);
+
+/*
+ * Send one frame now: 0 if queued whole, -1 if it was dropped (too long, or no room in the
+ * TX buffer; counted in tx_dropped). A dropped frame still uses up its SEQ, so the PC sees
+ * the gap and counts the frame as lost.
+ */
+int proto_send(uint8_t cmd, const uint8_t *data, size_t len);
+
+#endif /* PROTO_H */

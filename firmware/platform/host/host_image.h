@@ -1,0 +1,24 @@
+/*
+ * host_image.h - what a host platform reports about its own loaded image: the GNU build-id and
+ * the memory regions the PC may access, both read from the program headers of the loaded
+ * object (main program or shared library) that contains a given anchor address.
+ */
+#ifndef HOST_IMAGE_H
+#define HOST_IMAGE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fw_platform.h"
+
+/* Build-id bytes of the object containing anchor into out; 0 if it has none or is not found. */
+size_t host_image_build_id(const void *anchor, uint8_t *out, size_t max);
+
+/*
+ * Regions of the object containing anchor: every PT_LOAD segment, readable if PF_R and writable
+ * if PF_W, except that the PT_GNU_RELRO range is read-only (the loader write-protects it after
+ * relocation, so writing there would kill the process).
+ */
+size_t host_image_regions(const void *anchor, fw_mem_region_t *out, size_t max);
+
+#endif /* HOST_IMAGE_H */

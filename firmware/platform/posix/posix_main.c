@@ -1,0 +1,431 @@
+/*
+ * posix_main.c - the firmware as a real-time POSIX program, reachable over TCP or a pty.
+ *
+ *   humanoid_posix (--listen HOST:PORT | --pty) [--storage FILE]
+ *
+ * One thread runs a ppoll() loop whose timeout is the next 10 ms tick: when the tick time has
+ * passed, the loop raises the timer tick (a tick found late while the cycle flag is still set
+ * is an overrun, as on the robot) and runs the main loop. TCP serves one client at a time and
+ * goes back to accepting when it leaves; port 0 picks a free port. On start the program prints
+ * exactly one line, "listening tcp HOST:PORT" or "listening pty /dev/pts/N", and flushes it so
+ * a parent process can read where to connect. SIGTERM and SIGINT end it cleanly.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "fw_config.h"
+#include "fw_main.h"
+#include "fw_platform.h"
+#include "host_devices.h"
+#include "host_image.h"
+#include "host_ring.h"
+#include "host_storage.h"
+#include "sched.h"
+
+#define RX_BUFFER 16384u
+#define TX_BUFFER 65536u
+
+static volatile sig_atomic_t stop_requested;
+
+static uint64_t start_us;
+static uint8_t rx_storage[RX_BUFFER];
+static uint8_t tx_storage[TX_BUFFER];
+static host_ring_t rx_ring;
+static host_ring_t tx_ring;
+
+static int link_fd = -1;  /* the connected client socket, or the pty master */
+static int link_is_socket;
+
+static uint64_t monotonic_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
+}
+
+static uint32_t posix_time_us(void)
+{
+    return (uint32_t)(monotonic_us() - start_us);
+}
+
+static uint32_t posix_clock_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint32_t)((uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec);
+}
+
+static size_t posix_pc_read(uint8_t *buf, size_t max)
+{
+    return host_ring_get(&rx_ring, buf, max);
+}
+
+/* Without a client the bytes have nowhere to go; a UART with no cable loses them too. */
+static size_t posix_pc_write(const uint8_t *buf, size_t n)
+{
+    if (link_fd < 0) {
+        return n;
+    }
+    return host_ring_put(&tx_ring, buf, n);
+}
+
+static size_t posix_pc_tx_space(void)
+{
+    return link_fd < 0 ? TX_BUFFER : host_ring_space(&tx_ring);
+}
+
+/* Ticks are raised by the same thread between polls, so there is nothing to hold off. */
+static void posix_irq_lock(void)
+{
+}
+
+static void posix_irq_unlock(void)
+{
+}
+
+static size_t posix_build_id(uint8_t *out, size_t max)
+{
+    return host_image_build_id(&fw_identity, out, max);
+}
+
+static size_t posix_mem_regions(fw_mem_region_t *out, size_t max)
+{
+    return host_image_regions(&fw_identity, out, max);
+}
+
+static const fw_platform_t posix_platform = {
+    posix_time_us,     posix_clock_ns,    posix_pc_read,     posix_pc_write,
+    posix_pc_tx_space, host_bus_count,    host_bus_write,    host_bus_read,
+    host_bus_busy,     host_adc_read,     host_storage_read, host_storage_write,
+    posix_irq_lock,    posix_irq_unlock,  posix_build_id,    posix_mem_regions,
+};
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static int install_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    /* No SA_RESTART: ppoll must return EINTR so the loop sees the request at once. */
+    if (sigaction(SIGTERM, &sa, NULL) != 0 || sigaction(SIGINT, &sa, NULL) != 0) {
+        return -1;
+    }
+    signal(SIGPIPE, SIG_IGN); /* a vanished client is an EPIPE, not a death */
+    return 0;
+}
+
+static int set_nonblocking(int fd)
+{
+    int flags = fcntl(fd, F_GETFL);
+    return flags < 0 ? -1 : fcntl(fd, F_SETFL, flags | O_NONBLOCK);
+}
+
+/* "HOST:PORT" or "[V6HOST]:PORT" -> a listening socket; prints the listening line. */
+static int open_listener(const char *spec)
+{
+    char host[256];
+    const char *colon = strrchr(spec, ':');
+    const char *port;
+    struct addrinfo hints, *res = NULL, *ai;
+    struct sockaddr_storage bound;
+    socklen_t bound_len = sizeof bound;
+    char bound_host[NI_MAXHOST], bound_port[NI_MAXSERV];
+    size_t host_len;
+    int fd = -1, rc, one = 1;
+
+    if (colon == NULL || colon == spec || colon[1] == '\0') {
+        fprintf(stderr, "humanoid_posix: --listen wants HOST:PORT, got '%s'\n", spec);
+        return -1;
+    }
+    host_len = (size_t)(colon - spec);
+    if (spec[0] == '[' && host_len >= 2 && spec[host_len - 1] == ']') {
+        spec++;
+        host_len -= 2;
+    }
+    if (host_len >= sizeof host) {
+        fprintf(stderr, "humanoid_posix: host name too long\n");
+        return -1;
+    }
+    memcpy(host, spec, host_len);
+    host[host_len] = '\0';
+    port = colon + 1;
+
+    memset(&hints, 0, sizeof hints);
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+    rc = getaddrinfo(host, port, &hints, &res);
+    if (rc != 0) {
+        fprintf(stderr, "humanoid_posix: cannot resolve '%s' port '%s': %s\n", host, port,
+                gai_strerror(rc));
+        return -1;
+    }
+    for (ai = res; ai != NULL; ai = ai->ai_next) {
+        fd = socket(ai->ai_family, ai->ai_socktype | SOCK_CLOEXEC, ai->ai_protocol);
+        if (fd < 0) {
+            continue;
+        }
+        setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+        if (bind(fd, ai->ai_addr, ai->ai_addrlen) == 0 && listen(fd, 1) == 0) {
+            break;
+        }
+        close(fd);
+        fd = -1;
+    }
+    freeaddrinfo(res);
+    if (fd < 0) {
+        fprintf(stderr, "humanoid_posix: cannot listen on %s:%s: %s\n", host, port,
+                strerror(errno));
+        return -1;
+    }
+    if (getsockname(fd, (struct sockaddr *)&bound, &bound_len) != 0 ||
+        getnameinfo((struct sockaddr *)&bound, bound_len, bound_host, sizeof bound_host,
+                    bound_port, sizeof bound_port, NI_NUMERICHOST | NI_NUMERICSERV) != 0) {
+        fprintf(stderr, "humanoid_posix: cannot tell the bound address\n");
+        close(fd);
+        return -1;
+    }
+    if (bound.ss_family == AF_INET6) {
+        printf("listening tcp [%s]:%s\n", bound_host, bound_port);
+    } else {
+        printf("listening tcp %s:%s\n", bound_host, bound_port);
+    }
+    fflush(stdout);
+    set_nonblocking(fd);
+    return fd;
+}
+
+/* A pty in raw mode; returns the master, keeps the slave open in *slave_fd. */
+static int open_pty(int *slave_fd)
+{
+    struct termios tio;
+    const char *name;
+    int master = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+    if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0 ||
+        (name = ptsname(master)) == NULL) {
+        fprintf(stderr, "humanoid_posix: cannot create a pty: %s\n", strerror(errno));
+        if (master >= 0) {
+            close(master);
+        }
+        return -1;
+    }
+    /*
+     * Holding the slave open ourselves keeps the master from reporting a hang-up whenever no
+     * client has it open, and lets us set raw mode (no echo, no line editing) right away.
+     */
+    *slave_fd = open(name, O_RDWR | O_NOCTTY | O_CLOEXEC);
+    if (*slave_fd < 0 || tcgetattr(*slave_fd, &tio) != 0) {
+        fprintf(stderr, "humanoid_posix: cannot open %s: %s\n", name, strerror(errno));
+        close(master);
+        return -1;
+    }
+    cfmakeraw(&tio);
+    tcsetattr(*slave_fd, TCSANOW, &tio);
+    set_nonblocking(master);
+    printf("listening pty %s\n", name);
+    fflush(stdout);
+    return master;
+}
+
+static void drop_client(void)
+{
+    close(link_fd);
+    link_fd = -1;
+    host_ring_clear(&rx_ring);
+    host_ring_clear(&tx_ring);
+    fw_link_changed(0);
+}
+
+/* Send queued bytes until the kernel buffer is full; 0, or -1 if the link broke. */
+static int flush_tx(void)
+{
+    while (host_ring_count(&tx_ring) > 0) {
+        size_t n;
+        const uint8_t *p = host_ring_peek(&tx_ring, &n);
+        ssize_t sent = link_is_socket ? send(link_fd, p, n, MSG_NOSIGNAL) : write(link_fd, p, n);
+        if (sent < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -1;
+        }
+        host_ring_drop(&tx_ring, (size_t)sent);
+    }
+    return 0;
+}
+
+/* Read what is available into the RX ring; 0, or -1 if the peer left or the link broke. */
+static int fill_rx(void)
+{
+    uint8_t buf[4096];
+    size_t room = host_ring_space(&rx_ring);
+    ssize_t n;
+    if (room == 0) {
+        return 0;
+    }
+    n = read(link_fd, buf, room < sizeof buf ? room : sizeof buf);
+    if (n < 0) {
+        return (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) ? 0 : -1;
+    }
+    if (n == 0) {
+        return link_is_socket ? -1 : 0;
+    }
+    host_ring_put(&rx_ring, buf, (size_t)n);
+    return 0;
+}
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "usage: humanoid_posix (--listen HOST:PORT | --pty) [--storage FILE]\n"
+            "  --listen HOST:PORT  serve the PC protocol over TCP (port 0 picks a free port)\n"
+            "  --pty               serve it on a new pseudo-terminal\n"
+            "  --storage FILE      parameter storage (default humanoid_params.bin)\n");
+}
+
+static void run(int listen_fd)
+{
+    uint64_t next_tick = monotonic_us() + FW_CYCLE_PERIOD_US;
+    while (!stop_requested) {
+        struct pollfd pfd;
+        struct timespec timeout;
+        uint64_t now = monotonic_us();
+        uint64_t wait_us;
+        int rc;
+
+        while (now >= next_tick) {
+            sched_timer_tick();
+            next_tick += FW_CYCLE_PERIOD_US;
+        }
+        fw_poll();
+        if (link_fd >= 0 && flush_tx() != 0) {
+            drop_client();
+        }
+
+        if (link_fd >= 0) {
+            pfd.fd = link_fd;
+            pfd.events = (short)((host_ring_space(&rx_ring) > 0 ? POLLIN : 0) |
+                                 (host_ring_count(&tx_ring) > 0 ? POLLOUT : 0));
+        } else {
+            pfd.fd = listen_fd;
+            pfd.events = POLLIN;
+        }
+        pfd.revents = 0;
+        now = monotonic_us();
+        wait_us = next_tick > now ? next_tick - now : 0;
+        timeout.tv_sec = (time_t)(wait_us / 1000000u);
+        timeout.tv_nsec = (long)(wait_us % 1000000u) * 1000L;
+        rc = ppoll(&pfd, 1, &timeout, NULL);
+        if (rc <= 0) {
+            continue; /* timeout, or EINTR from a signal: the loop head handles both */
+        }
+        if (link_fd < 0) {
+            int client = accept4(listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+            if (client >= 0) {
+                int one = 1;
+                setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+                link_fd = client;
+                fw_link_changed(1);
+            }
+            continue;
+        }
+        if ((pfd.revents & POLLIN) && fill_rx() != 0) {
+            drop_client();
+        } else if (link_is_socket && (pfd.revents & (POLLERR | POLLHUP | POLLNVAL))) {
+            drop_client();
+        } else if ((pfd.revents & POLLOUT) && flush_tx() != 0) {
+            drop_client();
+        }
+    }
+}
+
+int main(int argc, char **argv)
+{
+    const char *listen_spec = NULL;
+    const char *storage = "humanoid_params.bin";
+    int use_pty = 0;
+    int listen_fd = -1, pty_slave = -1;
+    int i;
+
+    for (i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--listen") == 0 && i + 1 < argc) {
+            listen_spec = argv[++i];
+        } else if (strcmp(argv[i], "--pty") == 0) {
+            use_pty = 1;
+        } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
+            storage = argv[++i];
+        } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            usage();
+            return 0;
+        } else {
+            fprintf(stderr, "humanoid_posix: unexpected argument '%s'\n", argv[i]);
+            usage();
+            return 2;
+        }
+    }
+    if ((listen_spec == NULL) == (use_pty == 0)) {
+        fprintf(stderr, "humanoid_posix: give exactly one of --listen and --pty\n");
+        usage();
+        return 2;
+    }
+    if (install_signals() != 0 || host_storage_set_path(storage) != 0) {
+        fprintf(stderr, "humanoid_posix: cannot set up signals or storage path\n");
+        return 1;
+    }
+
+    start_us = monotonic_us();
+    host_ring_init(&rx_ring, rx_storage, sizeof rx_storage);
+    host_ring_init(&tx_ring, tx_storage, sizeof tx_storage);
+    host_devices_init();
+    if (fw_init(&posix_platform) != 0) {
+        fprintf(stderr, "humanoid_posix: firmware init failed\n");
+        return 1;
+    }
+
+    if (use_pty) {
+        link_fd = open_pty(&pty_slave);
+        if (link_fd < 0) {
+            return 1;
+        }
+        link_is_socket = 0;
+        fw_link_changed(1);
+    } else {
+        listen_fd = open_listener(listen_spec);
+        if (listen_fd < 0) {
+            return 1;
+        }
+        link_is_socket = 1;
+    }
+
+    run(listen_fd);
+
+    if (link_fd >= 0) {
+        close(link_fd);
+    }
+    if (listen_fd >= 0) {
+        close(listen_fd);
+    }
+    if (pty_slave >= 0) {
+        close(pty_slave);
+    }
+    return 0;
+}
