@@ -32,3 +32,6 @@ class RemoteError(TargetError):
         super().__init__(message)
         self.status = status
         self.detail = detail
+        # Set when the request was one of several sent together (a split read, read-many):
+        # its position among them, so the caller can name the range that failed.
+        self.request_index: int | None = None

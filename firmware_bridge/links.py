@@ -1,0 +1,55 @@
+"""Open a link to a firmware by URL: ``sim://``, ``socket://HOST:PORT`` or a serial port.
+
+All of them come back as pyserial ports (``serial.serial_for_url``), so everything above
+sees one interface. Whatever goes wrong while opening (unknown scheme, refused connection,
+missing device, simulated robot busy) is turned into one ``LinkError`` that names the URL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import serial
+
+import firmware_bridge  # noqa: F401  (registers the sim:// handler with pyserial)
+
+from .errors import LinkError
+
+DEFAULT_BAUDRATE = 1_000_000
+
+
+def open_link(
+    url: str, *, baudrate: int = DEFAULT_BAUDRATE, timeout: float | None = 0.05
+) -> serial.SerialBase:
+    """Open ``url`` and return the pyserial port; raise ``LinkError`` if it cannot be opened.
+
+    ``timeout`` is the port's read timeout (pyserial semantics); the target's reader thread
+    keeps it short so that it notices a close promptly.
+    """
+    if not url or not url.strip():
+        raise LinkError("empty link URL (try sim://, socket://HOST:PORT or a serial device)")
+    url = url.strip()
+    try:
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout)
+    except ValueError as exc:
+        # pyserial reports an unknown scheme (and bad settings) as ValueError.
+        raise LinkError(f"cannot open {url}: {exc}") from exc
+    except (serial.SerialException, OSError) as exc:
+        raise LinkError(f"cannot open {url}: {_short(exc)}") from exc
+
+
+def _short(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text or type(exc).__name__
+
+
+def close_link(port: serial.SerialBase) -> None:
+    """Close a port, never raising; also closes a ``socket://`` port's socket when the peer
+    is already gone (pyserial 3.5 skips the close when ``shutdown`` fails on a dead socket,
+    leaking the file descriptor)."""
+    sock = getattr(port, "_socket", None)
+    with contextlib.suppress(Exception):
+        port.close()
+    if sock is not None:
+        with contextlib.suppress(OSError):
+            sock.close()

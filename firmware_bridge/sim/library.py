@@ -1,0 +1,107 @@
+"""ctypes binding of the simulated robot's C API (``fwsim_*`` in the firmware's sim platform).
+
+The library keeps its firmware state in globals, and the dynamic loader hands every
+``dlopen`` of one file the same copy, so a process can drive one simulated robot at a time.
+``SimLibrary.claim`` enforces that: a second claim while the first is held fails with
+``SimLibraryBusy`` instead of two users silently sharing (and corrupting) one firmware.
+All calls must come from one thread at a time; the runner owns them while it runs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+from pathlib import Path
+
+from ..native import SIM_LIBRARY, native_path
+
+_claim_lock = threading.Lock()
+_claimed_by: SimLibrary | None = None
+
+
+class SimLibraryError(RuntimeError):
+    """The simulated robot's library could not be loaded or refused to start."""
+
+
+class SimLibraryBusy(SimLibraryError):
+    """Another user in this process already holds the simulated robot."""
+
+
+class SimLibrary:
+    """One claim on the process-wide simulated robot; ``release()`` (or ``with``) gives it back."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        try:
+            lib = ctypes.CDLL(str(path))
+        except OSError as exc:
+            raise SimLibraryError(f"cannot load simulated robot {path}: {exc}") from exc
+        lib.fwsim_init.argtypes = [ctypes.c_char_p]
+        lib.fwsim_init.restype = ctypes.c_int
+        lib.fwsim_advance_us.argtypes = [ctypes.c_uint32]
+        lib.fwsim_advance_us.restype = None
+        lib.fwsim_time_us.argtypes = []
+        lib.fwsim_time_us.restype = ctypes.c_uint64
+        lib.fwsim_pc_to_fw.argtypes = [ctypes.c_char_p, ctypes.c_size_t]
+        lib.fwsim_pc_to_fw.restype = ctypes.c_size_t
+        lib.fwsim_fw_to_pc.argtypes = [ctypes.c_void_p, ctypes.c_size_t]
+        lib.fwsim_fw_to_pc.restype = ctypes.c_size_t
+        self._lib = lib
+        self._out = ctypes.create_string_buffer(4096)
+        self._released = False
+
+    @classmethod
+    def claim(cls, path: Path | None = None) -> SimLibrary:
+        """Load (once) and claim the simulated robot; ``SimLibraryBusy`` if already claimed."""
+        global _claimed_by
+        with _claim_lock:
+            if _claimed_by is not None:
+                raise SimLibraryBusy(
+                    "the simulated robot is already open in this process "
+                    "(one sim:// link at a time); close the other link first"
+                )
+            instance = cls(path if path is not None else native_path(SIM_LIBRARY))
+            _claimed_by = instance
+            return instance
+
+    def release(self) -> None:
+        global _claimed_by
+        with _claim_lock:
+            if _claimed_by is self:
+                _claimed_by = None
+            self._released = True
+
+    def __enter__(self) -> SimLibrary:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def init(self, storage_path: str | None) -> None:
+        """(Re)start the firmware with fresh state; ``None`` runs it without a storage file."""
+        encoded = None if storage_path is None else str(storage_path).encode()
+        rc = self._lib.fwsim_init(encoded)
+        if rc != 0:
+            raise SimLibraryError(f"fwsim_init({storage_path!r}) failed with code {rc}")
+
+    def advance_us(self, us: int) -> None:
+        self._lib.fwsim_advance_us(us)
+
+    def time_us(self) -> int:
+        return int(self._lib.fwsim_time_us())
+
+    def pc_to_fw(self, data: bytes) -> int:
+        """Offer bytes to the firmware's UART receiver; returns how many it accepted."""
+        if not data:
+            return 0
+        return int(self._lib.fwsim_pc_to_fw(bytes(data), len(data)))
+
+    def fw_to_pc(self) -> bytes:
+        """Everything the firmware has transmitted since the last call."""
+        out = bytearray()
+        size = len(self._out)
+        while True:
+            n = int(self._lib.fwsim_fw_to_pc(self._out, size))
+            out += self._out.raw[:n]
+            if n < size:
+                return bytes(out)

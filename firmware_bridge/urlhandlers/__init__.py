@@ -1,0 +1,1 @@
+"""pyserial URL handlers of the bridge: ``protocol_<scheme>`` modules (``sim://`` so far)."""

@@ -1,0 +1,109 @@
+"""Shared fixtures: where the firmware build is, and the POSIX firmware as a child process.
+
+The firmware artefacts are found as ``firmware_bridge.native`` finds them; when
+``FIRMWARE_BRIDGE_NATIVE`` is unset, the developer build ``build/dev/native`` is used if it
+exists (the variable is then set for child processes too). A test that needs a missing
+artefact fails and says how to build it: a missing build is not a reason to pass quietly.
+``posix_firmware`` starts ``humanoid_posix`` on TCP or a pty, waits (with a deadline) for its
+"listening" line, and stops every process it started when the test ends.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from firmware_bridge.native import POSIX_EXECUTABLE, NativeBuildMissing, native_path
+
+REPO = Path(__file__).resolve().parents[1]
+_DEV_NATIVE = REPO / "build" / "dev" / "native"
+if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and _DEV_NATIVE.is_dir():
+    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(_DEV_NATIVE)
+
+START_DEADLINE_S = 10.0
+
+
+@pytest.fixture(scope="session")
+def native_file() -> Callable[[str], Path]:
+    """``native_file(name)``: the path of a firmware artefact, or a failed test saying why."""
+
+    def find(name: str) -> Path:
+        try:
+            return native_path(name)
+        except NativeBuildMissing as exc:
+            pytest.fail(
+                f"{exc}; for a developer build run `cmake -S firmware -B build/dev "
+                "-DCMAKE_BUILD_TYPE=RelWithDebInfo && cmake --build build/dev -j2`"
+            )
+
+    return find
+
+
+@dataclass
+class PosixFirmware:
+    """One running ``humanoid_posix``; ``url`` is what ``open_target`` takes."""
+
+    process: subprocess.Popen[bytes]
+    url: str
+    storage: Path
+    log_dir: Path
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=5)
+
+    def kill(self) -> None:
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait(timeout=5)
+
+
+@pytest.fixture
+def posix_firmware(
+    tmp_path: Path, native_file: Callable[[str], Path]
+) -> Iterator[Callable[..., PosixFirmware]]:
+    """Factory: ``posix_firmware("tcp" | "pty", storage=PATH)`` starts one firmware process."""
+    started: list[PosixFirmware] = []
+
+    def start(mode: str = "tcp", storage: Path | None = None) -> PosixFirmware:
+        executable = native_file(POSIX_EXECUTABLE)
+        storage = storage or tmp_path / "posix-params.bin"
+        log_dir = tmp_path / f"posix-{len(started)}"
+        log_dir.mkdir()
+        where = ["--listen", "127.0.0.1:0"] if mode == "tcp" else ["--pty"]
+        out_path = log_dir / "stdout"
+        with open(out_path, "wb") as out, open(log_dir / "stderr", "wb") as err:
+            process = subprocess.Popen(
+                [str(executable), *where, "--storage", str(storage)], stdout=out, stderr=err
+            )
+        firmware = PosixFirmware(process, "", storage, log_dir)
+        started.append(firmware)
+        deadline = time.monotonic() + START_DEADLINE_S
+        while True:
+            text = out_path.read_text(errors="replace")
+            if "\n" in text:
+                break
+            if process.poll() is not None or time.monotonic() > deadline:
+                stderr = (log_dir / "stderr").read_text(errors="replace")
+                pytest.fail(f"humanoid_posix did not start (exit {process.poll()}): {stderr}")
+            time.sleep(0.01)
+        words = text.splitlines()[0].split()
+        assert words[:2] in (["listening", "tcp"], ["listening", "pty"]), text
+        firmware.url = f"socket://{words[2]}" if words[1] == "tcp" else words[2]
+        return firmware
+
+    yield start
+    for firmware in started:
+        firmware.stop()
