@@ -1,0 +1,460 @@
+"""Emulated Robotis RX-28 / RX-64 servos speaking Dynamixel protocol 1.0, on timed buses.
+
+A :class:`DynamixelBus` takes the bytes the firmware's bus master transmitted, with the time
+the last of them left the wire, and returns the status packets the servos send back, each with
+the time its first byte starts. Timing is that of a half-duplex line: a byte takes 10 bit times
+(10 us at 1 Mbaud), a servo starts answering ``2 us * return delay`` after the instruction's
+last byte (plus a small processing latency), and its reply occupies the line byte by byte. So
+how many status queries fit into a 10 ms cycle follows from the bytes, as on the robot.
+
+Each :class:`ServoEmulator` holds the RX control table (addresses as in the Robotis e-manual;
+multi-byte values little-endian), executes PING, READ, WRITE, REG_WRITE, ACTION, RESET and
+SYNC_WRITE, ignores a packet whose checksum is wrong (like the firmware's tests expect, and the
+issue asks), answers according to its status return level, never answers a broadcast, and
+sets error bits (angle limit, range, instruction, overload). The physical side is reached
+through two hooks: ``on_command`` fires when goal, speed, torque limit or torque enable change,
+and ``sample_state`` is asked for present position, speed and load when a READ needs them, so
+no per-step work is done for servos nobody asks about.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+BROADCAST_ID = 0xFE
+
+PING = 0x01
+READ = 0x02
+WRITE = 0x03
+REG_WRITE = 0x04
+ACTION = 0x05
+RESET = 0x06
+SYNC_WRITE = 0x83
+
+ERR_VOLTAGE = 0x01
+ERR_ANGLE = 0x02
+ERR_OVERHEAT = 0x04
+ERR_RANGE = 0x08
+ERR_CHECKSUM = 0x10
+ERR_OVERLOAD = 0x20
+ERR_INSTRUCTION = 0x40
+
+# Control table addresses (RX-28 and RX-64 share the layout).
+MODEL_NUMBER = 0
+FIRMWARE_VERSION = 2
+ID = 3
+BAUD_RATE = 4
+RETURN_DELAY = 5
+CW_ANGLE_LIMIT = 6
+CCW_ANGLE_LIMIT = 8
+TEMPERATURE_LIMIT = 11
+LOW_VOLTAGE_LIMIT = 12
+HIGH_VOLTAGE_LIMIT = 13
+MAX_TORQUE = 14
+STATUS_RETURN_LEVEL = 16
+ALARM_LED = 17
+ALARM_SHUTDOWN = 18
+TORQUE_ENABLE = 24
+LED = 25
+CW_COMPLIANCE_MARGIN = 26
+CCW_COMPLIANCE_MARGIN = 27
+CW_COMPLIANCE_SLOPE = 28
+CCW_COMPLIANCE_SLOPE = 29
+GOAL_POSITION = 30
+MOVING_SPEED = 32
+TORQUE_LIMIT = 34
+PRESENT_POSITION = 36
+PRESENT_SPEED = 38
+PRESENT_LOAD = 40
+PRESENT_VOLTAGE = 42
+PRESENT_TEMPERATURE = 43
+REGISTERED = 44
+MOVING = 46
+LOCK = 47
+PUNCH = 48
+TABLE_SIZE = 50
+
+MODEL_NUMBERS = {"RX-28": 28, "RX-64": 64}
+
+# Addresses the master may write; everything else (model, firmware, present values, the gaps
+# of reserved bytes) answers a write with the range error and stays as it is.
+_WRITABLE = frozenset(
+    [ID, BAUD_RATE, RETURN_DELAY, *range(CW_ANGLE_LIMIT, 10), TEMPERATURE_LIMIT,
+     LOW_VOLTAGE_LIMIT, HIGH_VOLTAGE_LIMIT, MAX_TORQUE, MAX_TORQUE + 1, STATUS_RETURN_LEVEL,
+     ALARM_LED, ALARM_SHUTDOWN, *range(TORQUE_ENABLE, PRESENT_POSITION), LOCK, PUNCH, PUNCH + 1]
+)
+# Writing any of these changes what the actuator does.
+_COMMAND_ADDRESSES = frozenset(range(TORQUE_ENABLE, PRESENT_POSITION))
+_PRESENT_ADDRESSES = frozenset(range(PRESENT_POSITION, PRESENT_LOAD + 2))
+
+
+def checksum(body: bytes | Sequence[int]) -> int:
+    """~(ID + LEN + INSTR/ERR + params) & 0xFF over the bytes after FF FF."""
+    return ~sum(body) & 0xFF
+
+
+def build_packet(servo_id: int, instruction: int, params: bytes = b"") -> bytes:
+    """An instruction (or status) packet: FF FF ID LEN INSTR params CHK."""
+    if not 0 <= servo_id <= BROADCAST_ID:
+        raise ValueError(f"servo ID {servo_id} outside 0..254")
+    if len(params) > 253:
+        raise ValueError("too many parameters for one packet")
+    body = bytes([servo_id, len(params) + 2, instruction]) + bytes(params)
+    return b"\xff\xff" + body + bytes([checksum(body)])
+
+
+def sync_write(address: int, blocks: dict[int, bytes]) -> bytes:
+    """SYNC_WRITE of equally long data blocks to several servos."""
+    lengths = {len(b) for b in blocks.values()}
+    if len(lengths) != 1:
+        raise ValueError("SYNC_WRITE blocks must all have the same length")
+    (length,) = lengths
+    params = bytearray([address, length])
+    for servo_id, data in blocks.items():
+        params.append(servo_id)
+        params += data
+    return build_packet(BROADCAST_ID, SYNC_WRITE, bytes(params))
+
+
+@dataclass(frozen=True)
+class StatusPacket:
+    servo_id: int
+    error: int
+    params: bytes
+
+
+def parse_status(packet: bytes) -> StatusPacket:
+    """Decode one complete status packet; ValueError if it is not one."""
+    if len(packet) < 6 or packet[:2] != b"\xff\xff" or packet[3] + 4 != len(packet):
+        raise ValueError(f"not a status packet: {packet.hex(' ')}")
+    if checksum(packet[2:-1]) != packet[-1]:
+        raise ValueError(f"bad checksum in {packet.hex(' ')}")
+    return StatusPacket(packet[2], packet[4], bytes(packet[5:-1]))
+
+
+@dataclass(frozen=True)
+class PresentState:
+    """Present values in the servo's raw units (speed and load: bit 10 is the direction)."""
+
+    position: int
+    speed: int
+    load: int
+
+
+@dataclass
+class ServoStats:
+    packets: int = 0  # instruction packets addressed to this servo (incl. broadcasts)
+    bad_checksum: int = 0
+    replies: int = 0
+
+
+class ServoEmulator:
+    """One RX servo's control table and instruction handling."""
+
+    def __init__(self, servo_id: int, model: str = "RX-28", *, return_delay: int = 0,
+                 status_return_level: int = 1) -> None:
+        if model not in MODEL_NUMBERS:
+            raise ValueError(f"unknown servo model {model!r}")
+        self.model = model
+        self.table = bytearray(TABLE_SIZE)
+        self.stats = ServoStats()
+        self.on_command: Callable[[ServoEmulator], None] | None = None
+        self.sample_state: Callable[[ServoEmulator], PresentState] | None = None
+        self._registered: tuple[int, bytes] | None = None
+        self._fresh = False  # present values sampled for the packet being handled
+        self._factory_defaults(servo_id)
+        self.table[RETURN_DELAY] = return_delay
+        self.table[STATUS_RETURN_LEVEL] = status_return_level
+
+    def _factory_defaults(self, servo_id: int) -> None:
+        t = self.table
+        t[:] = bytes(TABLE_SIZE)
+        self._put16(MODEL_NUMBER, MODEL_NUMBERS[self.model])
+        t[FIRMWARE_VERSION] = 0x1B
+        t[ID] = servo_id
+        t[BAUD_RATE] = 1  # 1 Mbaud
+        t[RETURN_DELAY] = 250
+        self._put16(CCW_ANGLE_LIMIT, 1023)
+        t[TEMPERATURE_LIMIT] = 80
+        t[LOW_VOLTAGE_LIMIT] = 60
+        t[HIGH_VOLTAGE_LIMIT] = 190
+        self._put16(MAX_TORQUE, 1023)
+        t[STATUS_RETURN_LEVEL] = 2
+        t[ALARM_LED] = 0x24
+        t[ALARM_SHUTDOWN] = 0x24
+        t[CW_COMPLIANCE_MARGIN] = t[CCW_COMPLIANCE_MARGIN] = 1
+        t[CW_COMPLIANCE_SLOPE] = t[CCW_COMPLIANCE_SLOPE] = 32
+        self._put16(GOAL_POSITION, 512)
+        self._put16(TORQUE_LIMIT, 1023)
+        self._put16(PRESENT_POSITION, 512)
+        t[PRESENT_VOLTAGE] = 150  # 15.0 V
+        t[PRESENT_TEMPERATURE] = 35
+        self._put16(PUNCH, 32)
+
+    # -- table access -------------------------------------------------------------------
+
+    @property
+    def servo_id(self) -> int:
+        return self.table[ID]
+
+    def get16(self, address: int) -> int:
+        return self.table[address] | (self.table[address + 1] << 8)
+
+    def _put16(self, address: int, value: int) -> None:
+        self.table[address] = value & 0xFF
+        self.table[address + 1] = (value >> 8) & 0xFF
+
+    @property
+    def return_delay_us(self) -> float:
+        return 2.0 * self.table[RETURN_DELAY]
+
+    @property
+    def status_return_level(self) -> int:
+        return self.table[STATUS_RETURN_LEVEL]
+
+    @property
+    def torque_enabled(self) -> bool:
+        return bool(self.table[TORQUE_ENABLE])
+
+    @property
+    def goal_position(self) -> int:
+        return self.get16(GOAL_POSITION)
+
+    @property
+    def moving_speed(self) -> int:
+        return self.get16(MOVING_SPEED)
+
+    @property
+    def torque_limit(self) -> int:
+        return self.get16(TORQUE_LIMIT)
+
+    # -- instruction handling -----------------------------------------------------------
+
+    def execute(self, packet: bytes) -> bytes | None:
+        """Handle one complete instruction packet; return the status packet to send, if any.
+
+        The caller has already checked the header and length; this checks the checksum and
+        whether the packet is for this servo.
+        """
+        target = packet[2]
+        if target not in (self.servo_id, BROADCAST_ID):
+            return None
+        self.stats.packets += 1
+        if checksum(packet[2:-1]) != packet[-1]:
+            self.stats.bad_checksum += 1
+            return None
+        instruction = packet[4]
+        params = bytes(packet[5:-1])
+        if instruction == SYNC_WRITE:
+            self._sync_write(params)
+            return None
+        self._fresh = False
+        error, reply_params, answered_at_level = self._dispatch(instruction, params)
+        if target == BROADCAST_ID or self.status_return_level < answered_at_level:
+            return None
+        self.stats.replies += 1
+        return build_packet(self.servo_id, self._status_bits() | error, reply_params)
+
+    def _dispatch(self, instruction: int, params: bytes) -> tuple[int, bytes, int]:
+        """(error bits, reply parameters, lowest status return level that answers)."""
+        if instruction == PING:
+            return 0, b"", 0
+        if instruction == READ:
+            return (*self._read(params), 1)
+        if instruction == WRITE:
+            return self.write_params(params), b"", 2
+        if instruction == REG_WRITE:
+            if len(params) < 2:
+                return ERR_INSTRUCTION, b"", 2
+            self._registered = (params[0], params[1:])
+            self.table[REGISTERED] = 1
+            return 0, b"", 2
+        if instruction == ACTION:
+            error = 0
+            if self._registered is not None:
+                address, data = self._registered
+                self._registered = None
+                self.table[REGISTERED] = 0
+                error = self.write_params(bytes([address]) + data)
+            return error, b"", 2
+        if instruction == RESET:
+            self._factory_defaults(1)
+            self._notify_command()
+            return 0, b"", 2
+        return ERR_INSTRUCTION, b"", 2
+
+    def _read(self, params: bytes) -> tuple[int, bytes]:
+        if len(params) != 2:
+            return ERR_INSTRUCTION, b""
+        address, length = params
+        if length == 0 or address + length > TABLE_SIZE:
+            return ERR_RANGE, b""
+        if self.sample_state is not None and _PRESENT_ADDRESSES.intersection(
+            range(address, address + length)
+        ):
+            self._refresh_present()
+        return 0, bytes(self.table[address:address + length])
+
+    def write_params(self, params: bytes) -> int:
+        """Apply a WRITE's parameters (address, data...); return the error bits."""
+        if len(params) < 2:
+            return ERR_INSTRUCTION
+        address, data = params[0], params[1:]
+        addresses = range(address, address + len(data))
+        if address + len(data) > TABLE_SIZE or not all(a in _WRITABLE for a in addresses):
+            return ERR_RANGE
+        error = 0
+        new = bytearray(self.table)
+        new[address:address + len(data)] = data
+        goal = new[GOAL_POSITION] | (new[GOAL_POSITION + 1] << 8)
+        cw, ccw = (new[CW_ANGLE_LIMIT] | new[CW_ANGLE_LIMIT + 1] << 8,
+                   new[CCW_ANGLE_LIMIT] | new[CCW_ANGLE_LIMIT + 1] << 8)
+        for value_at, limit in ((MOVING_SPEED, 1023), (TORQUE_LIMIT, 1023), (MAX_TORQUE, 1023)):
+            if (new[value_at] | new[value_at + 1] << 8) > limit:
+                return ERR_RANGE
+        if goal > 1023 or new[ID] > 253 or new[STATUS_RETURN_LEVEL] > 2:
+            return ERR_RANGE
+        if GOAL_POSITION in addresses or GOAL_POSITION + 1 in addresses:
+            clamped = min(max(goal, cw), ccw)
+            if clamped != goal:
+                # The real servo refuses goals outside its angle limits and flags it.
+                error |= ERR_ANGLE
+                new[GOAL_POSITION] = clamped & 0xFF
+                new[GOAL_POSITION + 1] = clamped >> 8
+        self.table[:] = new
+        if _COMMAND_ADDRESSES.intersection(addresses):
+            self._notify_command()
+        return error
+
+    def _sync_write(self, params: bytes) -> None:
+        if len(params) < 2 or params[1] == 0:
+            return
+        address, length = params[0], params[1]
+        blocks = params[2:]
+        step = length + 1
+        for at in range(0, len(blocks) - step + 1, step):
+            if blocks[at] == self.servo_id:
+                self.write_params(bytes([address]) + blocks[at + 1:at + step])
+                return
+
+    def _notify_command(self) -> None:
+        if self.on_command is not None:
+            self.on_command(self)
+
+    def _refresh_present(self) -> None:
+        assert self.sample_state is not None
+        if self._fresh:
+            return  # already sampled for this packet
+        self._fresh = True
+        state = self.sample_state(self)
+        self._put16(PRESENT_POSITION, state.position)
+        self._put16(PRESENT_SPEED, state.speed)
+        self._put16(PRESENT_LOAD, state.load)
+        self.table[MOVING] = int(state.speed & 0x3FF > 0)
+
+    def _status_bits(self) -> int:
+        """Error bits the servo's condition raises on every reply."""
+        if self.sample_state is None or not self.torque_enabled:
+            return 0
+        self._refresh_present()
+        load = self.get16(PRESENT_LOAD) & 0x3FF
+        return ERR_OVERLOAD if load >= max(1, self.torque_limit) else 0
+
+
+@dataclass(frozen=True)
+class Reply:
+    """A status packet on the line: its bytes, when its first byte starts and ends (us)."""
+
+    data: bytes
+    start_us: float
+    end_us: float
+    servo_id: int
+
+
+@dataclass
+class BusStats:
+    packets: int = 0
+    bytes_in: int = 0
+    garbage_bytes: int = 0
+    replies: int = 0
+
+
+@dataclass
+class DynamixelBus:
+    """A half-duplex bus of emulated servos.
+
+    ``processing_us`` is the servo's own latency before its return delay starts counting
+    (its microcontroller parsing the packet); the RX-28 needs some microseconds.
+    """
+
+    servos: list[ServoEmulator]
+    baud: int = 1_000_000
+    processing_us: float = 4.0
+    stats: BusStats = field(default_factory=BusStats)
+    _pending: bytearray = field(default_factory=bytearray)
+
+    @property
+    def byte_time_us(self) -> float:
+        return 10.0 * 1e6 / self.baud  # 8N1: start, 8 data, stop bits
+
+    def servo(self, servo_id: int) -> ServoEmulator:
+        for s in self.servos:
+            if s.servo_id == servo_id:
+                return s
+        raise KeyError(f"no servo {servo_id} on this bus")
+
+    def transmit(self, data: bytes, last_byte_end_us: float) -> list[Reply]:
+        """Bytes the master sent, the last of them finishing at ``last_byte_end_us``.
+
+        A packet may arrive over several calls. Returns the replies, in order, with their
+        timing; a reply waits until the line is free of the previous one (servos answer in
+        turn, never on top of each other, since each waits for its own instruction).
+        """
+        self.stats.bytes_in += len(data)
+        self._pending += data
+        replies: list[Reply] = []
+        line_free = last_byte_end_us
+        while (packet := self._take_packet()) is not None:
+            # Bytes still pending after this packet left the wire after it.
+            packet_end = last_byte_end_us - len(self._pending) * self.byte_time_us
+            self.stats.packets += 1
+            target = packet[2]
+            if target == BROADCAST_ID:
+                listeners = self.servos
+            else:
+                # Servos may share an ID (a misconfigured bus): all of them answer.
+                listeners = [s for s in self.servos if s.table[ID] == target]
+            for servo in listeners:
+                reply = servo.execute(packet)
+                if reply is None:
+                    continue
+                start = max(packet_end + self.processing_us + servo.return_delay_us, line_free)
+                end = start + len(reply) * self.byte_time_us
+                replies.append(Reply(reply, start, end, servo.servo_id))
+                line_free = end
+                self.stats.replies += 1
+        return replies
+
+    def _take_packet(self) -> bytes | None:
+        """A complete instruction packet from the receive buffer, resynchronising on FF FF."""
+        p = self._pending
+        while p and (p[0] != 0xFF or (len(p) >= 2 and p[1] != 0xFF)):
+            del p[0]
+            self.stats.garbage_bytes += 1
+        # FF FF FF ...: the extra FF is line noise before a real header.
+        while len(p) >= 3 and p[2] == 0xFF:
+            del p[0]
+            self.stats.garbage_bytes += 1
+        if len(p) < 4:
+            return None
+        length = p[3]
+        if length < 2:
+            del p[:4]
+            self.stats.garbage_bytes += 4
+            return None
+        if len(p) < length + 4:
+            return None
+        packet = bytes(p[:length + 4])
+        del p[:length + 4]
+        return packet

@@ -1,0 +1,116 @@
+"""The torso's three gyros and three accelerometers as the firmware's 10-bit ADC sees them.
+
+True angular rate and specific force come from MuJoCo's gyro and accelerometer at the IMU
+site; this module turns them into ADC counts the way the analogue parts would: a zero-rate
+(zero-g) level near mid-scale, a scale factor, a fixed per-channel bias drawn once from the
+seed, white noise on every sample, a slow random-walk drift of the gyro bias, quantisation to
+integers and clipping to 0..1023. The figures are those of a typical analogue MEMS gyro
+(5 mV per deg/s, 2.5 V null) and accelerometer (300 mV per g) on a 3.3 V, 10-bit ADC sampled
+at 4 kHz, as the SH7211's ADC was. Everything random comes from one numpy Generator seeded at
+construction, so a seed fixes every sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+ADC_MAX = 1023
+ADC_VREF = 3.3
+_COUNTS_PER_VOLT = (ADC_MAX + 1) / ADC_VREF
+GRAVITY = 9.81
+
+#: Channel order of every sample row: gyro x, y, z (roll, pitch, yaw rate), accel x, y, z.
+CHANNELS = ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z")
+
+
+@dataclass(frozen=True)
+class ImuAdcSpec:
+    sample_rate_hz: float = 4000.0
+    gyro_volts_per_dps: float = 0.005
+    gyro_null_volts: float = 1.65
+    accel_volts_per_g: float = 0.300
+    accel_zero_g_volts: float = 1.65
+    gyro_bias_sigma_counts: float = 4.0  # part-to-part spread of the zero-rate level
+    accel_bias_sigma_counts: float = 3.0
+    gyro_noise_counts: float = 1.2  # white noise per sample (1 sigma)
+    accel_noise_counts: float = 1.0
+    # Random walk of the gyro bias: sigma after one second. At 0.3 counts/sqrt(s) the bias
+    # wanders by about 2 counts (1.3 deg/s) per minute, why the balance PID avoids an I term.
+    gyro_drift_counts_per_sqrt_s: float = 0.3
+
+    @property
+    def gyro_counts_per_rad_s(self) -> float:
+        return self.gyro_volts_per_dps * _COUNTS_PER_VOLT * 180.0 / math.pi
+
+    @property
+    def accel_counts_per_m_s2(self) -> float:
+        return self.accel_volts_per_g * _COUNTS_PER_VOLT / GRAVITY
+
+    @property
+    def gyro_zero_counts(self) -> float:
+        return self.gyro_null_volts * _COUNTS_PER_VOLT
+
+    @property
+    def accel_zero_counts(self) -> float:
+        return self.accel_zero_g_volts * _COUNTS_PER_VOLT
+
+
+class ImuAdc:
+    """Produces ADC samples of the six inertial channels from the true values."""
+
+    def __init__(self, seed: int, spec: ImuAdcSpec | None = None) -> None:
+        self.spec = spec or ImuAdcSpec()
+        self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x1A0C]))
+        s = self.spec
+        self.bias_counts = np.concatenate([
+            self._rng.normal(0.0, s.gyro_bias_sigma_counts, 3),
+            self._rng.normal(0.0, s.accel_bias_sigma_counts, 3),
+        ])
+        self.gyro_drift_counts = np.zeros(3)
+        self._scale = np.array([s.gyro_counts_per_rad_s] * 3 + [s.accel_counts_per_m_s2] * 3)
+        self._zero = np.array([s.gyro_zero_counts] * 3 + [s.accel_zero_counts] * 3)
+        self._noise = np.array([s.gyro_noise_counts] * 3 + [s.accel_noise_counts] * 3)
+        self._period = 1.0 / s.sample_rate_hz
+        self._next_sample_time = 0.0
+
+    @property
+    def period_s(self) -> float:
+        return self._period
+
+    def restart(self, time_s: float) -> None:
+        """Start sampling at ``time_s`` (after a reset of the world's clock)."""
+        self._next_sample_time = time_s
+
+    def sample_steps(self, step_end_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
+        """ADC samples due up to the last physics step, given each step's true values.
+
+        ``step_end_s`` (m,) holds the end times of consecutive physics steps, ``truth`` (m, 6)
+        the true gyro (rad/s) and accelerometer (m/s^2) values at those ends. The physics steps
+        in 2 ms while the ADC samples every 0.25 ms, so a sample takes the value of the step it
+        falls in (the noise still differs sample to sample). Returns an ``(n, 6)`` uint16
+        array in :data:`CHANNELS` order; ``n`` may be 0. The random stream is consumed one
+        sample at a time, so the samples do not depend on how the steps are batched.
+        """
+        if len(step_end_s) == 0:
+            return np.empty((0, 6), dtype=np.uint16)
+        count = math.floor((step_end_s[-1] - self._next_sample_time) / self._period + 1e-9) + 1
+        if count <= 0:
+            return np.empty((0, 6), dtype=np.uint16)
+        times = self._next_sample_time + self._period * np.arange(count)
+        self._next_sample_time += count * self._period
+        which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
+        draws = self._rng.standard_normal((count, 9))
+        drift_step = self.spec.gyro_drift_counts_per_sqrt_s * math.sqrt(self._period)
+        drift = self.gyro_drift_counts + np.cumsum(draws[:, :3] * drift_step, axis=0)
+        self.gyro_drift_counts = drift[-1].copy()
+        samples = self._zero + self.bias_counts + truth[which] * self._scale
+        samples[:, :3] += drift
+        samples += draws[:, 3:] * self._noise
+        return np.clip(np.rint(samples), 0, ADC_MAX).astype(np.uint16)
+
+    def counts_to_physical(self, counts: np.ndarray) -> np.ndarray:
+        """Nominal conversion back (no bias): rad/s for gyros, m/s^2 for accelerometers."""
+        return (np.asarray(counts, dtype=float) - self._zero) / self._scale
