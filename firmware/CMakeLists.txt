@@ -76,6 +76,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/control/CMakeLists.txt)
   add_subdirectory(control)
 endif()
 
+# The application modules every image starts (robot layer, motion), in cycle order.
+add_subdirectory(app)
+
 if(FW_PLATFORM STREQUAL "cortex_m")
   add_subdirectory(platform/cortex_m)
   return()
@@ -93,7 +96,7 @@ target_link_libraries(fw_host PUBLIC fw_core)
 set_target_properties(fw_host PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 function(fw_link_modules target)
-  foreach(lib fw_drivers fw_control)
+  foreach(lib fw_app fw_drivers fw_control)
     if(TARGET ${lib})
       target_link_libraries(${target} PRIVATE ${lib})
     endif()

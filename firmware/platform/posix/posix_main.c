@@ -26,6 +26,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "fw_app.h"
 #include "fw_config.h"
 #include "fw_main.h"
 #include "fw_platform.h"
@@ -400,6 +401,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "humanoid_posix: firmware init failed\n");
         return 1;
     }
+    fw_app_init();
 
     if (use_pty) {
         link_fd = open_pty(&pty_slave);

@@ -6,6 +6,7 @@
 
 #include <time.h>
 
+#include "fw_app.h"
 #include "fw_config.h"
 #include "fw_main.h"
 #include "fw_platform.h"
@@ -85,7 +86,11 @@ int fwsim_init(const char *storage_path)
     host_ring_init(&sim_rx, sim_rx_storage, sizeof sim_rx_storage);
     host_ring_init(&sim_tx, sim_tx_storage, sizeof sim_tx_storage);
     host_devices_init();
-    return fw_init(&sim_platform);
+    if (fw_init(&sim_platform) != 0) {
+        return -1;
+    }
+    fw_app_init();
+    return 0;
 }
 
 void fwsim_advance_us(uint32_t us)
