@@ -1,0 +1,173 @@
+/*
+ * cm_main.c - the fw_platform_t of the Cortex-M3 board (QEMU mps2-an385) and its main loop.
+ *
+ * UART0 carries the PC link and UART1 the servo bus, both interrupt-driven (cm_uart.c); SysTick
+ * raises the 10 ms cycle flag (cm_timer.c). The main loop polls, like the thesis firmware: it
+ * never sleeps, so under QEMU's -icount virtual time advances only by executed instructions and
+ * every run is the same. The ADC is a stub: cm_adc_stub holds the raw value of each channel,
+ * and the PC (or a test) sets sensor readings by writing it through the memory commands.
+ */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "cm_board.h"
+#include "cm_image.h"
+#include "cm_irq.h"
+#include "cm_storage.h"
+#include "cm_timer.h"
+#include "cm_uart.h"
+#include "cm_vectors.h"
+#include "fw_app.h"
+#include "fw_config.h"
+#include "fw_main.h"
+#include "fw_platform.h"
+#include "sched.h"
+
+#define CM_PC_BAUD 115200u
+#define CM_SERVO_BAUD 1000000u
+/* Room for two full stuffed frames each way (a max-size frame is about 2 KB on the wire). */
+#define CM_PC_RX_SIZE 4096u
+#define CM_PC_TX_SIZE 8192u
+#define CM_SERVO_RING_SIZE 512u
+#define CM_BUS_COUNT 1u
+#define CM_ADC_CHANNELS 8u
+
+static volatile uint8_t cm_pc_rx_storage[CM_PC_RX_SIZE];
+static volatile uint8_t cm_pc_tx_storage[CM_PC_TX_SIZE];
+static volatile uint8_t cm_servo_rx_storage[CM_SERVO_RING_SIZE];
+static volatile uint8_t cm_servo_tx_storage[CM_SERVO_RING_SIZE];
+
+/* A global rather than statics so that the workbench can watch the UARTs' counters. */
+enum { CM_UART_PC = 0, CM_UART_SERVO = 1, CM_UART_COUNT = 2 };
+cm_uart_t cm_uarts[CM_UART_COUNT];
+
+/* Share of the cycle period the last control cycle took (1.0 = the whole 10 ms). */
+volatile double cm_cycle_load;
+/* Cycles whose load exceeded the threshold; the PC sets the threshold to catch slow cycles. */
+volatile double cm_load_alarm_threshold = 0.5;
+volatile uint32_t cm_load_alarms;
+static uint32_t cm_cycle_seen;
+
+/* Raw ADC value per channel; mid-scale of a 10-bit converter means "no rate, level". */
+volatile uint16_t cm_adc_stub[CM_ADC_CHANNELS] = {512, 512, 512, 512, 512, 512, 512, 512};
+
+/* Main-loop passes since start: its rate shows how much of the time the loop is free. */
+volatile uint32_t cm_loop_passes;
+
+void cm_systick_handler(void)
+{
+    cm_timer_tick_isr();
+}
+
+void cm_uart0_rx_handler(void)
+{
+    cm_uart_rx_isr(&cm_uarts[CM_UART_PC]);
+}
+
+void cm_uart0_tx_handler(void)
+{
+    cm_uart_tx_isr(&cm_uarts[CM_UART_PC]);
+}
+
+void cm_uart1_rx_handler(void)
+{
+    cm_uart_rx_isr(&cm_uarts[CM_UART_SERVO]);
+}
+
+void cm_uart1_tx_handler(void)
+{
+    cm_uart_tx_isr(&cm_uarts[CM_UART_SERVO]);
+}
+
+static size_t cm_pc_read(uint8_t *buf, size_t max)
+{
+    return cm_uart_read(&cm_uarts[CM_UART_PC], buf, max);
+}
+
+static size_t cm_pc_write(const uint8_t *buf, size_t n)
+{
+    return cm_uart_write(&cm_uarts[CM_UART_PC], buf, n);
+}
+
+static size_t cm_pc_tx_space(void)
+{
+    return cm_uart_tx_space(&cm_uarts[CM_UART_PC]);
+}
+
+static unsigned cm_bus_count(void)
+{
+    return CM_BUS_COUNT;
+}
+
+static size_t cm_bus_write(unsigned bus, const uint8_t *buf, size_t n)
+{
+    return bus < CM_BUS_COUNT ? cm_uart_write(&cm_uarts[CM_UART_SERVO], buf, n) : 0;
+}
+
+static size_t cm_bus_read(unsigned bus, uint8_t *buf, size_t max)
+{
+    return bus < CM_BUS_COUNT ? cm_uart_read(&cm_uarts[CM_UART_SERVO], buf, max) : 0;
+}
+
+static int cm_bus_busy(unsigned bus)
+{
+    return bus < CM_BUS_COUNT ? cm_uart_tx_busy(&cm_uarts[CM_UART_SERVO]) : 0;
+}
+
+static uint16_t cm_adc_read(unsigned channel)
+{
+    return channel < CM_ADC_CHANNELS ? cm_adc_stub[channel] : 0;
+}
+
+static const fw_platform_t cm_platform = {
+    cm_timer_time_us, cm_timer_clock_ns, cm_pc_read,       cm_pc_write,
+    cm_pc_tx_space,   cm_bus_count,      cm_bus_write,     cm_bus_read,
+    cm_bus_busy,      cm_adc_read,       cm_storage_read,  cm_storage_write,
+    cm_irq_lock,      cm_irq_unlock,     cm_image_build_id, cm_image_regions,
+};
+
+static const cm_uart_config_t cm_pc_uart_config = {
+    CM_UART0_BASE, CM_UART_ROLE_PC_LINK, CM_UART0_RX_IRQ, CM_UART0_TX_IRQ, CM_PC_BAUD,
+    cm_pc_rx_storage, CM_PC_RX_SIZE, cm_pc_tx_storage, CM_PC_TX_SIZE,
+};
+
+static const cm_uart_config_t cm_servo_uart_config = {
+    CM_UART1_BASE, CM_UART_ROLE_SERVO_BUS, CM_UART1_RX_IRQ, CM_UART1_TX_IRQ, CM_SERVO_BAUD,
+    cm_servo_rx_storage, CM_SERVO_RING_SIZE, cm_servo_tx_storage, CM_SERVO_RING_SIZE,
+};
+
+/* After each control cycle: its load as a double (soft-float on this core, as on the SH2). */
+static void cm_track_load(void)
+{
+    uint32_t cycle = sched_stats.cycle_counter;
+    if (cycle != cm_cycle_seen) {
+        cm_cycle_seen = cycle;
+        cm_cycle_load = (double)sched_stats.last_cycle_ns / ((double)FW_CYCLE_PERIOD_US * 1000.0);
+        if (cm_cycle_load > cm_load_alarm_threshold) {
+            cm_load_alarms++;
+        }
+    }
+}
+
+void cm_main(void)
+{
+    cm_irq_lock(); /* no interrupt until every driver and the core are ready */
+    cm_storage_init();
+    (void)cm_uart_init(&cm_uarts[CM_UART_PC], &cm_pc_uart_config);
+    (void)cm_uart_init(&cm_uarts[CM_UART_SERVO], &cm_servo_uart_config);
+    cm_timer_init();
+    if (fw_init(&cm_platform) != 0) {
+        for (;;) {
+            /* The platform table is incomplete: a build error, nothing to run. */
+        }
+    }
+    fw_app_init();
+    /* A UART has no connect event; the link counts as up from the start. */
+    fw_link_changed(1);
+    cm_irq_unlock();
+    for (;;) {
+        cm_loop_passes++;
+        fw_poll();
+        cm_track_load();
+    }
+}

@@ -1,0 +1,121 @@
+"""``workbench qemu``: run the firmware on an emulated Cortex-M board and print where to connect.
+
+Builds the Cortex-M image if no ``--elf`` is given (the CMake cross build, incremental), starts
+``qemu-system-arm`` with the PC UART on a local TCP socket and ``-icount`` for deterministic
+timing, prints the ``socket://`` URL (and with ``--gdb`` the ``gdb://`` URL of QEMU's gdbstub)
+and, without ``--no-gui``, opens the workbench window on the board (with the image's ELF and
+map); QEMU is stopped when the window closes, or on Ctrl-C or SIGTERM. Without Qt (PySide6)
+the command says so and behaves as with ``--no-gui``. Also runnable on its own as
+``python -m workbench.cli.cmd_qemu``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from firmware_bridge.qemu import (
+    DEFAULT_BOARD,
+    DEFAULT_BUILD_DIR,
+    DEFAULT_ICOUNT,
+    SUPPORTED_BOARDS,
+    QemuBoard,
+    QemuError,
+    build_image,
+)
+
+from .common import UserError
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser("qemu", help="run the firmware on an emulated Cortex-M board")
+    add_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--board", default=DEFAULT_BOARD, choices=SUPPORTED_BOARDS,
+                        help=f"QEMU machine (default {DEFAULT_BOARD})")
+    parser.add_argument("--elf", help="firmware ELF to run (default: build the bundled one)")
+    parser.add_argument("--build-dir", default=str(DEFAULT_BUILD_DIR),
+                        help="where to build the image when --elf is not given")
+    parser.add_argument("--port", type=int, default=0, help="TCP port of the PC UART (0: any)")
+    parser.add_argument("--gdb", action="store_true", help="also open QEMU's gdbstub")
+    parser.add_argument("--gdb-port", type=int, default=0, help="gdbstub port (0: any)")
+    parser.add_argument("--servo", metavar="CHARDEV",
+                        help="QEMU chardev of the servo UART, e.g. tcp:127.0.0.1:5001")
+    parser.add_argument("--icount", default=DEFAULT_ICOUNT,
+                        help=f"QEMU -icount setting (default {DEFAULT_ICOUNT})")
+    parser.add_argument("--no-gui", action="store_true",
+                        help="print the socket:// URL for the CLI instead of opening the GUI")
+    parser.add_argument("--quit-after", type=float, metavar="SECONDS",
+                        help="close the window after this many seconds (smoke tests)")
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)  # unwinds through the finally that stops QEMU
+
+
+def _gui_runner() -> Any:
+    """The window's entry point, or None (with a note) when Qt is not installed."""
+    try:
+        from workbench.gui.app import GuiOptions
+        from workbench.gui.app import run as run_gui
+    except ImportError as exc:
+        print(f"workbench qemu: the GUI is not available ({exc}); running as with --no-gui",
+              file=sys.stderr)
+        return None
+    return lambda **options: run_gui(GuiOptions(**options))
+
+
+def run(args: argparse.Namespace) -> int:
+    gui = None if args.no_gui else _gui_runner()
+    try:
+        elf = Path(args.elf) if args.elf else build_image(args.build_dir).elf
+        board = QemuBoard.start(
+            elf, board=args.board, port=args.port, gdb=args.gdb, gdb_port=args.gdb_port,
+            servo=args.servo, icount=args.icount or None,
+        )
+    except QemuError as exc:
+        raise UserError(str(exc)) from None
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        print(board.url, flush=True)
+        if board.gdb_url:
+            print(board.gdb_url, flush=True)
+        print(f"elf: {elf}", flush=True)
+        if gui is not None:
+            return int(gui(url=board.url, elf=str(elf),
+                           map_path=str(board.map_path) if board.map_path else None,
+                           quit_after=args.quit_after) or 0)
+        print(f"connect with: workbench info {board.url} --elf {elf}   (Ctrl-C stops QEMU)",
+              file=sys.stderr, flush=True)
+        code = board.process.wait()
+        if code != 0:
+            detail = board.stderr_text.strip().splitlines()
+            raise UserError(f"QEMU exited with code {code}: {detail[-1] if detail else ''}")
+        return 0
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        board.stop()
+        signal.signal(signal.SIGTERM, previous)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="workbench qemu", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except UserError as exc:
+        print(f"workbench: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
