@@ -43,7 +43,9 @@ def test_info_json_on_sim(tmp_path, capsys, native_file) -> None:
     assert facts["address_size"] == 8
     assert facts["max_payload"] >= 128
     assert facts["cycle_period_ms"] == 10
-    assert facts["cycle_counter"] >= 0 and facts["overruns"] == 0
+    # Sampled over the default half second: the real-time simulation runs 100 cycles/s.
+    assert facts["cycle_counter"] >= 30 and facts["overruns"] == 0
+    assert 70 <= facts["cycle_rate_hz"] <= 130
     assert Path(facts["elf"]) == native_file(SIM_LIBRARY)
     assert Path(facts["map"]) == native_file(SIM_MAP)
     assert facts["link"]["rx_frames"] >= 2
@@ -51,7 +53,7 @@ def test_info_json_on_sim(tmp_path, capsys, native_file) -> None:
 
 def test_info_text_over_tcp(posix_firmware, capsys) -> None:
     firmware = posix_firmware("tcp")
-    code, out, err = run_cli(capsys, "info", firmware.url)
+    code, out, err = run_cli(capsys, "info", firmware.url, "--sample", "0")
     assert code == 0, err
     assert "humanoid-core 0.1.0" in out
     assert "little-endian, 8-byte addresses" in out

@@ -1,13 +1,16 @@
 """``workbench info URL``: what firmware answers on a link, how the link is doing, its status.
 
 Prints the HELLO fields (firmware, build-id, byte order, address size, payload limit, cycle
-period, capabilities), one STATUS record and the link statistics; ``--json`` prints the same
+period, capabilities), a STATUS record and the link statistics; ``--json`` prints the same
 as one JSON object for scripts (with the ELF and map paths when the target is ``sim://``).
+Two STATUS records taken ``--sample`` seconds apart give the measured control-cycle rate, so
+a glance tells whether the firmware really runs its 10 ms cycle.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 from typing import Any
 
 from firmware_bridge.protocol import Capability
@@ -25,13 +28,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--timeout", type=float, default=1.0, help="seconds to wait for each reply (default 1)"
     )
+    parser.add_argument(
+        "--sample",
+        type=float,
+        default=0.5,
+        metavar="SECONDS",
+        help="measure the control-cycle rate over this long (default 0.5; 0 to skip)",
+    )
     parser.set_defaults(func=run)
 
 
-def describe(target: Target) -> dict[str, Any]:
+def _cycle_rate(target: Target, seconds: float) -> tuple[Any, float | None]:
+    """Two STATUS records ``seconds`` apart: the later one and the cycles per second between."""
+    first = target.status()
+    if seconds <= 0:
+        return first, None
+    started = time.monotonic()
+    time.sleep(seconds)
+    second = target.status()
+    elapsed = time.monotonic() - started
+    return second, (second.cycle_counter - first.cycle_counter) / elapsed
+
+
+def describe(target: Target, sample_seconds: float = 0.0) -> dict[str, Any]:
     """The facts ``info`` reports, as plain JSON-ready values."""
     hello = target.hello
-    status = target.status()
+    status, cycle_rate = _cycle_rate(target, sample_seconds)
     stats = target.stats
     return {
         "url": target.url,
@@ -48,6 +70,7 @@ def describe(target: Target) -> dict[str, Any]:
         "anchor_address": hello.anchor_address,
         "cycle_counter": status.cycle_counter,
         "overruns": status.overruns,
+        "cycle_rate_hz": cycle_rate,
         "status": status.as_dict(),
         "elf": str(target.elf_path) if target.elf_path else None,
         "map": str(target.map_path) if target.map_path else None,
@@ -86,6 +109,8 @@ def _print_text(facts: dict[str, Any]) -> None:
     rows += [
         ("cycles", f"{status['cycle_counter']} ({status['overruns']} overruns, "
                    f"uptime {status['uptime_ms'] / 1000:.2f} s)"),
+        ("cycle rate", "-" if facts["cycle_rate_hz"] is None
+                       else f"{facts['cycle_rate_hz']:.1f} cycles/s"),
         ("cycle time", f"last {status['last_cycle_ns'] / 1e6:.3f} ms, "
                        f"max {status['max_cycle_ns'] / 1e6:.3f} ms"),
         ("firmware rx", f"{status['rx_frames']} frames, {status['rx_crc_errors']} CRC errors, "
@@ -102,7 +127,7 @@ def _print_text(facts: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     with open_target(args.url, timeout=args.timeout) as target:
-        facts = describe(target)
+        facts = describe(target, args.sample)
     if args.json:
         print_json(facts)
     else:
