@@ -27,8 +27,10 @@ from .errors import LinkError
 
 QEMU_BINARY = "qemu-system-arm"
 DEFAULT_BOARD = "mps2-an385"
-# One emulated instruction per nanosecond of virtual time; no sleeping ahead of the host clock.
-DEFAULT_ICOUNT = "shift=0,align=off,sleep=off"
+# One emulated instruction per nanosecond of virtual time while the CPU runs; while it sleeps in
+# WFI, virtual time follows the host clock, so the firmware's 10 ms cycle keeps real time and
+# instruction counts per cycle stay exact.
+DEFAULT_ICOUNT = "shift=0,align=off,sleep=on"
 ELF_NAME = "humanoid_cortex_m.elf"
 MAP_NAME = "humanoid_cortex_m.map"
 READY_TEXT = "waiting for connection"

@@ -8,7 +8,11 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 
 # System packages. "with_tests" adds what the test suite needs beyond running the app.
-apt_packages=(cmake gcc g++ make python3-venv)
+# The Qt libraries PySide6's wheels expect from the system (OpenGL, fonts, the xcb platform).
+apt_packages=(cmake gcc g++ make python3-venv
+              libgl1 libegl1 libfontconfig1 libxkbcommon0 libxkbcommon-x11-0 libdbus-1-3
+              libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-shape0 libxcb-xinerama0
+              libxcb-randr0 libxcb-render-util0 libxcb-image0)
 if [[ "${1:-}" == "--with-tests" ]]; then
     apt_packages+=(gdb gdb-multiarch gcc-arm-none-eabi libnewlib-arm-none-eabi
                    gcc-sh4-linux-gnu binutils-sh-elf libcmocka-dev

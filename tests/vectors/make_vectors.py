@@ -22,10 +22,13 @@ def stuff(content: bytes) -> bytes:
     return bytes(out)
 
 
+def with_crc(head: bytes) -> bytes:
+    return head + struct.pack("<H", binascii.crc_hqx(head, 0xFFFF))
+
+
 def content_of(cmd: int, seq: int, data: bytes) -> bytes:
     body = bytes([cmd, seq]) + struct.pack("<H", len(data)) + data
-    head = struct.pack("<H", len(body)) + body
-    return head + struct.pack("<H", binascii.crc_hqx(head, 0xFFFF))
+    return with_crc(struct.pack("<H", len(body)) + body)
 
 
 def main() -> None:
@@ -33,9 +36,11 @@ def main() -> None:
     lines = [
         "# Frame vectors for the PC protocol (docs/protocol.md), made by make_vectors.py.",
         "# crc ASCII_HEX CRC_HEX            CRC-16/CCITT-FALSE of the bytes",
-        "# frame CMD SEQ DATA_HEX WIRE_HEX  encode(CMD, SEQ, DATA) == WIRE and decode(WIRE) gives it back",
-        "# bad REASON WIRE_HEX              fed WIRE and then the first 'frame' vector, a decoder yields",
-        "#                                  exactly that one frame (REASON: crc, length, escape, truncated)",
+        "# frame CMD SEQ DATA_HEX WIRE_HEX  encode(CMD, SEQ, DATA) == WIRE,",
+        "#                                  and decode(WIRE) gives it back",
+        "# bad REASON WIRE_HEX              fed WIRE and then the first 'frame' vector,",
+        "#                                  a decoder yields exactly that one frame",
+        "#                                  (REASON: crc, length, escape, truncated)",
         "# DATA_HEX '-' means empty",
         "crc 313233343536373839 29b1",
         "crc - ffff",
@@ -67,10 +72,10 @@ def main() -> None:
     # DLEN disagrees with LEN (CRC made valid so only the length check can catch it).
     body = bytes([0x02, 0x01]) + struct.pack("<H", 5) + struct.pack("<IH", 0x20000000, 4)
     head = struct.pack("<H", len(body)) + body
-    lines.append(f"bad length {stuff(head + struct.pack('<H', binascii.crc_hqx(head, 0xFFFF))).hex()}")
+    lines.append(f"bad length {stuff(with_crc(head)).hex()}")
     # LEN below the minimum of 4.
     head = struct.pack("<H", 3) + bytes([0x01, 0x00, 0x00])
-    lines.append(f"bad length {stuff(head + struct.pack('<H', binascii.crc_hqx(head, 0xFFFF))).hex()}")
+    lines.append(f"bad length {stuff(with_crc(head)).hex()}")
     # An escape followed by a byte that is not 0x5E or 0x5D.
     wire = bytearray(stuff(good))
     wire[3:3] = bytes([ESC, 0x41])

@@ -25,6 +25,8 @@ SUBCOMMAND_MODULES = (
     "vars",
     "read",
     "write",
+    "qemu",
+    "gui",
 )
 
 
@@ -42,7 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    # `workbench` alone opens the window on the simulated robot.
+    args = parser.parse_args(arguments or ["gui", "sim://"])
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -149,6 +149,29 @@ static void cm_track_load(void)
     }
 }
 
+/* Work the main loop must do now: a due cycle or received bytes. */
+static int cm_work_pending(void)
+{
+    return sched_timer_flag || cm_ring_used(&cm_uarts[CM_UART_PC].rx) != 0 ||
+           cm_ring_used(&cm_uarts[CM_UART_SERVO].rx) != 0;
+}
+
+/*
+ * Sleep until the next interrupt when there is nothing to do. The check runs with interrupts
+ * masked, and WFI still wakes on an interrupt that became pending meanwhile, so no tick or byte
+ * can slip in between the check and the sleep. Besides saving power on a board, this lets QEMU
+ * run idle time at the host's pace (-icount sleep=on) instead of burning it instruction by
+ * instruction, so the emulated 10 ms cycle keeps real time.
+ */
+static void cm_idle(void)
+{
+    cm_irq_lock();
+    if (!cm_work_pending()) {
+        __asm__ volatile("wfi" ::: "memory");
+    }
+    cm_irq_unlock();
+}
+
 void cm_main(void)
 {
     cm_irq_lock(); /* no interrupt until every driver and the core are ready */
@@ -169,5 +192,6 @@ void cm_main(void)
         cm_loop_passes++;
         fw_poll();
         cm_track_load();
+        cm_idle();
     }
 }

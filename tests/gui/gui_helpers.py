@@ -1,0 +1,59 @@
+"""Helpers of the window tests: waiting for the link, a free port, a restartable firmware."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from workbench.model.link_worker import LinkState
+
+START_DEADLINE_S = 10.0
+CONNECT_TIMEOUT_MS = 15_000
+
+
+def wait_connected(qtbot, win, timeout: int = CONNECT_TIMEOUT_MS) -> None:
+    qtbot.waitUntil(lambda: win.bridge.state is LinkState.CONNECTED
+                    and win.bridge.info is not None, timeout=timeout)
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class PosixProcess:
+    def __init__(self, executable: Path, port: int, storage: Path, log_dir: Path) -> None:
+        self.executable = executable
+        self.port = port
+        self.storage = storage
+        self.log_dir = log_dir
+        self.process: subprocess.Popen[bytes] | None = None
+        self.starts = 0
+
+    @property
+    def url(self) -> str:
+        return f"socket://127.0.0.1:{self.port}"
+
+    def start(self) -> None:
+        self.starts += 1
+        out_path = self.log_dir / f"stdout-{self.starts}"
+        with open(out_path, "wb") as out, open(self.log_dir / f"stderr-{self.starts}", "wb") as err:
+            self.process = subprocess.Popen(
+                [str(self.executable), "--listen", f"127.0.0.1:{self.port}",
+                 "--storage", str(self.storage)], stdout=out, stderr=err)
+        deadline = time.monotonic() + START_DEADLINE_S
+        while "listening" not in out_path.read_text(errors="replace"):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                err_text = (self.log_dir / f"stderr-{self.starts}").read_text(errors="replace")
+                pytest.fail(f"humanoid_posix did not start on port {self.port}: {err_text}")
+            time.sleep(0.01)
+
+    def kill(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.process.kill()
+            self.process.wait(timeout=5)

@@ -1,0 +1,366 @@
+"""The workbench's main window: docks, menus, toolbar, status bar, sessions.
+
+The default layout follows the thesis's debugger: command bar top left, variable tree middle
+left, watch list bottom left, plots middle right, protocol log bottom right (parameters tabbed
+with the plots). Every dock can be moved, tabbed, closed and reopened from the View menu; the
+layout is part of the session. The window owns one ``LinkWorker``; it reacts to its events
+(connected, lost, reconnected) by rebinding the panels, so a link that comes back keeps the
+watch list, the tree and the layout as they were.
+"""
+
+from __future__ import annotations
+
+import base64
+import sys
+from pathlib import Path
+from typing import Any
+
+from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
+from PySide6.QtWidgets import (
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QToolBar,
+    QWidget,
+)
+
+from firmware_bridge.protocol import LogLevel
+from workbench.model import session_file
+from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState, LinkWorker
+from workbench.model.log_buffer import KIND_EVENT, LogBuffer
+from workbench.model.session_file import SessionError, SessionState
+
+from .command_dock import CommandPanel
+from .connect_dialog import ConnectDialog, RecentFiles
+from .link_bridge import LinkBridge
+from .log_dock import LogPanel
+from .params_dock import ParamsPanel
+from .plot_area import PlotArea
+from .status_line import LinkStatusLine
+from .tree_dock import VariablePanel
+from .watch_dock import WatchPanel
+
+STATS_INTERVAL_MS = 500
+MESSAGE_MS = 8000
+
+
+def _b64(data: QByteArray) -> str:
+    return base64.b64encode(bytes(data.data())).decode("ascii")
+
+
+def _unb64(text: str) -> QByteArray:
+    try:
+        return QByteArray(base64.b64decode(text.encode("ascii"), validate=True))
+    except ValueError:
+        return QByteArray()
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
+        super().__init__()
+        self.setWindowTitle("Firmware Workbench")
+        self.resize(1400, 860)
+        self.setDockNestingEnabled(True)
+        self.recent = RecentFiles()
+        self.log = LogBuffer(log_capacity)
+        self.bridge = LinkBridge(self)
+        self.worker = LinkWorker(self.bridge, self.log, retry_interval=retry_interval)
+        self.bridge.worker = self.worker
+        self.link_settings: LinkSettings | None = None
+        self.session_path: str | None = None
+        self.warnings: list[str] = []
+
+        self.commands = CommandPanel(self.bridge)
+        self.tree = VariablePanel(self.bridge)
+        self.watch = WatchPanel(self.bridge)
+        self.plots = PlotArea()
+        self.log_panel = LogPanel(self.log)
+        self.params = ParamsPanel(self.bridge)
+        self.docks: dict[str, QDockWidget] = {}
+        self._build_docks()
+        self._build_actions()
+        self._build_status_bar()
+        self._default_layout = self.saveState()
+
+        self.bridge.stateChanged.connect(self._state_changed)
+        self.bridge.connected.connect(self._connected)
+        for panel in (self.commands, self.tree, self.watch, self.log_panel, self.params):
+            panel.message.connect(self.show_message)
+        self.log_panel.levelChosen.connect(self.set_firmware_level)
+        self.stats_timer = QTimer(self)
+        self.stats_timer.setInterval(STATS_INTERVAL_MS)
+        self.stats_timer.timeout.connect(self._update_stats)
+        self.stats_timer.start()
+
+    # ----- construction -----
+    def _dock(self, name: str, title: str, widget: QWidget) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(f"dock-{name}")
+        dock.setWidget(widget)
+        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                         | QDockWidget.DockWidgetFeature.DockWidgetClosable
+                         | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
+        self.docks[name] = dock
+        return dock
+
+    def _build_docks(self) -> None:
+        left = Qt.DockWidgetArea.LeftDockWidgetArea
+        right = Qt.DockWidgetArea.RightDockWidgetArea
+        vertical = Qt.Orientation.Vertical
+        commands = self._dock("commands", "Command bar", self.commands)
+        tree = self._dock("tree", "Variables", self.tree)
+        watch = self._dock("watch", "Watch list", self.watch)
+        plots = self._dock("plots", "Plots", self.plots)
+        params = self._dock("params", "Parameters", self.params)
+        log = self._dock("log", "Protocol log", self.log_panel)
+        # No central widget: every panel is a dock, so every panel can move.
+        self.setCentralWidget(None)
+        self.addDockWidget(left, commands)
+        self.splitDockWidget(commands, tree, vertical)
+        self.splitDockWidget(tree, watch, vertical)
+        self.addDockWidget(right, plots)
+        self.splitDockWidget(plots, log, vertical)
+        self.tabifyDockWidget(plots, params)
+        plots.raise_()
+        self.resizeDocks([commands, tree, watch], [100, 380, 360], vertical)
+        self.resizeDocks([plots, log], [430, 410], vertical)
+        self.resizeDocks([tree, plots], [640, 760], Qt.Orientation.Horizontal)
+
+        self.warning_bar = QToolBar("Warnings", self)
+        self.warning_bar.setObjectName("toolbar-warnings")
+        self.warning_label = QLabel()
+        self.warning_label.setWordWrap(True)
+        self.warning_label.setStyleSheet(
+            "background: #fff3cd; color: #664d03; padding: 4px; border: 1px solid #e0c36c;")
+        self.warning_bar.addWidget(self.warning_label)
+        self.addToolBarBreak()
+        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.warning_bar)
+        self.warning_bar.setVisible(False)
+
+    def _build_actions(self) -> None:
+        file_menu = self.menuBar().addMenu("&File")
+        self.connect_action = QAction("&Connect…", self, shortcut=QKeySequence("Ctrl+K"))
+        self.connect_action.triggered.connect(self.connect_dialog)
+        self.sim_action = QAction("Simulated robot", self)
+        self.sim_action.triggered.connect(lambda: self.connect_to(LinkSettings("sim://")))
+        self.disconnect_action = QAction("&Disconnect", self)
+        self.disconnect_action.triggered.connect(self.disconnect)
+        open_elf = QAction("Open &ELF…", self)
+        open_elf.triggered.connect(self._open_elf_dialog)
+        self.recent_menu = file_menu.addMenu("Recent ELF files")
+        self.recent_menu.aboutToShow.connect(self._fill_recent)
+        open_session = QAction("&Open session…", self, shortcut=QKeySequence.StandardKey.Open)
+        open_session.triggered.connect(self._open_session_dialog)
+        save_session = QAction("&Save session…", self, shortcut=QKeySequence.StandardKey.Save)
+        save_session.triggered.connect(self._save_session_dialog)
+        quit_action = QAction("&Quit", self, shortcut=QKeySequence.StandardKey.Quit)
+        quit_action.triggered.connect(self.close)
+        for action in (self.connect_action, self.sim_action, self.disconnect_action, open_elf):
+            file_menu.addAction(action)
+        file_menu.addMenu(self.recent_menu)
+        file_menu.addSeparator()
+        file_menu.addAction(open_session)
+        file_menu.addAction(save_session)
+        file_menu.addSeparator()
+        file_menu.addAction(quit_action)
+
+        view_menu = self.menuBar().addMenu("&View")
+        for dock in self.docks.values():
+            view_menu.addAction(dock.toggleViewAction())
+        view_menu.addSeparator()
+        reset = QAction("Reset layout", self)
+        reset.triggered.connect(self.reset_layout)
+        view_menu.addAction(reset)
+
+        toolbar = QToolBar("Connection", self)
+        toolbar.setObjectName("toolbar-connection")
+        toolbar.addAction(self.connect_action)
+        toolbar.addAction(self.sim_action)
+        toolbar.addAction(self.disconnect_action)
+        toolbar.addAction(open_elf)
+        self.target_label = QLabel("  not connected")
+        toolbar.addWidget(self.target_label)
+        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, toolbar)
+        view_menu.addAction(toolbar.toggleViewAction())
+
+    def _build_status_bar(self) -> None:
+        self.status_line = LinkStatusLine()
+        for widget in self.status_line.widgets():
+            self.statusBar().addPermanentWidget(widget)
+
+    # ----- connection -----
+    def connect_to(self, settings: LinkSettings) -> None:
+        self.link_settings = settings
+        self.recent.add("url", settings.url)
+        self.recent.add("elf", settings.elf)
+        self.recent.add("map", settings.map_path)
+        self.target_label.setText(f"  {settings.url}")
+        self.worker.connect(settings)
+
+    def disconnect(self) -> None:
+        self.worker.disconnect()
+
+    def connect_dialog(self) -> None:
+        dialog = ConnectDialog(self.recent, self.link_settings, self)
+        if dialog.exec():
+            try:
+                self.connect_to(dialog.settings())
+            except ValueError as exc:
+                self.show_message(str(exc))
+
+    def _open_elf_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Open the firmware's ELF", "",
+                                              "ELF files (*.elf *.so);;All files (*)")
+        if path:
+            self.use_elf(path)
+
+    def use_elf(self, path: str, map_path: str | None = None) -> None:
+        """Reconnect to the current target with another ELF (and map)."""
+        current = self.link_settings or LinkSettings("sim://")
+        self.connect_to(LinkSettings(current.url, path, map_path, current.baudrate,
+                                     current.timeout))
+
+    def _fill_recent(self) -> None:
+        self.recent_menu.clear()
+        for path in self.recent.get("elf"):
+            action = self.recent_menu.addAction(path)
+            action.triggered.connect(lambda _=False, p=path: self.use_elf(p))
+
+    def _state_changed(self, state: LinkState, message: str) -> None:
+        self.status_line.set_state(state, message)
+        if state is LinkState.DISCONNECTED:
+            self.commands.set_capabilities(None)
+            self.target_label.setText("  not connected")
+            if message and message not in ("disconnected", "stopped"):
+                self.show_message(message)
+                self._set_warnings([message])
+        elif state is LinkState.RECONNECTING:
+            self.show_message(f"link lost, reconnecting: {message}")
+
+    def _connected(self, info: LinkInfo) -> None:
+        self.tree.set_program(info.program)
+        self.tree.set_session(info.session)
+        self.watch.set_session(info.session)
+        self.commands.set_capabilities(info.hello.capabilities)
+        self.params.refresh()
+        self.set_firmware_level(self.log_panel.level)
+        hello = info.hello
+        self.target_label.setText(f"  {info.url} — {hello.firmware_name} "
+                                  f"{hello.firmware_version}  ELF {info.elf_path or '–'}")
+        self._set_warnings(info.warnings)
+        self.show_message(f"connected to {info.url}")
+
+    def _set_warnings(self, warnings: list[str]) -> None:
+        self.warnings = list(warnings)
+        self.warning_label.setText("⚠ " + "\n⚠ ".join(warnings) if warnings else "")
+        self.warning_bar.setVisible(bool(warnings))
+
+    def set_firmware_level(self, level: LogLevel) -> None:
+        if self.bridge.info is None:  # not connected: the level is sent on connecting
+            return
+
+        def finished(result: Any, error: BaseException | None) -> None:
+            if error is not None:
+                self.show_message(f"firmware log level not set: {error}")
+            else:
+                self.log.append(KIND_EVENT, LogLevel.INFO,
+                                f"firmware log level set to {level.name.lower()}")
+
+        self.bridge.run(lambda info, target: target.set_log_level(level), finished,
+                        key="log-level")
+
+    def _update_stats(self) -> None:
+        stats, status = self.worker.stats()
+        self.status_line.update_from(stats, status)
+
+    def show_message(self, text: str) -> None:
+        self.statusBar().showMessage(text, MESSAGE_MS)
+
+    # ----- layout and sessions -----
+    def reset_layout(self) -> None:
+        for dock in self.docks.values():
+            dock.setVisible(True)
+        self.restoreState(self._default_layout)
+
+    def session_state(self) -> SessionState:
+        settings = self.link_settings
+        return SessionState(
+            url=settings.url if settings else "sim://",
+            elf=settings.elf if settings else None,
+            map_path=settings.map_path if settings else None,
+            baudrate=settings.baudrate if settings else None,
+            watch=self.watch.model.watch.settings(),
+            log_level=self.log_panel.level.name.lower(),
+            watch_rate_hz=self.watch.rate,
+            layout=_b64(self.saveState()),
+            geometry=_b64(self.saveGeometry()),
+        )
+
+    def apply_session(self, state: SessionState, *, connect: bool = True) -> None:
+        """Restore layout, watch list and log level, then connect to the session's target."""
+        if state.geometry:
+            self.restoreGeometry(_unb64(state.geometry))
+        if state.layout:
+            self.restoreState(_unb64(state.layout))
+        self.watch.model.restore(state.watch)
+        self.watch.set_rate(state.watch_rate_hz)
+        try:
+            self.log_panel.set_level(LogLevel.parse(state.log_level))
+        except ValueError:
+            self.show_message(f"session: unknown log level {state.log_level!r} ignored")
+        if connect:
+            self.connect_to(LinkSettings(state.url, state.elf, state.map_path,
+                                         state.baudrate or LinkSettings("").baudrate))
+
+    def save_session(self, path: str | Path) -> bool:
+        try:
+            session_file.save(self.session_state(), path)
+        except OSError as exc:
+            self.show_message(f"session not saved to {path}: {exc.strerror or exc}")
+            return False
+        self.session_path = str(path)
+        self.show_message(f"session saved to {path}")
+        return True
+
+    def open_session(self, path: str | Path, *, connect: bool = True) -> bool:
+        try:
+            state = session_file.load(path)
+        except SessionError as exc:
+            self.show_message(str(exc))
+            self._set_warnings([str(exc)])
+            return False
+        self.session_path = str(path)
+        self.apply_session(state, connect=connect)
+        return True
+
+    def _open_session_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Open session", "",
+                                              "Sessions (*.json);;All files (*)")
+        if path:
+            self.open_session(path)
+
+    def _save_session_dialog(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save session",
+                                              self.session_path or "session.json",
+                                              "Sessions (*.json)")
+        if path:
+            self.save_session(path)
+
+    def closeEvent(self, event: QCloseEvent) -> None:
+        last = session_file.last_session_path()
+        try:
+            last.parent.mkdir(parents=True, exist_ok=True)
+            session_file.save(self.session_state(), last)
+        except OSError as exc:  # closing must not stop on this; say it where it is seen
+            print(f"workbench: last session not saved to {last}: {exc}", file=sys.stderr)
+        self.shutdown()
+        super().closeEvent(event)
+
+    def shutdown(self) -> None:
+        self.stats_timer.stop()
+        self.watch.timer.stop()
+        self.tree.live_timer.stop()
+        self.log_panel.timer.stop()
+        self.worker.stop()

@@ -1,0 +1,230 @@
+"""The variable tree panel: search box, live refresh, the lazy tree and its messages.
+
+Clicking or expanding a row reads it (and its visible leaves) on the link worker; with *live*
+on, the rows in view are read at the chosen rate, one read-many per tick and never
+two at once. Edits go through ``VariablePanel.write``: the text is parsed at once (an invalid
+entry is refused with a message before anything is sent), then written, then read back.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from PySide6.QtCore import QModelIndex, QTimer, Signal
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QCheckBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QLineEdit,
+    QTreeView,
+    QVBoxLayout,
+    QWidget,
+)
+
+from workbench.introspect.access import Session
+from workbench.introspect.program import IntrospectError, Program
+from workbench.introspect.values import ValueInputError, decode_string
+from workbench.model.leaf_values import format_leaf, read_length
+
+from .link_bridge import LinkBridge
+from .tree_model import VALUE, TreeItem, VariableTreeModel
+from .value_delegate import ValueDelegate
+
+FILTER_DELAY_MS = 150
+MAX_LIVE_ROWS = 400
+
+
+def parse_for_write(session: Session, program: Program, path: str, text: str) -> None:
+    """Refuse ``text`` for ``path`` at once if the codec cannot parse it (``ValueInputError``)."""
+    node = program.resolve(path)
+    if node.type.strip().kind == "array":
+        return  # strings are checked by the write itself (length against the array)
+    session.codec.parse(node.type, text, node.bit_size)
+
+
+class VariablePanel(QWidget):
+    message = Signal(str)  # for the status bar
+    valueWritten = Signal(str, object)  # path, value read back
+
+    def __init__(self, bridge: LinkBridge, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.bridge = bridge
+        self.model = VariableTreeModel(self)
+        self._live_busy = False
+
+        self.search = QLineEdit()
+        self.search.setPlaceholderText("search variables by path")
+        self.search.setClearButtonEnabled(True)
+        self.live_box = QCheckBox("live")
+        self.live_box.setToolTip("refresh the visible rows periodically")
+        self.rate_box = QDoubleSpinBox()
+        self.rate_box.setRange(0.5, 50.0)
+        self.rate_box.setValue(5.0)
+        self.rate_box.setSuffix(" Hz")
+        self.status = QLabel()
+        self.status.setWordWrap(True)
+        self.status.setStyleSheet("color: #b00020")
+
+        self.view = QTreeView()
+        self.view.setModel(self.model)
+        self.view.setUniformRowHeights(True)
+        self.view.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
+        self.view.setDragEnabled(True)
+        self.view.setDragDropMode(QAbstractItemView.DragDropMode.DragOnly)
+        self.view.setEditTriggers(QAbstractItemView.EditTrigger.DoubleClicked
+                                  | QAbstractItemView.EditTrigger.EditKeyPressed
+                                  | QAbstractItemView.EditTrigger.SelectedClicked)
+        self.view.setItemDelegateForColumn(VALUE, ValueDelegate(self._node_for, self.view))
+        header = self.view.header()
+        header.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
+        header.resizeSection(0, 200)
+        header.resizeSection(1, 140)
+        header.resizeSection(2, 110)
+
+        bar = QHBoxLayout()
+        bar.addWidget(self.search, 1)
+        bar.addWidget(self.live_box)
+        bar.addWidget(self.rate_box)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addLayout(bar)
+        layout.addWidget(self.view)
+        layout.addWidget(self.status)
+
+        self._filter_timer = QTimer(self)
+        self._filter_timer.setSingleShot(True)
+        self._filter_timer.setInterval(FILTER_DELAY_MS)
+        self._filter_timer.timeout.connect(lambda: self.model.set_filter(self.search.text()))
+        self.search.textChanged.connect(lambda _: self._filter_timer.start())
+        self.live_timer = QTimer(self)
+        self.live_timer.timeout.connect(self.refresh_visible)
+        # Rows that scroll into view (or appear after a search) are read once, shortly after.
+        self._visible_timer = QTimer(self)
+        self._visible_timer.setSingleShot(True)
+        self._visible_timer.setInterval(FILTER_DELAY_MS)
+        self._visible_timer.timeout.connect(self.refresh_visible)
+        self.view.verticalScrollBar().valueChanged.connect(lambda _: self._visible_timer.start())
+        self.model.modelReset.connect(self._visible_timer.start)
+        self.live_box.toggled.connect(self._live_toggled)
+        self.rate_box.valueChanged.connect(self._rate_changed)
+        self.view.clicked.connect(self._clicked)
+        self.view.expanded.connect(self._expanded)
+        self.model.editRequested.connect(self.write)
+
+    # ----- program and session -----
+    def set_program(self, program: Program | None) -> None:
+        if program is not self.model.program:
+            self.model.set_program(program)
+            if self.search.text():
+                self.model.set_filter(self.search.text())
+
+    def set_session(self, session: Session | None) -> None:
+        self.model.set_session(session)
+        self._visible_timer.start()
+
+    def _node_for(self, index: Any) -> Any:
+        item = self.model.item(index)
+        return item.node if item is not None else None
+
+    # ----- reads -----
+    def _clicked(self, index: QModelIndex) -> None:
+        item = self.model.item(index)
+        if item is not None:
+            self.read_items([item])
+
+    def _expanded(self, index: QModelIndex) -> None:
+        item = self.model.item(index)
+        if item is not None:
+            self.read_items(item.children or [])
+
+    def read_items(self, items: list[TreeItem], key: str | None = None,
+                   done: Any = None) -> None:
+        leaves = self.model.leaves_to_read(items)
+        if not leaves or self.model.session is None:
+            if done:
+                done()
+            return
+        bias = self.model.session.bias
+        ranges = [(leaf.node.address + bias, read_length(leaf.node))  # type: ignore[union-attr,operator]
+                  for leaf in leaves]
+
+        def finished(result: Any, error: BaseException | None) -> None:
+            if error is not None:
+                self.model.set_item_error(leaves, f"not read: {error}")
+            else:
+                self.model.apply_values(leaves, result)
+            if done:
+                done()
+
+        self.bridge.run(lambda info, target: target.read_many(ranges), finished, key)
+
+    def visible_items(self) -> list[TreeItem]:
+        """The rows in the view's viewport, top to bottom, at most MAX_LIVE_ROWS."""
+        result: list[TreeItem] = []
+        index = self.view.indexAt(self.view.viewport().rect().topLeft())
+        bottom = self.view.viewport().rect().bottom()
+        while index.isValid() and len(result) < MAX_LIVE_ROWS:
+            if self.view.visualRect(index).top() > bottom:
+                break
+            item = self.model.item(index)
+            if item is not None:
+                result.append(item)
+            index = self.view.indexBelow(index)
+        return result
+
+    def refresh_visible(self) -> None:
+        """Read the rows a user can see (one read-many), unless a read is still out."""
+        if self._live_busy:
+            return
+        items = self.visible_items()
+        if not items:
+            return
+        self._live_busy = True
+        self.read_items(items, key="tree-live", done=self._live_done)
+
+    def _live_done(self) -> None:
+        self._live_busy = False
+
+    def _live_toggled(self, on: bool) -> None:
+        if on:
+            self._rate_changed(self.rate_box.value())
+            self.live_timer.start()
+        else:
+            self.live_timer.stop()
+
+    def _rate_changed(self, hz: float) -> None:
+        self.live_timer.setInterval(int(1000 / hz))
+
+    # ----- writes -----
+    def write(self, path: str, text: str) -> None:
+        """Parse, write and read back ``text`` into ``path``; refusals show in the panel."""
+        session, program = self.model.session, self.model.program
+        if session is None or program is None:
+            self._refuse(f"{path}: not connected; not written")
+            return
+        try:
+            parse_for_write(session, program, path, text)
+        except (ValueInputError, IntrospectError) as exc:
+            self._refuse(f"{path}: {exc}; not written")
+            return
+
+        def finished(result: Any, error: BaseException | None) -> None:
+            if error is not None:
+                self._refuse(f"{path}: {error}")
+                return
+            node = program.resolve(path)
+            value = decode_string(result) if isinstance(result, bytes) else result
+            shown = format_leaf(session.codec, node, value)
+            self.model.set_value_text(path, str(shown))
+            self.status.clear()
+            self.message.emit(f"{path} = {shown} (written and read back)")
+            self.valueWritten.emit(path, result)
+
+        self.bridge.run(lambda info, target: info.session.write(path, text), finished)
+
+    def _refuse(self, text: str) -> None:
+        self.status.setText(text)
+        self.message.emit(text)

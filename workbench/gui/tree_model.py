@@ -1,0 +1,341 @@
+"""The variable tree: a lazy ``QAbstractItemModel`` over the introspection ``Program``.
+
+Top-level rows are the program's variables (optionally filtered by path); a row's children are
+created only when the view expands it (``canFetchMore``/``fetchMore``), arrays in pages of
+``PAGE`` elements, so an array of thousands of elements or a program of many thousands of
+variables opens at once. Types are resolved when a row is first shown. Values are read on the
+link worker: ``leaves_to_read`` names the rows to refresh and ``apply_values`` fills them in.
+Editing the value column hands the text to ``editRequested``; the window writes it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt, Signal
+from PySide6.QtGui import QBrush, QColor
+
+from workbench.introspect.access import Session
+from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.symbols import Variable
+from workbench.model.leaf_values import (
+    decode_leaf,
+    format_leaf,
+    is_editable,
+    is_leaf,
+    is_read_only,
+    read_length,
+)
+
+from .var_mime import paths_to_mime
+
+COLUMNS = ("Name", "Type", "Value", "Address", "Section")
+NAME, TYPE, VALUE, ADDRESS, SECTION = range(5)
+PAGE = 256  # array elements created per fetch
+
+AnyIndex = QModelIndex | QPersistentModelIndex
+_ROOT = QModelIndex()
+
+
+class TreeItem:
+    __slots__ = ("_node", "children", "error", "label", "parent", "program", "row", "text",
+                 "total", "variable")
+
+    def __init__(self, program: Program, parent: TreeItem | None, row: int,
+                 variable: Variable | None = None, node: Node | None = None,
+                 label: str = "") -> None:
+        self.program = program
+        self.parent = parent
+        self.row = row
+        self.variable = variable
+        self._node = node
+        self.label = label
+        self.children: list[TreeItem] | None = None  # None: not fetched yet
+        self.total = -1  # number of children there will be (-1: not known yet)
+        self.text = ""
+        self.error: str | None = None
+
+    @property
+    def node(self) -> Node | None:
+        if self._node is None and self.variable is not None and self.error is None:
+            try:
+                self._node = self.program.node(self.variable)
+            except IntrospectError as exc:
+                self.error = str(exc)
+        return self._node
+
+    def child_count(self) -> int:
+        if self.total < 0:
+            node = self.node
+            if node is None:
+                self.total = 0
+            else:
+                stripped = node.type.strip()
+                if is_leaf(node):
+                    self.total = 0
+                elif stripped.kind in ("struct", "union"):
+                    self.total = len(self.program.children(node))
+                elif stripped.kind == "array" and stripped.count:
+                    self.total = stripped.count
+                else:
+                    self.total = 0
+        return self.total
+
+
+class VariableTreeModel(QAbstractItemModel):
+    editRequested = Signal(str, str)  # path, text
+
+    def __init__(self, parent: Any = None) -> None:
+        super().__init__(parent)
+        self.program: Program | None = None
+        self.session: Session | None = None
+        self._all: list[Variable] = []
+        self._roots: list[TreeItem] = []
+        self.filter_text = ""
+
+    # ----- content -----
+    def set_program(self, program: Program | None) -> None:
+        self.beginResetModel()
+        self.program = program
+        self._all = sorted(program.variables, key=lambda v: v.name.lower()) if program else []
+        self._roots = self._make_roots()
+        self.endResetModel()
+
+    def set_session(self, session: Session | None) -> None:
+        self.session = session
+
+    def set_filter(self, text: str) -> None:
+        """Show only variables whose path contains ``text`` (case-insensitive)."""
+        self.beginResetModel()
+        self.filter_text = text.strip()
+        self._roots = self._make_roots()
+        self.endResetModel()
+
+    def _make_roots(self) -> list[TreeItem]:
+        if self.program is None:
+            return []
+        needle = self.filter_text.lower()
+        head = needle.split(".", 1)[0].split("[", 1)[0]
+        chosen = [v for v in self._all if head in v.name.lower()] if needle else self._all
+        return [TreeItem(self.program, None, i, variable=v) for i, v in enumerate(chosen)]
+
+    def item(self, index: AnyIndex) -> TreeItem | None:
+        return index.internalPointer() if index.isValid() else None
+
+    def index_of_path(self, path: str) -> QModelIndex:
+        """The index of a top-level variable or an already fetched row, or an invalid one."""
+        items = self._roots
+        found: TreeItem | None = None
+        for item in items:
+            if item.variable is not None and item.variable.name == path:
+                return self.createIndex(item.row, 0, item)
+        stack = list(items)
+        while stack:
+            item = stack.pop()
+            node = item._node
+            if node is not None and node.path == path:
+                found = item
+                break
+            stack.extend(item.children or [])
+        return self.createIndex(found.row, 0, found) if found else QModelIndex()
+
+    # ----- QAbstractItemModel -----
+    def index(self, row: int, column: int, parent: AnyIndex = _ROOT) -> QModelIndex:
+        siblings = self._children_of(parent)
+        if siblings is None or not 0 <= row < len(siblings) or not 0 <= column < len(COLUMNS):
+            return QModelIndex()
+        return self.createIndex(row, column, siblings[row])
+
+    def parent(self, index: AnyIndex = _ROOT) -> QModelIndex:  # type: ignore[override]
+        item = self.item(index)
+        if item is None or item.parent is None:
+            return QModelIndex()
+        return self.createIndex(item.parent.row, 0, item.parent)
+
+    def _children_of(self, parent: AnyIndex) -> list[TreeItem] | None:
+        item = self.item(parent)
+        return self._roots if item is None else item.children or []
+
+    def rowCount(self, parent: AnyIndex = _ROOT) -> int:
+        if parent.isValid() and parent.column() != 0:
+            return 0
+        siblings = self._children_of(parent)
+        return len(siblings) if siblings is not None else 0
+
+    def columnCount(self, parent: AnyIndex = _ROOT) -> int:
+        return len(COLUMNS)
+
+    def hasChildren(self, parent: AnyIndex = _ROOT) -> bool:
+        item = self.item(parent)
+        if item is None:
+            return bool(self._roots)
+        return item.child_count() > 0
+
+    def canFetchMore(self, parent: AnyIndex) -> bool:
+        item = self.item(parent)
+        if item is None:
+            return False
+        fetched = len(item.children) if item.children is not None else 0
+        return fetched < item.child_count()
+
+    def fetchMore(self, parent: AnyIndex) -> None:
+        item = self.item(parent)
+        if item is None or item.node is None:
+            return
+        if item.children is None:
+            item.children = []
+        start = len(item.children)
+        node = item.node
+        stripped = node.type.strip()
+        try:
+            if stripped.kind == "array":
+                end = min(item.child_count(), start + PAGE)
+                nodes = [self.program.resolve(f"{node.path}[{i}]")  # type: ignore[union-attr]
+                         for i in range(start, end)]
+            else:
+                nodes = self.program.children(node)[start:]  # type: ignore[union-attr]
+        except IntrospectError as exc:
+            item.error = str(exc)
+            item.total = start
+            return
+        if not nodes:
+            item.total = start
+            return
+        self.beginInsertRows(parent, start, start + len(nodes) - 1)
+        for offset, child in enumerate(nodes):
+            label = child.path[len(node.path):].lstrip(".")
+            item.children.append(TreeItem(item.program, item, start + offset, node=child,
+                                          label=label))
+        self.endInsertRows()
+
+    def headerData(self, section: int, orientation: Qt.Orientation,
+                   role: int = Qt.ItemDataRole.DisplayRole) -> Any:
+        if orientation == Qt.Orientation.Horizontal and role == Qt.ItemDataRole.DisplayRole:
+            return COLUMNS[section]
+        return None
+
+    def data(self, index: AnyIndex, role: int = Qt.ItemDataRole.DisplayRole) -> Any:
+        item = self.item(index)
+        if item is None:
+            return None
+        column = index.column()
+        if role in (Qt.ItemDataRole.DisplayRole, Qt.ItemDataRole.EditRole):
+            return self._text(item, column, role == Qt.ItemDataRole.EditRole)
+        if role == Qt.ItemDataRole.ToolTipRole:
+            node = item.node
+            if item.error:
+                return item.error
+            if node is not None:
+                where = "read-only" if is_read_only(node) else "writable"
+                return f"{node.path}: {node.type.spell()} ({where})"
+        if role == Qt.ItemDataRole.ForegroundRole and column == VALUE and item.error:
+            return QBrush(QColor("#b00020"))
+        if role == Qt.ItemDataRole.ForegroundRole and column == VALUE and item.node is not None \
+                and is_read_only(item.node):
+            return QBrush(QColor("#666666"))
+        return None
+
+    def _text(self, item: TreeItem, column: int, editing: bool) -> str:
+        node = item.node
+        if column == NAME:
+            return item.variable.name if item.variable is not None else item.label
+        if node is None:
+            return item.error or "" if column == VALUE else ""
+        if column == TYPE:
+            return node.type.spell()
+        if column == VALUE:
+            if item.error and not editing:
+                return item.error
+            return item.text
+        if column == ADDRESS:
+            if node.address is None:
+                return ""
+            bits = f".{node.bit_offset}:{node.bit_size}" if node.is_bitfield else ""
+            return f"0x{node.address:x}{bits}"
+        if column == SECTION:
+            return node.variable.section or ""
+        return ""
+
+    def flags(self, index: AnyIndex) -> Qt.ItemFlag:
+        item = self.item(index)
+        if item is None:
+            return Qt.ItemFlag.NoItemFlags
+        flags = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
+        flags |= Qt.ItemFlag.ItemIsDragEnabled
+        node = item.node
+        if index.column() == VALUE and node is not None and is_editable(node):
+            flags |= Qt.ItemFlag.ItemIsEditable
+        return flags
+
+    def setData(self, index: AnyIndex, value: Any, role: int = Qt.ItemDataRole.EditRole) -> bool:
+        item = self.item(index)
+        if item is None or role != Qt.ItemDataRole.EditRole or index.column() != VALUE:
+            return False
+        node = item.node
+        if node is None or not is_editable(node):
+            return False
+        text = ("true" if value else "false") if isinstance(value, bool) else str(value)
+        self.editRequested.emit(node.path, text)
+        return False  # the value shown changes when the read-back arrives
+
+    def mimeTypes(self) -> list[str]:
+        from .var_mime import PATHS_MIME
+
+        return [PATHS_MIME]
+
+    def mimeData(self, indexes: list[QModelIndex]) -> Any:
+        paths: list[str] = []
+        for index in indexes:
+            item = self.item(index)
+            if item is not None and item.node is not None and item.node.path not in paths:
+                paths.append(item.node.path)
+        return paths_to_mime(paths)
+
+    def supportedDragActions(self) -> Qt.DropAction:
+        return Qt.DropAction.CopyAction
+
+    # ----- values -----
+    def leaves_to_read(self, items: list[TreeItem]) -> list[TreeItem]:
+        """The leaf rows among ``items`` and their fetched children that have an address."""
+        result: list[TreeItem] = []
+        for item in items:
+            candidates = [item, *(item.children or [])]
+            for candidate in candidates:
+                node = candidate.node
+                if node is not None and node.address is not None and is_leaf(node) \
+                        and read_length(node) and candidate not in result:
+                    result.append(candidate)
+        return result
+
+    def apply_values(self, items: list[TreeItem], data: list[bytes]) -> None:
+        session = self.session
+        if session is None:
+            return
+        for item, raw in zip(items, data, strict=True):
+            node = item.node
+            if node is None:
+                continue
+            try:
+                value = decode_leaf(session.codec, node, raw)
+                item.text = format_leaf(session.codec, node, value)
+                item.error = None
+            except (ValueError, IndexError) as exc:
+                item.error = f"cannot decode: {exc}"
+            self._changed(item)
+
+    def set_item_error(self, items: list[TreeItem], message: str) -> None:
+        for item in items:
+            item.error = message
+            self._changed(item)
+
+    def set_value_text(self, path: str, text: str) -> None:
+        index = self.index_of_path(path)
+        item = self.item(index)
+        if item is not None:
+            item.text = text
+            item.error = None
+            self._changed(item)
+
+    def _changed(self, item: TreeItem) -> None:
+        index = self.createIndex(item.row, VALUE, item)
+        self.dataChanged.emit(index, index, [Qt.ItemDataRole.DisplayRole])

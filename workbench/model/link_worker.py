@@ -1,0 +1,347 @@
+"""The window's one link to a target, run on its own thread, with automatic reconnect.
+
+``LinkWorker`` owns the ``Target`` and the introspection ``Session`` and runs every request on
+its worker thread, so the GUI thread never waits on the link: callers ``submit`` a job (a
+function of the live ``LinkInfo`` and ``Target``) and get the result or the error later through
+the ``LinkListener``. Jobs with the same key coalesce (a periodic refresh never piles up behind
+a slow target). The state machine is disconnected → connecting → connected, and from connected,
+when the link dies (a job raises ``LinkError`` or the reader thread reports the port gone), to
+reconnecting, where it reopens the same URL every ``retry_interval`` seconds until it succeeds
+or ``disconnect`` is called. The ELF and map are loaded once per path and kept across
+reconnects; a missing ELF, an unreadable map or a build-id mismatch becomes a warning, never an
+exception. Frames, firmware messages and the worker's own events go into a ``LogBuffer``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import enum
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from firmware_bridge.codec import Frame
+from firmware_bridge.errors import LinkError, TargetError
+from firmware_bridge.links import DEFAULT_BAUDRATE, open_link
+from firmware_bridge.protocol import Hello, LogLevel, LogMessage, StatusRecord
+from firmware_bridge.target import LinkStats, Target
+from workbench.introspect.access import Session
+from workbench.introspect.program import IntrospectError, Program
+
+from .frame_tap import TappedPort, describe_frame
+from .log_buffer import KIND_EVENT, KIND_FIRMWARE, KIND_FRAME, LogBuffer
+
+HEARTBEAT_S = 0.2  # how often the worker checks that the link is still alive
+DEFAULT_RETRY_S = 1.0
+
+
+class LinkState(enum.Enum):
+    DISCONNECTED = "disconnected"
+    CONNECTING = "connecting"
+    CONNECTED = "connected"
+    RECONNECTING = "reconnecting"
+
+
+@dataclass(frozen=True)
+class LinkSettings:
+    """Where to connect and which image describes the firmware there."""
+
+    url: str
+    elf: str | None = None  # None: the ELF the target names itself (sim://)
+    map_path: str | None = None
+    baudrate: int = DEFAULT_BAUDRATE
+    timeout: float = 1.0
+
+
+@dataclass
+class LinkInfo:
+    """What a successful connection yields; handed to every job."""
+
+    url: str
+    hello: Hello
+    program: Program | None
+    session: Session | None
+    elf_path: str | None
+    map_path: str | None
+    warnings: list[str] = field(default_factory=list)
+    build_mismatch: bool = False
+
+
+class LinkListener(Protocol):
+    """Receives the worker's events, on the worker's (or the link reader's) thread."""
+
+    def link_state(self, state: LinkState, message: str) -> None: ...
+
+    def link_connected(self, info: LinkInfo) -> None: ...
+
+    def job_done(self, token: object, result: Any, error: BaseException | None) -> None: ...
+
+
+JobFunction = Callable[[LinkInfo, Target], Any]
+
+
+@dataclass
+class _Job:
+    key: str | None
+    fn: JobFunction
+    token: object
+
+
+ProgramLoader = Callable[[str, str | None], Program]
+
+
+def _load_program(elf: str, map_path: str | None) -> Program:
+    return Program.load(elf, map_path=map_path)
+
+
+class LinkWorker:
+    """See the module docstring. All public methods return at once, from any thread."""
+
+    def __init__(
+        self,
+        listener: LinkListener,
+        log: LogBuffer | None = None,
+        *,
+        retry_interval: float = DEFAULT_RETRY_S,
+        load_program: ProgramLoader = _load_program,
+        log_frames: bool = True,
+    ) -> None:
+        self.listener = listener
+        self.log = log if log is not None else LogBuffer()
+        self.retry_interval = retry_interval
+        self.log_frames = log_frames
+        self._load_program = load_program
+        self._cond = threading.Condition()
+        self._commands: deque[tuple[str, Any]] = deque()
+        self._stopping = False
+        self._state = LinkState.DISCONNECTED
+        self._settings: LinkSettings | None = None
+        self._target: Target | None = None
+        self._info: LinkInfo | None = None
+        self._programs: dict[tuple[str, str | None], Program] = {}
+        self._next_retry = 0.0
+        self._thread = threading.Thread(target=self._run, name="link-worker", daemon=True)
+        self._thread.start()
+
+    # ----- public interface -----
+    @property
+    def state(self) -> LinkState:
+        return self._state
+
+    @property
+    def settings(self) -> LinkSettings | None:
+        return self._settings
+
+    @property
+    def info(self) -> LinkInfo | None:
+        return self._info
+
+    def connect(self, settings: LinkSettings) -> None:
+        self._post("connect", settings)
+
+    def disconnect(self) -> None:
+        self._post("disconnect", None)
+
+    def submit(self, fn: JobFunction, token: object = None, key: str | None = None) -> None:
+        """Run ``fn(info, target)`` on the worker; a pending job with the same key is replaced."""
+        job = _Job(key, fn, token)
+        with self._cond:
+            if key is not None:
+                for index, (kind, queued) in enumerate(self._commands):
+                    if kind == "job" and queued.key == key:
+                        self._commands[index] = ("job", job)
+                        self._cond.notify()
+                        return
+            self._commands.append(("job", job))
+            self._cond.notify()
+
+    def stats(self) -> tuple[LinkStats | None, StatusRecord | None]:
+        """The live link's counters and the firmware's last STATUS (or ``None``s)."""
+        target = self._target
+        if target is None:
+            return None, None
+        return target.stats, target.last_status
+
+    def stop(self, timeout: float = 5.0) -> None:
+        with self._cond:
+            self._stopping = True
+            self._cond.notify()
+        self._thread.join(timeout)
+
+    # ----- worker thread -----
+    def _post(self, kind: str, value: Any) -> None:
+        with self._cond:
+            self._commands.append((kind, value))
+            self._cond.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                if not self._commands and not self._stopping:
+                    self._cond.wait(HEARTBEAT_S)
+                if self._stopping:
+                    break
+                command = self._commands.popleft() if self._commands else None
+            try:
+                if command is not None:
+                    self._handle(*command)
+                self._heartbeat()
+            except Exception as exc:  # a bug here must not kill the thread the window relies on
+                self.log.append(KIND_EVENT, LogLevel.ERROR, f"internal error: {exc!r}")
+        self._close_target()
+        self._set_state(LinkState.DISCONNECTED, "stopped")
+
+    def _handle(self, kind: str, value: Any) -> None:
+        if kind == "connect":
+            self._close_target()
+            self._settings = value
+            self._open(first=True)
+        elif kind == "disconnect":
+            self._settings = None
+            self._close_target()
+            self._set_state(LinkState.DISCONNECTED, "disconnected")
+        elif kind == "job":
+            self._run_job(value)
+
+    def _run_job(self, job: _Job) -> None:
+        target, info = self._target, self._info
+        if target is None or info is None or self._state is not LinkState.CONNECTED:
+            error = LinkError(f"not connected ({self._state.value})")
+            self.listener.job_done(job.token, None, error)
+            return
+        try:
+            result = job.fn(info, target)
+        except LinkError as exc:
+            self.listener.job_done(job.token, None, exc)
+            self._lost(str(exc))
+            return
+        except (TargetError, IntrospectError, ValueError, OSError) as exc:
+            self.listener.job_done(job.token, None, exc)
+            return
+        except Exception as exc:  # reported like any failure: the caller shows it
+            self.listener.job_done(job.token, None, exc)
+            return
+        self.listener.job_done(job.token, result, None)
+
+    def _heartbeat(self) -> None:
+        if self._state is LinkState.CONNECTED and self._target is not None:
+            if not self._target.alive:
+                self._lost("the link went down")
+        elif self._state is LinkState.RECONNECTING and time.monotonic() >= self._next_retry:
+            self._open(first=False)
+
+    def _lost(self, reason: str) -> None:
+        self._close_target()
+        self.log.append(KIND_EVENT, LogLevel.WARNING, f"link lost: {reason}; reconnecting")
+        self._next_retry = time.monotonic() + self.retry_interval
+        self._set_state(LinkState.RECONNECTING, reason)
+
+    def _open(self, *, first: bool) -> None:
+        settings = self._settings
+        if settings is None:
+            return
+        self._set_state(
+            LinkState.CONNECTING if first else LinkState.RECONNECTING, f"opening {settings.url}"
+        )
+        try:
+            target = self._open_target(settings)
+        except TargetError as exc:
+            if first:
+                self.log.append(KIND_EVENT, LogLevel.ERROR, str(exc))
+                self._settings = None
+                self._set_state(LinkState.DISCONNECTED, str(exc))
+            else:
+                self._next_retry = time.monotonic() + self.retry_interval
+                self._set_state(LinkState.RECONNECTING, f"{exc}; retrying")
+            return
+        info = self._describe(settings, target)
+        self._target, self._info = target, info
+        hello = target.hello
+        self.log.append(
+            KIND_EVENT,
+            LogLevel.INFO,
+            f"connected to {settings.url}: {hello.firmware_name} {hello.firmware_version}, "
+            f"build {hello.build_id.hex() or 'unknown'}",
+        )
+        for warning in info.warnings:
+            self.log.append(KIND_EVENT, LogLevel.WARNING, warning)
+        self.listener.link_connected(info)
+        self._set_state(LinkState.CONNECTED, settings.url)
+
+    def _open_target(self, settings: LinkSettings) -> Target:
+        port = open_link(settings.url, baudrate=settings.baudrate)
+        wrapped: Any = TappedPort(port, self._on_frame)
+        try:
+            return Target(
+                wrapped, url=settings.url, timeout=settings.timeout, on_message=self._on_message
+            )
+        except BaseException:
+            with contextlib.suppress(Exception):  # already broken: closing is best effort
+                port.close()
+            raise
+
+    def _describe(self, settings: LinkSettings, target: Target) -> LinkInfo:
+        warnings: list[str] = []
+        elf = settings.elf or (str(target.elf_path) if target.elf_path else None)
+        map_path = settings.map_path or (
+            str(target.map_path) if target.map_path and not settings.elf else None
+        )
+        program = None
+        if elf is None:
+            warnings.append("no ELF given: variables cannot be browsed (File → Open ELF)")
+        else:
+            program = self._program(elf, map_path, warnings)
+        session = None
+        mismatch = False
+        if program is not None:
+            running = target.hello.build_id
+            if running and program.build_id and running != program.build_id:
+                mismatch = True
+                warnings.append(
+                    f"build-id mismatch: the target runs {running.hex()}, the ELF {elf} is "
+                    f"{program.build_id.hex()}; values shown may be wrong"
+                )
+            try:
+                session = Session(program, target, force=True)
+            except IntrospectError as exc:
+                warnings.append(f"cannot use {elf} with this target: {exc}")
+        return LinkInfo(settings.url, target.hello, program, session, elf, map_path, warnings,
+                        mismatch)
+
+    def _program(self, elf: str, map_path: str | None, warnings: list[str]) -> Program | None:
+        key = (elf, map_path)
+        if key in self._programs:
+            return self._programs[key]
+        if map_path is not None and not Path(map_path).is_file():
+            warnings.append(f"map file {map_path} not found; loading the ELF without it")
+            map_path = None
+        try:
+            program = self._load_program(elf, map_path)
+        except (IntrospectError, OSError) as exc:
+            warnings.append(f"cannot load ELF: {exc}")
+            return None
+        warnings.extend(program.warnings)
+        self._programs[key] = program
+        return program
+
+    def _close_target(self) -> None:
+        target, self._target, self._info = self._target, None, None
+        if target is not None:
+            target.close()
+
+    def _set_state(self, state: LinkState, message: str) -> None:
+        self._state = state
+        self.listener.link_state(state, message)
+
+    # ----- link reader thread -----
+    def _on_message(self, item: LogMessage | StatusRecord) -> None:
+        if isinstance(item, LogMessage):
+            self.log.append(KIND_FIRMWARE, item.level, item.text, item.cycle)
+
+    def _on_frame(self, direction: str, frame: Frame) -> None:
+        if self.log_frames:
+            self.log.append(KIND_FRAME, LogLevel.DEBUG, describe_frame(direction, frame))
