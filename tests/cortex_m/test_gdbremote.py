@@ -26,6 +26,7 @@ from firmware_bridge.gdbremote import (
 )
 from firmware_bridge.protocol import Capability, Status
 from workbench.introspect.access import Session
+from workbench.introspect.program import Program
 
 
 def test_checksum_and_framing_follow_the_gdb_manual() -> None:
@@ -196,3 +197,15 @@ def test_qemu_killed_under_the_gdb_link_is_a_link_error(board, target, image) ->
     with pytest.raises(LinkError, match="gdb://"):
         stub.read_memory(0, 4)
     stub.close()
+
+
+def test_read_and_write_commands_over_gdb_url(board, target, image, capsys) -> None:
+    """``workbench read/write gdb://…`` as a user types them, with the ELF for the layout."""
+    from workbench.cli import main
+
+    url = board.gdb_url
+    assert main(["write", url, "cm_adc_stub[2]=777", "--elf", str(image.elf)]) == 0
+    capsys.readouterr()
+    assert main(["read", url, "cm_adc_stub[2]", "--elf", str(image.elf), "--json"]) == 0
+    assert "777" in capsys.readouterr().out
+    assert Session(Program.load(image.elf), target).read("cm_adc_stub[2]") == 777

@@ -1,0 +1,122 @@
+"""Benchmark: listing every variable of a large real-world ELF, against gdb, in one run.
+
+Measures, each in a fresh child process (wall time and peak RSS from ``wait4``):
+gdb's ``info variables -n``; our cold load (empty cache); our warm load (from the cache); and,
+inside the warm child, the time to expand single variables' types on demand. Prints the
+ratios side by side. The default ELF is a libpython with DWARF 5 debug info; pass another path
+as the first argument. A missing file is reported as skipped, not as a failure.
+
+    .venv/bin/python bench/introspect.py [ELF]
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CANDIDATES = [
+    "/root/.pyenv/versions/3.11.*/lib/libpython3.11.so.1.0",
+    "/usr/lib/debug/.build-id/*/*.debug",
+]
+
+CHILD = r"""
+import json, random, sys, time
+t0 = time.perf_counter()
+from workbench.introspect.program import Program
+program = Program.load(sys.argv[1])
+listing = [(v.name, v.address, v.section) for v in program.variables]
+t1 = time.perf_counter()
+result = {"load_s": t1 - t0, "variables": len(listing), "from_cache": program.from_cache}
+if sys.argv[2] == "expand":
+    rng = random.Random(7)
+    sample = rng.sample([v for v in program.variables if v.type_offset is not None], 200)
+    first = time.perf_counter()
+    program.type_of(sample[0]).spell()
+    result["first_expand_s"] = time.perf_counter() - first
+    worst = 0.0
+    worst_name = ""
+    for var in sample:
+        start = time.perf_counter()
+        node = program.node(var)
+        for _ in program.leaves(node, 256):
+            pass
+        took = time.perf_counter() - start
+        if took > worst:
+            worst, worst_name = took, var.name
+    result["worst_expand_s"] = worst
+    result["worst_expand_name"] = worst_name
+print(json.dumps(result))
+"""
+
+
+def measure(cmd: list[str], env: dict[str, str]) -> tuple[float, int, str]:
+    """Wall seconds, peak RSS in MB and stdout of one child process."""
+    start = time.perf_counter()
+    with subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL) as proc:
+        out = proc.stdout.read().decode() if proc.stdout else ""
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd[0]} exited with {proc.returncode}")
+    return wall, usage.ru_maxrss // 1024, out
+
+
+def find_elf() -> Path | None:
+    for pattern in CANDIDATES:
+        for match in sorted(glob.glob(pattern)):
+            return Path(match)
+    return None
+
+
+def main() -> int:
+    elf = Path(sys.argv[1]) if len(sys.argv) > 1 else find_elf()
+    if elf is None or not elf.is_file():
+        where = elf or f"searched {CANDIDATES}"
+        print(f"skipped: no large ELF with debug info found ({where})")
+        return 0
+    gdb = shutil.which("gdb")
+    if gdb is None:
+        print("skipped: gdb is not installed (needed as the reference)")
+        return 0
+    python = str(ROOT / ".venv" / "bin" / "python")
+    print(f"ELF: {elf} ({elf.stat().st_size / 1e6:.1f} MB)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, XDG_CACHE_HOME=cache, PYTHONPATH=str(ROOT))
+        gdb_cmd = [gdb, "-batch", "-nx", "-ex", "info variables -n", str(elf)]
+        gdb_s, gdb_mb, _ = measure(gdb_cmd, env)
+        cold_s, cold_mb, cold_out = measure([python, "-c", CHILD, str(elf), "list"], env)
+        warm_s, warm_mb, warm_out = measure([python, "-c", CHILD, str(elf), "list"], env)
+        _, _, expand_out = measure([python, "-c", CHILD, str(elf), "expand"], env)
+        bare_s, _, _ = measure([python, "-c", "pass"], env)
+    cold, warm, expand = json.loads(cold_out), json.loads(warm_out), json.loads(expand_out)
+    assert not cold["from_cache"] and warm["from_cache"]
+    rows = [
+        ("gdb info variables -n", gdb_s, gdb_mb, "1.00"),
+        (f"workbench cold ({cold['variables']} variables)", cold_s, cold_mb,
+         f"{cold_s / gdb_s:.2f} (target <= 1.0)"),
+        ("workbench warm, from cache", warm_s, warm_mb, f"{warm_s / gdb_s:.2f} (target <= 0.1)"),
+    ]
+    print(f"{'run':<44}{'wall s':>8}{'peak MB':>9}  ratio to gdb")
+    for name, seconds, mb, ratio in rows:
+        print(f"{name:<44}{seconds:>8.2f}{mb:>9}  {ratio}")
+    print(f"peak memory ratio (cold/gdb): {cold_mb / gdb_mb:.2f} (target <= 2.0)")
+    print(f"in-process load times: cold {cold['load_s']:.2f} s, warm {warm['load_s']:.3f} s "
+          f"(warm in-process / gdb: {warm['load_s'] / gdb_s:.2f}); a bare interpreter start "
+          f"takes {bare_s:.2f} s of each wall time")
+    print(f"type expansion: first (opens DWARF) {expand['first_expand_s'] * 1000:.1f} ms; "
+          f"worst of 200 variables {expand['worst_expand_s'] * 1000:.1f} ms "
+          f"({expand['worst_expand_name']}; target < 50 ms)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

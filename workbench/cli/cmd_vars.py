@@ -1,0 +1,106 @@
+"""``workbench vars ELF``: list every variable with static storage of a firmware image.
+
+Without ``--flat`` one line (or JSON object) per variable: name, address, size, type, section
+and storage. With ``--flat`` one entry per leaf (scalar, enum, pointer or bitfield) with its C
+access path, arrays expanded up to ``--max-elements`` elements each. Addresses are the ELF's
+link-time addresses. A broken map file only produces a warning on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import sys
+from typing import Any
+
+from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.symbols import Variable
+
+from .common import UserError, print_json
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser("vars", help="list the variables of an ELF file")
+    parser.add_argument("elf", help="firmware ELF file with DWARF debug info")
+    parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--flat", action="store_true", help="one entry per leaf, not per variable")
+    parser.add_argument("--filter", help="only variables whose name matches (glob or substring)")
+    parser.add_argument("--max-elements", type=int, default=256,
+                        help="array elements listed per array with --flat (default 256)")
+    parser.add_argument("--no-cache", action="store_true", help="neither use nor write the cache")
+    parser.set_defaults(func=run)
+
+
+def load_program(elf: str, map_path: str | None, use_cache: bool = True) -> Program:
+    try:
+        program = Program.load(elf, map_path=map_path, use_cache=use_cache)
+    except IntrospectError as exc:
+        raise UserError(str(exc)) from None
+    for warning in program.warnings:
+        print(f"workbench: warning: {warning}", file=sys.stderr)
+    return program
+
+
+def matches(name: str, pattern: str | None) -> bool:
+    if not pattern:
+        return True
+    if any(c in pattern for c in "*?["):
+        return fnmatch.fnmatchcase(name, pattern)
+    return pattern in name
+
+
+def variable_record(program: Program, var: Variable) -> dict[str, Any]:
+    ctype = program.type_of(var)
+    return {
+        "name": var.name,
+        "address": var.address,
+        "size": ctype.byte_size,
+        "type": ctype.spell(),
+        "section": var.section,
+        "storage": var.storage,
+        "read_only": var.read_only or ctype.is_read_only,
+        "region": var.region,
+        "object": var.input_object,
+        "unit": var.unit,
+    }
+
+
+def leaf_record(node: Node) -> dict[str, Any]:
+    return {
+        "path": node.path,
+        "address": node.address,
+        "size": node.size,
+        "type": node.type.spell(),
+        "bit_offset": node.bit_offset,
+        "bit_size": node.bit_size,
+        "section": node.variable.section,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.max_elements < 0:
+        raise UserError("--max-elements must be 0 or more")
+    program = load_program(args.elf, args.map_path, use_cache=not args.no_cache)
+    selected = [v for v in program.variables if matches(v.name, args.filter)]
+    try:
+        if args.flat:
+            records = [
+                leaf_record(leaf)
+                for var in selected
+                for leaf in program.leaves(program.node(var), args.max_elements)
+            ]
+        else:
+            records = [variable_record(program, var) for var in selected]
+    except IntrospectError as exc:
+        raise UserError(str(exc)) from None
+    if args.json:
+        print_json(records)
+        return 0
+    for r in records:
+        address = "-" if r["address"] is None else f"0x{r['address']:0{program.address_size * 2}x}"
+        name = r.get("path") or r["name"]
+        extra = f":{r['bit_offset']}+{r['bit_size']}" if r.get("bit_size") is not None else ""
+        print(f"{address}{extra}  {r['size'] if r['size'] is not None else '?':>6}  "
+              f"{r['section'] or '-':<10}  {r['type']}  {name}")
+    return 0

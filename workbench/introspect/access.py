@@ -1,0 +1,200 @@
+"""Typed reads and writes by C access path on a live or offline target.
+
+``open_url`` opens ``elf://PATH`` itself and hands every other URL to
+``firmware_bridge.target.open_target``. ``Session`` joins a ``Program`` to a ``MemoryTarget``:
+it adds the load bias (``hello.anchor_address`` minus the anchor symbol's ELF value), refuses a
+target whose build-id differs from the ELF's unless forced, reads any node (a struct or array
+comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
+first, read-only variables are refused before anything is sent, bitfields go out as a masked
+write, and every write is verified by reading it back.
+"""
+
+from __future__ import annotations
+
+from contextlib import AbstractContextManager
+from pathlib import Path
+from typing import Any
+
+from firmware_bridge.api import MemoryTarget
+
+from .program import IntrospectError, Node, Program
+from .values import Codec, ValueInputError, decode_string, encode_string
+
+
+class BuildMismatch(IntrospectError):
+    """The running firmware is not the build the ELF describes."""
+
+
+class WriteRefused(IntrospectError):
+    """A write was refused before anything was sent (read-only, not a leaf, bad value)."""
+
+
+class WriteNotVerified(IntrospectError):
+    """The value read back after a write differs from the value written."""
+
+
+def open_url(
+    url: str,
+    *,
+    timeout: float = 1.0,
+    map_path: str | Path | None = None,
+    elf: str | Path | None = None,
+) -> Any:
+    """A target (context manager) for ``elf://PATH``, ``gdb://HOST:PORT`` or any bridge URL.
+
+    ``elf`` tells a ``gdb://`` target the byte order and address size (a GDB server does not).
+    """
+    if url.startswith("gdb://"):
+        from firmware_bridge.gdbremote import open_gdb_target
+
+        return open_gdb_target(url, timeout=max(timeout, 2.0), elf=elf)
+    if url.startswith("elf://"):
+        from .elf_target import ElfTarget
+
+        path = url[len("elf://") :]
+        if not path:
+            raise IntrospectError("elf:// needs a path, e.g. elf:///path/to/firmware.elf")
+        return ElfTarget.open(path, map_path=map_path)
+    from firmware_bridge.target import open_target  # imported late: the bridge is optional here
+
+    return open_target(url, timeout=timeout)
+
+
+def load_bias(program: Program, hello: Any) -> int:
+    if hello is None:
+        return 0
+    symbol = getattr(hello, "anchor_symbol", "") or ""
+    if not symbol:
+        return 0
+    value = program.symbols.get(symbol)
+    if value is None:
+        raise BuildMismatch(f"the ELF has no symbol {symbol!r} (the target's anchor)")
+    return int(hello.anchor_address) - value
+
+
+class Session(AbstractContextManager):
+    """Reads and writes variables of ``program`` on ``target``."""
+
+    def __init__(self, program: Program, target: MemoryTarget, *, force: bool = False) -> None:
+        self.program = program
+        self.target = target
+        hello = getattr(target, "hello", None)
+        build_id = bytes(getattr(hello, "build_id", b"") or b"") if hello is not None else b""
+        if build_id and program.build_id and build_id != program.build_id and not force:
+            raise BuildMismatch(
+                f"target runs build {build_id.hex()}, the ELF is build {program.build_id.hex()}; "
+                "use --force to go on anyway"
+            )
+        self.bias = load_bias(program, hello)
+        order = getattr(target, "byte_order", program.byte_order)
+        self.codec = Codec(order, program.codec.x87_long_double)
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    # ----- reads -----
+    def _runtime(self, node: Node) -> int:
+        if node.address is None:
+            raise IntrospectError(f"{node.path} has no storage ({node.variable.storage})")
+        return node.address + self.bias
+
+    def _read(self, address: int, length: int) -> bytes:
+        chunk = max(1, self.target.max_payload - 16)
+        parts = []
+        for start in range(0, length, chunk):
+            parts.append(self.target.read_memory(address + start, min(chunk, length - start)))
+        return b"".join(parts)
+
+    def read(self, path: str, max_elements: int = 256) -> Any:
+        node = self.program.resolve(path)
+        length = _bitfield_width(node) if node.is_bitfield else node.size
+        if length is None:
+            raise IntrospectError(f"{node.path} has an incomplete type ({node.type.spell()})")
+        data = self._read(self._runtime(node), length)
+        return self._decode(node, data, node.address or 0, max_elements)
+
+    def _decode(self, node: Node, data: bytes, base: int, max_elements: int = 256) -> Any:
+        """Value of ``node`` from ``data``, whose first byte is at ELF address ``base``."""
+        start = (node.address or 0) - base
+        stripped = node.type.strip()
+        if node.is_bitfield:
+            width = _bitfield_width(node)
+            return self.codec.decode_bits(
+                node.type, data[start : start + width], node.bit_offset or 0, node.bit_size or 0
+            )
+        if stripped.kind == "array" and stripped.target is not None and self.codec.is_char(
+            stripped.target
+        ):
+            return decode_string(data[start : start + (node.size or 0)])
+        if stripped.kind == "array":
+            return [self._decode(c, data, base, max_elements)
+                    for c in self.program.children(node, max_elements)]
+        if stripped.kind in ("struct", "union"):
+            return {c.path.rsplit(".", 1)[1]: self._decode(c, data, base, max_elements)
+                    for c in self.program.children(node, max_elements)}
+        return self.codec.decode(node.type, data[start : start + (node.size or 0)])
+
+    def format(self, path: str, value: Any) -> str:
+        node = self.program.resolve(path)
+        if isinstance(value, dict | list | str):
+            return str(value)
+        return self.codec.format(node.type, value)
+
+    # ----- writes -----
+    def write(self, path: str, text: str) -> Any:
+        """Parse, check, write and verify; return the value read back."""
+        node = self.program.resolve(path)
+        var = node.variable
+        if var.read_only or self.program.type_of(var).is_read_only or node.type.is_read_only:
+            raise WriteRefused(f"{node.path} is read-only ({var.section or 'const'}); not written")
+        address = self._runtime(node)
+        stripped = node.type.strip()
+        if stripped.kind == "array" and stripped.target is not None and self.codec.is_char(
+            stripped.target
+        ):
+            try:
+                data = encode_string(_unquote(text), node.size or 0)
+            except ValueInputError as exc:
+                raise WriteRefused(f"{node.path}: {exc}; not written") from None
+            self.target.write_memory(address, data)
+            return self._verify(path, data, self.target.read_memory(address, len(data)))
+        if Codec.leaf_kind(node.type) == "other":
+            raise WriteRefused(f"{node.path} is a {node.type.spell()}; write one of its leaves")
+        try:
+            value = self.codec.parse(node.type, text, node.bit_size)
+        except ValueInputError as exc:
+            raise WriteRefused(f"{node.path}: {exc}; not written") from None
+        if node.is_bitfield:
+            width = _bitfield_width(node)
+            if width > 8:
+                raise WriteRefused(f"{node.path} spans {width} bytes; a masked write takes 8")
+            bits, mask = self.codec.bitfield_masks(
+                int(value), node.bit_offset or 0, node.bit_size or 0, width
+            )
+            self.target.masked_write(address, bits, mask)
+            back = self.target.read_memory(address, width)
+            got = self.codec.decode_bits(node.type, back, node.bit_offset or 0, node.bit_size or 0)
+            if got != value:
+                raise WriteNotVerified(f"{node.path}: wrote {value}, read back {got}")
+            return got
+        data = self.codec.encode(node.type, value)
+        self.target.write_memory(address, data)
+        back = self.target.read_memory(address, len(data))
+        self._verify(path, data, back)
+        return self.codec.decode(node.type, back)
+
+    @staticmethod
+    def _verify(path: str, sent: bytes, back: bytes) -> bytes:
+        if sent != back:
+            raise WriteNotVerified(f"{path}: wrote {sent.hex()}, read back {back.hex()}")
+        return back
+
+
+def _bitfield_width(node: Node) -> int:
+    return ((node.bit_offset or 0) + (node.bit_size or 0) + 7) // 8
+
+
+def _unquote(text: str) -> str:
+    if len(text) >= 2 and text[0] == text[-1] and text[0] in "\"'":
+        return text[1:-1]
+    return text

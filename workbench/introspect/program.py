@@ -1,0 +1,460 @@
+"""The loaded firmware image: its variables, their types, and nodes reached by C access path.
+
+``Program.load`` reads an ELF (and optionally its GNU ld map file), takes the variable list from
+the persistent cache or from a fresh ``dwarf_scan``, and attaches sections, regions and the
+map's cross-check warnings. Types are resolved only when asked for, through pyelftools; a
+``Node`` is one object reached by a path such as ``g_robot.legs[1].pid[0].kd`` (function statics
+``func::name``, colliding file statics ``file.c::name``), and ``children``/``leaves`` expand it
+lazily, so a 100,000-element array costs nothing until its elements are listed. Every problem
+with the input files is an ``IntrospectError`` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import io
+import mmap
+import os
+import re
+import struct
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from . import cache
+from .dwarf_scan import DebugSections, DwarfFormatError, scan
+from .mapfile import MapFileError, cross_check, parse_map_file
+from .symbols import Section, Variable, build_variables
+from .types import CType, Member, TypeResolver
+from .values import Codec
+
+SHF_WRITE = 0x1
+SHF_ALLOC = 0x2
+SHT_NOBITS = 8
+EM_386 = 3
+EM_X86_64 = 62
+
+
+class IntrospectError(Exception):
+    """An input file cannot be used (not an ELF, no debug info, corrupt), or a path is unknown."""
+
+
+@dataclass
+class Node:
+    """One object of the program: a variable or a part of one."""
+
+    path: str
+    address: int | None  # ELF address of the object (of the containing byte for a bitfield)
+    type: CType
+    variable: Variable
+    bit_offset: int | None = None
+    bit_size: int | None = None
+
+    @property
+    def size(self) -> int | None:
+        return self.type.byte_size
+
+    @property
+    def is_bitfield(self) -> bool:
+        return self.bit_size is not None
+
+
+class Program:
+    """An ELF image with its variables; see the module docstring."""
+
+    def __init__(self) -> None:
+        self.path = Path()
+        self.map_path: Path | None = None
+        self.variables: list[Variable] = []
+        self.by_name: dict[str, Variable] = {}
+        self.sections: list[Section] = []
+        self._symbols: dict[str, int] | None = None
+        self._names_at: dict[int, list[str]] | None = None
+        self._object_symbols: dict[str, int] = {}
+        self.build_id: bytes = b""
+        self.byte_order = "little"
+        self.address_size = 8
+        self.warnings: list[str] = []
+        self.from_cache = False
+        self._content: Any = b""
+        self._elf: Any = None
+        self._unit_offsets: list[int] = []
+        self._resolver: TypeResolver | None = None
+        self.codec = Codec("little")
+
+    # ----- loading -----
+    @classmethod
+    def load(
+        cls, path: str | Path, map_path: str | Path | None = None, use_cache: bool = True
+    ) -> Program:
+        from elftools.common.exceptions import ELFError
+        from elftools.elf.elffile import ELFFile
+
+        program = cls()
+        program.path = Path(path)
+        try:
+            program._content = _map_file(program.path)
+        except OSError as exc:
+            raise IntrospectError(f"cannot read {path}: {exc.strerror}") from None
+        try:
+            program._elf = ELFFile(_Stream(program._content))
+            program._read_headers()
+        except ELFError as exc:
+            raise IntrospectError(f"{path} is not a usable ELF file: {exc}") from None
+        except Exception as exc:  # pyelftools' parser raises many types on corrupt headers
+            raise IntrospectError(
+                f"{path} is not a usable ELF file: {type(exc).__name__}: {exc}"
+            ) from None
+        key = cache.cache_key(program.path, program._content, program.build_id or None)
+        cached = cache.load(key) if use_cache else None
+        if cached is not None:
+            program._unit_offsets = cached["units"]
+            program.variables = [Variable.from_tuple(t) for t in cached["variables"]]
+            program.from_cache = True
+        else:
+            program._scan()
+            if use_cache:
+                cache.store(
+                    key,
+                    {
+                        "units": program._unit_offsets,
+                        "variables": [v.to_tuple() for v in program.variables],
+                    },
+                )
+        program.by_name = {v.name: v for v in program.variables}
+        if map_path is not None:
+            program._attach_map(Path(map_path))
+        return program
+
+    def _read_headers(self) -> None:
+        elf = self._elf
+        self.byte_order = "little" if elf.little_endian else "big"
+        self.address_size = 8 if elf.elfclass == 64 else 4
+        self.codec = Codec(self.byte_order, x87_long_double=elf["e_machine"] in ("EM_X86_64",
+                                                                                 "EM_386"))
+        for section in elf.iter_sections():
+            header = section.header
+            if header["sh_flags"] & SHF_ALLOC and header["sh_size"] > 0:
+                self.sections.append(
+                    Section(
+                        section.name,
+                        header["sh_addr"],
+                        header["sh_size"],
+                        bool(header["sh_flags"] & SHF_WRITE),
+                        header["sh_type"] == "SHT_NOBITS",
+                        header["sh_offset"],
+                    )
+                )
+            if section.name == ".note.gnu.build-id":
+                for note in section.iter_notes():
+                    if note["n_type"] == "NT_GNU_BUILD_ID":
+                        self.build_id = bytes.fromhex(note["n_desc"])
+
+    # The symbol table is read on first use only: a warm load from the cache never needs it.
+    @property
+    def symbols(self) -> dict[str, int]:
+        if self._symbols is None:
+            self._symbols = self._read_symbols()
+        return self._symbols
+
+    @property
+    def names_at(self) -> dict[int, list[str]] | None:
+        _ = self.symbols
+        return self._names_at
+
+    @property
+    def object_symbols(self) -> dict[str, int]:
+        _ = self.symbols
+        return self._object_symbols
+
+    def _read_symbols(self) -> dict[str, int]:
+        """Defined symbols by name, read with ``struct`` (pyelftools is slow on big tables)."""
+        symtab = self._elf.get_section_by_name(".symtab") or self._elf.get_section_by_name(
+            ".dynsym"
+        )
+        if symtab is None:
+            return {}  # stripped: addresses are checked against sections only
+        strtab = self._elf.get_section(symtab["sh_link"]).data()
+        data = symtab.data()
+        order = "<" if self._elf.little_endian else ">"
+        if self._elf.elfclass == 64:
+            fmt, entry = order + "IBBHQQ", 24
+            fields = lambda t: (t[0], t[1], t[3], t[4])  # noqa: E731
+        else:
+            fmt, entry = order + "IIIBBH", 16
+            fields = lambda t: (t[0], t[3], t[5], t[1])  # noqa: E731
+        result: dict[str, int] = {}
+        names_at: dict[int, list[str]] = {}
+        self._names_at = names_at
+        usable = len(data) - len(data) % entry
+        for raw in struct.iter_unpack(fmt, data[:usable]):
+            name_offset, info, shndx, value = fields(raw)
+            if shndx == 0 or name_offset == 0 or name_offset >= len(strtab):
+                continue
+            end = strtab.find(b"\0", name_offset)
+            name = strtab[name_offset : end if end >= 0 else None].decode("utf-8", "replace")
+            is_global = info >> 4 in (1, 2)
+            if info & 0xF in (0, 1, 6):  # NOTYPE, OBJECT, TLS: what a variable can be
+                names_at.setdefault(value, []).append(name)
+                if info & 0xF == 1:
+                    self._object_symbols.setdefault(name, value)
+            if is_global or name not in result:
+                result[name] = value
+        if symtab.name != ".symtab":
+            self._names_at = None  # .dynsym lacks the statics: it cannot vouch for them
+        return result
+
+    def _debug_sections(self) -> DebugSections:
+        elf = self._elf
+
+        def data(name: str) -> bytes:
+            section = elf.get_section_by_name(name)
+            return section.data() if section is not None else b""
+
+        info = data(".debug_info")
+        if not info:
+            raise IntrospectError(
+                f"{self.path} has no DWARF debug info (.debug_info); rebuild it with -g"
+            )
+        return DebugSections(
+            info,
+            data(".debug_abbrev"),
+            data(".debug_str"),
+            data(".debug_line_str"),
+            data(".debug_str_offsets"),
+            data(".debug_addr"),
+            elf.little_endian,
+        )
+
+    def _scan(self) -> None:
+        try:
+            sections = self._debug_sections()
+        except IntrospectError:
+            raise
+        except Exception as exc:  # pyelftools on a damaged section table or compressed section
+            raise IntrospectError(f"{self.path}: cannot read the debug sections: {exc}") from None
+        try:
+            result = scan(sections)
+        except DwarfFormatError as exc:
+            raise IntrospectError(f"{self.path}: {exc}") from None
+        self._unit_offsets = [u.offset for u in result.units]
+        self.variables = build_variables(
+            result, self.sections, self.symbols, self._lookup_die, self.names_at
+        )
+
+    def _lookup_die(self, offset: int) -> tuple[str | None, int | None]:
+        try:
+            die = self.resolver.die_at(offset)
+            name = die.attributes.get("DW_AT_name")
+            type_offset = (
+                die.get_DIE_from_attribute("DW_AT_type").offset
+                if "DW_AT_type" in die.attributes
+                else None
+            )
+        except Exception:  # a dangling link in damaged DWARF: the variable stays unnamed
+            return None, None
+        value = name.value if name is not None else None
+        if isinstance(value, bytes):
+            value = value.decode("utf-8", "replace")
+        return value, type_offset
+
+    def _attach_map(self, map_path: Path) -> None:
+        try:
+            map_file = parse_map_file(map_path)
+        except MapFileError as exc:
+            self.warnings.append(f"map file ignored: {exc}")
+            return
+        self.map_path = map_path
+        elf_sections = {s.name: (s.address, s.size) for s in self.sections}
+        problems = cross_check(map_file, elf_sections, self.object_symbols)
+        if problems:
+            self.warnings.append(
+                f"ELF and map file look like different builds ({len(problems)} differences; "
+                f"first: {problems[0]})"
+            )
+        for var in self.variables:
+            if var.address is None:
+                continue
+            region = map_file.region_of(var.address)
+            var.region = region.name if region else None
+            piece = map_file.input_of(var.address)
+            var.input_object = piece.source if piece else None
+            if var.section is None:
+                section = map_file.section_of(var.address)
+                var.section = section.name if section else None
+
+    # ----- memory image -----
+    def section_bytes(self, section: Section) -> bytes:
+        if section.nobits:
+            return bytes(section.size)
+        elf_section = self._elf.get_section_by_name(section.name)
+        data = elf_section.data() if elf_section is not None else b""
+        return data[: section.size].ljust(section.size, b"\0")
+
+    # ----- types and nodes -----
+    @property
+    def resolver(self) -> TypeResolver:
+        if self._resolver is None:
+            try:
+                dwarf = self._elf.get_dwarf_info(relocate_dwarf_sections=False)
+            except Exception as exc:
+                raise IntrospectError(f"{self.path}: cannot read DWARF: {exc}") from None
+            self._resolver = TypeResolver(dwarf, self.byte_order == "little", self._unit_offsets)
+        return self._resolver
+
+    def type_of(self, var: Variable) -> CType:
+        try:
+            return self.resolver.get(var.type_offset)
+        except IntrospectError:
+            raise
+        except Exception as exc:  # damaged type DIEs: report, do not crash
+            raise IntrospectError(f"cannot read the type of {var.name}: {exc}") from None
+
+    def node(self, var: Variable) -> Node:
+        return Node(var.name, var.address, self.type_of(var), var)
+
+    def resolve(self, path: str) -> Node:
+        """The node at a C access path; raise ``IntrospectError`` if there is none."""
+        var, rest = self._split_variable(path.strip())
+        node = self.node(var)
+        for token in _ACCESSOR.finditer(rest):
+            if token.group("member") is not None:
+                node = self._member(node, token.group("member"))
+            else:
+                node = self._element(node, int(token.group("index"), 0))
+        consumed = "".join(t.group(0) for t in _ACCESSOR.finditer(rest))
+        if consumed != rest:
+            raise IntrospectError(f"cannot parse access path {path!r} after {var.name!r}")
+        return node
+
+    def _split_variable(self, path: str) -> tuple[Variable, str]:
+        if path in self.by_name:
+            return self.by_name[path], ""
+        cuts = [m.start() for m in re.finditer(r"[.\[]", path)]
+        for cut in reversed(cuts):
+            var = self.by_name.get(path[:cut])
+            if var is not None:
+                return var, path[cut:]
+        head = re.split(r"[.\[]", path, maxsplit=1)[0]
+        candidates = [v.name for v in self.variables if v.name.endswith(f"::{head}")][:5]
+        hint = f" (did you mean {', '.join(candidates)}?)" if candidates else ""
+        raise IntrospectError(f"no variable named {head!r}{hint}")
+
+    def _member(self, node: Node, name: str) -> Node:
+        stripped = node.type.strip()
+        if stripped.kind not in ("struct", "union"):
+            raise IntrospectError(f"{node.path} is a {node.type.spell()}, not a struct or union")
+        found = _find_member(stripped.members, name, 0)
+        if found is None:
+            raise IntrospectError(f"{node.type.spell()} has no member {name!r}")
+        member, extra = found
+        return self._member_node(node, member, extra, f"{node.path}.{name}")
+
+    def _member_node(self, node: Node, member: Member, extra: int, path: str) -> Node:
+        address = None if node.address is None else node.address + extra + member.offset
+        if member.bit_size is not None and member.data_bit_offset is not None:
+            return Node(path, address, member.type, node.variable,
+                        member.data_bit_offset % 8, member.bit_size)
+        return Node(path, address, member.type, node.variable)
+
+    def _element(self, node: Node, index: int) -> Node:
+        stripped = node.type.strip()
+        if stripped.kind != "array" or stripped.target is None:
+            raise IntrospectError(f"{node.path} is a {node.type.spell()}, not an array")
+        if index < 0 or (stripped.count is not None and index >= stripped.count):
+            raise IntrospectError(f"index {index} out of range for {node.path} "
+                                  f"({stripped.count} elements)")
+        element = stripped.target
+        step = element.byte_size or 0
+        address = None if node.address is None else node.address + index * step
+        return Node(f"{node.path}[{index}]", address, element, node.variable)
+
+    def children(self, node: Node, max_elements: int = 256) -> list[Node]:
+        """The direct parts of a node (members, or the first ``max_elements`` elements)."""
+        stripped = node.type.strip()
+        if stripped.kind in ("struct", "union"):
+            result: list[Node] = []
+            for member, extra, path in _flatten_members(stripped.members, node.path, 0):
+                result.append(self._member_node(node, member, extra, path))
+            return result
+        if stripped.kind == "array" and stripped.count is not None:
+            return [self._element(node, i) for i in range(min(stripped.count, max_elements))]
+        return []
+
+    def leaves(self, node: Node, max_elements: int = 256) -> Iterator[Node]:
+        """Every scalar, enum, pointer or bitfield inside ``node``, depth first."""
+        stack = [node]
+        while stack:
+            current = stack.pop()
+            kind = current.type.strip().kind
+            if kind in ("struct", "union", "array"):
+                stack.extend(reversed(self.children(current, max_elements)))
+            elif kind not in ("void", "function"):
+                yield current
+
+
+def _map_file(path: Path) -> Any:
+    """The file's bytes, memory-mapped so that only the pages actually read are loaded."""
+    with open(path, "rb") as handle:
+        if os.fstat(handle.fileno()).st_size == 0:
+            return b""
+        return mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+
+
+class _Stream(io.RawIOBase):
+    """A seekable read-only stream over bytes or an mmap, without copying them."""
+
+    def __init__(self, data: Any) -> None:
+        self._data = data
+        self._pos = 0
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        base = (0, self._pos, len(self._data))[whence]
+        self._pos = max(0, base + offset)
+        return self._pos
+
+    def tell(self) -> int:
+        return self._pos
+
+    def read(self, size: int = -1) -> bytes:
+        end = len(self._data) if size is None or size < 0 else self._pos + size
+        chunk = self._data[self._pos : end]
+        self._pos += len(chunk)
+        return bytes(chunk)
+
+    def readinto(self, buffer: Any) -> int:
+        chunk = self.read(len(buffer))
+        buffer[: len(chunk)] = chunk
+        return len(chunk)
+
+
+_ACCESSOR = re.compile(r"\.(?P<member>[A-Za-z_]\w*)|\[(?P<index>0[xX][0-9a-fA-F]+|\d+)\]")
+
+
+def _find_member(members: list[Member], name: str, extra: int) -> tuple[Member, int] | None:
+    """A member by name, looking through anonymous struct/union members as C does."""
+    for member in members:
+        if member.name == name:
+            return member, extra
+    for member in members:
+        if member.name is None and member.type.strip().kind in ("struct", "union"):
+            found = _find_member(member.type.strip().members, name, extra + member.offset)
+            if found is not None:
+                return found
+    return None
+
+
+def _flatten_members(
+    members: list[Member], path: str, extra: int
+) -> Iterator[tuple[Member, int, str]]:
+    for member in members:
+        if member.name is None and member.type.strip().kind in ("struct", "union"):
+            yield from _flatten_members(member.type.strip().members, path, extra + member.offset)
+        elif member.name is not None:
+            yield member, extra, f"{path}.{member.name}"

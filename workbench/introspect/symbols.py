@@ -1,0 +1,201 @@
+"""From raw scan records to the list of variables a user sees, with unique readable names.
+
+This is where the DWARF pitfalls are settled: a defining DIE takes its name and type from the
+declaration it completes (``DW_AT_specification`` / ``DW_AT_abstract_origin``) unless it carries
+its own, more complete type; declarations that some unit defines are dropped, those nobody
+defines stay as variables without storage (or take their address from the symbol table);
+every static address is checked against the allocated sections, because ``--gc-sections``
+leaves ``DW_OP_addr 0`` behind and 0 is real memory on many MCUs; function statics are named
+``function::name``; and names that still collide (file statics of the same name) are prefixed
+with their file, ``file.c::name``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from .dwarf_scan import RawVariable, ScanResult
+
+
+@dataclass(frozen=True)
+class Section:
+    name: str
+    address: int
+    size: int
+    writable: bool
+    nobits: bool
+    file_offset: int
+
+    def contains(self, address: int) -> bool:
+        return self.address <= address < self.address + self.size
+
+
+@dataclass
+class Variable:
+    """One variable with static storage (or a declared one without storage)."""
+
+    name: str  # unique, readable: "x", "func::x", "file.c::x"
+    c_name: str  # the identifier as written
+    address: int | None  # ELF (link-time) address; None without storage
+    type_offset: int | None
+    die_offset: int
+    unit: str  # compile unit name (source file)
+    storage: str  # static, none, tls, const, discarded, extern
+    external: bool
+    function: str | None = None
+    section: str | None = None
+    read_only: bool = False
+    region: str | None = None  # from the map file: memory region
+    input_object: str | None = None  # from the map file: object or archive(member)
+
+    def to_tuple(self) -> tuple:
+        return (
+            self.name, self.c_name, self.address, self.type_offset, self.die_offset, self.unit,
+            self.storage, self.external, self.function, self.section, self.read_only,
+        )
+
+    @classmethod
+    def from_tuple(cls, t: tuple) -> Variable:
+        return cls(*t)
+
+
+NameLookup = Callable[[int], tuple[str | None, int | None]]
+
+
+def build_variables(
+    scan: ScanResult,
+    sections: Iterable[Section],
+    symbol_addresses: dict[str, int],
+    lookup_die: NameLookup,
+    names_at: dict[int, list[str]] | None = None,
+) -> list[Variable]:
+    """Resolve, validate and name the scan's variables.
+
+    ``names_at`` maps addresses to the symbol names there (None when the ELF has no symbol
+    table): an address inside a section but without a symbol of the variable's name is a
+    discarded variable whose address happens to be valid memory (0 on a Cortex-M is flash).
+    ``symbol_addresses`` maps global object names of the ELF symbol table to their values (for
+    declared-only variables defined by code without debug info); ``lookup_die`` reads a DIE's
+    name and type offset for the rare links the scan could not resolve itself.
+    """
+    allocated = sorted((s for s in sections if s.size > 0), key=lambda s: s.address)
+    starts = [s.address for s in allocated]
+    units = scan.units
+    defined_names: set[str] = set()
+    pending: list[tuple[RawVariable, str | None, int | None, str | None]] = []
+    for raw in scan.variables:
+        name, type_offset = raw.name, raw.type_offset
+        if raw.spec_offset is not None and (name is None or type_offset is None):
+            linked = scan.declarations.get(raw.spec_offset)
+            linked_name, linked_type = (linked[0], linked[1]) if linked else lookup_die(
+                raw.spec_offset
+            )
+            name = name or linked_name
+            # The defining DIE's own type wins: it is complete where the declaration may not be.
+            type_offset = type_offset if type_offset is not None else linked_type
+        if name is None:
+            continue
+        function = raw.function
+        if raw.function_offset is not None and function is None:
+            function = _function_name(scan, raw.function_offset, lookup_die)
+        if not raw.declaration:
+            defined_names.add(name)
+        pending.append((raw, name, type_offset, function))
+
+    variables: list[Variable] = []
+    seen: set[tuple] = set()
+    declared_only: dict[str, Variable] = {}
+    for raw, name, type_offset, function in pending:
+        unit_name = units[raw.unit_index].name if raw.unit_index < len(units) else "?"
+        if raw.declaration:
+            if name in defined_names or name in declared_only or function is not None:
+                continue
+            address = symbol_addresses.get(name)
+            storage = "static" if address is not None else "extern"
+            declared_only[name] = Variable(
+                name, name, address, type_offset, raw.die_offset, unit_name, storage, True
+            )
+            continue
+        address = raw.address
+        storage = raw.storage
+        if storage == "static" and address is not None and (
+            not _inside(address, starts, allocated)
+            or (names_at is not None and not _named_at(names_at, address, name))
+        ):
+            storage, address = "discarded", None
+        key = (function, name, raw.address, unit_name if not raw.external else "")
+        if key in seen:
+            continue
+        seen.add(key)
+        c_name = name
+        display = f"{function}::{name}" if function else name
+        variables.append(
+            Variable(
+                display, c_name, address, type_offset, raw.die_offset, unit_name, storage,
+                raw.external, function,
+            )
+        )
+    variables.extend(declared_only.values())
+    _make_unique(variables)
+    for var in variables:
+        if var.address is not None:
+            section = _section_of(var.address, starts, allocated)
+            if section is not None:
+                var.section = section.name
+                var.read_only = not section.writable
+    return variables
+
+
+def _function_name(scan: ScanResult, offset: int, lookup_die: NameLookup) -> str:
+    for _ in range(8):  # specification chains are short; a loop in bad input must not hang
+        name = scan.function_names.get(offset)
+        if name:
+            return name
+        link = scan.function_links.get(offset)
+        if link is None:
+            looked_up = lookup_die(offset)[0]
+            return looked_up or f"<function@0x{offset:x}>"
+        offset = link
+    return f"<function@0x{offset:x}>"
+
+
+def _named_at(names_at: dict[int, list[str]], address: int, name: str) -> bool:
+    # Function statics and LTO copies get suffixed local symbols: "count.0", "x.lto_priv.0".
+    prefix = name + "."
+    return any(s == name or s.startswith(prefix) for s in names_at.get(address, ()))
+
+
+def _inside(address: int, starts: list[int], allocated: list[Section]) -> bool:
+    return _section_of(address, starts, allocated) is not None
+
+
+def _section_of(address: int, starts: list[int], allocated: list[Section]) -> Section | None:
+    from bisect import bisect_right
+
+    index = bisect_right(starts, address) - 1
+    # Overlapping sections (TLS templates) are rare; look back a few to be safe.
+    for i in range(index, max(index - 4, -1), -1):
+        if allocated[i].contains(address):
+            return allocated[i]
+    return None
+
+
+def _make_unique(variables: list[Variable]) -> None:
+    """Prefix colliding names with their file, then with the full unit path, then the DIE."""
+    bases = {id(var): var.name for var in variables}
+    for qualifier in (
+        lambda v: os.path.basename(v.unit),
+        lambda v: v.unit,
+        lambda v: f"{v.unit}#0x{v.die_offset:x}",
+    ):
+        counts: dict[str, int] = {}
+        for var in variables:
+            counts[var.name] = counts.get(var.name, 0) + 1
+        clashes = {name for name, n in counts.items() if n > 1}
+        if not clashes:
+            return
+        for var in variables:
+            if var.name in clashes:
+                var.name = f"{qualifier(var)}::{bases[id(var)]}"

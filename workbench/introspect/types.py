@@ -1,0 +1,331 @@
+"""The C type model, built lazily from DWARF type DIEs on first use.
+
+A variable's type is a DIE offset until someone asks for it; ``TypeResolver.get`` then turns the
+DIE chain into ``CType`` objects (cached by offset, so shared and self-referential types are built
+once and cycles through pointers terminate). Multi-dimensional arrays become nested one-dimension
+arrays, so ``a[2][3]`` is reached step by step and a huge array creates no nodes until an element
+is asked for. Bitfields keep DWARF 5's ``data_bit_offset`` meaning whatever the DWARF version:
+DWARF 2–4's MSB-relative ``DW_AT_bit_offset`` is converted using the target's byte order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from elftools.dwarf.dwarfinfo import DWARFInfo
+
+# DW_ATE_* encodings.
+ATE_ADDRESS = 0x01
+ATE_BOOLEAN = 0x02
+ATE_FLOAT = 0x04
+ATE_SIGNED = 0x05
+ATE_SIGNED_CHAR = 0x06
+ATE_UNSIGNED = 0x07
+ATE_UNSIGNED_CHAR = 0x08
+ATE_UTF = 0x10
+
+SIGNED_ENCODINGS = frozenset({ATE_SIGNED, ATE_SIGNED_CHAR})
+
+
+@dataclass(eq=False)
+class CType:
+    """One node of a type tree; ``kind`` decides which of the other fields mean something."""
+
+    kind: str  # base, enum, typedef, qual, pointer, struct, union, array, function, void
+    name: str = ""  # the tag or typedef name as written; "" when anonymous
+    size: int | None = None
+    encoding: int = 0  # base types: DW_ATE_*
+    target: CType | None = None  # typedef, qual, pointer, array element, function return
+    qualifiers: tuple[str, ...] = ()  # qual: "const", "volatile", ...
+    count: int | None = None  # array: element count, None when unbounded
+    members: list[Member] = field(default_factory=list)
+    enumerators: dict[int, str] = field(default_factory=dict)
+    signed: bool = False  # enums: whether the underlying type is signed
+    params: list[CType] = field(default_factory=list)  # function parameter types
+    variadic: bool = False
+    incomplete: bool = False  # a declaration without its definition
+
+    def strip(self) -> CType:
+        """This type without typedefs and qualifiers (what decides its layout and kind)."""
+        current = self
+        seen = 0
+        while current.kind in ("typedef", "qual") and current.target is not None and seen < 64:
+            current = current.target
+            seen += 1
+        if current.kind in ("typedef", "qual"):
+            return CType("void")
+        return current
+
+    @property
+    def byte_size(self) -> int | None:
+        if self.size is not None:
+            return self.size
+        stripped = self.strip()
+        if stripped is not self:
+            return stripped.byte_size
+        if self.kind == "array" and self.count is not None and self.target is not None:
+            element = self.target.byte_size
+            return None if element is None else element * self.count
+        return None
+
+    @property
+    def is_read_only(self) -> bool:
+        """Whether the type itself is const-qualified (at any typedef depth above the object)."""
+        current: CType | None = self
+        while current is not None and current.kind in ("typedef", "qual"):
+            if "const" in current.qualifiers:
+                return True
+            current = current.target
+        return False
+
+    def spell(self, inner: str = "") -> str:
+        """The type as C spells it, e.g. ``int *``, ``char [16]``, ``int (*)(int)``."""
+        kind = self.kind
+        if kind == "pointer":
+            target = self.target or CType("void")
+            stripped = target.strip() if target.kind in ("typedef", "qual") else target
+            wrapped = "*" + _join_declarator(inner)
+            if target.kind in ("array", "function") or (
+                stripped is target and target.kind in ("array", "function")
+            ):
+                wrapped = f"({wrapped})"
+            return target.spell(wrapped)
+        if kind == "qual":
+            target = self.target or CType("void")
+            quals = " ".join(self.qualifiers)
+            if target.kind == "pointer":
+                return target.spell(f"{quals}{_join_declarator(inner)}")
+            if target.kind == "array":
+                # C has no qualified arrays: the qualifier belongs to the element (gdb agrees).
+                spelled = target.spell(inner)
+                return spelled if spelled.startswith(quals) else f"{quals} {spelled}"
+            return f"{quals} {target.spell(inner)}"
+        if kind == "array":
+            element = self.target or CType("void")
+            bound = "" if self.count is None else str(self.count)
+            return element.spell(f"{inner}[{bound}]")
+        if kind == "function":
+            result = self.target or CType("void")
+            params = ", ".join(p.spell() for p in self.params)
+            if self.variadic:
+                params = f"{params}, ..." if params else "..."
+            return result.spell(f"{inner}({params or 'void'})")
+        base = _base_name(self)
+        return f"{base} {inner}" if inner else base
+
+
+def _join_declarator(inner: str) -> str:
+    if not inner:
+        return ""
+    if inner[0] in "*([":
+        return inner
+    return " " + inner
+
+
+def _base_name(t: CType) -> str:
+    if t.kind in ("struct", "union", "enum"):
+        return f"{t.kind} {t.name}" if t.name else f"{t.kind} {{...}}"
+    if t.kind == "void":
+        return "void"
+    return t.name or "?"
+
+
+@dataclass(eq=False)
+class Member:
+    """A struct or union member; ``name`` is None for an anonymous struct or union member."""
+
+    name: str | None
+    offset: int  # bytes from the start of the containing object
+    type: CType
+    bit_size: int | None = None
+    data_bit_offset: int | None = None  # bits from the start of the containing object
+
+
+_POINTER_TAGS = ("DW_TAG_pointer_type", "DW_TAG_reference_type", "DW_TAG_rvalue_reference_type")
+
+
+class TypeResolver:
+    """Builds ``CType`` trees from a pyelftools ``DWARFInfo`` on demand, cached by DIE offset."""
+
+    def __init__(self, dwarf: DWARFInfo, little_endian: bool, unit_offsets: list[int]) -> None:
+        self._dwarf = dwarf
+        self._little_endian = little_endian
+        self._unit_offsets = unit_offsets
+        self._cache: dict[int, CType] = {}
+
+    def die_at(self, offset: int) -> Any:
+        from bisect import bisect_right
+
+        index = bisect_right(self._unit_offsets, offset) - 1
+        if index < 0:
+            raise ValueError(f"no unit contains DIE offset 0x{offset:x}")
+        unit = self._dwarf.get_CU_at(self._unit_offsets[index])
+        return unit.get_DIE_from_refaddr(offset)
+
+    def get(self, offset: int | None) -> CType:
+        if offset is None:
+            return CType("void")
+        cached = self._cache.get(offset)
+        if cached is not None:
+            return cached
+        return self._build(self.die_at(offset))
+
+    def _ref(self, die: Any, attribute: str = "DW_AT_type") -> CType:
+        if attribute not in die.attributes:
+            return CType("void")
+        try:
+            target = die.get_DIE_from_attribute(attribute)
+        except Exception:  # ref_sig8 without type units, alternate files: unknown, not fatal
+            return CType("void", name="<unreadable type>")
+        cached = self._cache.get(target.offset)
+        return cached if cached is not None else self._build(target)
+
+    def _build(self, die: Any) -> CType:
+        tag = die.tag
+        attrs = die.attributes
+        name = _attr_str(attrs, "DW_AT_name")
+        size = _attr_int(attrs, "DW_AT_byte_size")
+        node = CType("void", name=name, size=size)
+        # Registered before children are built, so that cycles end at this node.
+        self._cache[die.offset] = node
+        if tag == "DW_TAG_base_type":
+            node.kind = "base"
+            node.encoding = _attr_int(attrs, "DW_AT_encoding") or 0
+        elif tag == "DW_TAG_enumeration_type":
+            node.kind = "enum"
+            underlying = self._ref(die) if "DW_AT_type" in attrs else None
+            values: dict[int, str] = {}
+            for child in die.iter_children():
+                if child.tag == "DW_TAG_enumerator":
+                    value = child.attributes["DW_AT_const_value"].value
+                    values[int(value)] = _attr_str(child.attributes, "DW_AT_name")
+            node.enumerators = values
+            if underlying is not None and underlying.strip().kind == "base":
+                node.signed = underlying.strip().encoding in SIGNED_ENCODINGS
+            else:
+                node.signed = any(v < 0 for v in values)
+            node.incomplete = bool(attrs.get("DW_AT_declaration"))
+        elif tag == "DW_TAG_typedef":
+            node.kind = "typedef"
+            node.target = self._ref(die)
+        elif tag in (
+            "DW_TAG_const_type",
+            "DW_TAG_volatile_type",
+            "DW_TAG_restrict_type",
+            "DW_TAG_atomic_type",
+        ):
+            node.kind = "qual"
+            node.qualifiers = (tag[7:-5].replace("atomic", "_Atomic"),)
+            node.target = self._ref(die)
+            node.name = ""
+        elif tag in _POINTER_TAGS:
+            node.kind = "pointer"
+            if node.size is None:
+                node.size = die.cu["address_size"]
+            node.target = self._ref(die)
+        elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
+            node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
+            node.incomplete = bool(attrs.get("DW_AT_declaration")) and size is None
+            node.members = [self._member(child, node.size) for child in die.iter_children()
+                            if child.tag == "DW_TAG_member"]
+        elif tag == "DW_TAG_array_type":
+            self._build_array(node, die)
+        elif tag == "DW_TAG_subroutine_type":
+            node.kind = "function"
+            node.target = self._ref(die)
+            for child in die.iter_children():
+                if child.tag == "DW_TAG_formal_parameter":
+                    node.params.append(self._ref(child))
+                elif child.tag == "DW_TAG_unspecified_parameters":
+                    node.variadic = True
+        elif tag == "DW_TAG_unspecified_type":
+            node.kind = "void"
+        else:
+            node.kind = "void"
+            node.name = node.name or f"<{tag}>"
+        return node
+
+    def _build_array(self, node: CType, die: Any) -> None:
+        element = self._ref(die)
+        counts: list[int | None] = []
+        for child in die.iter_children():
+            if child.tag not in ("DW_TAG_subrange_type", "DW_TAG_enumeration_type"):
+                continue
+            a = child.attributes
+            count = _attr_int(a, "DW_AT_count")
+            if count is None:
+                upper = _attr_int(a, "DW_AT_upper_bound")
+                if upper is not None:
+                    lower = _attr_int(a, "DW_AT_lower_bound") or 0
+                    count = upper - lower + 1
+            counts.append(count if count is None or count >= 0 else None)
+        if not counts:
+            counts = [None]
+        # Build the innermost dimension first: int a[2][3] is array 2 of (array 3 of int).
+        current = element
+        for count in reversed(counts[1:]):
+            current = CType("array", target=current, count=count)
+        node.kind = "array"
+        node.name = ""
+        node.target = current
+        node.count = counts[0]
+        node.size = None
+
+    def _member(self, die: Any, container_size: int | None) -> Member:
+        attrs = die.attributes
+        name = _attr_str(attrs, "DW_AT_name") or None
+        member_type = self._ref(die)
+        offset = _member_location(attrs.get("DW_AT_data_member_location"))
+        bit_size = _attr_int(attrs, "DW_AT_bit_size")
+        data_bit_offset = None
+        if bit_size is not None:
+            if "DW_AT_data_bit_offset" in attrs:
+                data_bit_offset = int(attrs["DW_AT_data_bit_offset"].value)
+            else:
+                msb_offset = _attr_int(attrs, "DW_AT_bit_offset") or 0
+                storage = _attr_int(attrs, "DW_AT_byte_size") or member_type.byte_size or 0
+                if self._little_endian:
+                    data_bit_offset = offset * 8 + storage * 8 - msb_offset - bit_size
+                else:
+                    data_bit_offset = offset * 8 + msb_offset
+            offset = data_bit_offset // 8
+        return Member(name, offset, member_type, bit_size, data_bit_offset)
+
+
+def _member_location(attr: Any) -> int:
+    """``DW_AT_data_member_location``: a constant, or (DWARF 2) a ``DW_OP_plus_uconst`` block."""
+    if attr is None:
+        return 0
+    value = attr.value
+    if isinstance(value, int):
+        return value
+    expr = bytes(value)
+    if expr and expr[0] in (0x23, 0x10):  # DW_OP_plus_uconst / DW_OP_constu
+        result = 0
+        shift = 0
+        for byte in expr[1:]:
+            result |= (byte & 0x7F) << shift
+            shift += 7
+            if byte < 0x80:
+                break
+        return result
+    return 0
+
+
+def _attr_int(attrs: dict[str, Any], name: str) -> int | None:
+    attr = attrs.get(name)
+    if attr is None or not isinstance(attr.value, int):
+        return None
+    return int(attr.value)
+
+
+def _attr_str(attrs: dict[str, Any], name: str) -> str:
+    attr = attrs.get(name)
+    if attr is None:
+        return ""
+    value = attr.value
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "replace")
+    return str(value)
