@@ -8,12 +8,12 @@ in-process simulated robot and the POSIX firmware over a real socket and a real 
 
 from __future__ import annotations
 
-import urllib.parse
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from bridge_support import sim_url
 
 from firmware_bridge.native import POSIX_EXECUTABLE, SIM_LIBRARY
 
@@ -25,11 +25,6 @@ class Link:
     elf: Path
     restart: Callable[[], str]
     firmware: object | None = None  # the PosixFirmware, for tcp and pty
-
-
-def sim_url(storage: Path, **options: str) -> str:
-    query = urllib.parse.urlencode({"storage": str(storage), **options})
-    return f"sim://?{query}"
 
 
 @pytest.fixture(params=["sim", "tcp", "pty"])

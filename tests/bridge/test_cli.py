@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import sim_url
+from bridge_support import sim_url
 from elf_facts import gnu_build_id
 
 from firmware_bridge.native import SIM_LIBRARY, SIM_MAP

@@ -235,7 +235,7 @@ def test_warning_log_on_timer_overruns(posix_firmware) -> None:
 
 
 def test_info_log_at_start_of_the_simulated_robot(tmp_path) -> None:
-    from conftest import sim_url
+    from bridge_support import sim_url
 
     seen: list[LogMessage] = []
     url = sim_url(tmp_path / "params.bin")
@@ -311,7 +311,7 @@ def test_killed_firmware_is_a_link_error_not_a_hang(posix_firmware, mode: str) -
 
 
 def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
-    from conftest import sim_url
+    from bridge_support import sim_url
 
     with open_target(sim_url(tmp_path / "p.bin")) as target:
         first, t0 = target.status().cycle_counter, time.monotonic()
@@ -327,7 +327,7 @@ def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
 
 
 def test_only_one_sim_link_per_process(tmp_path) -> None:
-    from conftest import sim_url
+    from bridge_support import sim_url
 
     with open_target(sim_url(tmp_path / "p.bin")), pytest.raises(LinkError, match="already open"):
         open_target(sim_url(tmp_path / "q.bin"))

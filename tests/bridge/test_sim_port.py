@@ -6,7 +6,7 @@ import time
 
 import pytest
 import serial
-from conftest import sim_url
+from bridge_support import sim_url
 
 import firmware_bridge  # noqa: F401  (registers sim://)
 from firmware_bridge.codec import FrameDecoder, encode_frame

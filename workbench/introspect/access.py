@@ -122,9 +122,7 @@ class Session(AbstractContextManager):
             return self.codec.decode_bits(
                 node.type, data[start : start + width], node.bit_offset or 0, node.bit_size or 0
             )
-        if stripped.kind == "array" and stripped.target is not None and self.codec.is_char(
-            stripped.target
-        ):
+        if self.codec.is_text_array(node.type):
             return decode_string(data[start : start + (node.size or 0)])
         if stripped.kind == "array":
             return [self._decode(c, data, base, max_elements)
@@ -148,10 +146,7 @@ class Session(AbstractContextManager):
         if var.read_only or self.program.type_of(var).is_read_only or node.type.is_read_only:
             raise WriteRefused(f"{node.path} is read-only ({var.section or 'const'}); not written")
         address = self._runtime(node)
-        stripped = node.type.strip()
-        if stripped.kind == "array" and stripped.target is not None and self.codec.is_char(
-            stripped.target
-        ):
+        if self.codec.is_text_array(node.type):
             try:
                 data = encode_string(_unquote(text), node.size or 0)
             except ValueInputError as exc:

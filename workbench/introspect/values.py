@@ -58,6 +58,21 @@ class Codec:
         )
 
     @staticmethod
+    def is_text_array(ctype: CType) -> bool:
+        """Whether an array reads as a string: its elements are ``char`` as written.
+
+        A ``uint8_t`` array is a byte buffer, not a string, even though ``uint8_t`` is an
+        ``unsigned char`` underneath, so an element type reached through a typedef does not count.
+        """
+        stripped = ctype.strip()
+        if stripped.kind != "array" or stripped.target is None:
+            return False
+        element = stripped.target
+        while element.kind == "qual" and element.target is not None:
+            element = element.target
+        return element.kind == "base" and Codec.is_char(element)
+
+    @staticmethod
     def is_signed(ctype: CType) -> bool:
         t = ctype.strip()
         if t.kind == "enum":

@@ -25,18 +25,8 @@ def read_length(node: Node) -> int | None:
 
 
 def is_char_array(node: Node) -> bool:
-    """Whether the node is text: an array of plain ``char`` (qualifiers allowed).
-
-    A ``uint8_t`` array is a byte buffer, not a string, even though ``uint8_t`` is an
-    ``unsigned char`` underneath; it is shown element by element.
-    """
-    stripped = node.type.strip()
-    if stripped.kind != "array" or stripped.target is None:
-        return False
-    element = stripped.target
-    while element.kind == "qual" and element.target is not None:
-        element = element.target
-    return element.kind == "base" and Codec.is_char(element)
+    """Whether the node is text: an array of plain ``char`` (see ``Codec.is_text_array``)."""
+    return Codec.is_text_array(node.type)
 
 
 def is_leaf(node: Node) -> bool:
