@@ -1,7 +1,10 @@
 """The in-process simulated robot: the firmware's host build loaded as a shared library.
 
-``library`` wraps the library's small C API with ctypes; ``runner`` paces it in real time (or
-as fast as possible) on a background thread and moves the UART bytes in and out. The
-``sim://`` URL handler puts the two behind a pyserial port, and a headless driver (physics,
-batch runs) can use them directly.
+``library`` wraps the library's small C API with ctypes; ``robot`` couples it to the MuJoCo
+body (``firmware_bridge.simbody``) in lockstep, bus bytes and ADC samples crossing between
+them; ``runner`` paces either in real time (or as fast as possible) on a background thread
+and moves the UART bytes in and out. The ``sim://`` URL handler puts these behind a pyserial
+port. For scripted runs, ``scenario`` plays a timeline of actions headless, sending protocol
+requests at exact simulated times through ``direct``, and finds firmware globals with
+``symbols``.
 """

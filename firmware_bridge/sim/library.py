@@ -5,15 +5,28 @@ The library keeps its firmware state in globals, and the dynamic loader hands ev
 ``SimLibrary.claim`` enforces that: a second claim while the first is held fails with
 ``SimLibraryBusy`` instead of two users silently sharing (and corrupting) one firmware.
 All calls must come from one thread at a time; the runner owns them while it runs.
+
+The simulated body plugs in through three more calls: a bus handler (a ctypes callback the
+library calls with every packet the firmware's bus master has finished transmitting), bus
+replies with their start time, and batches of timestamped ADC samples.
 """
 
 from __future__ import annotations
 
 import ctypes
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from ..native import SIM_LIBRARY, native_path
+
+#: ``handler(bus, data_pointer, length, end_us)``, called from inside ``advance_us``.
+BUS_HANDLER = ctypes.CFUNCTYPE(
+    None, ctypes.c_uint, ctypes.POINTER(ctypes.c_uint8), ctypes.c_size_t, ctypes.c_uint64
+)
+ADC_CHANNELS = 6
 
 _claim_lock = threading.Lock()
 _claimed_by: SimLibrary | None = None
@@ -46,7 +59,16 @@ class SimLibrary:
         lib.fwsim_pc_to_fw.restype = ctypes.c_size_t
         lib.fwsim_fw_to_pc.argtypes = [ctypes.c_void_p, ctypes.c_size_t]
         lib.fwsim_fw_to_pc.restype = ctypes.c_size_t
+        lib.fwsim_set_bus_handler.argtypes = [BUS_HANDLER]
+        lib.fwsim_set_bus_handler.restype = None
+        lib.fwsim_bus_reply.argtypes = [ctypes.c_uint, ctypes.c_char_p, ctypes.c_size_t,
+                                        ctypes.c_uint64]
+        lib.fwsim_bus_reply.restype = ctypes.c_int
+        lib.fwsim_adc_feed.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_uint64,
+                                       ctypes.c_uint32]
+        lib.fwsim_adc_feed.restype = ctypes.c_size_t
         self._lib = lib
+        self._bus_handler: ctypes._CFuncPtr | None = None  # kept alive while installed
         self._out = ctypes.create_string_buffer(4096)
         self._released = False
 
@@ -66,6 +88,7 @@ class SimLibrary:
 
     def release(self) -> None:
         global _claimed_by
+        self.set_bus_handler(None)
         with _claim_lock:
             if _claimed_by is self:
                 _claimed_by = None
@@ -105,3 +128,33 @@ class SimLibrary:
             out += self._out.raw[:n]
             if n < size:
                 return bytes(out)
+
+    # --- the body ------------------------------------------------------------------------
+
+    def set_bus_handler(self, handler: Callable[[int, bytes, int], None] | None) -> None:
+        """Install ``handler(bus, packet_bytes, end_us)`` for the firmware's bus transmissions
+        (``None``: silent buses). Exceptions cannot cross the C boundary: the handler must
+        catch its own."""
+        if handler is None:
+            self._bus_handler = None
+            self._lib.fwsim_set_bus_handler(BUS_HANDLER())
+            return
+
+        def trampoline(bus: int, data: ctypes._Pointer, n: int, end_us: int) -> None:
+            handler(bus, ctypes.string_at(data, n), end_us)
+
+        self._bus_handler = BUS_HANDLER(trampoline)
+        self._lib.fwsim_set_bus_handler(self._bus_handler)
+
+    def bus_reply(self, bus: int, data: bytes, start_us: int) -> bool:
+        """Queue a status packet whose first byte starts at ``start_us``; False if refused."""
+        return self._lib.fwsim_bus_reply(bus, data, len(data), start_us) == 0
+
+    def adc_feed(self, samples: np.ndarray, first_us: int, period_us: int) -> int:
+        """Queue ``(n, 6)`` ADC samples, the first at ``first_us``; returns how many fit."""
+        block = np.ascontiguousarray(samples, dtype=np.uint16)
+        if block.ndim != 2 or block.shape[1] != ADC_CHANNELS:
+            raise ValueError(f"ADC samples must be (n, {ADC_CHANNELS}), got {block.shape}")
+        if len(block) == 0:
+            return 0
+        return int(self._lib.fwsim_adc_feed(block.ctypes.data, len(block), first_us, period_us))

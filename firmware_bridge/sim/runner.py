@@ -6,14 +6,20 @@ so a request is answered within a fraction of a millisecond instead of at the ne
 With ``realtime=False`` it advances in fixed steps as fast as the CPU allows. Host-to-firmware
 bytes the firmware cannot take yet wait here; firmware-to-host bytes collect in a bounded
 buffer (oldest dropped and counted, as a UART overrun would) until ``read`` takes them.
+With a ``body`` (a :class:`~.robot.SimRobot`) time advances through it, so physics, servos and
+sensors move in lockstep with the firmware; without one the firmware runs with silent buses.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from typing import TYPE_CHECKING
 
 from .library import SimLibrary
+
+if TYPE_CHECKING:
+    from .robot import SimRobot
 
 CYCLE_US = 10_000  # the sim platform's timer period (fwsim_advance_us ticks every 10 ms)
 MAX_ADVANCE_US = 100_000  # per call: catch up after a stall in steps, never in one leap
@@ -34,12 +40,15 @@ class SimRunner:
         speed: float = 1.0,
         step_us: int = 1000,
         rx_limit: int = 1 << 20,
+        body: SimRobot | None = None,
     ) -> None:
         if speed <= 0:
             raise ValueError(f"speed must be positive, got {speed}")
         if not 1 <= step_us <= MAX_ADVANCE_US:
             raise ValueError(f"step_us must be in 1..{MAX_ADVANCE_US}, got {step_us}")
         self.library = library
+        self.body = body
+        self._advance = body.advance_us if body is not None else library.advance_us
         self.realtime = realtime
         self.speed = speed
         self.step_us = step_us
@@ -127,7 +136,7 @@ class SimRunner:
     def step(self, us: int) -> None:
         """Feed pending input, advance virtual time by ``us`` and collect the output."""
         self._feed()
-        self.library.advance_us(us)
+        self._advance(us)
         self._feed()  # the main loop may have freed receive space
         self._collect()
 

@@ -163,6 +163,9 @@ class ServoEmulator:
         self.sample_state: Callable[[ServoEmulator], PresentState] | None = None
         self._registered: tuple[int, bytes] | None = None
         self._fresh = False  # present values sampled for the packet being handled
+        # True while on_command runs for a write of the goal position alone (the observer may
+        # then skip recomputing speed and torque).
+        self.goal_only = False
         self._factory_defaults(servo_id)
         self.table[RETURN_DELAY] = return_delay
         self.table[STATUS_RETURN_LEVEL] = status_return_level
@@ -298,8 +301,11 @@ class ServoEmulator:
 
     def write_params(self, params: bytes) -> int:
         """Apply a WRITE's parameters (address, data...); return the error bits."""
+        if len(params) == 3 and params[0] == GOAL_POSITION:
+            return self._write_goal(params[1] | (params[2] << 8))
         if len(params) < 2:
             return ERR_INSTRUCTION
+        self.goal_only = False
         address, data = params[0], params[1:]
         addresses = range(address, address + len(data))
         if address + len(data) > TABLE_SIZE or not all(a in _WRITABLE for a in addresses):
@@ -326,6 +332,20 @@ class ServoEmulator:
         if _COMMAND_ADDRESSES.intersection(addresses):
             self._notify_command()
         return error
+
+    def _write_goal(self, goal: int) -> int:
+        """The every-cycle case of :meth:`write_params`, a goal position alone, made cheap."""
+        if goal > 1023:
+            return ERR_RANGE
+        t = self.table
+        cw = t[CW_ANGLE_LIMIT] | t[CW_ANGLE_LIMIT + 1] << 8
+        ccw = t[CCW_ANGLE_LIMIT] | t[CCW_ANGLE_LIMIT + 1] << 8
+        clamped = min(max(goal, cw), ccw)
+        t[GOAL_POSITION] = clamped & 0xFF
+        t[GOAL_POSITION + 1] = clamped >> 8
+        self.goal_only = True
+        self._notify_command()
+        return ERR_ANGLE if clamped != goal else 0
 
     def _sync_write(self, params: bytes) -> None:
         if len(params) < 2 or params[1] == 0:
@@ -412,6 +432,9 @@ class DynamixelBus:
         turn, never on top of each other, since each waits for its own instruction).
         """
         self.stats.bytes_in += len(data)
+        if (not self._pending and len(data) >= 6 and data[0] == 0xFF and data[1] == 0xFF
+                and data[2] != 0xFF and data[3] + 4 == len(data)):
+            return self._transmit_one(bytes(data), last_byte_end_us)
         self._pending += data
         replies: list[Reply] = []
         line_free = last_byte_end_us
@@ -435,6 +458,47 @@ class DynamixelBus:
                 line_free = end
                 self.stats.replies += 1
         return replies
+
+    def _transmit_one(self, packet: bytes, end_us: float) -> list[Reply]:
+        """:meth:`transmit` of exactly one whole packet (what a bus master sends)."""
+        self.stats.packets += 1
+        target = packet[2]
+        if target == BROADCAST_ID and packet[4] == SYNC_WRITE:
+            self._broadcast_sync_write(packet)
+            return []
+        replies: list[Reply] = []
+        line_free = end_us
+        for servo in self.servos:
+            if target != BROADCAST_ID and servo.table[ID] != target:
+                continue
+            reply = servo.execute(packet)
+            if reply is None:
+                continue
+            start = max(end_us + self.processing_us + servo.return_delay_us, line_free)
+            end = start + len(reply) * self.byte_time_us
+            replies.append(Reply(reply, start, end, servo.servo_id))
+            line_free = end
+            self.stats.replies += 1
+        return replies
+
+    def _broadcast_sync_write(self, packet: bytes) -> None:
+        """Every servo hears it, checks it and takes its own block (as execute would)."""
+        good = checksum(packet[2:-1]) == packet[-1]
+        blocks: dict[int, bytes] = {}
+        if good and len(packet) >= 8 and packet[6] > 0:
+            address, length = packet[5], packet[6]
+            body = packet[7:-1]
+            step = length + 1
+            for at in range(0, len(body) - step + 1, step):
+                blocks.setdefault(body[at], bytes([address]) + body[at + 1:at + step])
+        for servo in self.servos:
+            servo.stats.packets += 1
+            if not good:
+                servo.stats.bad_checksum += 1
+                continue
+            block = blocks.get(servo.table[ID])
+            if block is not None:
+                servo.write_params(block)
 
     def _take_packet(self) -> bytes | None:
         """A complete instruction packet from the receive buffer, resynchronising on FF FF."""

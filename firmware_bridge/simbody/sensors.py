@@ -74,11 +74,22 @@ class ImuAdc:
         self._zero = np.array([s.gyro_zero_counts] * 3 + [s.accel_zero_counts] * 3)
         self._noise = np.array([s.gyro_noise_counts] * 3 + [s.accel_noise_counts] * 3)
         self._period = 1.0 / s.sample_rate_hz
+        self._drift_step = s.gyro_drift_counts_per_sqrt_s * math.sqrt(self._period)
         self._next_sample_time = 0.0
+        # Normal draws are made in blocks and handed out in order: the same stream as drawing
+        # them sample by sample (a Generator's normals do not depend on the request sizes),
+        # without the per-call cost of the generator for every 2 ms physics step.
+        self._draws = np.empty((0, 9))
+        self._draws_used = 0
 
     @property
     def period_s(self) -> float:
         return self._period
+
+    @property
+    def next_sample_time_s(self) -> float:
+        """When the next sample that ``sample_steps`` returns is taken."""
+        return self._next_sample_time
 
     def restart(self, time_s: float) -> None:
         """Start sampling at ``time_s`` (after a reset of the world's clock)."""
@@ -99,17 +110,35 @@ class ImuAdc:
         count = math.floor((step_end_s[-1] - self._next_sample_time) / self._period + 1e-9) + 1
         if count <= 0:
             return np.empty((0, 6), dtype=np.uint16)
-        times = self._next_sample_time + self._period * np.arange(count)
+        draws = self._take_draws(count)
+        if len(step_end_s) == 1:
+            # The common case (one 2 ms physics step at a time): every sample sees one truth.
+            base = self._zero + self.bias_counts + truth[0] * self._scale
+        else:
+            times = self._next_sample_time + self._period * np.arange(count)
+            which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
+            base = self._zero + self.bias_counts + truth[which] * self._scale
         self._next_sample_time += count * self._period
-        which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
-        draws = self._rng.standard_normal((count, 9))
-        drift_step = self.spec.gyro_drift_counts_per_sqrt_s * math.sqrt(self._period)
-        drift = self.gyro_drift_counts + np.cumsum(draws[:, :3] * drift_step, axis=0)
+        drift = np.cumsum(draws[:, :3] * self._drift_step, axis=0)
+        drift += self.gyro_drift_counts
         self.gyro_drift_counts = drift[-1].copy()
-        samples = self._zero + self.bias_counts + truth[which] * self._scale
+        samples = np.empty((count, 6))
+        samples[:] = base
         samples[:, :3] += drift
         samples += draws[:, 3:] * self._noise
-        return np.clip(np.rint(samples), 0, ADC_MAX).astype(np.uint16)
+        np.rint(samples, out=samples)
+        np.clip(samples, 0, ADC_MAX, out=samples)
+        return samples.astype(np.uint16)
+
+    def _take_draws(self, count: int) -> np.ndarray:
+        if self._draws_used + count > len(self._draws):
+            left = self._draws[self._draws_used:]
+            fresh = self._rng.standard_normal((max(4096, count), 9))
+            self._draws = np.concatenate([left, fresh])
+            self._draws_used = 0
+        out = self._draws[self._draws_used:self._draws_used + count]
+        self._draws_used += count
+        return out
 
     def counts_to_physical(self, counts: np.ndarray) -> np.ndarray:
         """Nominal conversion back (no bias): rad/s for gyros, m/s^2 for accelerometers."""

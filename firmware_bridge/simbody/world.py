@@ -93,11 +93,13 @@ class World:
         self._delta = np.zeros(n)
         self._force_limit = np.zeros(n)
         self._index_of_servo: dict[int, int] = {}
+        # Torque enable, moving speed, torque limit and max torque as last applied, per servo.
+        self._drive_state: list[bytes | None] = [None] * n
         self._directions = np.array([float(j.direction) for j in JOINTS])
         # units = 512 + offset + direction * angle / UNIT_RAD, as Joint.rad_to_units
         self._unit_zero = np.array([512.0 + j.offset_units for j in JOINTS])
         self._unit_gain = self._directions / UNIT_RAD
-        self._present: list[dxl.PresentState] = []
+        self._present: list[dxl.PresentState | None] = []
         self._present_time = math.nan
 
         self.buses = [dxl.DynamixelBus([]), dxl.DynamixelBus([])]
@@ -123,6 +125,18 @@ class World:
     def _servo_commanded(self, servo: dxl.ServoEmulator) -> None:
         i = self._index_of_servo[id(servo)]
         j = JOINTS[i]
+        if servo.goal_only and self._drive_state[i] is not None:
+            # Only the goal moved (every cycle's SYNC_WRITE): the rest needs no recomputing.
+            self._goal[i] = j.units_to_rad(servo.goal_position)
+            return
+        table = servo.table
+        drive = bytes(table[dxl.TORQUE_ENABLE:dxl.TORQUE_ENABLE + 1]) + bytes(
+            table[dxl.MOVING_SPEED:dxl.TORQUE_LIMIT + 2]) + bytes(
+            table[dxl.MAX_TORQUE:dxl.MAX_TORQUE + 2])
+        if drive == self._drive_state[i]:
+            self._goal[i] = j.units_to_rad(servo.goal_position)
+            return
+        self._drive_state[i] = drive
         was_enabled = self._force_limit[i] > 0.0
         self._goal[i] = j.units_to_rad(servo.goal_position)
         speed = servo.moving_speed
@@ -138,25 +152,23 @@ class World:
             self._setpoint[i] = self.data.qpos[self._qpos_adr[i]]
 
     def _servo_state(self, servo: dxl.ServoEmulator) -> dxl.PresentState:
+        """Present position, speed and load of one servo, sampled once per physics step (a
+        status query in between sees the state of the last step, as the servo's own sampling
+        would)."""
         i = self._index_of_servo[id(servo)]
-        if self._present_time != self.data.time:
-            self._sample_present()
-        return self._present[i]
-
-    def _sample_present(self) -> None:
-        """Present position, speed and load of every servo at once, once per physics step
-        (a status query in between sees the state of the last step, as the servo's own
-        sampling would)."""
         d = self.data
-        units = np.clip(np.rint(self._unit_zero + self._unit_gain * d.qpos[self._qpos_adr]),
-                        0, 1023).astype(int)
-        speed = self._directions * d.qvel[self._dof_adr] / SPEED_UNIT_RAD_S
-        load = self._directions * d.actuator_force / self._max_torque * 1023.0
-        self._present = [
-            dxl.PresentState(int(u), _signed_to_rx(float(v)), _signed_to_rx(float(f)))
-            for u, v, f in zip(units, speed, load, strict=True)
-        ]
-        self._present_time = float(d.time)
+        if self._present_time != d.time:
+            self._present = [None] * len(JOINTS)
+            self._present_time = float(d.time)
+        state = self._present[i]
+        if state is None:
+            units = self._unit_zero[i] + self._unit_gain[i] * d.qpos[self._qpos_adr[i]]
+            speed = self._directions[i] * d.qvel[self._dof_adr[i]] / SPEED_UNIT_RAD_S
+            load = self._directions[i] * d.actuator_force[i] / self._max_torque[i] * 1023.0
+            state = self._present[i] = dxl.PresentState(
+                int(min(1023, max(0, round(float(units))))), _signed_to_rx(float(speed)),
+                _signed_to_rx(float(load)))
+        return state
 
     def servo_for(self, joint_name: str) -> dxl.ServoEmulator:
         for j, servo in zip(JOINTS, self.servos, strict=True):
@@ -307,6 +319,33 @@ class World:
                 self._fall_time = self._impact_time
 
     # -- ground truth ----------------------------------------------------------------------
+
+    @property
+    def tilt_deg(self) -> float:
+        """Torso tilt from the vertical, cheaply (no contact scan): for per-cycle metrics."""
+        return self._tilt_deg()
+
+    @property
+    def heading_deg(self) -> float:
+        """Which way the robot faces in the horizontal plane, 0 = world +x, 90 = +y.
+
+        From the torso's forward (x) axis; once that points mostly up or down (the robot lies
+        on its front or back) from its up axis, which then points forward (lying on the front)
+        or backward (on the back), so a fall does not flip the heading as Euler yaw would.
+        """
+        rot = self.data.xmat[self._torso].reshape(3, 3)
+        forward = rot[:, 0]
+        if math.hypot(forward[0], forward[1]) < 0.3:
+            forward = rot[:, 2] * (1.0 if forward[2] < 0 else -1.0)
+        return math.degrees(math.atan2(forward[1], forward[0]))
+
+    @property
+    def fall_time_s(self) -> float | None:
+        return self._fall_time
+
+    @property
+    def impact_time_s(self) -> float | None:
+        return self._impact_time
 
     def _tilt_deg(self) -> float:
         up = float(self.data.xmat[self._torso][8])  # R[2, 2]: torso z axis . world z

@@ -3,9 +3,13 @@
 URL options (query string): ``realtime=0`` runs as fast as possible instead of following
 the wall clock; ``speed=F`` scales real time (``speed=2`` runs twice as fast);
 ``storage=PATH`` chooses the parameter file (``storage=none`` runs without one; the default
-is a per-user state file, so tuned parameters survive a restart of the workbench). The port
+is a per-user state file, so tuned parameters survive a restart of the workbench);
+``body=0`` runs the firmware alone, with silent servo buses and no IMU, instead of on the
+simulated MuJoCo body (the default); ``seed=N`` fixes the body's random sensor noise. The port
 also tells where the ELF and the linker map of the running firmware are (``elf_path``,
-``map_path``). One ``sim://`` port can be open per process.
+``map_path``) and offers the body as ``robot`` (a :class:`~firmware_bridge.sim.robot.SimRobot`:
+push, reset_standing, lay, ground_truth; ``None`` without a body). One ``sim://`` port can be
+open per process.
 """
 
 from __future__ import annotations
@@ -18,9 +22,12 @@ from serial.serialutil import PortNotOpenError, SerialBase, SerialException, to_
 
 from ..native import SIM_LIBRARY, SIM_MAP, NativeBuildMissing, native_path
 from ..sim.library import SimLibrary, SimLibraryError
-from ..sim.runner import SimRunner, SimRunnerError
+from ..sim.robot import SimRobot
+from ..sim.runner import CYCLE_US, SimRunner, SimRunnerError
 
-_USAGE = 'expected "sim://[?realtime=0|1][&speed=F][&storage=PATH|none]"'
+_USAGE = (
+    'expected "sim://[?realtime=0|1][&speed=F][&storage=PATH|none][&body=0|1][&seed=N]"'
+)
 
 
 def default_storage_path() -> Path:
@@ -47,6 +54,9 @@ class Serial(SerialBase):
         self.realtime = True
         self.speed = 1.0
         self.storage_path: Path | None = default_storage_path()
+        self.body = True
+        self.seed = 0
+        self.robot: SimRobot | None = None
         self.elf_path: Path | None = None
         self.map_path: Path | None = None
         super().__init__(*args, **kwargs)
@@ -66,6 +76,12 @@ class Serial(SerialBase):
                     self.speed = float(value)
                     if not self.speed > 0:
                         raise ValueError(f"speed must be positive, got {value!r}")
+                elif option == "body":
+                    self.body = _parse_bool(option, value)
+                elif option == "seed":
+                    self.seed = int(value)
+                    if self.seed < 0:
+                        raise ValueError(f"seed must be non-negative, got {value!r}")
                 elif option == "storage":
                     none = value.strip().lower() in ("", "none")
                     self.storage_path = None if none else Path(value).expanduser()
@@ -89,13 +105,18 @@ class Serial(SerialBase):
             if self.storage_path is not None:
                 self.storage_path.parent.mkdir(parents=True, exist_ok=True)
             library.init(None if self.storage_path is None else str(self.storage_path))
-            runner = SimRunner(library, realtime=self.realtime, speed=self.speed)
+            robot = SimRobot(library, seed=self.seed) if self.body else None
+            # As fast as possible: whole control cycles per step, the least overhead per cycle.
+            step_us = 1000 if self.realtime else CYCLE_US
+            runner = SimRunner(library, realtime=self.realtime, speed=self.speed, body=robot,
+                               step_us=step_us)
             runner.start()
-        except (OSError, SimLibraryError, ValueError) as exc:
+        except (OSError, SimLibraryError, ValueError, RuntimeError) as exc:
             library.release()
             raise SerialException(f"cannot start the simulated robot: {exc}") from exc
         self._library = library
         self._runner = runner
+        self.robot = robot
         self.elf_path = library_path.absolute()
         try:
             self.map_path = native_path(SIM_MAP).absolute()
@@ -104,11 +125,14 @@ class Serial(SerialBase):
         self.is_open = True
 
     def close(self) -> None:
-        runner, library = self._runner, self._library
+        runner, library, robot = self._runner, self._library, self.robot
         self._runner = self._library = None
+        self.robot = None
         self.is_open = False
         if runner is not None:
             runner.stop()
+        if robot is not None:
+            robot.close()
         if library is not None:
             library.release()
 

@@ -183,3 +183,35 @@ def test_status_queries_per_cycle() -> None:
         assert abs(result.queries_answered - expected) <= 1
         results[2 * delay] = result.queries_answered
     print("status queries per 10 ms per bus by return delay (us):", results)
+
+
+def _goal_sync_write(goals: dict[int, int]) -> bytes:
+    return dxl.sync_write(dxl.GOAL_POSITION, {i: bytes([g & 0xFF, g >> 8])
+                                              for i, g in goals.items()})
+
+
+def test_whole_packets_and_byte_by_byte_delivery_do_the_same() -> None:
+    """A master hands over whole packets (the fast path); split delivery takes the general
+    path. Servo tables, replies and their timing must not depend on which one ran."""
+    packets = [
+        _goal_sync_write({1: 100, 2: 900, 3: 1023}),
+        dxl.build_packet(2, dxl.READ, bytes([dxl.GOAL_POSITION, 2])),
+        dxl.build_packet(dxl.BROADCAST_ID, dxl.WRITE, bytes([dxl.TORQUE_ENABLE, 1])),
+        dxl.build_packet(3, dxl.WRITE, bytes([dxl.CW_ANGLE_LIMIT, 0, 2])),  # cw limit 512
+        _goal_sync_write({1: 5, 3: 200}),  # below servo 3's new cw limit: clamped
+        dxl.build_packet(3, dxl.READ, bytes([dxl.GOAL_POSITION, 2])),
+        _goal_sync_write({1: 7})[:-1] + b"\x00",  # bad checksum: ignored by everyone
+    ]
+    whole, split = make_bus(1, 2, 3, delay=10), make_bus(1, 2, 3, delay=10)
+    t = 0.0
+    for packet in packets:
+        t += len(packet) * 10.0
+        fast = whole.transmit(packet, t)
+        slow: list[dxl.Reply] = []
+        for k, byte in enumerate(packet):
+            slow += split.transmit(bytes([byte]), t - (len(packet) - 1 - k) * 10.0)
+        assert fast == slow, packet.hex(" ")
+    for a, b in zip(whole.servos, split.servos, strict=True):
+        assert a.table == b.table and a.stats == b.stats
+    assert whole.servo(3).goal_position == 512 and whole.servo(1).goal_position == 5
+    assert whole.servo(2).stats.bad_checksum == 1

@@ -192,3 +192,18 @@ def test_bench_reports_its_figures() -> None:
     print(f"\nbody + servo + sensor emulation: {result.realtime_factor:.1f}x real time, "
           f"{result.wall_us_per_cycle:.0f} us per 10 ms cycle, queries per cycle per bus "
           f"{result.queries_per_cycle}")
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 90.0, -135.0])
+def test_heading_survives_lying_down(yaw_deg: float) -> None:
+    world = World(seed=0)
+    half = math.radians(yaw_deg) / 2
+    turn = np.array([math.cos(half), 0.0, 0.0, math.sin(half)])
+    for place in (world.reset_standing, lambda: world.lay("front"), lambda: world.lay("back")):
+        place()
+        # Turn the placed body about the vertical: its heading must turn with it.
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, turn, world.data.qpos[3:7].copy())
+        world.data.qpos[3:7] = quat
+        mujoco.mj_kinematics(world.model, world.data)
+        assert math.isclose(world.heading_deg, yaw_deg, abs_tol=1e-6)

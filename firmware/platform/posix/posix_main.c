@@ -5,7 +5,8 @@
  *
  * One thread runs a ppoll() loop whose timeout is the next 10 ms tick: when the tick time has
  * passed, the loop raises the timer tick (a tick found late while the cycle flag is still set
- * is an overrun, as on the robot) and runs the main loop. TCP serves one client at a time and
+ * is an overrun, as on the robot) and runs the main loop. The servo buses have no servos on
+ * them: the bus master sends into silence and its reply timeouts keep it going. TCP serves one client at a time and
  * goes back to accepting when it leaves; port 0 picks a free port. On start the program prints
  * exactly one line, "listening tcp HOST:PORT" or "listening pty /dev/pts/N", and flushes it so
  * a parent process can read where to connect. SIGTERM and SIGINT end it cleanly.
@@ -34,9 +35,12 @@
 #include "host_image.h"
 #include "host_ring.h"
 #include "host_storage.h"
+#include "robot.h"
 #include "sched.h"
 
 #define RX_BUFFER 16384u
+/* Longest sleep of the loop: the silent buses' reply timeouts are noticed this promptly. */
+#define POSIX_BUS_POLL_US 1000u
 #define TX_BUFFER 65536u
 
 static volatile sig_atomic_t stop_requested;
@@ -317,6 +321,10 @@ static void run(int listen_fd)
             sched_timer_tick();
             next_tick += FW_CYCLE_PERIOD_US;
         }
+        /* No body here: the buses are silent and only the bus master's timeouts move them on,
+         * so they are polled from the loop (at least every POSIX_BUS_POLL_US). */
+        (void)host_bus_service();
+        robot_bus_poll();
         fw_poll();
         if (link_fd >= 0 && flush_tx() != 0) {
             drop_client();
@@ -333,6 +341,9 @@ static void run(int listen_fd)
         pfd.revents = 0;
         now = monotonic_us();
         wait_us = next_tick > now ? next_tick - now : 0;
+        if (wait_us > POSIX_BUS_POLL_US) {
+            wait_us = POSIX_BUS_POLL_US;
+        }
         timeout.tv_sec = (time_t)(wait_us / 1000000u);
         timeout.tv_nsec = (long)(wait_us % 1000000u) * 1000L;
         rc = ppoll(&pfd, 1, &timeout, NULL);
@@ -396,12 +407,13 @@ int main(int argc, char **argv)
     start_us = monotonic_us();
     host_ring_init(&rx_ring, rx_storage, sizeof rx_storage);
     host_ring_init(&tx_ring, tx_storage, sizeof tx_storage);
-    host_devices_init();
+    host_devices_init(posix_time_us);
     if (fw_init(&posix_platform) != 0) {
         fprintf(stderr, "humanoid_posix: firmware init failed\n");
         return 1;
     }
     fw_app_init();
+    fw_start();
 
     if (use_pty) {
         link_fd = open_pty(&pty_slave);

@@ -3,15 +3,18 @@
  * (libhumanoid_sim.so), driven in virtual time by its host (the workbench, through ctypes).
  *
  * The host owns time: nothing happens between calls. fwsim_advance_us() moves virtual time
- * forward, raising the 10 ms timer tick at every cycle boundary it crosses and running the main
- * loop (PC bytes are processed at least once per call and at every tick). The PC link is a pair
- * of byte FIFOs the host fills and drains. Compute time (STATUS last_cycle_ns) is real time,
- * measured with CLOCK_MONOTONIC. The library is not thread-safe: call it from one thread.
+ * forward event by event: the 10 ms timer tick at every cycle boundary, every ADC sample the
+ * host queued (each one read and filtered by the robot layer, as the ADC interrupt would), the
+ * end of every servo-bus transmission and the arrival of reply bytes (the bus master is polled
+ * at each, as the UART interrupt would), and at least every FWSIM_POLL_US so that a reply
+ * timeout is noticed. PC bytes are processed at every event. Compute time (STATUS
+ * last_cycle_ns) is real time, measured with CLOCK_MONOTONIC. Not thread-safe: one thread.
  *
  *   int      fwsim_init(const char *storage_path);
  *       (Re)start the firmware with fresh state; storage_path is the file that stands in for
  *       the EEPROM (NULL = no storage; saving then fails with STORAGE_ERROR). 0 = ok, -1 = the
- *       path is too long. Virtual time restarts at 0, both FIFOs are emptied.
+ *       path is too long. Virtual time restarts at 0; both FIFOs, the buses and the ADC queue
+ *       are emptied. The bus handler stays installed.
  *   void     fwsim_advance_us(uint32_t us);
  *   uint64_t fwsim_time_us(void);          virtual time since init
  *   size_t   fwsim_pc_to_fw(const uint8_t *data, size_t n);
@@ -19,6 +22,22 @@
  *   size_t   fwsim_fw_to_pc(uint8_t *out, size_t max);
  *       Firmware UART TX -> host; returns the bytes copied. Frames that do not fit in the TX
  *       FIFO (FWSIM_TX_BUFFER) are dropped whole and counted in STATUS tx_dropped.
+ *
+ * The body (servos and IMU), supplied by the host:
+ *   void     fwsim_set_bus_handler(fwsim_bus_handler_t handler);
+ *       handler(bus, data, n, end_us) is called, from inside fwsim_advance_us(), with every
+ *       transmission of the firmware's bus master once its last byte has left the line at
+ *       end_us (virtual time). NULL: the buses are silent (nobody answers).
+ *   int      fwsim_bus_reply(unsigned bus, const uint8_t *data, size_t n, uint64_t start_us);
+ *       A status packet whose first byte starts at start_us (usually from within the handler);
+ *       its bytes reach the master one byte time (10 us at 1 Mbaud) apart. 0 = queued, -1 =
+ *       bad bus or no room (nothing queued).
+ *   size_t   fwsim_adc_feed(const uint16_t *samples, size_t count, uint64_t first_us,
+ *                           uint32_t period_us);
+ *       count ADC samples of FWSIM_ADC_CHANNELS channels each (row-major: gyro x, y, z,
+ *       accel x, y, z), the first taken at first_us and the others every period_us; they are
+ *       delivered to the firmware when virtual time reaches them. Returns the samples accepted
+ *       (the queue holds FWSIM_ADC_QUEUE).
  */
 #ifndef FWSIM_H
 #define FWSIM_H
@@ -34,11 +53,21 @@
 
 #define FWSIM_RX_BUFFER 16384u
 #define FWSIM_TX_BUFFER 65536u
+#define FWSIM_ADC_CHANNELS 6u
+#define FWSIM_ADC_QUEUE 1024u
+#define FWSIM_POLL_US 50u
+
+typedef void (*fwsim_bus_handler_t)(unsigned bus, const uint8_t *data, size_t n,
+                                    uint64_t end_us);
 
 FWSIM_API int fwsim_init(const char *storage_path);
 FWSIM_API void fwsim_advance_us(uint32_t us);
 FWSIM_API uint64_t fwsim_time_us(void);
 FWSIM_API size_t fwsim_pc_to_fw(const uint8_t *data, size_t n);
 FWSIM_API size_t fwsim_fw_to_pc(uint8_t *out, size_t max);
+FWSIM_API void fwsim_set_bus_handler(fwsim_bus_handler_t handler);
+FWSIM_API int fwsim_bus_reply(unsigned bus, const uint8_t *data, size_t n, uint64_t start_us);
+FWSIM_API size_t fwsim_adc_feed(const uint16_t *samples, size_t count, uint64_t first_us,
+                                uint32_t period_us);
 
 #endif /* FWSIM_H */
