@@ -1,16 +1,21 @@
-# Control building blocks: the fixed-point ADC low-pass filter (lpf_*). Portable C99, no heap.
-add_library(fw_control STATIC lpf.c)
-target_include_directories(fw_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-set_target_properties(fw_control PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                            POSITION_INDEPENDENT_CODE ON)
+# Control building blocks: the fixed-point ADC low-pass filter (lpf_*), balance PIDs
+# (balance_*), gyro drift compensation (attitude_*) and the head reflex (head_reflex_*).
+# Portable C99, no heap.
+add_library(fw_control STATIC lpf.c balance.c attitude.c head_reflex.c)
+target_include_directories(fw_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                              ${CMAKE_CURRENT_SOURCE_DIR}/../robot)
+target_link_libraries(fw_control PUBLIC fw_core)
+set_target_properties(fw_control PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(fw_control PRIVATE -Wall -Wextra -Werror)
 
 if(FW_BUILD_TESTS)
   find_package(cmocka CONFIG REQUIRED)
-  add_executable(test_lpf tests/test_lpf.c)
-  target_link_libraries(test_lpf PRIVATE fw_control ${CMOCKA_LIBRARIES} m)
-  target_include_directories(test_lpf PRIVATE ${CMOCKA_INCLUDE_DIR})
-  set_target_properties(test_lpf PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
-  target_compile_options(test_lpf PRIVATE -Wall -Wextra -Werror)
-  add_test(NAME control.lpf COMMAND test_lpf)
+  foreach(name lpf balance attitude head_reflex)
+    add_executable(test_${name} tests/test_${name}.c)
+    target_link_libraries(test_${name} PRIVATE fw_control ${CMOCKA_LIBRARIES} m)
+    target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE_DIR})
+    set_target_properties(test_${name} PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+    target_compile_options(test_${name} PRIVATE -Wall -Wextra -Werror)
+    add_test(NAME control.${name} COMMAND test_${name})
+  endforeach()
 endif()

@@ -1,0 +1,114 @@
+/*
+ * attitude.c - the complementary filter and gyro calibration (see attitude.h).
+ * Per cycle: two atan2, one sqrt and about 30 multiply-adds.
+ */
+#include "attitude.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "param.h"
+
+attitude_state_t attitude_state;
+
+static const param_def_t attitude_params[] = {
+    {"attitude.drift_compensation", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
+     "Estimate the gyro bias from the accelerometers (complementary filter)", {.u = 0}, {.u = 1},
+     {.u = 1}, &attitude_state.enabled},
+    {"attitude.kp", PARAM_F32, PARAM_FLAG_PERSISTENT, "1/s",
+     "Complementary filter: pull of the tilt estimate toward the accelerometers", {.f = 0.0f},
+     {.f = 20.0f}, {.f = 1.0f}, &attitude_state.kp},
+    {"attitude.ki", PARAM_F32, PARAM_FLAG_PERSISTENT, "1/s^2",
+     "Complementary filter: gyro bias learning rate", {.f = 0.0f}, {.f = 5.0f}, {.f = 0.2f},
+     &attitude_state.ki},
+    {"attitude.accel_gate", PARAM_F32, PARAM_FLAG_PERSISTENT, "g",
+     "Use the accelerometers only while their magnitude is within 1 g +- this", {.f = 0.01f},
+     {.f = 1.0f}, {.f = 0.15f}, &attitude_state.accel_gate_g},
+};
+
+unsigned attitude_register_params(void)
+{
+    unsigned refused = 0;
+    size_t i;
+    for (i = 0; i < sizeof attitude_params / sizeof attitude_params[0]; i++) {
+        refused += param_register(&attitude_params[i]) == PARAM_NO_ID;
+    }
+    return refused;
+}
+
+void attitude_reset(void)
+{
+    attitude_state_t *a = &attitude_state;
+    a->roll = a->pitch = a->acc_roll = a->acc_pitch = 0.0f;
+    memset(a->bias, 0, sizeof a->bias);
+    memset(a->calib_bias, 0, sizeof a->calib_bias);
+    memset(a->rate, 0, sizeof a->rate);
+    memset(a->calib_sum, 0, sizeof a->calib_sum);
+    a->accel_trusted = 0;
+    a->calib_remaining = 0;
+    a->calib_count = 0;
+}
+
+int attitude_calibrate(uint16_t cycles)
+{
+    if (cycles == 0u) {
+        return -1;
+    }
+    memset(attitude_state.calib_sum, 0, sizeof attitude_state.calib_sum);
+    attitude_state.calib_count = 0;
+    attitude_state.calib_remaining = cycles;
+    return 0;
+}
+
+static int finite_f(float v)
+{
+    return (v - v) == 0.0f;
+}
+
+void attitude_update(const float gyro[3], const float acc[3], float dt)
+{
+    attitude_state_t *a = &attitude_state;
+    unsigned i;
+    float mag2;
+    for (i = 0; i < 3u; i++) {
+        if (!finite_f(gyro[i]) || !finite_f(acc[i])) {
+            return; /* keep the last estimate rather than learn from garbage */
+        }
+    }
+    if (a->calib_remaining > 0u) {
+        for (i = 0; i < 3u; i++) {
+            a->calib_sum[i] += gyro[i];
+        }
+        a->calib_count++;
+        if (--a->calib_remaining == 0u) {
+            for (i = 0; i < 3u; i++) {
+                a->calib_bias[i] = a->calib_sum[i] / (float)a->calib_count;
+                a->bias[i] = a->calib_bias[i];
+            }
+            a->calibrations++;
+        }
+    }
+    mag2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
+    {
+        float lo = 1.0f - a->accel_gate_g;
+        float hi = 1.0f + a->accel_gate_g;
+        a->accel_trusted = (uint8_t)(lo > 0.0f && mag2 > lo * lo && mag2 < hi * hi);
+    }
+    a->acc_roll = atan2f(acc[1], acc[2]);
+    a->acc_pitch = atan2f(-acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
+    if (a->enabled) {
+        float er = a->accel_trusted ? a->acc_roll - a->roll : 0.0f;
+        float ep = a->accel_trusted ? a->acc_pitch - a->pitch : 0.0f;
+        a->bias[0] -= a->ki * er * dt;
+        a->bias[1] -= a->ki * ep * dt;
+        a->roll += (gyro[0] - a->bias[0] + a->kp * er) * dt;
+        a->pitch += (gyro[1] - a->bias[1] + a->kp * ep) * dt;
+    } else {
+        memcpy(a->bias, a->calib_bias, sizeof a->bias);
+        a->roll += (gyro[0] - a->bias[0]) * dt;
+        a->pitch += (gyro[1] - a->bias[1]) * dt;
+    }
+    for (i = 0; i < 3u; i++) {
+        a->rate[i] = gyro[i] - a->bias[i];
+    }
+}

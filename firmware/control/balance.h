@@ -1,0 +1,60 @@
+/*
+ * balance.h - balance control: one PID per corrected joint group on the filtered gyro rates.
+ *
+ * Groups: ankle pitch and roll, hip pitch and roll, shoulder pitch and roll. Each controller
+ * has setpoint 0 (no rotation), error e = -rate, and
+ *     u = Kp e + Ki E + Kd (e - e_prev) / dt,   E = sum of e dt (clamped: anti-windup),
+ * added to its joints' targets. Which joints get it depends on the support foot the active
+ * motion module reports: both feet, all; one foot, that leg and both shoulders; none (fallen
+ * or airborne), no correction, and the controllers are reset. Every term and output lives in
+ * the group's struct, so the workbench can plot P, I and D separately.
+ */
+#ifndef BALANCE_H
+#define BALANCE_H
+
+#include <stdint.h>
+
+#include "robot_joints.h"
+
+typedef enum {
+    BALANCE_ANKLE_PITCH = 0,
+    BALANCE_ANKLE_ROLL,
+    BALANCE_HIP_PITCH,
+    BALANCE_HIP_ROLL,
+    BALANCE_SHOULDER_PITCH,
+    BALANCE_SHOULDER_ROLL,
+    BALANCE_GROUP_COUNT
+} balance_group_t;
+
+typedef struct {
+    float kp, ki, kd;      /* parameters: rad per (rad/s), per rad, per (rad/s^2) */
+    float i_limit;         /* |Ki E| bound, rad */
+    float error;           /* e = -rate, rad/s */
+    float prev_error;
+    float integral;        /* E, rad */
+    float p, i, d;         /* the three terms, rad */
+    float output;          /* p + i + d, clamped to balance_output_limit */
+    uint8_t active;        /* applied this cycle */
+} balance_pid_t;
+
+typedef struct {
+    uint8_t enabled;
+    uint8_t support;       /* support_foot_t used this cycle */
+    float output_limit;    /* rad */
+    balance_pid_t pid[BALANCE_GROUP_COUNT];
+} balance_state_t;
+
+extern balance_state_t balance_state;
+
+/* Register the parameters (and set their defaults); returns how many were refused. */
+unsigned balance_register_params(void);
+void balance_reset(void);
+
+/* One PID step; returns the output. */
+float balance_pid_step(balance_pid_t *c, float error, float dt, float limit);
+void balance_pid_clear(balance_pid_t *c);
+
+/* One cycle: roll_rate and pitch_rate (rad/s, filtered), add corrections to targets. */
+void balance_process(support_foot_t support, float roll_rate, float pitch_rate, float *targets);
+
+#endif /* BALANCE_H */

@@ -1,0 +1,97 @@
+/*
+ * head_reflex.c - the head reflex (see head_reflex.h). One sqrt and one atan2 per cycle.
+ */
+#include "head_reflex.h"
+
+#include <math.h>
+
+#include "param.h"
+#include "robot_joints.h"
+
+#define RAD_PER_DEG 0.0174532925f
+#define DEG_PER_RAD 57.2957795f
+
+head_reflex_state_t head_reflex_state;
+
+static const param_def_t head_reflex_params[] = {
+    {"reflex.enable", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "", "Head reflex on", {.u = 0},
+     {.u = 1}, {.u = 1}, &head_reflex_state.enabled},
+    {"reflex.on_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
+     "Fire when the tilt exceeds this", {.f = 5.0f}, {.f = 90.0f}, {.f = 40.0f},
+     &head_reflex_state.on_deg},
+    {"reflex.off_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
+     "Release when the tilt has stayed below this for release_ms", {.f = 0.0f}, {.f = 90.0f},
+     {.f = 20.0f}, &head_reflex_state.off_deg},
+    {"reflex.freefall_g", PARAM_F32, PARAM_FLAG_PERSISTENT, "g",
+     "Fire when the acceleration magnitude drops below this", {.f = 0.0f}, {.f = 1.0f},
+     {.f = 0.35f}, &head_reflex_state.freefall_g},
+    {"reflex.release_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
+     "Calm time before the reflex releases", {.u = 0}, {.u = 10000}, {.u = 500},
+     &head_reflex_state.release_ms},
+    {"reflex.filter", PARAM_F32, PARAM_FLAG_PERSISTENT, "",
+     "Low-pass factor p of the accelerations (out = in (1 - p) + out p)", {.f = 0.0f},
+     {.f = 0.95f}, {.f = 0.6f}, &head_reflex_state.filter},
+    {"reflex.safe_tilt_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
+     "Head tilt of the safe pose (chin to the chest)", {.f = -40.0f}, {.f = 60.0f}, {.f = 50.0f},
+     &head_reflex_state.safe_tilt_deg},
+};
+
+unsigned head_reflex_register_params(void)
+{
+    unsigned refused = 0;
+    size_t i;
+    for (i = 0; i < sizeof head_reflex_params / sizeof head_reflex_params[0]; i++) {
+        refused += param_register(&head_reflex_params[i]) == PARAM_NO_ID;
+    }
+    return refused;
+}
+
+void head_reflex_reset(void)
+{
+    head_reflex_state_t *r = &head_reflex_state;
+    r->acc[0] = r->acc[1] = 0.0f;
+    r->acc[2] = 1.0f;
+    r->tilt_deg = 0.0f;
+    r->magnitude_g = 1.0f;
+    r->active = 0;
+    r->calm_ms = 0;
+}
+
+void head_reflex_process(const float accel_g[3], uint32_t cycle, float *targets)
+{
+    head_reflex_state_t *r = &head_reflex_state;
+    unsigned i;
+    float horiz;
+    for (i = 0; i < 3u; i++) {
+        float v = accel_g[i];
+        if ((v - v) == 0.0f) {
+            r->acc[i] = v * (1.0f - r->filter) + r->acc[i] * r->filter;
+        }
+    }
+    horiz = sqrtf(r->acc[0] * r->acc[0] + r->acc[1] * r->acc[1]);
+    r->magnitude_g = sqrtf(horiz * horiz + r->acc[2] * r->acc[2]);
+    r->tilt_deg = atan2f(horiz, r->acc[2]) * DEG_PER_RAD;
+    if (!r->enabled) {
+        r->active = 0;
+        return;
+    }
+    if (!r->active) {
+        if (r->tilt_deg > r->on_deg || r->magnitude_g < r->freefall_g) {
+            r->active = 1;
+            r->calm_ms = 0;
+            r->triggers++;
+            r->fired_cycle = cycle;
+        }
+    } else if (r->tilt_deg < r->off_deg && r->magnitude_g >= r->freefall_g) {
+        r->calm_ms = (uint16_t)(r->calm_ms + 10u);
+        if (r->calm_ms >= r->release_ms) {
+            r->active = 0;
+        }
+    } else {
+        r->calm_ms = 0;
+    }
+    if (r->active) {
+        targets[JOINT_HEAD_PAN] = 0.0f;
+        targets[JOINT_HEAD_TILT] = r->safe_tilt_deg * RAD_PER_DEG;
+    }
+}

@@ -1,0 +1,122 @@
+/*
+ * Unit tests of the gyro drift compensation, including the measurement of its benefit: with a
+ * constant gyro bias of 0.05 rad/s on a robot at rest, a balance I term (Ki = 1) integrates
+ * the bias without compensation, and stays near zero with it.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include <cmocka.h>
+
+#include "attitude.h"
+#include "balance.h"
+
+#define BIAS 0.05f
+
+static float integral_after(int enabled, int cycles)
+{
+    const float gyro[3] = {BIAS, -BIAS, 0.0f};
+    const float acc[3] = {0.0f, 0.0f, 1.0f};
+    balance_pid_t c = {0};
+    int i;
+    attitude_reset();
+    attitude_state.enabled = (uint8_t)enabled;
+    attitude_state.kp = 1.0f;
+    attitude_state.ki = 0.2f;
+    attitude_state.accel_gate_g = 0.15f;
+    c.ki = 1.0f;
+    c.i_limit = 100.0f;
+    for (i = 0; i < cycles; i++) {
+        attitude_update(gyro, acc, 0.01f);
+        (void)balance_pid_step(&c, -attitude_state.rate[0], 0.01f, 100.0f);
+    }
+    return c.i;
+}
+
+static void test_bias_is_learned(void **state)
+{
+    const float gyro[3] = {BIAS, -BIAS, 0.0f};
+    const float acc[3] = {0.0f, 0.0f, 1.0f};
+    int i;
+    (void)state;
+    attitude_reset();
+    attitude_state.enabled = 1;
+    attitude_state.kp = 1.0f;
+    attitude_state.ki = 0.2f;
+    attitude_state.accel_gate_g = 0.15f;
+    for (i = 0; i < 6000; i++) {
+        attitude_update(gyro, acc, 0.01f);
+    }
+    assert_float_equal(attitude_state.bias[0], BIAS, 0.002);
+    assert_float_equal(attitude_state.bias[1], -BIAS, 0.002);
+    assert_float_equal(attitude_state.roll, 0.0f, 0.01);
+}
+
+static void test_benefit_for_the_i_term(void **state)
+{
+    float without = integral_after(0, 6000);
+    float with = integral_after(1, 6000);
+    (void)state;
+    printf("I term after 60 s with a 0.05 rad/s gyro bias: %.4f rad without, %.4f rad with "
+           "drift compensation\n", (double)without, (double)with);
+    assert_float_equal(without, -3.0f, 0.01);   /* -bias * 60 s */
+    assert_true(fabsf(with) < 0.35f);            /* settles while the bias is learned */
+    assert_true(fabsf(with) < 0.15f * fabsf(without));
+}
+
+static void test_tilt_and_gate(void **state)
+{
+    const float gyro[3] = {0.0f, 0.0f, 0.0f};
+    const float tilted[3] = {-0.5f, 0.0f, 0.866f}; /* pitched 30 degrees */
+    const float jolt[3] = {0.0f, 0.0f, 1.6f};
+    int i;
+    (void)state;
+    attitude_reset();
+    attitude_state.enabled = 1;
+    attitude_state.kp = 2.0f;
+    attitude_state.ki = 0.0f;
+    attitude_state.accel_gate_g = 0.15f;
+    for (i = 0; i < 500; i++) {
+        attitude_update(gyro, tilted, 0.01f);
+    }
+    assert_float_equal(attitude_state.pitch, 0.5236f, 0.01);
+    attitude_update(gyro, jolt, 0.01f);
+    assert_int_equal(attitude_state.accel_trusted, 0);
+}
+
+static void test_calibration_averages(void **state)
+{
+    const float gyro[3] = {0.01f, 0.02f, -0.03f};
+    const float acc[3] = {0.0f, 0.0f, 1.0f};
+    const float nan3[3] = {NAN, 0.0f, 0.0f};
+    int i;
+    (void)state;
+    attitude_reset();
+    attitude_state.enabled = 0;
+    assert_int_equal(attitude_calibrate(0), -1);
+    assert_int_equal(attitude_calibrate(100), 0);
+    for (i = 0; i < 100; i++) {
+        attitude_update(gyro, acc, 0.01f);
+    }
+    assert_int_equal(attitude_state.calib_remaining, 0);
+    assert_float_equal(attitude_state.calib_bias[2], -0.03f, 1e-6);
+    attitude_update(gyro, acc, 0.01f);
+    assert_float_equal(attitude_state.rate[1], 0.0f, 1e-6);
+    attitude_update(nan3, acc, 0.01f);
+    assert_true(isfinite(attitude_state.roll) && isfinite(attitude_state.rate[0]));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bias_is_learned),
+        cmocka_unit_test(test_benefit_for_the_i_term),
+        cmocka_unit_test(test_tilt_and_gate),
+        cmocka_unit_test(test_calibration_averages),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,114 @@
+/*
+ * Unit tests of the balance PIDs: the three terms against hand-computed values, anti-windup,
+ * NaN immunity, and the joint selection by support foot.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "balance.h"
+
+static void test_pid_terms(void **state)
+{
+    balance_pid_t c;
+    (void)state;
+    memset(&c, 0, sizeof c);
+    c.kp = 0.5f;
+    c.ki = 2.0f;
+    c.kd = 0.01f;
+    c.i_limit = 1.0f;
+    (void)balance_pid_step(&c, 0.2f, 0.01f, 1.0f);
+    /* p = 0.1, E = 0.002 -> i = 0.004, d = 0.01 * 0.2 / 0.01 = 0.2 */
+    assert_float_equal(c.p, 0.1f, 1e-6);
+    assert_float_equal(c.i, 0.004f, 1e-6);
+    assert_float_equal(c.d, 0.2f, 1e-6);
+    assert_float_equal(c.output, 0.304f, 1e-6);
+    (void)balance_pid_step(&c, 0.2f, 0.01f, 1.0f);
+    assert_float_equal(c.d, 0.0f, 1e-6);
+    assert_float_equal(c.i, 0.008f, 1e-6);
+    (void)balance_pid_step(&c, NAN, 0.01f, 1.0f);
+    assert_true(isfinite(c.output) && isfinite(c.integral));
+}
+
+static void test_integral_is_bounded(void **state)
+{
+    balance_pid_t c;
+    int i;
+    (void)state;
+    memset(&c, 0, sizeof c);
+    c.ki = 1.0f;
+    c.i_limit = 0.05f;
+    for (i = 0; i < 10000; i++) {
+        (void)balance_pid_step(&c, 1.0f, 0.01f, 1.0f);
+    }
+    assert_float_equal(c.i, 0.05f, 1e-6);
+    assert_float_equal(c.output, 0.05f, 1e-6);
+}
+
+static int changed(const float *t, unsigned j)
+{
+    return fabsf(t[j]) > 1e-6f;
+}
+
+static void test_joints_by_support_foot(void **state)
+{
+    float t[JOINT_COUNT];
+    (void)state;
+    balance_reset();
+    balance_state.enabled = 1;
+    balance_state.output_limit = 0.2f;
+    {
+        unsigned g;
+        for (g = 0; g < BALANCE_GROUP_COUNT; g++) {
+            balance_state.pid[g].kp = 0.1f;
+        }
+    }
+    memset(t, 0, sizeof t);
+    balance_process(SUPPORT_BOTH, 0.5f, 0.5f, t);
+    assert_true(changed(t, JOINT_LEFT_ANKLE_PITCH) && changed(t, JOINT_RIGHT_ANKLE_PITCH));
+    assert_true(changed(t, JOINT_LEFT_HIP_ROLL) && changed(t, JOINT_RIGHT_HIP_ROLL));
+    assert_true(changed(t, JOINT_LEFT_SHOULDER_PITCH) && changed(t, JOINT_RIGHT_SHOULDER_ROLL));
+    assert_float_equal(t[JOINT_LEFT_ANKLE_PITCH], -0.05f, 1e-6); /* e = -rate */
+    assert_false(changed(t, JOINT_LEFT_KNEE_PITCH) || changed(t, JOINT_HEAD_TILT));
+
+    memset(t, 0, sizeof t);
+    balance_process(SUPPORT_LEFT, 0.5f, 0.5f, t);
+    assert_true(changed(t, JOINT_LEFT_ANKLE_ROLL) && changed(t, JOINT_LEFT_HIP_PITCH));
+    assert_false(changed(t, JOINT_RIGHT_ANKLE_ROLL) || changed(t, JOINT_RIGHT_HIP_PITCH));
+    assert_true(changed(t, JOINT_LEFT_SHOULDER_PITCH) && changed(t, JOINT_RIGHT_SHOULDER_PITCH));
+
+    memset(t, 0, sizeof t);
+    balance_process(SUPPORT_RIGHT, 0.5f, 0.5f, t);
+    assert_true(changed(t, JOINT_RIGHT_ANKLE_PITCH));
+    assert_false(changed(t, JOINT_LEFT_ANKLE_PITCH));
+
+    memset(t, 0, sizeof t);
+    balance_process(SUPPORT_NONE, 0.5f, 0.5f, t);
+    {
+        unsigned j;
+        for (j = 0; j < JOINT_COUNT; j++) {
+            assert_false(changed(t, j));
+        }
+    }
+    assert_float_equal(balance_state.pid[BALANCE_ANKLE_PITCH].output, 0.0f, 0.0);
+
+    balance_state.enabled = 0;
+    memset(t, 0, sizeof t);
+    balance_process(SUPPORT_BOTH, 0.5f, 0.5f, t);
+    assert_false(changed(t, JOINT_LEFT_ANKLE_PITCH));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pid_terms),
+        cmocka_unit_test(test_integral_is_bounded),
+        cmocka_unit_test(test_joints_by_support_foot),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
