@@ -31,13 +31,13 @@ from workbench.model import session_file
 from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState, LinkWorker
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
 from workbench.model.session_file import SessionError, SessionState
+from workbench.plots.plot_panel import PlotPanel
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
-from .plot_area import PlotArea
 from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
 from .watch_dock import WatchPanel
@@ -75,7 +75,7 @@ class MainWindow(QMainWindow):
         self.commands = CommandPanel(self.bridge)
         self.tree = VariablePanel(self.bridge)
         self.watch = WatchPanel(self.bridge)
-        self.plots = PlotArea()
+        self.plots = PlotPanel(self.bridge)
         self.log_panel = LogPanel(self.log)
         self.params = ParamsPanel(self.bridge)
         self.docks: dict[str, QDockWidget] = {}
@@ -86,7 +86,8 @@ class MainWindow(QMainWindow):
 
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
-        for panel in (self.commands, self.tree, self.watch, self.log_panel, self.params):
+        for panel in (self.commands, self.tree, self.watch, self.log_panel, self.params,
+                      self.plots):
             panel.message.connect(self.show_message)
         self.log_panel.levelChosen.connect(self.set_firmware_level)
         self.stats_timer = QTimer(self)
@@ -240,6 +241,9 @@ class MainWindow(QMainWindow):
             self.show_message(f"link lost, reconnecting: {message}")
 
     def _connected(self, info: LinkInfo) -> None:
+        # Warnings first: showing their bar re-lays out the window, cheaper before the tree
+        # holds a big ELF's rows.
+        self._set_warnings(info.warnings)
         self.tree.set_program(info.program)
         self.tree.set_session(info.session)
         self.watch.set_session(info.session)
@@ -249,7 +253,6 @@ class MainWindow(QMainWindow):
         hello = info.hello
         self.target_label.setText(f"  {info.url} — {hello.firmware_name} "
                                   f"{hello.firmware_version}  ELF {info.elf_path or '–'}")
-        self._set_warnings(info.warnings)
         self.show_message(f"connected to {info.url}")
 
     def _set_warnings(self, warnings: list[str]) -> None:
@@ -292,6 +295,7 @@ class MainWindow(QMainWindow):
             map_path=settings.map_path if settings else None,
             baudrate=settings.baudrate if settings else None,
             watch=self.watch.model.watch.settings(),
+            plots=self.plots.settings(),
             log_level=self.log_panel.level.name.lower(),
             watch_rate_hz=self.watch.rate,
             layout=_b64(self.saveState()),
@@ -305,6 +309,7 @@ class MainWindow(QMainWindow):
         if state.layout:
             self.restoreState(_unb64(state.layout))
         self.watch.model.restore(state.watch)
+        self.plots.restore(state.plots)
         self.watch.set_rate(state.watch_rate_hz)
         try:
             self.log_panel.set_level(LogLevel.parse(state.log_level))
@@ -360,6 +365,7 @@ class MainWindow(QMainWindow):
 
     def shutdown(self) -> None:
         self.stats_timer.stop()
+        self.plots.shutdown()
         self.watch.timer.stop()
         self.tree.live_timer.stop()
         self.log_panel.timer.stop()

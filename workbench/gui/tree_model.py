@@ -29,8 +29,14 @@ from workbench.model.leaf_values import (
 
 from .var_mime import paths_to_mime
 
+_NO_FLAGS = Qt.ItemFlag.NoItemFlags
+_ITEM_FLAGS = (
+    Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsDragEnabled
+)
+_EDITABLE_FLAGS = _ITEM_FLAGS | Qt.ItemFlag.ItemIsEditable
 COLUMNS = ("Name", "Type", "Value", "Address", "Section")
 NAME, TYPE, VALUE, ADDRESS, SECTION = range(5)
+ROOT_PAGE = 500  # top-level rows made per fetch
 PAGE = 256  # array elements created per fetch
 
 AnyIndex = QModelIndex | QPersistentModelIndex
@@ -90,6 +96,10 @@ class VariableTreeModel(QAbstractItemModel):
         self.program: Program | None = None
         self.session: Session | None = None
         self._all: list[Variable] = []
+        # The variables the filter lets through, and the rows made for them so far: top-level
+        # rows are made a page at a time, as array elements are, so that a big ELF's tens of
+        # thousands of globals do not all pass through the view's layout at once.
+        self._matching: list[Variable] = []
         self._roots: list[TreeItem] = []
         self.filter_text = ""
 
@@ -113,22 +123,41 @@ class VariableTreeModel(QAbstractItemModel):
 
     def _make_roots(self) -> list[TreeItem]:
         if self.program is None:
+            self._matching = []
             return []
         needle = self.filter_text.lower()
         head = needle.split(".", 1)[0].split("[", 1)[0]
-        chosen = [v for v in self._all if head in v.name.lower()] if needle else self._all
-        return [TreeItem(self.program, None, i, variable=v) for i, v in enumerate(chosen)]
+        self._matching = [v for v in self._all if head in v.name.lower()] if needle else self._all
+        return self._root_items(0, min(len(self._matching), ROOT_PAGE))
+
+    def _root_items(self, start: int, end: int) -> list[TreeItem]:
+        program = self.program
+        assert program is not None
+        return [TreeItem(program, None, i, variable=self._matching[i]) for i in range(start, end)]
+
+    @property
+    def matching_count(self) -> int:
+        """How many top-level variables the filter lets through (fetched or not yet)."""
+        return len(self._matching)
+
+    def fetch_all_roots(self) -> None:
+        """Make every top-level row now (for a caller that needs them all, such as a test)."""
+        while self.canFetchMore(QModelIndex()):
+            self.fetchMore(QModelIndex())
 
     def item(self, index: AnyIndex) -> TreeItem | None:
         return index.internalPointer() if index.isValid() else None
 
     def index_of_path(self, path: str) -> QModelIndex:
         """The index of a top-level variable or an already fetched row, or an invalid one."""
+        for position, variable in enumerate(self._matching):
+            if variable.name == path:
+                while len(self._roots) <= position:
+                    self.fetchMore(QModelIndex())
+                item = self._roots[position]
+                return self.createIndex(item.row, 0, item)
         items = self._roots
         found: TreeItem | None = None
-        for item in items:
-            if item.variable is not None and item.variable.name == path:
-                return self.createIndex(item.row, 0, item)
         stack = list(items)
         while stack:
             item = stack.pop()
@@ -168,19 +197,27 @@ class VariableTreeModel(QAbstractItemModel):
     def hasChildren(self, parent: AnyIndex = _ROOT) -> bool:
         item = self.item(parent)
         if item is None:
-            return bool(self._roots)
+            return bool(self._matching)
         return item.child_count() > 0
 
     def canFetchMore(self, parent: AnyIndex) -> bool:
         item = self.item(parent)
         if item is None:
-            return False
+            return len(self._roots) < len(self._matching)
         fetched = len(item.children) if item.children is not None else 0
         return fetched < item.child_count()
 
     def fetchMore(self, parent: AnyIndex) -> None:
         item = self.item(parent)
-        if item is None or item.node is None:
+        if item is None:
+            start = len(self._roots)
+            end = min(len(self._matching), start + ROOT_PAGE)
+            if end > start:
+                self.beginInsertRows(QModelIndex(), start, end - 1)
+                self._roots.extend(self._root_items(start, end))
+                self.endInsertRows()
+            return
+        if item.node is None:
             return
         if item.children is None:
             item.children = []
@@ -257,15 +294,17 @@ class VariableTreeModel(QAbstractItemModel):
         return ""
 
     def flags(self, index: AnyIndex) -> Qt.ItemFlag:
+        # Called for every row whenever the view lays itself out (tens of thousands of rows
+        # on a big ELF): the flag sets are built once, and a node is looked at only for the
+        # value column, the one place editing can happen.
         item = self.item(index)
         if item is None:
-            return Qt.ItemFlag.NoItemFlags
-        flags = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
-        flags |= Qt.ItemFlag.ItemIsDragEnabled
-        node = item.node
-        if index.column() == VALUE and node is not None and is_editable(node):
-            flags |= Qt.ItemFlag.ItemIsEditable
-        return flags
+            return _NO_FLAGS
+        if index.column() == VALUE:
+            node = item.node
+            if node is not None and is_editable(node):
+                return _EDITABLE_FLAGS
+        return _ITEM_FLAGS
 
     def setData(self, index: AnyIndex, value: Any, role: int = Qt.ItemDataRole.EditRole) -> bool:
         item = self.item(index)

@@ -1,4 +1,4 @@
-"""Session files: the target, the ELF and map, the watch list and the window layout, as JSON.
+"""Session files: the target, the ELF and map, the watch list, the plots and the layout, as JSON.
 
 A session is what a user wants back tomorrow. ``SessionState`` holds it in plain data (the
 dock layout is the window's own opaque state, kept as base64 text), ``save`` writes it
@@ -15,6 +15,8 @@ import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
+
+from workbench.plots.plot_model import PlotsState
 
 from .watch import entry_from_settings
 
@@ -33,6 +35,7 @@ class SessionState:
     map_path: str | None = None
     baudrate: int | None = None
     watch: list[dict[str, Any]] = field(default_factory=list)
+    plots: dict[str, Any] = field(default_factory=dict)  # workbench.plots.plot_model form
     log_level: str = "info"
     watch_rate_hz: float = 5.0
     layout: str = ""  # base64 of the window's dock state
@@ -77,6 +80,12 @@ class SessionState:
         except ValueError as exc:
             raise SessionError(str(exc)) from None
         state.watch = watch
+        plots = data.get("plots", {})
+        try:
+            PlotsState.from_json(plots)
+        except ValueError as exc:
+            raise SessionError(f"session plots: {exc}") from None
+        state.plots = plots or {}
         return state
 
 

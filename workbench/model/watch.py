@@ -1,9 +1,10 @@
 """The watch list's state: watched paths, display settings, last values, changes and extremes.
 
 Entries are leaves (a dropped struct or array is expanded into its leaves). The list plans one
-refresh as a single ``read_many`` over every resolved entry (``plan``), which runs on the link
-worker; ``apply`` takes the bytes back, decodes them, marks the entries whose value changed and
-updates their min/max since the last reset. An entry remembers its path even when no program is
+refresh as a single ``read_many`` over every resolved entry (``plan``), neighbours merged into
+contiguous ranges by the read planner the plots share; it runs on the link worker. ``apply``
+takes the bytes back, decodes them, marks the entries whose value changed and updates their
+min/max since the last reset. An entry remembers its path even when no program is
 loaded or the path does not resolve, so a session restored before connecting, or a link that
 comes back after a restart, keeps every row.
 """
@@ -16,6 +17,7 @@ from typing import Any
 
 from workbench.introspect.access import Session
 from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.plots import planner
 
 from .leaf_values import FORMATS, decode_leaf, format_leaf, is_leaf, numeric, read_length
 
@@ -50,8 +52,18 @@ class WatchEntry:
 
 @dataclass(frozen=True)
 class ReadPlan:
+    """One refresh: the entries read and the merged ranges that cover them."""
+
     ids: list[int]
     ranges: list[tuple[int, int]]
+    layout: planner.ReadPlan | None = None  # how each entry's bytes lie in ``ranges``
+
+    def entry_bytes(self, data: list[bytes]) -> list[bytes]:
+        """Each entry's bytes (in ``ids`` order) from the contents of ``ranges``."""
+        if self.layout is None:
+            return list(data)
+        pieces = self.layout.split(data)
+        return [pieces[entry_id] for entry_id in self.ids]
 
 
 def entry_from_settings(data: dict[str, Any]) -> WatchEntry:
@@ -157,7 +169,8 @@ class WatchList:
 
     # ----- refresh -----
     def plan(self, session: Session) -> ReadPlan | None:
-        ids, ranges = [], []
+        """One read for every resolved entry, neighbours merged by the shared read planner."""
+        ids, wants = [], []
         for entry in self.entries:
             if entry.node is None or entry.node.address is None:
                 continue
@@ -165,13 +178,17 @@ class WatchList:
             if not length:
                 continue
             ids.append(entry.id)
-            ranges.append((entry.node.address + session.bias, length))
-        return ReadPlan(ids, ranges) if ids else None
+            wants.append(planner.Want(entry.id, entry.node.address + session.bias, length))
+        if not ids:
+            return None
+        target = session.target
+        layout = planner.plan_reads(wants, target.max_payload, target.address_size)
+        return ReadPlan(ids, layout.ranges, layout)
 
     def apply(self, session: Session, plan: ReadPlan, data: list[bytes]) -> list[int]:
         """Decode a refresh's results; returns the ids of entries whose value changed."""
         changed = []
-        for entry_id, raw in zip(plan.ids, data, strict=True):
+        for entry_id, raw in zip(plan.ids, plan.entry_bytes(data), strict=True):
             entry = self.by_id(entry_id)
             if entry is None or entry.node is None:
                 continue  # removed while the read was in flight

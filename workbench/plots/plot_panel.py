@@ -1,0 +1,649 @@
+"""The Plots dock: live pyqtgraph plots fed from the sample store by a GUI timer.
+
+Variables dropped on a plot become curves of it; dropped on the area below the plots they
+make a new plot (a struct or array adds its numeric leaves). Plots are stacked with a linked
+time axis or tabbed; each curve has a colour, visibility, scale and offset (double-click its
+legend row). The timer (``FRAME_HZ``) redraws only when the store has new samples, and only the
+visible time window, peak-downsampled to the plot's pixel width, so a long history costs no
+drawing time. Pause freezes the view while the buffers keep filling; dragging or zooming a
+plot pauses too. A/B cursors give Δt, Δy and statistics between them; otherwise statistics
+cover the visible window. XY plots draw curves against one X variable. A trigger (level and
+edge on one curve) pauses the view on a capture window with pre-trigger history. The plots'
+state is a ``PlotsState`` (Qt-free) so the session file keeps it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QPoint, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QDragEnterEvent, QDragMoveEvent, QDropEvent, QPainter
+from PySide6.QtSvg import QSvgGenerator
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QColorDialog,
+    QComboBox,
+    QDoubleSpinBox,
+    QFileDialog,
+    QHBoxLayout,
+    QInputDialog,
+    QLabel,
+    QSplitter,
+    QTabWidget,
+    QToolBar,
+    QVBoxLayout,
+    QWidget,
+)
+
+from workbench.gui.var_mime import PATHS_MIME, paths_from_mime
+from workbench.introspect.access import Session
+from workbench.introspect.program import IntrospectError
+from workbench.model.leaf_values import is_leaf
+
+from .acquisition import Acquisition
+from .analysis import find_trigger, statistics, value_at, write_csv
+from .buffers import SampleStore, peak_downsample
+from .plot_model import CurveState, PlotsState, PlotState
+
+if TYPE_CHECKING:
+    from workbench.gui.link_bridge import JobCallback, LinkBridge
+    from workbench.model.link_worker import JobFunction, LinkInfo
+
+FRAME_HZ = 40
+DEFAULT_SPAN_S = 10.0
+MAX_LEAVES = 64
+
+pg.setConfigOptions(antialias=False, background="w", foreground="k")
+
+
+class PlotView(pg.PlotWidget):
+    """One plot; accepts dropped variables."""
+
+    dropped = Signal(object, list)  # PlotView, paths
+    interacted = Signal(object)
+
+    def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.state = state
+        self.setAcceptDrops(True)
+        self.showGrid(x=True, y=True, alpha=0.25)
+        self.legend = self.addLegend(offset=(5, 5))
+        self.items: dict[str, pg.PlotDataItem] = {}
+        self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
+                                        label=name, labelOpts={"position": 0.95})
+                        for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
+        if not state.xy:
+            self.setLabel("bottom", "target time", units="s")
+        self.getViewBox().sigRangeChangedManually.connect(lambda *_: self.interacted.emit(self))
+        self.rebuild()
+
+    def rebuild(self) -> None:
+        for item in self.items.values():
+            self.removeItem(item)
+        self.legend.clear()
+        self.items = {}
+        for curve in self.state.curves:
+            pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
+            item = self.plot([], [], pen=pen, name=self._label(curve))
+            item.setVisible(curve.visible)
+            self.items[curve.path] = item
+        if self.state.xy:
+            self.setLabel("bottom", self.state.x_path or "drop the X variable first")
+
+    @staticmethod
+    def _label(curve: CurveState) -> str:
+        extra = ""
+        if curve.scale != 1.0 or curve.offset != 0.0:
+            extra = f" ×{curve.scale:g}{curve.offset:+g}"
+        return curve.path + extra
+
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        if event.mimeData().hasFormat(PATHS_MIME):
+            event.acceptProposedAction()
+
+    def dragMoveEvent(self, event: QDragMoveEvent) -> None:
+        if event.mimeData().hasFormat(PATHS_MIME):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        paths = paths_from_mime(event.mimeData())
+        if paths:
+            event.acceptProposedAction()
+            self.dropped.emit(self, paths)
+
+
+class DropZone(QLabel):
+    """The empty area below the plots: a drop here makes a new plot."""
+
+    dropped = Signal(list)
+
+    def __init__(self) -> None:
+        super().__init__("Drop variables here for a new plot")
+        self.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.setMinimumHeight(34)
+        self.setStyleSheet("color: #777; border: 2px dashed #bbb; border-radius: 6px;")
+        self.setAcceptDrops(True)
+
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        if event.mimeData().hasFormat(PATHS_MIME):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        paths = paths_from_mime(event.mimeData())
+        if paths:
+            event.acceptProposedAction()
+            self.dropped.emit(paths)
+
+
+class PlotPanel(QWidget):
+    message = Signal(str)
+
+    def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.bridge = bridge
+        self.state = PlotsState()
+        self.store = SampleStore()
+        self.acquisition: Acquisition | None = None
+        self.session = None
+        self.program = None
+        self.views: list[PlotView] = []
+        self.paused = False
+        self.span_s = DEFAULT_SPAN_S
+        self.cursors_on = False
+        self.trigger_armed_at: float | None = None
+        self._drawn_generation = -1
+        self._build()
+        self.timer = QTimer(self)
+        self.timer.setInterval(int(1000 / FRAME_HZ))
+        self.timer.timeout.connect(self.refresh)
+        self.timer.start()
+        if bridge is not None:
+            bridge.connected.connect(self._connected)
+
+    # ----- construction -----
+    def _build(self) -> None:
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        bar = QToolBar()
+        self.pause_action = QAction("Pause", self, checkable=True)
+        self.pause_action.toggled.connect(self.set_paused)
+        self.auto_action = QAction("Autoscale", self)
+        self.auto_action.triggered.connect(self.autoscale)
+        self.tabbed_action = QAction("Tabbed", self, checkable=True)
+        self.tabbed_action.toggled.connect(
+            lambda on: self.set_arrangement("tabbed" if on else "stacked"))
+        self.cursor_action = QAction("A/B cursors", self, checkable=True)
+        self.cursor_action.toggled.connect(self.set_cursors)
+        self.xy_action = QAction("New XY plot", self)
+        self.xy_action.triggered.connect(lambda: self.add_plot([], xy=True))
+        self.csv_action = QAction("CSV…", self)
+        self.csv_action.triggered.connect(self._export_csv_dialog)
+        self.image_action = QAction("PNG/SVG…", self)
+        self.image_action.triggered.connect(self._export_image_dialog)
+        self.clear_action = QAction("Clear plots", self)
+        self.clear_action.triggered.connect(self.clear_plots)
+        for action in (self.pause_action, self.auto_action, self.tabbed_action,
+                       self.cursor_action, self.xy_action, self.csv_action, self.image_action,
+                       self.clear_action):
+            bar.addAction(action)
+        self.history = QDoubleSpinBox(minimum=1, maximum=3600, value=self.state.history_s,
+                                      suffix=" s history", decimals=0)
+        self.history.editingFinished.connect(lambda: self.set_history(self.history.value()))
+        bar.addWidget(self.history)
+        layout.addWidget(bar)
+
+        trig = QHBoxLayout()
+        self.trigger_channel = QComboBox()
+        self.trigger_level = QDoubleSpinBox(minimum=-1e9, maximum=1e9, decimals=3)
+        self.trigger_edge = QComboBox()
+        self.trigger_edge.addItems(["rising", "falling", "either"])
+        self.trigger_pre = QDoubleSpinBox(minimum=0, maximum=1, value=0.25, singleStep=0.05)
+        self.trigger_button = QCheckBox("Arm trigger")
+        self.trigger_button.toggled.connect(self.arm_trigger)
+        for label, widget in (("Trigger", self.trigger_channel), ("level", self.trigger_level),
+                              ("", self.trigger_edge), ("pre", self.trigger_pre)):
+            if label:
+                trig.addWidget(QLabel(label))
+            trig.addWidget(widget)
+        trig.addWidget(self.trigger_button)
+        trig.addStretch(1)
+        layout.addLayout(trig)
+
+        self.splitter = QSplitter(Qt.Orientation.Vertical)
+        self.tabs = QTabWidget()
+        self.tabs.setVisible(False)
+        layout.addWidget(self.splitter, 1)
+        layout.addWidget(self.tabs, 1)
+        self.drop_zone = DropZone()
+        self.drop_zone.dropped.connect(lambda paths: self.add_plot(paths))
+        layout.addWidget(self.drop_zone)
+        self.readout = QLabel("")
+        self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.readout.setStyleSheet("font-family: monospace; font-size: 9pt;")
+        self.readout.setWordWrap(False)
+        self.readout.setMaximumHeight(96)  # the plots keep the room; the table is a summary
+        layout.addWidget(self.readout)
+        self.status = QLabel("not connected")
+        layout.addWidget(self.status)
+
+    # ----- connection -----
+    def _connected(self, info: LinkInfo) -> None:
+        self.set_session(info.session)
+
+    def set_session(self, session: Session | None) -> None:
+        if self.acquisition is not None:
+            acquisition = self.acquisition
+            self._run(lambda info, target: acquisition.stop(), None, key="plots-stop")
+        self.acquisition = None
+        self.session = session
+        self.program = session.program if session is not None else None
+        if session is None:
+            self.status.setText("no program: plots wait for a connection with an ELF")
+            return
+        self.acquisition = Acquisition(session, self.store, history_s=self.state.history_s)
+        self.reacquire()
+
+    def _run(self, fn: JobFunction, callback: JobCallback | None, key: str = "plots") -> None:
+        if self.bridge is not None and self.bridge.worker is not None:
+            self.bridge.run(fn, callback, key=key)
+        else:  # no link worker (tests, scripts): run here
+            try:
+                result, error = fn(None, None), None
+            except Exception as exc:  # reported like a worker error
+                result, error = None, exc
+            if callback is not None:
+                callback(result, error)
+
+    def reacquire(self) -> None:
+        """Tell the acquisition what the plots now show (on the link worker)."""
+        acquisition = self.acquisition
+        if acquisition is None:
+            return
+        acquisition.history_s = self.state.history_s
+        specs = self.state.channel_specs()
+
+        def done(result: object, error: BaseException | None) -> None:
+            if error is not None:
+                self.status.setText(f"acquisition: {error}")
+                self.message.emit(f"plots: {error}")
+            else:
+                self.status.setText(f"{acquisition.mode}: {len(specs)} variable(s)")
+
+        self._run(lambda info, target: acquisition.reconfigure(specs), done)
+
+    # ----- plots -----
+    def expand(self, paths: list[str]) -> list[str]:
+        """Paths with structs and arrays replaced by their numeric leaves."""
+        if self.program is None:
+            return paths
+        result: list[str] = []
+        for path in paths:
+            try:
+                node = self.program.resolve(path)
+            except IntrospectError as exc:
+                self.message.emit(str(exc))
+                continue
+            leaves = [node] if is_leaf(node) else list(self.program.leaves(node))[:MAX_LEAVES]
+            result.extend(n.path for n in leaves if n.path not in result)
+        return result
+
+    def add_plot(self, paths: list[str], *, xy: bool = False) -> PlotView:
+        plot = PlotState(xy=xy)
+        self.state.add_curves(plot, self.expand(paths))
+        self.state.plots.append(plot)
+        view = self._make_view(plot)
+        self._place_views()
+        self.reacquire()
+        return view
+
+    def add_to_plot(self, view: PlotView, paths: list[str]) -> None:
+        self.state.add_curves(view.state, self.expand(paths))
+        view.rebuild()
+        self._refresh_trigger_channels()
+        self.reacquire()
+
+    def _make_view(self, plot: PlotState) -> PlotView:
+        view = PlotView(plot)
+        view.dropped.connect(self.add_to_plot)
+        view.interacted.connect(lambda _v: self.pause_action.setChecked(True))
+        view.scene().sigMouseClicked.connect(lambda ev, v=view: self._legend_click(v, ev))
+        for line in view.cursors:
+            line.sigPositionChanged.connect(self._cursor_moved)
+        self.views.append(view)
+        self._refresh_trigger_channels()
+        return view
+
+    def _place_views(self) -> None:
+        tabbed = self.state.arrangement == "tabbed"
+        self.tabs.clear()
+        time_views = [v for v in self.views if not v.state.xy]
+        for i, view in enumerate(self.views):
+            if tabbed:
+                self.tabs.addTab(view, "XY" if view.state.xy else f"Plot {i + 1}")
+            else:
+                self.splitter.addWidget(view)
+            if not view.state.xy:
+                view.setXLink(time_views[0] if view is not time_views[0] else None)
+            if self.cursors_on and not view.state.xy:
+                for line in view.cursors:
+                    if line.scene() is None:
+                        view.addItem(line)
+        self.splitter.setVisible(not tabbed)
+        self.tabs.setVisible(tabbed)
+        self.drop_zone.setMinimumHeight(34 if self.views else 120)
+
+    def clear_plots(self) -> None:
+        for view in self.views:
+            view.setParent(None)
+            view.deleteLater()
+        self.views = []
+        self.state.plots = []
+        self._place_views()
+        self._refresh_trigger_channels()
+        self.reacquire()
+
+    def set_arrangement(self, arrangement: str) -> None:
+        self.state.arrangement = arrangement
+        self.tabbed_action.blockSignals(True)
+        self.tabbed_action.setChecked(arrangement == "tabbed")
+        self.tabbed_action.blockSignals(False)
+        self._place_views()
+
+    def set_history(self, seconds: float) -> None:
+        self.state.history_s = float(seconds)
+        self.history.setValue(seconds)
+        self.reacquire()
+
+    def set_paused(self, paused: bool) -> None:
+        self.paused = paused
+        if self.pause_action.isChecked() != paused:
+            self.pause_action.setChecked(paused)
+        if not paused:
+            self._drawn_generation = -1
+
+    def autoscale(self) -> None:
+        for view in self.views:
+            view.enableAutoRange(axis="y")
+            if view.state.xy:
+                view.enableAutoRange(axis="x")
+
+    def set_cursors(self, on: bool) -> None:
+        self.cursors_on = on
+        t1 = self.store.last_time() or 0.0
+        for view in self.views:
+            if view.state.xy:
+                continue
+            for k, line in enumerate(view.cursors):
+                if on:
+                    if line.scene() is None:
+                        view.addItem(line)
+                    line.setValue(t1 - self.span_s * (0.75 - 0.5 * k))
+                elif line.scene() is not None:
+                    view.removeItem(line)
+        self._update_readout()
+
+    def set_cursor_positions(self, a: float, b: float) -> None:
+        if not self.cursors_on:
+            self.cursor_action.setChecked(True)
+        for view in self.views:
+            view.cursors[0].setValue(a)
+            view.cursors[1].setValue(b)
+        self._update_readout()
+
+    def _cursor_moved(self, line: pg.InfiniteLine) -> None:
+        # Every plot's cursor follows the one that moved: the time axis is shared.
+        for view in self.views:
+            for own in view.cursors:
+                if own is not line and own.label.format == line.label.format \
+                        and own.value() != line.value():
+                    own.blockSignals(True)
+                    own.setValue(line.value())
+                    own.blockSignals(False)
+        self._update_readout()
+
+    def cursor_positions(self) -> tuple[float, float] | None:
+        for view in self.views:
+            if not view.state.xy:
+                return float(view.cursors[0].value()), float(view.cursors[1].value())
+        return None
+
+    # ----- legend: colour, visibility, scale, offset -----
+    def _legend_click(self, view: PlotView, event: Any) -> None:
+        if not event.double():
+            return
+        for sample, label in view.legend.items:
+            if label.sceneBoundingRect().contains(event.scenePos()) or \
+                    sample.sceneBoundingRect().contains(event.scenePos()):
+                path = next((p for p, item in view.items.items() if item is sample.item), None)
+                if path is not None:
+                    self.edit_curve(view, path)
+                return
+
+    def edit_curve(self, view: PlotView, path: str) -> None:
+        curve = next(c for c in view.state.curves if c.path == path)
+        choice, ok = QInputDialog.getItem(self, path, "Change", [
+            "visibility", "colour", "scale", "offset", "remove"], 0, False)
+        if not ok:
+            return
+        if choice == "visibility":
+            curve.visible = not curve.visible
+        elif choice == "colour":
+            color = QColorDialog.getColor(parent=self)
+            if color.isValid():
+                curve.color = color.name()
+        elif choice in ("scale", "offset"):
+            value, ok = QInputDialog.getDouble(self, path, choice, getattr(curve, choice),
+                                               -1e9, 1e9, 6)
+            if ok:
+                setattr(curve, choice, value)
+        elif choice == "remove":
+            view.state.curves.remove(curve)
+            self.reacquire()
+        view.rebuild()
+        self._drawn_generation = -1
+
+    # ----- trigger -----
+    def _refresh_trigger_channels(self) -> None:
+        current = self.trigger_channel.currentText()
+        paths = [p for plot in self.state.plots for p in plot.paths()]
+        self.trigger_channel.clear()
+        self.trigger_channel.addItems(list(dict.fromkeys(paths)))
+        if current in paths:
+            self.trigger_channel.setCurrentText(current)
+
+    def arm_trigger(self, on: bool) -> None:
+        self.trigger_armed_at = (self.store.last_time() or 0.0) if on else None
+        if on:
+            self.set_paused(False)
+
+    def _check_trigger(self, t_end: float) -> None:
+        if self.trigger_armed_at is None:
+            return
+        path = self.trigger_channel.currentText()
+        t, v = self.store.view(path, self.trigger_armed_at - self.span_s, t_end)
+        hit = find_trigger(t, v, self.trigger_level.value(), self.trigger_edge.currentText(),
+                           after=self.trigger_armed_at)
+        if hit is None:
+            return
+        pre = self.trigger_pre.value() * self.span_s
+        if t_end < hit + self.span_s - pre:
+            return  # wait until the post-trigger part of the window is in
+        self.trigger_button.setChecked(False)
+        self.set_paused(True)
+        self._draw(hit - pre, hit - pre + self.span_s)
+        for view in self.views:
+            if not view.state.xy:
+                view.setXRange(hit - pre, hit - pre + self.span_s, padding=0)
+        self.message.emit(f"triggered at t = {hit:.3f} s on {path}")
+
+    # ----- drawing -----
+    def visible_window(self) -> tuple[float, float] | None:
+        for view in self.views:
+            if not view.state.xy:
+                x0, x1 = view.getViewBox().viewRange()[0]
+                return float(x0), float(x1)
+        return None
+
+    def refresh(self) -> None:
+        if self.acquisition is not None:
+            self._update_status()
+        if self.paused or not self.views:
+            return
+        t_end = self.store.last_time()
+        if t_end is None or self.store.generation == self._drawn_generation:
+            return
+        self._drawn_generation = self.store.generation
+        window = self.visible_window()
+        if window is not None and window[1] > window[0]:
+            self.span_s = min(max(window[1] - window[0], 0.05), self.state.history_s)
+        self._check_trigger(t_end)
+        if self.paused:
+            return
+        t0 = t_end - self.span_s
+        self._draw(t0, t_end)
+        for view in self.views:
+            if not view.state.xy:
+                view.setXRange(t0, t_end, padding=0)
+                break  # the others are linked
+
+    def _draw(self, t0: float, t1: float) -> None:
+        for view in self.views:
+            width = max(100, view.width())
+            if view.state.xy:
+                self._draw_xy(view, t0, t1)
+                continue
+            for curve in view.state.curves:
+                item = view.items.get(curve.path)
+                if item is None or not curve.visible:
+                    continue
+                t, v = self.store.view(curve.path, t0, t1)
+                t, v = peak_downsample(t, v, width)
+                item.setData(t, v * curve.scale + curve.offset)
+        self._update_readout(t0, t1)
+
+    def _draw_xy(self, view: PlotView, t0: float, t1: float) -> None:
+        if view.state.x_path is None:
+            return
+        xt, xv = self.store.view(view.state.x_path, t0, t1)
+        for curve in view.state.curves:
+            item = view.items.get(curve.path)
+            if item is None or not curve.visible or len(xt) == 0:
+                continue
+            yt, yv = self.store.view(curve.path, t0, t1)
+            idx = np.searchsorted(xt, yt, "right") - 1
+            keep = idx >= 0
+            item.setData(xv[idx[keep]], yv[keep] * curve.scale + curve.offset)
+
+    def _update_status(self) -> None:
+        acquisition = self.acquisition
+        if acquisition is None or not acquisition.channels:
+            return
+        stats = acquisition.stats()
+        rate = f"{stats.achieved_hz:.1f}" if stats.achieved_hz else "–"
+        expected = f" of {stats.expected_hz:.0f}" if stats.expected_hz else ""
+        self.status.setText(f"{stats.mode}: {stats.channels} variable(s), {rate}{expected} Hz, "
+                            f"{stats.lost} lost{'  (paused)' if self.paused else ''}")
+
+    def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
+        """Statistics of every curve: between the cursors when shown, else over [t0, t1]."""
+        rows = []
+        cursors = self.cursor_positions() if self.cursors_on else None
+        if cursors is not None:
+            a, b = cursors
+            rows.append(f"A = {a:.4f} s   B = {b:.4f} s   Δt = {b - a:.4f} s"
+                        f"   (1/Δt = {1 / (b - a):.3f} Hz)" if b != a else
+                        f"A = {a:.4f} s   B = {b:.4f} s   Δt = 0")
+            t0, t1 = min(a, b), max(a, b)
+        rows.append(f"{'curve':32} {'min':>10} {'max':>10} {'mean':>10} {'std':>10} "
+                    f"{'rms':>10}" + (f" {'Δy':>10}" if cursors else ""))
+        for plot in self.state.plots:
+            for curve in plot.curves:
+                # Only the window is copied: statistics never scan a long history.
+                t, v = self.store.view(curve.path, t0, t1)
+                v = v * curve.scale + curve.offset
+                s = statistics(t, v)
+                if s is None:
+                    continue
+                row = (f"{curve.path[-32:]:32} {s.minimum:10.4g} {s.maximum:10.4g} "
+                       f"{s.mean:10.4g} {s.std:10.4g} {s.rms:10.4g}")
+                if cursors is not None:
+                    ya, yb = value_at(t, v, cursors[0]), value_at(t, v, cursors[1])
+                    row += f" {yb - ya:10.4g}" if ya is not None and yb is not None else " " * 11
+                rows.append(row)
+        return rows
+
+    def _update_readout(self, t0: float | None = None, t1: float | None = None) -> None:
+        if t0 is None:
+            window = self.visible_window()
+            if window is not None:
+                t0, t1 = window
+        self.readout.setText("\n".join(self.readout_rows(t0, t1)[:7]))
+
+    # ----- export -----
+    def export_csv(self, path: str | Path, *, visible_only: bool = True) -> int:
+        window = self.visible_window() if visible_only else None
+        paths = list(dict.fromkeys(p for plot in self.state.plots for p in plot.paths()))
+        columns = {p: self.store.view(p, *(window or (None, None))) for p in paths}
+        return write_csv(path, columns)
+
+    def export_png(self, path: str | Path) -> bool:
+        target = self.tabs if self.state.arrangement == "tabbed" else self.splitter
+        return target.grab().save(str(path))
+
+    def export_svg(self, path: str | Path) -> None:
+        # Qt's own SVG painter: pyqtgraph's SVGExporter cannot parse what Qt 6.12 writes.
+        target = self.tabs if self.state.arrangement == "tabbed" else self.splitter
+        generator = QSvgGenerator()
+        generator.setFileName(str(path))
+        generator.setSize(target.size())
+        generator.setViewBox(target.rect())
+        generator.setTitle("Firmware Workbench plots")
+        painter = QPainter(generator)
+        try:
+            target.render(painter, QPoint(0, 0))
+        finally:
+            painter.end()
+
+    def _export_csv_dialog(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Export CSV", "plot.csv", "CSV (*.csv)")
+        if path:
+            whole, ok = QInputDialog.getItem(self, "Export CSV", "Data", [
+                "visible window", "whole history"], 0, False)
+            if ok:
+                rows = self.export_csv(path, visible_only=whole == "visible window")
+                self.message.emit(f"{rows} rows written to {path}")
+
+    def _export_image_dialog(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Export plot", "plot.png",
+                                              "PNG (*.png);;SVG (*.svg)")
+        if not path or not self.views:
+            return
+        if path.lower().endswith(".svg"):
+            self.export_svg(path)
+        else:
+            self.export_png(path)
+        self.message.emit(f"plot written to {path}")
+
+    # ----- session -----
+    def settings(self) -> dict[str, Any]:
+        return self.state.to_json()
+
+    def restore(self, data: dict[str, Any]) -> None:
+        """Replace the plots by saved ones; ``ValueError`` (nothing changed) if bad."""
+        state = PlotsState.from_json(data)
+        self.clear_plots()
+        self.state = state
+        self.history.setValue(state.history_s)
+        for plot in state.plots:
+            self._make_view(plot)
+        self.set_arrangement(state.arrangement)
+        self.reacquire()
+
+    def shutdown(self) -> None:
+        self.timer.stop()
+        if self.acquisition is not None:
+            self.acquisition.stop()
+
