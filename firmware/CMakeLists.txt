@@ -23,6 +23,12 @@ endif()
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
+# Host images are shared libraries or link with them, so all code is position-independent
+# there; a bare-metal image has no loader, and PIC code would read its globals through an
+# uninitialised GOT.
+if(NOT FW_PLATFORM STREQUAL "cortex_m")
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 # Only the fwsim_ API leaves the shared library; everything else stays internal (it is still
 # in .symtab and DWARF, which is all the workbench needs).
 set(CMAKE_C_VISIBILITY_PRESET hidden)
@@ -63,10 +69,10 @@ add_library(fw_core STATIC
   core/proto.c
   core/sched.c
   core/status.c
+  core/stream.c
 )
 target_include_directories(fw_core PUBLIC ${FW_CORE_INCLUDE_DIR})
 target_compile_options(fw_core PRIVATE -Wpedantic)
-set_target_properties(fw_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Modules written alongside the core, each with its own CMakeLists (and tests).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)
@@ -75,6 +81,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/control/CMakeLists.txt)
   add_subdirectory(control)
 endif()
+# The robot layer (joints, servo buses, IMU) that the application modules build on.
+add_subdirectory(robot)
 
 # The application modules every image starts (robot layer, motion), in cycle order.
 add_subdirectory(app)
@@ -93,7 +101,6 @@ add_library(fw_host STATIC
 )
 target_include_directories(fw_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/platform/host)
 target_link_libraries(fw_host PUBLIC fw_core)
-set_target_properties(fw_host PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 function(fw_link_modules target)
   foreach(lib fw_app fw_drivers fw_control)

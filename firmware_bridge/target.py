@@ -30,22 +30,33 @@ from .protocol import (
     PROTOCOL_VERSION,
     Command,
     FrameErrorReport,
+    HeadPath,
     Hello,
     LogLevel,
     LogMessage,
     MemRegion,
     Message,
+    MotionCommand,
+    MotionModule,
+    MotionState,
     ParamInfo,
     ParamValue,
     Reply,
+    SpecialActionInfo,
     Status,
     StatusRecord,
     decode_mem_regions,
+    decode_walk,
+    encode_calibrate_gyro,
+    encode_head_path,
     encode_masked_write,
     encode_param_id,
     encode_param_set,
     encode_read_many,
     encode_read_mem,
+    encode_select,
+    encode_special_action,
+    encode_walk,
     encode_write_mem,
     is_reply,
     parse_reply,
@@ -171,6 +182,7 @@ class Target:
         self._send_lock = threading.Lock()
         self._pending: dict[tuple[int, int], _Pending] = {}
         self._subscribers: list[Subscription] = []
+        self._frame_listeners: dict[int, Callable[[bytes], None]] = {}
         self._tx_seq = 0
         self._rx_seq: int | None = None
         self._dead: LinkError | None = None
@@ -341,6 +353,49 @@ class Target:
             raise ProtocolError(f"SET_STATUS_PERIOD reply of {len(reply)} bytes, expected 2")
         return int.from_bytes(reply, "little")
 
+    # --- motion and robot commands (docs/protocol.md, "Motion commands") ------------------
+
+    def select_module(self, module: MotionModule | int) -> tuple[int, int]:
+        """Request a motion module; returns (active, requested) after the request."""
+        reply = self.request(MotionCommand.SELECT, encode_select(module))
+        return reply[0], reply[1]
+
+    def walk(self, vx: float, vy: float = 0.0, vyaw: float = 0.0) -> tuple[float, float, float]:
+        """Walk at vx, vy (m/s) and vyaw (rad/s); returns the velocity as clamped."""
+        return decode_walk(self.request(MotionCommand.WALK, encode_walk(vx, vy, vyaw)))
+
+    def stop_motion(self) -> tuple[int, int]:
+        """Stop walking and return to standing; returns (active, requested)."""
+        reply = self.request(MotionCommand.STOP)
+        return reply[0], reply[1]
+
+    def special_action(self, action: int | str) -> int:
+        """Play a built-in action by ID or name; returns its ID."""
+        return self.request(MotionCommand.SPECIAL_ACTION, encode_special_action(action))[0]
+
+    def special_action_info(self, action_id: int) -> SpecialActionInfo:
+        return SpecialActionInfo.decode(
+            self.request(MotionCommand.SPECIAL_INFO, bytes([action_id])))
+
+    def head_path(self, path: HeadPath | int, pan_deg: float = 0.0, tilt_deg: float = 0.0,
+                  time_ms: int = 500) -> int:
+        return self.request(MotionCommand.HEAD_PATH,
+                            encode_head_path(path, pan_deg, tilt_deg, time_ms))[0]
+
+    def set_torque(self, on: bool) -> bool:
+        return bool(self.request(MotionCommand.TORQUE, bytes([1 if on else 0]))[0])
+
+    def calibrate_gyro(self, cycles: int = 100) -> None:
+        """Start a gyro zero-rate calibration over ``cycles`` control cycles (keep still)."""
+        self.request(MotionCommand.CALIBRATE_GYRO, encode_calibrate_gyro(cycles))
+
+    def emergency_stop(self) -> None:
+        """Torque off at once and no motion module until ``set_torque(True)``."""
+        self.request(MotionCommand.EMERGENCY_STOP)
+
+    def motion_state(self) -> MotionState:
+        return MotionState.decode(self.request(MotionCommand.STATE))
+
     def subscribe(
         self,
         callback: Callable[[Notification], None] | None = None,
@@ -358,6 +413,18 @@ class Target:
     def unsubscribe(self, sub: Subscription) -> None:
         with self._lock, contextlib.suppress(ValueError):
             self._subscribers.remove(sub)
+
+    def listen(self, cmd: int, callback: Callable[[bytes], None] | None) -> None:
+        """Hand the DATA of every unsolicited ``cmd`` frame to ``callback`` (reader thread).
+
+        One listener per command (``None`` removes it); used for stream records, which are
+        too many for the LOG/STATUS subscriptions' per-message objects.
+        """
+        with self._lock:
+            if callback is None:
+                self._frame_listeners.pop(cmd, None)
+            else:
+                self._frame_listeners[cmd] = callback
 
     # --- parameters --------------------------------------------------------------------------
 
@@ -587,6 +654,11 @@ class Target:
                     if pending.reply is None:
                         pending.resend = True
                         pending.cond.notify_all()
+        elif (listener := self._frame_listeners.get(frame.cmd)) is not None:
+            try:
+                listener(frame.data)
+            except Exception:  # a listener's bug must not kill the link's reader
+                log.exception("listener of frame %#04x failed", frame.cmd)
         else:
             log.debug("ignored frame %#04x from %s", frame.cmd, self.url)
 

@@ -19,9 +19,10 @@
 #define FW_MAX_PAYLOAD 1024u
 #endif
 
-/* How many parameters the registry can hold; the motion modules will add many. */
+/* How many parameters the registry can hold: the joint model alone registers six per joint
+ * (126), the motion and balance modules about 60 more. */
 #ifndef FW_PARAM_MAX
-#define FW_PARAM_MAX 96u
+#define FW_PARAM_MAX 256u
 #endif
 
 /* How many memory regions the platform may report. */
@@ -48,5 +49,25 @@
 /* Status messages: default period, and the largest period accepted (keeps rounding in u16). */
 #define FW_STATUS_PERIOD_DEFAULT_MS 500u
 #define FW_STATUS_PERIOD_MAX_MS 60000u
+
+/* Target-side streaming (stream.h): streams, address ranges per stream. */
+#ifndef FW_STREAM_MAX
+#define FW_STREAM_MAX 4u
+#endif
+#ifndef FW_STREAM_RANGES_MAX
+#define FW_STREAM_RANGES_MAX 32u
+#endif
+
+/*
+ * The PC link's capacity in bytes per second (1 Mbaud, 10 bits per byte with 8N1) and the share
+ * of it that streams may claim: the rest stays free for replies, log and status, so a full
+ * stream configuration never starves the requests that reconfigure it.
+ */
+#ifndef FW_LINK_BYTES_PER_S
+#define FW_LINK_BYTES_PER_S 100000u
+#endif
+#ifndef FW_STREAM_LINK_PERCENT
+#define FW_STREAM_LINK_PERCENT 80u
+#endif
 
 #endif /* FW_CONFIG_H */

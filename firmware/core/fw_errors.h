@@ -18,7 +18,8 @@ typedef enum {
     FW_E_BAD_VALUE = 7,
     FW_E_UNKNOWN_PARAM = 8,
     FW_E_STORAGE_ERROR = 9,
-    FW_E_TOO_LARGE = 10
+    FW_E_TOO_LARGE = 10,
+    FW_E_OVER_BUDGET = 11
 } fw_status_t;
 
 #endif /* FW_ERRORS_H */

@@ -13,6 +13,7 @@
 #include "proto.h"
 #include "sched.h"
 #include "status.h"
+#include "stream.h"
 
 FW_ANCHOR_VISIBLE const fw_identity_t fw_identity = {"humanoid-core", "0.1.0"};
 
@@ -81,6 +82,8 @@ static void fw_check_cycle_time(void)
     }
 }
 
+static const fw_platform_t *fw_platform_in_use;
+
 int fw_init(const fw_platform_t *platform)
 {
     unsigned i;
@@ -104,17 +107,29 @@ int fw_init(const fw_platform_t *platform)
     proto_init(platform);
     log_init();
     status_init();
+    stream_init(platform);
     for (i = 0; i < sizeof fw_params / sizeof fw_params[0]; i++) {
         (void)param_register(&fw_params[i]);
     }
     (void)sched_add_hook(fw_core_cycle);
+    fw_platform_in_use = platform;
+    return 0;
+}
 
+void fw_start(void)
+{
+    /* Only now is the parameter set complete: a stored image covers the application's
+     * parameters too, and its hash would not match the core's alone. */
     if (param_load() == FW_OK) {
         log_printf(LOG_LEVEL_INFO, "firmware started, parameters loaded from storage");
     } else {
         log_printf(LOG_LEVEL_INFO, "firmware started, default parameters");
     }
-    return 0;
+}
+
+const fw_platform_t *fw_platform(void)
+{
+    return fw_platform_in_use;
 }
 
 void fw_poll(void)
@@ -126,6 +141,9 @@ void fw_poll(void)
         fw_check_cycle_time();
         proto_cycle();
         status_cycle();
+        /* Not a sched hook: the application registers its hooks after fw_init(), and the
+         * samples must see the values of this cycle's last hook, so they are taken here. */
+        stream_cycle();
     }
 }
 
@@ -133,4 +151,5 @@ void fw_link_changed(int up)
 {
     fw_flags.link_up = up ? 1u : 0u;
     proto_link_reset();
+    stream_reset(); /* a new PC does not know the old one's streams */
 }

@@ -1,7 +1,7 @@
 /*
  * fw_main.h - firmware start-up and the main loop's body.
  *
- * A platform calls fw_init() once with its hooks, then fw_poll() forever (and, from its timer
+ * A platform calls fw_init() once with its hooks, fw_app_init() and fw_start(), then fw_poll() forever (and, from its timer
  * interrupt, sched_timer_tick()). fw_init() sets every module's state explicitly, so calling it
  * again restarts the firmware from scratch; the simulator relies on that to run many fresh
  * robots in one process.
@@ -48,8 +48,18 @@ extern volatile uint32_t fw_active_module;
 /* Heartbeat LED state, toggled every core.led_blink_ms. */
 extern volatile uint8_t fw_led_on;
 
-/* Start (or restart) the firmware: 0 on success, -1 if the platform is incomplete. */
+/* Start (or restart) the core: 0 on success, -1 if the platform is incomplete. */
 int fw_init(const fw_platform_t *platform);
+
+/*
+ * Finish start-up once the application modules have registered their parameters
+ * (fw_app_init): load the stored parameters and log the start. Platforms call, in order,
+ * fw_init(), fw_app_init(), fw_start().
+ */
+void fw_start(void);
+
+/* The platform given to fw_init(), for modules above the core that drive devices; NULL before. */
+const fw_platform_t *fw_platform(void);
 
 /* One main-loop iteration: handle all PC bytes present, run the control cycle if it is due. */
 void fw_poll(void);

@@ -16,6 +16,7 @@
 #include "mem.h"
 #include "param.h"
 #include "status.h"
+#include "stream.h"
 #include "wire.h"
 
 #define REPLY_HEADER 2u
@@ -27,6 +28,7 @@
 proto_link_t proto_link;
 
 static const fw_platform_t *proto_platform;
+static proto_ext_handler_t proto_ext_handler;
 static uint8_t proto_reply[FW_MAX_PAYLOAD];
 static uint8_t proto_wire[FRAME_WIRE_MAX];
 
@@ -43,6 +45,12 @@ void proto_init(const fw_platform_t *platform)
     proto_platform = platform;
     memset(&proto_link, 0, sizeof proto_link);
     frame_decoder_init(&proto_link.decoder);
+    proto_ext_handler = 0;
+}
+
+void proto_set_ext_handler(proto_ext_handler_t handler)
+{
+    proto_ext_handler = handler;
 }
 
 void proto_link_reset(void)
@@ -108,7 +116,8 @@ static void h_hello(const frame_t *req, reply_t *r)
     p[5] = (uint8_t)ADDR_SIZE;
     wire_put_u32(&p[6], FW_CYCLE_PERIOD_US);
     wire_put_u32(&p[10], PROTO_CAP_MEMORY | PROTO_CAP_READ_MANY | PROTO_CAP_MASKED_WRITE |
-                             PROTO_CAP_PARAMS | PROTO_CAP_LOG | PROTO_CAP_STATUS);
+                             PROTO_CAP_PARAMS | PROTO_CAP_LOG | PROTO_CAP_STATUS | PROTO_CAP_STREAMING |
+                             (proto_ext_handler != 0 ? PROTO_CAP_MOTION : 0u));
     wire_put_uint(&p[14], (uint64_t)(uintptr_t)&fw_identity, 8);
     pos = 22;
     p[pos++] = (uint8_t)id_len;
@@ -384,6 +393,21 @@ static void h_set_status_period(const frame_t *req, reply_t *r)
     }
 }
 
+static void h_extension(const frame_t *req, reply_t *r)
+{
+    size_t len = 0;
+    r->status = proto_ext_handler(req->cmd, req->data, req->dlen, r->payload, REPLY_PAYLOAD_MAX,
+                                  &len);
+    /* A handler that claims more than it may write is a bug; never send past the buffer. */
+    r->len = len <= REPLY_PAYLOAD_MAX ? len : 0u;
+}
+
+/* Streaming (0x30-0x3F) lives in stream.c; this only adapts its handler to the dispatcher. */
+static void h_stream(const frame_t *req, reply_t *r)
+{
+    r->status = stream_request(req->cmd, req->data, req->dlen, r->payload, &r->len);
+}
+
 typedef void (*handler_t)(const frame_t *req, reply_t *r);
 
 static handler_t handler_for(uint8_t cmd)
@@ -405,7 +429,12 @@ static handler_t handler_for(uint8_t cmd)
     case PROTO_CMD_PARAM_DEFAULTS: return h_param_storage;
     case PROTO_CMD_SET_LOG_LEVEL: return h_set_log_level;
     case PROTO_CMD_SET_STATUS_PERIOD: return h_set_status_period;
-    default: return 0;
+    case PROTO_CMD_STREAM_CONFIG:
+    case PROTO_CMD_STREAM_START:
+    case PROTO_CMD_STREAM_STOP:
+    case PROTO_CMD_STREAM_INFO: return h_stream;
+    default:
+        return (cmd >= PROTO_CMD_EXT_FIRST && proto_ext_handler != 0) ? h_extension : 0;
     }
 }
 

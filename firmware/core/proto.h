@@ -13,6 +13,7 @@
 #include <stdint.h>
 
 #include "frame.h"
+#include "fw_errors.h"
 #include "fw_platform.h"
 
 #define PROTO_VERSION 1u
@@ -34,6 +35,11 @@
 #define PROTO_CMD_PARAM_DEFAULTS 0x16u
 #define PROTO_CMD_SET_LOG_LEVEL 0x20u
 #define PROTO_CMD_SET_STATUS_PERIOD 0x21u
+#define PROTO_CMD_STREAM_CONFIG 0x30u /* 0x30-0x3F: streaming, see stream.h */
+#define PROTO_CMD_STREAM_START 0x31u
+#define PROTO_CMD_STREAM_STOP 0x32u
+#define PROTO_CMD_STREAM_INFO 0x33u
+#define PROTO_CMD_EXT_FIRST 0x40u /* 0x40-0x5F: motion and robot commands */
 #define PROTO_CMD_REQUEST_LAST 0x5Fu
 
 #define PROTO_REPLY_FLAG 0x80u
@@ -42,6 +48,7 @@
 /* Unsolicited messages (firmware -> PC). */
 #define PROTO_MSG_LOG 0xE0u
 #define PROTO_MSG_STATUS 0xE1u
+#define PROTO_MSG_STREAM_DATA 0xE2u
 #define PROTO_MSG_FRAME_ERROR 0xE3u
 
 /* Capability bits of HELLO. */
@@ -51,6 +58,8 @@
 #define PROTO_CAP_PARAMS 0x008u
 #define PROTO_CAP_LOG 0x010u
 #define PROTO_CAP_STATUS 0x020u
+#define PROTO_CAP_STREAMING 0x040u
+#define PROTO_CAP_MOTION 0x080u /* set while an extension handler is registered */
 
 /* Bytes per address on the wire: the target's pointer size. */
 #ifndef PROTO_ADDRESS_SIZE
@@ -72,6 +81,16 @@ typedef struct {
 extern proto_link_t proto_link;
 
 void proto_init(const fw_platform_t *platform);
+
+/*
+ * Handler of the requests 0x40-0x5F, registered by the layer above the core (motion). It gets
+ * the request's DATA and writes at most reply_max payload bytes, setting *reply_len; the
+ * status it returns goes into the reply (payload only with FW_OK). Without a handler these
+ * requests get UNKNOWN_COMMAND. proto_init forgets the handler.
+ */
+typedef fw_status_t (*proto_ext_handler_t)(uint8_t cmd, const uint8_t *data, size_t len,
+                                           uint8_t *reply, size_t reply_max, size_t *reply_len);
+void proto_set_ext_handler(proto_ext_handler_t handler);
 
 /* A new PC connected (or the old one left): forget its SEQ and any partial frame. */
 void proto_link_reset(void);

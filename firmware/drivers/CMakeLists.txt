@@ -2,8 +2,7 @@
 # no OS calls; the platform supplies a dxl_port_t.
 add_library(fw_drivers STATIC dxl_packet.c dxl_bus.c)
 target_include_directories(fw_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-set_target_properties(fw_drivers PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                            POSITION_INDEPENDENT_CODE ON)
+set_target_properties(fw_drivers PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(fw_drivers PRIVATE -Wall -Wextra -Werror)
 
 if(FW_BUILD_TESTS)

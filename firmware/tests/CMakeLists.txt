@@ -37,6 +37,7 @@ fw_core_test(test_param)
 fw_core_test(test_sched)
 fw_core_test(test_mem)
 fw_core_test(test_proto)
+fw_core_test(test_stream)
 
 # The built artefacts themselves: the simulator library through its C API, and the POSIX
 # executable over a real TCP socket and a real pseudo-terminal.

@@ -234,6 +234,7 @@ void tp_start_firmware(void)
 {
     tp_reset();
     assert_int_equal(fw_init(&platform), 0);
+    fw_start();
     fw_poll();
     tp_drain();
 }

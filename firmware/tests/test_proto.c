@@ -57,6 +57,7 @@ static void test_start_logs_firmware_started(void **state)
     (void)state;
     tp_reset();
     assert_int_equal(fw_init(tp_platform()), 0);
+    fw_start();
     assert_true(tp_recv(&reply));
     assert_int_equal(reply.cmd, PROTO_MSG_LOG);
     assert_int_equal(reply.seq, 0);
@@ -83,7 +84,7 @@ static void test_hello(void **state)
     }
     assert_int_equal(p[5], A);
     assert_int_equal(wire_get_u32(&p[6]), 10000);
-    assert_int_equal(wire_get_u32(&p[10]), 0x3F);
+    assert_int_equal(wire_get_u32(&p[10]), 0x7F); /* 0x40: streaming */
     assert_true(wire_get_uint(&p[14], 8) == (uint64_t)(uintptr_t)&fw_identity);
     pos = 22;
     assert_int_equal(p[pos], 4);
@@ -152,6 +153,7 @@ static void test_read_largest_block(void **state)
     tp_regions[2].flags = FW_MEM_READABLE;
     tp_region_count = 3;
     assert_int_equal(fw_init(tp_platform()), 0);
+    fw_start();
     tp_drain();
     n = put_addr(req, big);
     wire_put_u16(&req[n], FW_MAX_PAYLOAD - 2);
@@ -250,6 +252,7 @@ static void test_masked_write_on_flag_bitfield(void **state)
     tp_regions[2].flags = FW_MEM_READABLE | FW_MEM_WRITABLE;
     tp_region_count = 3;
     assert_int_equal(fw_init(tp_platform()), 0);
+    fw_start();
     tp_drain();
     fw_flags.estop = 1;
     fw_flags.mode = 5;
@@ -431,6 +434,7 @@ static void test_param_storage_commands(void **state)
 
     /* A restart loads the saved image by itself. */
     assert_int_equal(fw_init(tp_platform()), 0);
+    fw_start();
     tp_drain();
     tp_request(PROTO_CMD_PARAM_GET, 8, req, 2, &reply);
     assert_int_equal(wire_get_u16(&reply.data[5]), 777);
@@ -543,8 +547,8 @@ static void test_unknown_commands(void **state)
     assert_int_equal(reply.cmd, 0x88);
     assert_int_equal(status_of(&reply), FW_E_UNKNOWN_COMMAND);
     assert_int_equal(reply.dlen, 2);
-    tp_request(0x30, 2, NULL, 0, &reply); /* reserved streaming range */
-    assert_int_equal(reply.cmd, 0xB0);
+    tp_request(0x3F, 2, NULL, 0, &reply); /* streaming range, not assigned */
+    assert_int_equal(reply.cmd, 0xBF);
     assert_int_equal(status_of(&reply), FW_E_UNKNOWN_COMMAND);
     tp_request(0x5F, 3, (const uint8_t *)"abc", 3, &reply);
     assert_int_equal(reply.cmd, 0xDF);
@@ -644,6 +648,7 @@ static void test_reinit_gives_fresh_state(void **state)
     sched_timer_tick();
     fw_flags.estop = 1;
     assert_int_equal(fw_init(tp_platform()), 0);
+    fw_start();
     assert_int_equal(sched_stats.cycle_counter, 0);
     assert_int_equal(sched_stats.overruns, 0);
     assert_int_equal(fw_flags.estop, 0);

@@ -131,7 +131,7 @@ def test_out_of_range_addresses_are_refused(link) -> None:
         assert target.read_memory(anchor, 4) == b"huma"  # still in sync
 
 
-@pytest.mark.parametrize("cmd", [0x2F, 0x45, 0x99])
+@pytest.mark.parametrize("cmd", [0x2F, 0x5F, 0x99])
 def test_unknown_commands_get_an_error_reply(link, cmd: int) -> None:
     with open_target(link.url) as target:
         with pytest.raises(RemoteError) as info:
@@ -319,11 +319,14 @@ def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
         second, t1 = target.status().cycle_counter, time.monotonic()
         rate = (second - first) / (t1 - t0)
         assert 85 <= rate <= 115, rate
-    with open_target(sim_url(tmp_path / "p.bin", realtime="0")) as target:
-        first, t0 = target.status().cycle_counter, time.monotonic()
-        time.sleep(0.5)
-        second, t1 = target.status().cycle_counter, time.monotonic()
-        assert (second - first) / (t1 - t0) > 1000
+    # As fast as possible: with the MuJoCo body several times real time, without it (the
+    # firmware alone) more than ten times.
+    for options, least in (({"realtime": "0"}, 300), ({"realtime": "0", "body": "0"}, 1000)):
+        with open_target(sim_url(tmp_path / "p.bin", **options)) as target:
+            first, t0 = target.status().cycle_counter, time.monotonic()
+            time.sleep(0.5)
+            second, t1 = target.status().cycle_counter, time.monotonic()
+            assert (second - first) / (t1 - t0) > least, options
 
 
 def test_only_one_sim_link_per_process(tmp_path) -> None:

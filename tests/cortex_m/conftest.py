@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import pytest
 
 from firmware_bridge.qemu import CortexMImage, QemuBoard, build_image, connect_when_up
 from firmware_bridge.target import Target, open_target
+from workbench.introspect.access import Session
 from workbench.introspect.program import Program
 
 
@@ -46,9 +48,24 @@ def board(image: CortexMImage) -> Iterator[QemuBoard]:
         yield qemu
 
 
+START_UP_DEADLINE_S = 20.0
+
+
+def wait_for_start_up(live: Target, program: Program) -> None:
+    """Wait (with a deadline) until the board has finished booting: its robot layer calibrates
+    the gyros for its first cycles, with ``fw_flags.calibrating`` set meanwhile."""
+    session = Session(program, live)
+    deadline = time.monotonic() + START_UP_DEADLINE_S
+    while session.read("fw_flags.calibrating"):
+        if time.monotonic() > deadline:
+            pytest.fail("the board's start-up gyro calibration did not end")
+        time.sleep(0.05)
+
+
 @pytest.fixture
-def target(board: QemuBoard) -> Iterator[Target]:
+def target(board: QemuBoard, program: Program) -> Iterator[Target]:
     with connect_when_up(board.url, open_target, timeout=2.0) as live:
+        wait_for_start_up(live, program)
         yield live
 
 

@@ -165,10 +165,9 @@ def test_gdb_link_writes_what_the_protocol_then_reads(gdb_target, target, progra
     assert over_protocol.read("cm_adc_stub[5]") == 4321
     assert over_gdb.write("cm_load_alarm_threshold", "0.75") == 0.75
     assert over_protocol.read("cm_load_alarm_threshold") == 0.75
+    before = over_protocol.read("fw_flags")
     assert over_gdb.write("fw_flags.mode", "6") == 6  # a bitfield by masked write
-    assert over_protocol.read("fw_flags") == {
-        "torque_on": 0, "estop": 0, "calibrating": 0, "link_up": 1, "mode": 6,
-    }
+    assert over_protocol.read("fw_flags") == {**before, "mode": 6}  # its neighbours kept
     many = gdb_target.read_many([(program.resolve("cm_adc_stub[5]").address, 2), (0, 4)])
     assert many[0] == (4321).to_bytes(2, "little") and len(many[1]) == 4
 

@@ -79,6 +79,16 @@ def test_vector_table_in_flash_points_at_the_reset_handler(target, program) -> N
     assert reset == program.symbols["cm_reset_handler"] | 1  # Thumb bit
 
 
+def test_image_has_no_global_offset_table(image) -> None:
+    """A bare-metal image has no loader: code built position-independent would read its
+    globals through a GOT that nothing fills in (and then write through null pointers)."""
+    from elftools.elf.elffile import ELFFile
+
+    with open(image.elf, "rb") as handle:
+        sections = {section.name: section for section in ELFFile(handle).iter_sections()}
+    assert ".got" not in sections or sections[".got"].data_size == 0
+
+
 def test_read_and_write_by_name(target, program) -> None:
     session = Session(program, target)
     # A struct in flash, read as a tree.
@@ -123,11 +133,11 @@ def test_cycle_load_double_tracks_the_cycle_time(target, program) -> None:
 def test_bitfield_masked_write_leaves_its_neighbours(target, program) -> None:
     session = Session(program, target)
     assert session.read("fw_flags.link_up") == 1  # the platform raised it at start
+    before = session.read("fw_flags")
     assert session.write("fw_flags.mode", "5") == 5
     assert session.write("fw_flags.estop", "1") == 1
-    assert session.read("fw_flags") == {
-        "torque_on": 0, "estop": 1, "calibrating": 0, "link_up": 1, "mode": 5,
-    }
+    # The emergency stop drops torque (the motion layer's reaction); nothing else moved.
+    assert session.read("fw_flags") == {**before, "estop": 1, "mode": 5, "torque_on": 0}
     with pytest.raises(Exception, match="mode"):
         session.write("fw_flags.mode", "8")  # 3 bits: refused before anything is sent
     assert session.read("fw_flags.mode") == 5

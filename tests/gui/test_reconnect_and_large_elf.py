@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 from gui_helpers import wait_connected
-from PySide6.QtCore import QElapsedTimer, QTimer
+from PySide6.QtCore import QElapsedTimer, QModelIndex, QTimer
 
 from workbench.gui.watch_model import VALUE
 from workbench.model.link_worker import LinkSettings, LinkState
@@ -95,7 +95,10 @@ def test_large_elf_loads_and_filters_without_blocking_the_gui(
     ticker.start()
 
     window.connect_to(LinkSettings(sim_url, str(large_elf)))
-    qtbot.waitUntil(lambda: window.tree.model.rowCount() >= LARGE_VARIABLES, timeout=120_000)
+    model = window.tree.model
+    qtbot.waitUntil(lambda: model.matching_count >= LARGE_VARIABLES, timeout=120_000)
+    # Top-level rows arrive a page at a time; scrolling fetches the next page.
+    assert 0 < model.rowCount() < LARGE_VARIABLES and model.canFetchMore(QModelIndex())
     # The ELF is not the running firmware's: a warning, not a crash.
     qtbot.waitUntil(lambda: "cannot use" in window.warning_label.text()
                     or "mismatch" in window.warning_label.text(), timeout=5000)
@@ -111,7 +114,11 @@ def test_large_elf_loads_and_filters_without_blocking_the_gui(
     qtbot.waitUntil(lambda: window.tree.model.rowCount(index) == 16, timeout=5000)
 
     window.tree.search.setText("")
-    qtbot.waitUntil(lambda: window.tree.model.rowCount() >= LARGE_VARIABLES, timeout=5000)
+    qtbot.waitUntil(lambda: model.matching_count >= LARGE_VARIABLES, timeout=5000)
+    window.tree.view.scrollToBottom()
+    qtbot.waitUntil(lambda: model.rowCount() > 500, timeout=5000)
+    model.fetch_all_roots()
+    assert model.rowCount() == model.matching_count
     ticker.stop()
     assert len(loading_gaps) > 10
     # The GUI thread kept running its timers while the worker loaded the ELF.

@@ -25,8 +25,10 @@ SUBCOMMAND_MODULES = (
     "vars",
     "read",
     "write",
+    "capture",
     "qemu",
     "gui",
+    "sim",
 )
 
 

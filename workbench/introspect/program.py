@@ -154,7 +154,12 @@ class Program:
     @property
     def symbols(self) -> dict[str, int]:
         if self._symbols is None:
-            self._symbols = self._read_symbols()
+            try:
+                self._symbols = self._read_symbols()
+            except Exception as exc:  # a damaged symbol or string table (pyelftools raises many)
+                raise IntrospectError(
+                    f"{self.path}: the symbol table is damaged: {type(exc).__name__}: {exc}"
+                ) from None
         return self._symbols
 
     @property

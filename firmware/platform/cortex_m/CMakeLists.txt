@@ -9,13 +9,6 @@ set(CM_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an385.ld)
 set(CM_OUTPUT_DIR ${CMAKE_BINARY_DIR})
 set(CM_ELF_NAME humanoid_cortex_m)
 
-# A static image has no loader: position-independent code would only cost GOT indirections.
-foreach(lib fw_core fw_app fw_drivers fw_control)
-  if(TARGET ${lib})
-    set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE OFF)
-  endif()
-endforeach()
-
 add_executable(${CM_ELF_NAME}
   cm_image.c
   cm_irq.c

@@ -185,6 +185,7 @@ void cm_main(void)
         }
     }
     fw_app_init();
+    fw_start();
     /* A UART has no connect event; the link counts as up from the start. */
     fw_link_changed(1);
     cm_irq_unlock();
