@@ -38,6 +38,7 @@ typedef struct {
     size_t len;
     uint8_t *payload;     /* proto_reply + REPLY_HEADER */
     uint16_t changed_param; /* PARAM_NO_ID, or the parameter a PARAM_SET changed */
+    const char *error_log;  /* NULL, or a failure worth an ERROR message after the reply */
 } reply_t;
 
 void proto_init(const fw_platform_t *platform)
@@ -363,6 +364,10 @@ static void h_param_storage(const frame_t *req, reply_t *r)
     }
     if (req->cmd == PROTO_CMD_PARAM_SAVE) {
         r->status = param_save();
+        if (r->status != FW_OK) {
+            /* The PC's reply says so too, but a lost save is worth a line in every log view. */
+            r->error_log = "parameter save failed: storage error";
+        }
     } else if (req->cmd == PROTO_CMD_PARAM_LOAD) {
         r->status = param_load();
     } else {
@@ -459,11 +464,17 @@ static void dispatch(const frame_t *req)
     handler_t handler;
     uint8_t reply_cmd;
 
+    if (req->cmd == PROTO_CMD_HELLO) {
+        /* A HELLO opens a new PC session (over a serial line there is no connect event):
+         * its SEQ is a new baseline, not a gap in the last session's count. */
+        proto_link.rx_seq_valid = 0;
+    }
     count_seq(req->seq);
     r.status = FW_OK;
     r.len = 0;
     r.payload = &proto_reply[REPLY_HEADER];
     r.changed_param = PARAM_NO_ID;
+    r.error_log = 0;
 
     if (req->cmd == 0 || req->cmd > PROTO_CMD_REQUEST_LAST) {
         reply_cmd = PROTO_CMD_ERROR;
@@ -491,6 +502,9 @@ static void dispatch(const frame_t *req)
     /* Logged after the reply so that the reply is not held up behind the message. */
     if (r.changed_param != PARAM_NO_ID) {
         log_printf(LOG_LEVEL_DEBUG, "param %s changed", param_def(r.changed_param)->name);
+    }
+    if (r.error_log != 0) {
+        log_printf(LOG_LEVEL_ERROR, "%s", r.error_log);
     }
 }
 

@@ -585,6 +585,21 @@ static void test_lost_frames_and_tx_seq(void **state)
     assert_int_equal(status_field(&reply, 9), 4);
 }
 
+static void test_hello_starts_a_new_seq_baseline(void **state)
+{
+    (void)state;
+    tp_request(PROTO_CMD_PARAM_COUNT, 40, NULL, 0, &reply);
+    tp_request(PROTO_CMD_PARAM_COUNT, 41, NULL, 0, &reply);
+    /* A new PC session on the same line starts at SEQ 0 with a HELLO: no frames were lost. */
+    tp_request(PROTO_CMD_HELLO, 0, NULL, 0, &reply);
+    tp_request(PROTO_CMD_STATUS_GET, 1, NULL, 0, &reply);
+    assert_int_equal(status_field(&reply, 9), 0);
+    /* Without a HELLO the same jump is counted (a gap below 128). */
+    tp_request(PROTO_CMD_PARAM_COUNT, 11, NULL, 0, &reply);
+    tp_request(PROTO_CMD_STATUS_GET, 12, NULL, 0, &reply);
+    assert_int_equal(status_field(&reply, 9), 9);
+}
+
 static void test_tx_full_drops_whole_frames(void **state)
 {
     uint8_t seq_before;
@@ -705,6 +720,7 @@ int main(void)
         cmocka_unit_test_setup(test_status_get_counts, setup),
         cmocka_unit_test_setup(test_unknown_commands, setup),
         cmocka_unit_test_setup(test_lost_frames_and_tx_seq, setup),
+        cmocka_unit_test_setup(test_hello_starts_a_new_seq_baseline, setup),
         cmocka_unit_test_setup(test_tx_full_drops_whole_frames, setup),
         cmocka_unit_test_setup(test_frame_error_once_per_cycle, setup),
         cmocka_unit_test_setup(test_reinit_gives_fresh_state, setup),

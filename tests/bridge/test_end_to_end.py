@@ -234,6 +234,35 @@ def test_warning_log_on_timer_overruns(posix_firmware) -> None:
         assert message.level == LogLevel.WARNING and "overrun" in message.text
 
 
+def test_a_new_session_on_a_pty_is_not_counted_as_lost_frames(posix_firmware) -> None:
+    """Over a serial line nothing tells the firmware that the PC restarted: HELLO does."""
+    firmware = posix_firmware("pty")
+    with open_target(firmware.url) as target:
+        # Past SEQ 128: a restart at 0 would look like a gap of fewer than 128 frames.
+        for _ in range(200):
+            target.status()
+    with open_target(firmware.url) as target:  # SEQ starts at 0 again
+        assert target.status().rx_lost_frames == 0
+
+
+def test_error_log_and_reply_when_storage_fails(posix_firmware, tmp_path) -> None:
+    """A parameter file that cannot be written (here: a path under a regular file)."""
+    blocker = tmp_path / "not-a-directory"
+    blocker.write_text("a file where the firmware expects a directory")
+    firmware = posix_firmware("tcp", storage=blocker / "params.bin")
+    with open_target(firmware.url) as target, target.subscribe(status=False) as sub:
+        with pytest.raises(RemoteError) as info:
+            target.param_save()
+        assert info.value.status == Status.STORAGE_ERROR
+        message = wait_for(lambda: sub.get(timeout=0.05), what="the error message")
+        assert message.level == LogLevel.ERROR and "save failed" in message.text
+        target.set_log_level(LogLevel.OFF)  # nothing at all now, not even errors
+        with pytest.raises(RemoteError):
+            target.param_save()
+        target.status()
+        assert sub.get(timeout=0.2) is None
+
+
 def test_info_log_at_start_of_the_simulated_robot(tmp_path) -> None:
     from bridge_support import sim_url
 
