@@ -5,8 +5,11 @@ instruction is one nanosecond of virtual time, so the firmware's own cycle-time 
 (``sched_stats.last_cycle_ns``, timer 0 at 25 MHz: 40 ns steps) is its instruction count.
 It samples the control cycle's cost and the main loop's polling rate, then sets them next to
 the thesis's figures (walk + IK + balance: 4 ms on a 160 MHz SH7211, 6 ms on a 50 MHz SH7145F)
-and says what share of a 10 ms cycle the cost would be on a 72 MHz Cortex-M3. Only the idle
-cycle exists so far; standing and walking are reported as not built until their modules are.
+and says what share of a 10 ms cycle the cost would be on a 72 MHz Cortex-M3, for three
+cases: idle (torque off; the motion module stays selected), standing with balance (the stand
+module, torque on), and walking with IK and balance (a WALK command at 0.1 m/s). The servo
+UARTs are left unconnected, so every status query times out; the bus master's work happens
+between cycles and does not count, but the ADC interrupts (4 kHz) that fall inside a cycle do.
 
     PYTHONPATH=. .venv/bin/python bench/cycle_cost.py [--elf ELF] [--samples N]
 """
@@ -19,6 +22,7 @@ import sys
 import time
 from pathlib import Path
 
+from firmware_bridge.protocol import MotionModule
 from firmware_bridge.qemu import QemuBoard, build_image, connect_when_up
 from firmware_bridge.target import open_target
 from workbench.introspect.access import Session
@@ -54,6 +58,16 @@ def sample(session: Session, samples: int, timeout: float) -> dict[str, list[int
         last_cycle, last_passes = cycle, passes
     return {"cost": costs, "passes": passes_per_cycle, "max": [stats["max_cycle_ns"]],
             "overruns": [stats["overruns"]]}
+
+
+def settle(session: Session, cycles: int = 20) -> None:
+    """Let a few cycles pass after a change so the samples show the new state only."""
+    start = session.read("sched_stats.cycle_counter")
+    deadline = time.monotonic() + 30
+    while session.read("sched_stats.cycle_counter") < start + cycles:
+        if time.monotonic() > deadline:
+            raise SystemExit("cycle_cost: the firmware stopped running control cycles")
+        time.sleep(0.02)
 
 
 def report(name: str, result: dict[str, list[int]]) -> None:
@@ -94,14 +108,23 @@ def main(argv: list[str] | None = None) -> int:
             if time.monotonic() - start > args.timeout:
                 raise SystemExit("cycle_cost: the firmware runs no control cycles")
             time.sleep(0.02)
-        report("idle (core only)", sample(session, args.samples, args.timeout))
+        target.set_torque(False)
+        settle(session)
+        report("idle (torque off)", sample(session, args.samples, args.timeout))
+        target.set_torque(True)
+        target.select_module(MotionModule.STAND)
+        settle(session)
+        report("standing with balance", sample(session, args.samples, args.timeout))
+        target.walk(0.1)
+        settle(session)
+        report("walking with IK and balance (0.1 m/s)",
+               sample(session, args.samples, args.timeout))
+        target.stop_motion()
         start_real, start_virtual = time.monotonic(), session.read("sched_stats.uptime_ms")
         time.sleep(1.0)
         ratio = (session.read("sched_stats.uptime_ms") - start_virtual) / 1000 / (
             time.monotonic() - start_real)
         print(f"  emulation speed: {ratio:.2f} s of virtual time per second here")
-    print("standing with balance: not measured (the balance module is not built yet)")
-    print("walking with IK and balance: not measured (the walk and IK modules are not built yet)")
     return 0
 
 

@@ -1,11 +1,12 @@
 """Run the firmware on an emulated Cortex-M board under QEMU, and build that image.
 
 ``QemuBoard.start(elf)`` launches ``qemu-system-arm`` with the PC UART on a local TCP socket
-(``-serial tcp:127.0.0.1:PORT,server=on,wait=on``: the guest waits for its first client, so no
-early output is lost) and ``-icount`` for deterministic timing, optionally with the gdbstub on
-another port and the servo UART on a third socket. It returns once QEMU says it is waiting for
-the connection; ``url`` is then the ``socket://`` URL to open with
-``firmware_bridge.target.open_target``, and ``gdb_url`` the ``gdb://`` URL of the stub. A board
+(``-serial tcp:127.0.0.1:PORT,server=on,wait=on,nodelay=on``: the guest waits for its first
+client, so no early output is lost) and ``-icount`` for deterministic timing, optionally with
+the gdbstub on another port and the two servo UARTs on sockets of their own (see
+``firmware_bridge.servo_bridge``). It returns once QEMU says it is waiting for the connection;
+``url`` is then the ``socket://`` URL to open with ``firmware_bridge.target.open_target``, and
+``gdb_url`` the ``gdb://`` URL of the stub. A board
 is a context manager and ``stop()`` ends QEMU (terminate, then kill). ``build_image`` runs the
 CMake cross build (toolchain file ``firmware/platform/cortex_m/arm-none-eabi.cmake``).
 """
@@ -36,6 +37,7 @@ MAP_NAME = "humanoid_cortex_m.map"
 READY_TEXT = "waiting for connection"
 START_TIMEOUT_S = 20.0
 PORT_ATTEMPTS = 5
+SERVO_BUSES = 2  # UART1 and UART2 carry the two servo buses
 
 T = TypeVar("T")
 
@@ -153,7 +155,7 @@ class QemuBoard:
         port: int = 0,
         gdb: bool = False,
         gdb_port: int = 0,
-        servo: str | None = None,
+        servo: str | Sequence[str | None] | None = None,
         icount: str | None = DEFAULT_ICOUNT,
         serial_wait: bool = True,
         extra_args: Sequence[str] = (),
@@ -161,10 +163,12 @@ class QemuBoard:
     ) -> QemuBoard:
         """Start QEMU on ``elf``; ports 0 pick free ones.
 
-        ``servo`` is the QEMU chardev of the servo UART (e.g. ``tcp:127.0.0.1:5001`` to reach a
-        servo emulator); ``None`` leaves it unconnected (``null``). With ``serial_wait`` the
-        guest starts only when a client connects to the PC UART; note that QEMU opens the
-        gdbstub only after that, so a session that only uses ``gdb://`` passes False.
+        ``servo`` is the QEMU chardev of servo bus 0's UART (e.g. ``tcp:127.0.0.1:5001`` to reach
+        a servo emulator), or a sequence of them for buses 0 and 1 (see
+        ``firmware_bridge.servo_bridge``); a bus without one is unconnected (``null``). With
+        ``serial_wait`` the guest starts only when a client connects to the PC UART; note that
+        QEMU opens the gdbstub only after that, so a session that only uses ``gdb://`` passes
+        False.
         """
         elf = Path(elf)
         if not elf.is_file():
@@ -186,9 +190,11 @@ class QemuBoard:
             command = [
                 binary, "-M", board, "-kernel", str(elf),
                 "-nodefaults", "-display", "none", "-monitor", "none",
-                "-serial",
-                f"tcp:{host}:{serial_port},server=on,wait={'on' if serial_wait else 'off'}",
-                "-serial", servo or "null",
+                # nodelay: QEMU writes the UART's bytes one by one, and with Nagle's algorithm
+                # against the client's delayed ACK every reply would wait about 40 ms.
+                "-serial", f"tcp:{host}:{serial_port},server=on,"
+                f"wait={'on' if serial_wait else 'off'},nodelay=on",
+                *servo_serial_args(servo),
             ]
             if icount:
                 command += ["-icount", icount]
@@ -283,6 +289,18 @@ class QemuBoard:
         with contextlib.suppress(Exception):
             if self.process.poll() is None:
                 self.process.kill()
+
+
+def servo_serial_args(servo: str | Sequence[str | None] | None) -> list[str]:
+    """The ``-serial`` arguments of the servo UARTs (UART1 = bus 0, UART2 = bus 1)."""
+    chardevs: list[str | None] = [servo] if isinstance(servo, str) else list(servo or [])
+    if len(chardevs) > SERVO_BUSES:
+        raise QemuError(f"the board has {SERVO_BUSES} servo UARTs, not {len(chardevs)}")
+    chardevs += [None] * (SERVO_BUSES - len(chardevs))
+    args: list[str] = []
+    for chardev in chardevs:
+        args += ["-serial", chardev or "null"]
+    return args
 
 
 def _probe_until_up(

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import socket
 import struct
 import time
 
@@ -136,7 +135,9 @@ def test_bitfield_masked_write_leaves_its_neighbours(target, program) -> None:
     before = session.read("fw_flags")
     assert session.write("fw_flags.mode", "5") == 5
     assert session.write("fw_flags.estop", "1") == 1
-    # The emergency stop drops torque (the motion layer's reaction); nothing else moved.
+    # The emergency stop drops torque (the motion layer's reaction, in its next cycle);
+    # nothing else moved.
+    wait_for(lambda: session.read("fw_flags.torque_on") == 0, 10, "torque to drop")
     assert session.read("fw_flags") == {**before, "estop": 1, "mode": 5, "torque_on": 0}
     with pytest.raises(Exception, match="mode"):
         session.write("fw_flags.mode", "8")  # 3 bits: refused before anything is sent
@@ -250,28 +251,3 @@ def test_a_client_can_leave_and_reconnect_to_the_running_board(board, program) -
     with connect_when_up(board.url, open_target, timeout=5.0) as second:
         assert Session(program, second).read("cm_adc_stub[0]") == 1234
         assert second.status().cycle_counter >= cycles
-
-
-def test_servo_uart_receives_through_its_own_interrupt_driven_ring(image, program) -> None:
-    # The servo bus UART (UART1) connected to a TCP peer, as a servo emulator would be.
-    with socket.create_server(("127.0.0.1", 0)) as server:
-        port = server.getsockname()[1]
-        with QemuBoard.start(image.elf, servo=f"tcp:127.0.0.1:{port}") as board, \
-                connect_when_up(board.url, open_target, timeout=2.0) as target:
-            # QEMU connects the servo UART only once the PC UART has its client.
-            server.settimeout(10)
-            peer, _ = server.accept()
-            with peer:
-                session = Session(program, target)
-                status_packet = bytes.fromhex("FFFF01020000FC")  # servo 1, no error
-                peer.sendall(status_packet * 100)
-                # Nothing reads the bus yet: the 512-byte ring fills, then receive is held
-                # back (the rest waits in the UART and the socket) instead of overrunning.
-                wait_for(lambda: session.read("cm_uarts[1].rx_holds") >= 1, 30,
-                         "the servo UART's ring to fill")
-                assert session.read("cm_uarts[1].rx_bytes") == 512
-                ring = session.read("cm_uarts[1].rx")
-                assert ring["head"] - ring["tail"] == 512
-                assert session.read("cm_uarts[1].rx_overruns") == 0
-                # The PC link's own ring is independent and still serves requests.
-                assert target.status().rx_crc_errors == 0

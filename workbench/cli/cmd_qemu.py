@@ -4,7 +4,8 @@ Builds the Cortex-M image if no ``--elf`` is given (the CMake cross build, incre
 ``qemu-system-arm`` with the PC UART on a local TCP socket and ``-icount`` for deterministic
 timing, prints the ``socket://`` URL (and with ``--gdb`` the ``gdb://`` URL of QEMU's gdbstub)
 and, without ``--no-gui``, opens the workbench window on the board (with the image's ELF and
-map); QEMU is stopped when the window closes, or on Ctrl-C or SIGTERM. Without Qt (PySide6)
+map); QEMU is stopped when the window closes, or on Ctrl-C or SIGTERM. ``--servo emulator``
+puts the Python Dynamixel servo emulator on both servo UARTs. Without Qt (PySide6)
 the command says so and behaves as with ``--no-gui``. Also runnable on its own as
 ``python -m workbench.cli.cmd_qemu``.
 """
@@ -27,8 +28,11 @@ from firmware_bridge.qemu import (
     QemuError,
     build_image,
 )
+from firmware_bridge.servo_bridge import ServoBridge
 
 from .common import UserError
+
+EMULATOR = "emulator"
 
 
 def register(subparsers: Any) -> None:
@@ -46,8 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=int, default=0, help="TCP port of the PC UART (0: any)")
     parser.add_argument("--gdb", action="store_true", help="also open QEMU's gdbstub")
     parser.add_argument("--gdb-port", type=int, default=0, help="gdbstub port (0: any)")
-    parser.add_argument("--servo", metavar="CHARDEV",
-                        help="QEMU chardev of the servo UART, e.g. tcp:127.0.0.1:5001")
+    parser.add_argument("--servo", metavar="CHARDEV", action="append",
+                        help="QEMU chardev of a servo UART, e.g. tcp:127.0.0.1:5001: the first "
+                             "for bus 0, a second for bus 1; 'emulator' connects both buses to "
+                             "the Python servo emulator (firmware_bridge.servo_bridge)")
     parser.add_argument("--icount", default=DEFAULT_ICOUNT,
                         help=f"QEMU -icount setting (default {DEFAULT_ICOUNT})")
     parser.add_argument("--no-gui", action="store_true",
@@ -72,15 +78,29 @@ def _gui_runner() -> Any:
     return lambda **options: run_gui(GuiOptions(**options))
 
 
+def _servo_chardevs(values: list[str] | None) -> tuple[list[str], ServoBridge | None]:
+    """The servo UARTs' chardevs, and the servo emulator if one was asked for."""
+    values = list(values or [])
+    if EMULATOR not in values:
+        return values, None
+    if values != [EMULATOR]:
+        raise UserError("--servo emulator connects both buses; give no other --servo with it")
+    bridge = ServoBridge()
+    return bridge.chardevs, bridge
+
+
 def run(args: argparse.Namespace) -> int:
     gui = None if args.no_gui else _gui_runner()
+    chardevs, bridge = _servo_chardevs(args.servo)
     try:
         elf = Path(args.elf) if args.elf else build_image(args.build_dir).elf
         board = QemuBoard.start(
             elf, board=args.board, port=args.port, gdb=args.gdb, gdb_port=args.gdb_port,
-            servo=args.servo, icount=args.icount or None,
+            servo=chardevs, icount=args.icount or None,
         )
     except QemuError as exc:
+        if bridge is not None:
+            bridge.close()
         raise UserError(str(exc)) from None
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
@@ -103,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     finally:
         board.stop()
+        if bridge is not None:
+            bridge.close()
         signal.signal(signal.SIGTERM, previous)
 
 

@@ -1,5 +1,5 @@
-# The firmware on a Cortex-M3 (QEMU mps2-an385): startup, vector table, interrupt-driven UARTs,
-# SysTick cycle timer. Built only when FW_PLATFORM is cortex_m, with the toolchain file beside
+# The firmware on a Cortex-M3 (QEMU mps2-an385): startup, vector table, interrupt-driven UARTs
+# for the PC link and two half-duplex servo buses, SysTick cycle timer, ADC-rate timer. Built only when FW_PLATFORM is cortex_m, with the toolchain file beside
 # this one; the top-level project supplies fw_core and fw_app (and fw_drivers / fw_control).
 #
 #   cmake -S firmware -B build/cortex_m -DFW_PLATFORM=cortex_m \
@@ -14,6 +14,7 @@ add_executable(${CM_ELF_NAME}
   cm_irq.c
   cm_main.c
   cm_ring.c
+  cm_servo_bus.c
   cm_startup.c
   cm_storage.c
   cm_syscalls.c
@@ -21,7 +22,7 @@ add_executable(${CM_ELF_NAME}
   cm_uart.c
 )
 target_include_directories(${CM_ELF_NAME} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-foreach(lib fw_app fw_drivers fw_control)
+foreach(lib fw_app fw_robot fw_drivers fw_control)
   if(TARGET ${lib})
     target_link_libraries(${CM_ELF_NAME} PRIVATE ${lib})
   endif()

@@ -19,13 +19,17 @@
 
 #define CM_REG32(addr) (*(volatile uint32_t *)(uintptr_t)(addr))
 
-/* CMSDK APB UART: UART0 is the PC link (first -serial), UART1 the servo bus (second). */
+/* CMSDK APB UART: UART0 is the PC link (first -serial), UART1 servo bus 0 (second), UART2
+ * servo bus 1 (third). */
 #define CM_UART0_BASE 0x40004000u
 #define CM_UART1_BASE 0x40005000u
+#define CM_UART2_BASE 0x40006000u
 #define CM_UART0_RX_IRQ 0u
 #define CM_UART0_TX_IRQ 1u
 #define CM_UART1_RX_IRQ 2u
 #define CM_UART1_TX_IRQ 3u
+#define CM_UART2_RX_IRQ 4u
+#define CM_UART2_TX_IRQ 5u
 
 #define CM_UART_DATA 0x00u
 #define CM_UART_STATE 0x04u
@@ -44,12 +48,17 @@
 #define CM_UART_INT_TX 0x01u
 #define CM_UART_INT_RX 0x02u
 
-/* CMSDK APB timer 0: a free-running down-counter for the clocks. */
+/* CMSDK APB timer 0: a free-running down-counter for the clocks; timer 1: the ADC's
+ * conversion rate (the board has no ADC; its interrupt samples the stub channels). */
 #define CM_TIMER0_BASE 0x40000000u
+#define CM_TIMER1_BASE 0x40001000u
+#define CM_TIMER1_IRQ 9u
 #define CM_TIMER_CTRL 0x00u
 #define CM_TIMER_VALUE 0x04u
 #define CM_TIMER_RELOAD 0x08u
+#define CM_TIMER_INTSTATUS 0x0Cu /* write 1 to clear */
 #define CM_TIMER_CTRL_ENABLE 0x01u
+#define CM_TIMER_CTRL_IRQEN 0x08u
 
 /* Cortex-M3 system control space. */
 #define CM_SYST_CSR 0xE000E010u

@@ -1,11 +1,12 @@
 /*
  * cm_main.c - the fw_platform_t of the Cortex-M3 board (QEMU mps2-an385) and its main loop.
  *
- * UART0 carries the PC link and UART1 the servo bus, both interrupt-driven (cm_uart.c); SysTick
- * raises the 10 ms cycle flag (cm_timer.c). The main loop polls, like the thesis firmware: it
- * never sleeps, so under QEMU's -icount virtual time advances only by executed instructions and
- * every run is the same. The ADC is a stub: cm_adc_stub holds the raw value of each channel,
- * and the PC (or a test) sets sensor readings by writing it through the memory commands.
+ * UART0 carries the PC link; UART1 and UART2 are servo buses 0 and 1, each a half-duplex line
+ * (cm_servo_bus.c) over an interrupt-driven UART (cm_uart.c). SysTick raises the 10 ms cycle
+ * flag (cm_timer.c) and timer 1 interrupts at the ADC rate, where robot_adc_sample() reads and
+ * filters every channel. The ADC is a stub: cm_adc_stub holds the raw value of each channel,
+ * and the PC (or a test) sets sensor readings by writing it through the memory commands. The
+ * main loop serves the protocol and the bus masters and sleeps in WFI when nothing is due.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -21,6 +22,8 @@
 #include "fw_config.h"
 #include "fw_main.h"
 #include "fw_platform.h"
+#include "cm_servo_bus.h"
+#include "robot.h"
 #include "sched.h"
 
 #define CM_PC_BAUD 115200u
@@ -29,17 +32,20 @@
 #define CM_PC_RX_SIZE 4096u
 #define CM_PC_TX_SIZE 8192u
 #define CM_SERVO_RING_SIZE 512u
-#define CM_BUS_COUNT 1u
+#define CM_BUS_COUNT 2u
 #define CM_ADC_CHANNELS 8u
+/* As the thesis's SH7211 sampled its gyros: the low-pass filter sees every conversion. */
+#define CM_ADC_RATE_HZ 4000u
 
 static volatile uint8_t cm_pc_rx_storage[CM_PC_RX_SIZE];
 static volatile uint8_t cm_pc_tx_storage[CM_PC_TX_SIZE];
-static volatile uint8_t cm_servo_rx_storage[CM_SERVO_RING_SIZE];
-static volatile uint8_t cm_servo_tx_storage[CM_SERVO_RING_SIZE];
+static volatile uint8_t cm_servo_rx_storage[CM_BUS_COUNT][CM_SERVO_RING_SIZE];
+static volatile uint8_t cm_servo_tx_storage[CM_BUS_COUNT][CM_SERVO_RING_SIZE];
 
-/* A global rather than statics so that the workbench can watch the UARTs' counters. */
-enum { CM_UART_PC = 0, CM_UART_SERVO = 1, CM_UART_COUNT = 2 };
+/* Globals rather than statics so that the workbench can watch the UARTs' and lines' counters. */
+enum { CM_UART_PC = 0, CM_UART_SERVO0 = 1, CM_UART_SERVO1 = 2, CM_UART_COUNT = 3 };
 cm_uart_t cm_uarts[CM_UART_COUNT];
+cm_servo_bus_t cm_servo_buses[CM_BUS_COUNT];
 
 /* Share of the cycle period the last control cycle took (1.0 = the whole 10 ms). */
 volatile double cm_cycle_load;
@@ -71,12 +77,28 @@ void cm_uart0_tx_handler(void)
 
 void cm_uart1_rx_handler(void)
 {
-    cm_uart_rx_isr(&cm_uarts[CM_UART_SERVO]);
+    cm_servo_bus_rx_isr(&cm_servo_buses[0]);
 }
 
 void cm_uart1_tx_handler(void)
 {
-    cm_uart_tx_isr(&cm_uarts[CM_UART_SERVO]);
+    cm_servo_bus_tx_isr(&cm_servo_buses[0]);
+}
+
+void cm_uart2_rx_handler(void)
+{
+    cm_servo_bus_rx_isr(&cm_servo_buses[1]);
+}
+
+void cm_uart2_tx_handler(void)
+{
+    cm_servo_bus_tx_isr(&cm_servo_buses[1]);
+}
+
+void cm_timer1_handler(void)
+{
+    cm_timer_adc_ack();
+    robot_adc_sample();
 }
 
 static size_t cm_pc_read(uint8_t *buf, size_t max)
@@ -101,17 +123,17 @@ static unsigned cm_bus_count(void)
 
 static size_t cm_bus_write(unsigned bus, const uint8_t *buf, size_t n)
 {
-    return bus < CM_BUS_COUNT ? cm_uart_write(&cm_uarts[CM_UART_SERVO], buf, n) : 0;
+    return bus < CM_BUS_COUNT ? cm_servo_bus_write(&cm_servo_buses[bus], buf, n) : 0;
 }
 
 static size_t cm_bus_read(unsigned bus, uint8_t *buf, size_t max)
 {
-    return bus < CM_BUS_COUNT ? cm_uart_read(&cm_uarts[CM_UART_SERVO], buf, max) : 0;
+    return bus < CM_BUS_COUNT ? cm_servo_bus_read(&cm_servo_buses[bus], buf, max) : 0;
 }
 
 static int cm_bus_busy(unsigned bus)
 {
-    return bus < CM_BUS_COUNT ? cm_uart_tx_busy(&cm_uarts[CM_UART_SERVO]) : 0;
+    return bus < CM_BUS_COUNT ? cm_servo_bus_busy(&cm_servo_buses[bus]) : 0;
 }
 
 static uint16_t cm_adc_read(unsigned channel)
@@ -131,9 +153,11 @@ static const cm_uart_config_t cm_pc_uart_config = {
     cm_pc_rx_storage, CM_PC_RX_SIZE, cm_pc_tx_storage, CM_PC_TX_SIZE,
 };
 
-static const cm_uart_config_t cm_servo_uart_config = {
-    CM_UART1_BASE, CM_UART_ROLE_SERVO_BUS, CM_UART1_RX_IRQ, CM_UART1_TX_IRQ, CM_SERVO_BAUD,
-    cm_servo_rx_storage, CM_SERVO_RING_SIZE, cm_servo_tx_storage, CM_SERVO_RING_SIZE,
+static const cm_uart_config_t cm_servo_uart_configs[CM_BUS_COUNT] = {
+    {CM_UART1_BASE, CM_UART_ROLE_SERVO_BUS, CM_UART1_RX_IRQ, CM_UART1_TX_IRQ, CM_SERVO_BAUD,
+     cm_servo_rx_storage[0], CM_SERVO_RING_SIZE, cm_servo_tx_storage[0], CM_SERVO_RING_SIZE},
+    {CM_UART2_BASE, CM_UART_ROLE_SERVO_BUS, CM_UART2_RX_IRQ, CM_UART2_TX_IRQ, CM_SERVO_BAUD,
+     cm_servo_rx_storage[1], CM_SERVO_RING_SIZE, cm_servo_tx_storage[1], CM_SERVO_RING_SIZE},
 };
 
 /* After each control cycle: its load as a double (soft-float on this core, as on the SH2). */
@@ -149,11 +173,23 @@ static void cm_track_load(void)
     }
 }
 
-/* Work the main loop must do now: a due cycle or received bytes. */
+/*
+ * Work the main loop must do now: a due cycle, PC bytes, a servo line to release. Servo bytes
+ * are not on the list: their interrupt wakes the loop, and the bus master takes them when it
+ * waits for a reply; a stray byte left in the ring outside a reply must not keep the CPU busy.
+ */
 static int cm_work_pending(void)
 {
-    return sched_timer_flag || cm_ring_used(&cm_uarts[CM_UART_PC].rx) != 0 ||
-           cm_ring_used(&cm_uarts[CM_UART_SERVO].rx) != 0;
+    unsigned b;
+    if (sched_timer_flag || cm_ring_used(&cm_uarts[CM_UART_PC].rx) != 0) {
+        return 1;
+    }
+    for (b = 0; b < CM_BUS_COUNT; b++) {
+        if (cm_servo_bus_turning(&cm_servo_buses[b])) {
+            return 1;
+        }
+    }
+    return 0;
 }
 
 /*
@@ -174,10 +210,14 @@ static void cm_idle(void)
 
 void cm_main(void)
 {
+    unsigned bus;
     cm_irq_lock(); /* no interrupt until every driver and the core are ready */
     cm_storage_init();
     (void)cm_uart_init(&cm_uarts[CM_UART_PC], &cm_pc_uart_config);
-    (void)cm_uart_init(&cm_uarts[CM_UART_SERVO], &cm_servo_uart_config);
+    for (bus = 0; bus < CM_BUS_COUNT; bus++) {
+        (void)cm_uart_init(&cm_uarts[CM_UART_SERVO0 + bus], &cm_servo_uart_configs[bus]);
+        cm_servo_bus_init(&cm_servo_buses[bus], &cm_uarts[CM_UART_SERVO0 + bus], CM_SERVO_BAUD);
+    }
     cm_timer_init();
     if (fw_init(&cm_platform) != 0) {
         for (;;) {
@@ -186,12 +226,17 @@ void cm_main(void)
     }
     fw_app_init();
     fw_start();
+    /* The ADC interrupt calls into the robot layer: only now that it is set up. */
+    cm_timer_adc_start(CM_ADC_RATE_HZ);
+    cm_irq_enable(CM_TIMER1_IRQ);
     /* A UART has no connect event; the link counts as up from the start. */
     fw_link_changed(1);
     cm_irq_unlock();
     for (;;) {
         cm_loop_passes++;
         fw_poll();
+        /* After fw_poll: a cycle that just ran queued its SYNC_WRITEs; start them at once. */
+        robot_bus_poll();
         cm_track_load();
         cm_idle();
     }

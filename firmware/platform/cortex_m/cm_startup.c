@@ -69,4 +69,7 @@ const cm_vector_t cm_vector_table[CM_SYSTEM_VECTORS + CM_IRQ_COUNT] = {
     [CM_SYSTEM_VECTORS + CM_UART0_TX_IRQ] = cm_uart0_tx_handler,
     [CM_SYSTEM_VECTORS + CM_UART1_RX_IRQ] = cm_uart1_rx_handler,
     [CM_SYSTEM_VECTORS + CM_UART1_TX_IRQ] = cm_uart1_tx_handler,
+    [CM_SYSTEM_VECTORS + CM_UART2_RX_IRQ] = cm_uart2_rx_handler,
+    [CM_SYSTEM_VECTORS + CM_UART2_TX_IRQ] = cm_uart2_tx_handler,
+    [CM_SYSTEM_VECTORS + CM_TIMER1_IRQ] = cm_timer1_handler,
 };

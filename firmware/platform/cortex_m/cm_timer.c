@@ -55,6 +55,26 @@ uint32_t cm_timer_clock_ns(void)
     return (uint32_t)cm_timer_counts() * CM_TIMER_NS_PER_COUNT;
 }
 
+uint32_t cm_timer_raw(void)
+{
+    return CM_REG32(CM_TIMER0_BASE + CM_TIMER_VALUE);
+}
+
+void cm_timer_adc_start(uint32_t hz)
+{
+    uint32_t reload = hz != 0 ? CM_SYSCLK_HZ / hz - 1u : CM_SYSCLK_HZ - 1u;
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_CTRL) = 0;
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_RELOAD) = reload;
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_VALUE) = reload;
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_INTSTATUS) = 1u;
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_CTRL) = CM_TIMER_CTRL_ENABLE | CM_TIMER_CTRL_IRQEN;
+}
+
+void cm_timer_adc_ack(void)
+{
+    CM_REG32(CM_TIMER1_BASE + CM_TIMER_INTSTATUS) = 1u;
+}
+
 uint32_t cm_timer_ticks(void)
 {
     return cm_timer_tick_count;

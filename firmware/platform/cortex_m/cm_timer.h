@@ -19,6 +19,14 @@ void cm_timer_init(void);
 uint32_t cm_timer_time_us(void);
 uint32_t cm_timer_clock_ns(void);
 
+/* Timer 0's raw down-counter (25 MHz); safe in interrupts. Counts elapsed from a to b are
+ * (uint32_t)(a - b). */
+uint32_t cm_timer_raw(void);
+
+/* Timer 1 interrupting at hz (the ADC's conversion rate), and its handler's acknowledgement. */
+void cm_timer_adc_start(uint32_t hz);
+void cm_timer_adc_ack(void);
+
 /* SysTick ticks since start (ISR-maintained). */
 uint32_t cm_timer_ticks(void);
 

@@ -74,6 +74,17 @@ void cm_uart_rx_isr(cm_uart_t *uart)
     rx_drain(uart);
 }
 
+uint32_t cm_uart_rx_discard(cm_uart_t *uart)
+{
+    uint32_t dropped = 0;
+    UART_REG(uart, CM_UART_INTSTATUS) = CM_UART_INT_RX;
+    while (UART_REG(uart, CM_UART_STATE) & CM_UART_STATE_RXFULL) {
+        (void)UART_REG(uart, CM_UART_DATA);
+        dropped++;
+    }
+    return dropped;
+}
+
 /* Hand the next queued byte to the UART, or note that the line went idle. */
 static void tx_next(cm_uart_t *uart)
 {

@@ -58,6 +58,10 @@ size_t cm_uart_tx_space(const cm_uart_t *uart);
 /* Non-zero while queued bytes have not all been handed to the UART and sent. */
 int cm_uart_tx_busy(const cm_uart_t *uart);
 
+/* RX interrupt body that throws the received bytes away (a half-duplex line's own echo);
+ * returns how many. */
+uint32_t cm_uart_rx_discard(cm_uart_t *uart);
+
 /* Interrupt handlers' bodies, called from the vector table's handlers. */
 void cm_uart_rx_isr(cm_uart_t *uart);
 void cm_uart_tx_isr(cm_uart_t *uart);

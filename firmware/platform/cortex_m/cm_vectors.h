@@ -13,6 +13,9 @@ void cm_uart0_rx_handler(void);
 void cm_uart0_tx_handler(void);
 void cm_uart1_rx_handler(void);
 void cm_uart1_tx_handler(void);
+void cm_uart2_rx_handler(void);
+void cm_uart2_tx_handler(void);
+void cm_timer1_handler(void);
 
 /* The firmware proper, entered once RAM is set up; never returns. */
 void cm_main(void);
