@@ -41,7 +41,8 @@ def _x86(out: Path, dwarf: int, opt: str) -> Build:
     name = f"x86_64-dwarf{dwarf}-{opt}"
     elf = out / name
     _run(["gcc", f"-gdwarf-{dwarf}", f"-{opt}", *GC, "-Wl,--gc-sections",
-          "-Wl,--defsym=linker_var=g_i32", f"-Wl,-Map={elf}.map", *map(str, SOURCES),
+          "-Wl,--defsym=linker_var=g_i32",
+          "-Wl,--defsym=linker_opaque=g_opaque", f"-Wl,-Map={elf}.map", *map(str, SOURCES),
           "-o", str(elf)], out)
     return Build(name, elf, Path(f"{elf}.map"), "gdb", "little")
 
@@ -51,6 +52,7 @@ def _arm(out: Path, dwarf: int) -> Build:
     elf = out / name
     _run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", f"-gdwarf-{dwarf}", "-O2",
           "-ffreestanding", "-nostdlib", *GC, "-Wl,--gc-sections", "-Wl,--defsym=linker_var=g_i32",
+          "-Wl,--defsym=linker_opaque=g_opaque",
           "-T", str(FIXTURES / "cortex_m.ld"), f"-Wl,-Map={elf}.map", *map(str, SOURCES),
           "-o", str(elf), "-lgcc"], out)
     return Build(name, elf, Path(f"{elf}.map"), "gdb-multiarch", "little")
@@ -66,7 +68,8 @@ def _superh(out: Path, dwarf: int) -> Build:
               "-c", str(source), "-o", str(obj)], out)
         objects.append(str(obj))
     _run(["sh-elf-ld", "-EB", "--gc-sections", "--defsym=linker_var=g_i32",
-          "-T", str(FIXTURES / "superh.ld"), f"-Map={elf}.map", *objects, "-o", str(elf)], out)
+          "--defsym=linker_opaque=g_opaque", "-T", str(FIXTURES / "superh.ld"),
+          f"-Map={elf}.map", *objects, "-o", str(elf)], out)
     return Build(name, elf, Path(f"{elf}.map"), "gdb-multiarch", "big")
 
 

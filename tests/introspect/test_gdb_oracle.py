@@ -10,16 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 from pathlib import Path
 from typing import Any
 
 import pytest
+from gdb_query import ask, gdb_expression
 
 from workbench.cli import cmd_vars
-
-ORACLE = Path(__file__).parent / "gdb_oracle.py"
 
 
 def run_vars(capsys: pytest.CaptureFixture[str], *argv: str) -> list[dict]:
@@ -28,14 +25,6 @@ def run_vars(capsys: pytest.CaptureFixture[str], *argv: str) -> list[dict]:
     args = parser.parse_args(["vars", *argv])
     assert args.func(args) == 0
     return json.loads(capsys.readouterr().out)
-
-
-def gdb_expression(path: str) -> str:
-    head, sep, rest = path.rpartition("::")
-    if not sep:
-        return path
-    scope = head.split("::")[-1]
-    return f"'{scope}'::{rest}"
 
 
 def ask_gdb(build: Any, leaves: list[dict], tmp_path: Path) -> list[dict]:
@@ -47,13 +36,7 @@ def ask_gdb(build: Any, leaves: list[dict], tmp_path: Path) -> list[dict]:
             parent, _, member = expr.rpartition(".")
             item.update(parent=parent, member=member)
         query.append(item)
-    (tmp_path / "in.json").write_text(json.dumps(query))
-    env = dict(os.environ, ORACLE_IN=str(tmp_path / "in.json"),
-               ORACLE_OUT=str(tmp_path / "out.json"))
-    done = subprocess.run([build.gdb, "-batch", "-nx", "-x", str(ORACLE), str(build.elf)],
-                          env=env, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    return json.loads((tmp_path / "out.json").read_text())
+    return ask(build, query, tmp_path)
 
 
 def test_every_leaf_agrees_with_gdb(build: Any, capsys, tmp_path: Path) -> None:

@@ -2,7 +2,8 @@
 
 ``URL`` is ``elf://PATH`` (the image's initial values), ``sim://`` (the bundled simulated robot,
 whose ELF and map the target names itself) or any link URL the bridge understands, with
-``--elf``. Any node can be read: a struct prints as a tree, an array as a list.
+``--elf``. Any node can be read: a struct prints as a tree, an array as a list. Paths may
+follow pointers on the target: ``'p->x'``, ``'*p'``, ``'(*p).x'``, ``'p[3]'``.
 """
 
 from __future__ import annotations
@@ -65,9 +66,11 @@ def run(args: argparse.Namespace) -> int:
     target, session = open_session(args)
     with target:
         results: dict[str, Any] = {}
+        nodes = {}
         for name in args.names:
             try:
-                results[name] = session.read(name, args.max_elements)
+                nodes[name] = session.resolve(name)  # reads the pointers the path follows
+                results[name] = session.read_node(nodes[name], args.max_elements)
             except IntrospectError as exc:
                 raise UserError(str(exc)) from None
         if args.json:
@@ -77,5 +80,5 @@ def run(args: argparse.Namespace) -> int:
             if isinstance(value, dict | list):
                 print(f"{name} = {json.dumps(value, indent=2)}")
             else:
-                print(f"{name} = {session.format(name, value)}")
+                print(f"{name} = {session.format(nodes[name], value)}")
     return 0

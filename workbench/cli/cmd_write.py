@@ -2,7 +2,9 @@
 
 Values are parsed by the variable's type (decimal, hex ``0x``, binary ``0b``, float, enum name,
 ``true``/``false``, a string for a ``char`` array). Every value is checked before the first
-write, so one bad value means nothing is written; read-only variables are refused.
+write, so one bad value means nothing is written; read-only variables are refused. A path
+may follow pointers (``'p->x=3'``); the object behind it is refused when it lives in a
+read-only section or has a ``const`` type.
 """
 
 from __future__ import annotations
@@ -35,15 +37,17 @@ def run(args: argparse.Namespace) -> int:
     with target:
         try:
             # Check every value first: a bad one must stop the whole command before any write.
+            nodes = []
             for name, value in pairs:
-                node = session.program.resolve(name)
+                node = session.resolve(name)  # pointers on the path are read once, here
                 if Codec.leaf_kind(node.type) != "other":
                     session.codec.parse(node.type, value, node.bit_size)
                 elif node.type.strip().kind == "array" and node.size:
                     encode_string(value.strip("\"'"), node.size)
-            for name, value in pairs:
-                back = session.write(name, value)
-                shown = value if isinstance(back, bytes) else session.format(name, back)
+                nodes.append(node)
+            for (name, value), node in zip(pairs, nodes, strict=True):
+                back = session.write_node(node, value)
+                shown = value if isinstance(back, bytes) else session.format(node, back)
                 print(f"{name} = {shown}")
         except ValueInputError as exc:
             raise UserError(f"{exc}; nothing was written") from None

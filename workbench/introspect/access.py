@@ -6,7 +6,10 @@ it adds the load bias (``hello.anchor_address`` minus the anchor symbol's ELF va
 target whose build-id differs from the ELF's unless forced, reads any node (a struct or array
 comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
 first, read-only variables are refused before anything is sent, bitfields go out as a masked
-write, and every write is verified by reading it back.
+write, and every write is verified by reading it back. Paths may follow pointers
+(``p->x``, ``*p``, ``(*p).x``, ``p[3]``): the pointer is read from the target in its byte order
+and width, and its value, a run-time address, is used as it is (the load bias applies to ELF
+addresses only). ``follow`` does one such step for a tree that opens a pointer node.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from firmware_bridge.api import MemoryTarget
+from firmware_bridge.errors import RemoteError
 
 from .program import IntrospectError, Node, Program
 from .values import Codec, ValueInputError, decode_string, encode_string
@@ -105,12 +109,46 @@ class Session(AbstractContextManager):
             parts.append(self.target.read_memory(address + start, min(chunk, length - start)))
         return b"".join(parts)
 
+    def resolve(self, path: str) -> Node:
+        """The node at ``path``, following pointers through the target where the path says so."""
+        return self.program.resolve(path, follow=self.follow)
+
+    def pointer_value(self, node: Node) -> int:
+        """The run-time address a pointer node holds, read from the target."""
+        self.program.pointer_target(node)  # refuses void and function pointers first
+        size = node.size or self.program.address_size
+        return int.from_bytes(self._read(self._runtime(node), size), self.codec.byte_order)
+
+    def follow(self, node: Node, index: int = 0) -> Node:
+        """The object pointer ``node`` points to (``index`` elements further on, as ``p[i]``).
+
+        Raises ``IntrospectError`` for a pointer that cannot be followed (``void *``, function
+        pointer, incomplete type), is NULL, or points where the target has no memory.
+        """
+        value = self.pointer_value(node)
+        pointee = self.program.pointee(node, value, self.bias, index)
+        try:
+            self._read(self._runtime(pointee), 1)
+        except RemoteError as exc:
+            raise IntrospectError(
+                f"{node.path} points to 0x{value:x}, which the target cannot read ({exc})"
+            ) from None
+        return pointee
+
     def read(self, path: str, max_elements: int = 256) -> Any:
-        node = self.program.resolve(path)
+        return self.read_node(self.resolve(path), max_elements)
+
+    def read_node(self, node: Node, max_elements: int = 256) -> Any:
+        """The value of ``node``: a scalar, a string, or a nested dict/list for a struct/array."""
         length = _bitfield_width(node) if node.is_bitfield else node.size
         if length is None:
             raise IntrospectError(f"{node.path} has an incomplete type ({node.type.spell()})")
-        data = self._read(self._runtime(node), length)
+        try:
+            data = self._read(self._runtime(node), length)
+        except RemoteError as exc:
+            if not node.through_pointer:
+                raise
+            raise IntrospectError(f"{node.path}: the target cannot read it ({exc})") from None
         return self._decode(node, data, node.address or 0, max_elements)
 
     def _decode(self, node: Node, data: bytes, base: int, max_elements: int = 256) -> Any:
@@ -132,8 +170,8 @@ class Session(AbstractContextManager):
                     for c in self.program.children(node, max_elements)}
         return self.codec.decode(node.type, data[start : start + (node.size or 0)])
 
-    def format(self, path: str, value: Any) -> str:
-        node = self.program.resolve(path)
+    def format(self, path: str | Node, value: Any) -> str:
+        node = path if isinstance(path, Node) else self.resolve(path)
         if isinstance(value, dict | list | str):
             return str(value)
         return self.codec.format(node.type, value)
@@ -141,7 +179,11 @@ class Session(AbstractContextManager):
     # ----- writes -----
     def write(self, path: str, text: str) -> Any:
         """Parse, check, write and verify; return the value read back."""
-        node = self.program.resolve(path)
+        return self.write_node(self.resolve(path), text)
+
+    def write_node(self, node: Node, text: str) -> Any:
+        """Like ``write`` for a node already resolved (e.g. one reached by ``follow``)."""
+        path = node.path
         var = node.variable
         if var.read_only or self.program.type_of(var).is_read_only or node.type.is_read_only:
             raise WriteRefused(f"{node.path} is read-only ({var.section or 'const'}); not written")

@@ -14,6 +14,7 @@ step consumes at least one byte or leaves the unit.
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -28,6 +29,14 @@ TAG_PARTIAL_UNIT = 0x3C
 TAG_VARIABLE = 0x34
 TAG_SUBPROGRAM = 0x2E
 TAG_LEXICAL_BLOCK = 0x0B
+TAG_CLASS = 0x02
+TAG_ENUMERATION = 0x04
+TAG_STRUCTURE = 0x13
+TAG_UNION = 0x17
+
+# Kinds of aggregate a declaration ``struct foo;`` can name, by tag (class counts as struct).
+AGGREGATE_KINDS = {TAG_STRUCTURE: "struct", TAG_CLASS: "struct", TAG_UNION: "union",
+                   TAG_ENUMERATION: "enum"}
 
 AT_SIBLING = 0x01
 AT_LOCATION = 0x02
@@ -41,6 +50,7 @@ AT_STR_OFFSETS_BASE = 0x72
 AT_ADDR_BASE = 0x73
 AT_GNU_ADDR_BASE = 0x2133
 AT_CONST_VALUE = 0x1C
+AT_BYTE_SIZE = 0x0B
 
 _WANTED = frozenset(
     {
@@ -56,6 +66,7 @@ _WANTED = frozenset(
         AT_ADDR_BASE,
         AT_GNU_ADDR_BASE,
         AT_CONST_VALUE,
+        AT_BYTE_SIZE,
     }
 )
 
@@ -457,6 +468,13 @@ def scan(sections: DebugSections) -> ScanResult:
 
 def _scan(sections: DebugSections) -> ScanResult:
     result = ScanResult()
+    for unit, pos, unit_end, abbrevs in _units(sections):
+        _scan_unit(unit, sections.info, pos, unit_end, abbrevs, result)
+    return result
+
+
+def _units(sections: DebugSections) -> Iterator[tuple[_Unit, int, int, dict[int, Abbrev]]]:
+    """Every compile or partial unit: its state, first DIE, end and abbreviations."""
     info = sections.info
     order = "<" if sections.little_endian else ">"
     u16 = struct.Struct(order + "H")
@@ -506,11 +524,10 @@ def _scan(sections: DebugSections) -> ScanResult:
                 sections.abbrev, abbrev_offset, address_size, offset_size, version
             )
             abbrev_cache[key] = abbrevs
-        unit = _Unit(sections, offset, version, address_size, offset_size)
         if unit_type in (1, 3):
-            _scan_unit(unit, info, pos, unit_end, abbrevs, result)
+            unit = _Unit(sections, offset, version, address_size, offset_size)
+            yield unit, pos, unit_end, abbrevs
         offset = unit_end
-    return result
 
 
 def info_offset(data: bytes, pos: int, size: int, u32: struct.Struct, u64: struct.Struct) -> int:
@@ -694,3 +711,73 @@ def _read_attrs_raw(
         else:
             pos = _skip(data, pos, (kind,))
     return values, pos
+
+
+# (kind, tag name) -> [(DIE offset, byte size)] of every complete definition at unit level.
+TypeDefinitions = dict[tuple[str, str], list[tuple[int, int | None]]]
+
+
+def scan_type_definitions(sections: DebugSections) -> TypeDefinitions:
+    """Every named struct, union and enum *defined* at the top level of a unit.
+
+    This is the index that completes a ``struct foo;`` declaration from another unit. It is
+    built only when an incomplete type is first met, by the same byte-level walk as ``scan``
+    (subtrees jumped over by ``DW_AT_sibling``), so it costs about one cold scan, once.
+    """
+    try:
+        definitions: TypeDefinitions = {}
+        for unit, pos, unit_end, abbrevs in _units(sections):
+            _scan_unit_types(unit, sections.info, pos, unit_end, abbrevs, definitions)
+        return definitions
+    except DwarfFormatError:
+        raise
+    except (IndexError, struct.error, KeyError, ValueError, OverflowError) as exc:
+        raise DwarfFormatError(f"malformed DWARF: {type(exc).__name__}: {exc}") from None
+
+
+def _scan_unit_types(
+    unit: _Unit,
+    data: bytes,
+    pos: int,
+    end: int,
+    abbrevs: dict[int, Abbrev],
+    definitions: TypeDefinitions,
+) -> None:
+    depth = 0  # 1: children of the unit DIE, the only level searched
+    slow = {code: _needs_slow_skip(a) for code, a in abbrevs.items()}
+    while pos < end:
+        die_offset = pos
+        code, pos = _uleb(data, pos)
+        if code == 0:
+            depth -= 1
+            if depth <= 0:
+                return
+            continue
+        abbrev = abbrevs.get(code)
+        if abbrev is None:
+            raise DwarfFormatError(f"unknown abbreviation {code} at 0x{die_offset:x}")
+        if depth == 0:
+            pos = _read_attrs_unit_die(unit, data, pos, abbrev)[1]
+            if not abbrev.has_children:
+                return
+            depth = 1
+            continue
+        kind = AGGREGATE_KINDS.get(abbrev.tag) if depth == 1 else None
+        if kind is not None or (depth == 1 and abbrev.has_children and abbrev.has_sibling):
+            attrs, after = _read_attrs(unit, data, pos, abbrev)
+            name = attrs.get(AT_NAME)
+            if kind is not None and isinstance(name, str) and not attrs.get(AT_DECLARATION):
+                size = attrs.get(AT_BYTE_SIZE)
+                entry = (die_offset, size if isinstance(size, int) else None)
+                definitions.setdefault((kind, name), []).append(entry)
+            sibling = attrs.get(AT_SIBLING)
+            if abbrev.has_children and isinstance(sibling, int) and after <= sibling <= end:
+                pos = sibling
+                continue
+            pos = after
+        elif slow[code]:
+            pos = _read_attrs(unit, data, pos, abbrev)[1]
+        else:
+            pos = _skip(data, pos, abbrev.skip)
+        if abbrev.has_children:
+            depth += 1

@@ -5,8 +5,11 @@ the persistent cache or from a fresh ``dwarf_scan``, and attaches sections, regi
 map's cross-check warnings. Types are resolved only when asked for, through pyelftools; a
 ``Node`` is one object reached by a path such as ``g_robot.legs[1].pid[0].kd`` (function statics
 ``func::name``, colliding file statics ``file.c::name``), and ``children``/``leaves`` expand it
-lazily, so a 100,000-element array costs nothing until its elements are listed. Every problem
-with the input files is an ``IntrospectError`` with a one-line message.
+lazily, so a 100,000-element array costs nothing until its elements are listed. A path that
+follows a pointer (``p->x``, ``*p``, ``p[3]``) needs the pointer's value, so ``resolve`` takes a
+``follow`` callback that a ``Session`` supplies; ``pointee`` builds the node a pointer value
+points to. Incomplete struct types are completed from another unit's definition on first use.
+Every problem with the input files is an ``IntrospectError`` with a one-line message.
 """
 
 from __future__ import annotations
@@ -16,13 +19,19 @@ import mmap
 import os
 import re
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import cache
-from .dwarf_scan import DebugSections, DwarfFormatError, scan
+from . import access_path, cache
+from .dwarf_scan import (
+    DebugSections,
+    DwarfFormatError,
+    TypeDefinitions,
+    scan,
+    scan_type_definitions,
+)
 from .mapfile import MapFileError, cross_check, parse_map_file
 from .symbols import Section, Variable, build_variables
 from .types import CType, Member, TypeResolver
@@ -44,7 +53,10 @@ class Node:
     """One object of the program: a variable or a part of one."""
 
     path: str
-    address: int | None  # ELF address of the object (of the containing byte for a bitfield)
+    # ELF address of the object (of the containing byte for a bitfield). For an object reached
+    # through a pointer it is the pointer's run-time value minus the session's load bias, so
+    # that ``address + bias`` is the run-time address for every node alike.
+    address: int | None
     type: CType
     variable: Variable
     bit_offset: int | None = None
@@ -57,6 +69,17 @@ class Node:
     @property
     def is_bitfield(self) -> bool:
         return self.bit_size is not None
+
+    @property
+    def through_pointer(self) -> bool:
+        """Whether the node was reached by following a pointer (its address is a run-time one)."""
+        return self.variable.storage == INDIRECT
+
+
+INDIRECT = "indirect"  # storage of the pseudo-variable behind a followed pointer
+
+# Follows a pointer node: returns the node it points to, ``index`` elements further on.
+Follow = Callable[[Node, int], Node]
 
 
 class Program:
@@ -80,6 +103,7 @@ class Program:
         self._elf: Any = None
         self._unit_offsets: list[int] = []
         self._resolver: TypeResolver | None = None
+        self._cache_key: str | None = None
         self.codec = Codec("little")
 
     # ----- loading -----
@@ -106,6 +130,7 @@ class Program:
                 f"{path} is not a usable ELF file: {type(exc).__name__}: {exc}"
             ) from None
         key = cache.cache_key(program.path, program._content, program.build_id or None)
+        program._cache_key = key if use_cache else None
         cached = cache.load(key) if use_cache else None
         if cached is not None:
             program._unit_offsets = cached["units"]
@@ -304,12 +329,37 @@ class Program:
                 dwarf = self._elf.get_dwarf_info(relocate_dwarf_sections=False)
             except Exception as exc:
                 raise IntrospectError(f"{self.path}: cannot read DWARF: {exc}") from None
-            self._resolver = TypeResolver(dwarf, self.byte_order == "little", self._unit_offsets)
+            self._resolver = TypeResolver(
+                dwarf, self.byte_order == "little", self._unit_offsets, self._type_definitions
+            )
         return self._resolver
+
+    def _type_definitions(self) -> TypeDefinitions:
+        """The index of struct/union/enum definitions, from the cache or one scan."""
+        key = None if self._cache_key is None else f"{self._cache_key}-types"
+        cached = cache.load(key) if key is not None else None
+        if isinstance(cached, dict):
+            return cached
+        try:
+            definitions = scan_type_definitions(self._debug_sections())
+        except (DwarfFormatError, IntrospectError):
+            return {}  # damaged DWARF: declarations simply stay incomplete
+        if key is not None:
+            cache.store(key, definitions)
+        return definitions
+
+    def complete(self, ctype: CType) -> CType:
+        """``ctype`` without typedefs and qualifiers, completed if it was a declaration."""
+        stripped = ctype.strip()
+        if stripped.incomplete:
+            self.resolver.complete(stripped)
+        return stripped
 
     def type_of(self, var: Variable) -> CType:
         try:
-            return self.resolver.get(var.type_offset)
+            ctype = self.resolver.get(var.type_offset)
+            self.complete(ctype)  # a variable declared with an incomplete type (extern only)
+            return ctype
         except IntrospectError:
             raise
         except Exception as exc:  # damaged type DIEs: report, do not crash
@@ -318,42 +368,112 @@ class Program:
     def node(self, var: Variable) -> Node:
         return Node(var.name, var.address, self.type_of(var), var)
 
-    def resolve(self, path: str) -> Node:
-        """The node at a C access path; raise ``IntrospectError`` if there is none."""
-        var, rest = self._split_variable(path.strip())
-        node = self.node(var)
-        for token in _ACCESSOR.finditer(rest):
-            if token.group("member") is not None:
-                node = self._member(node, token.group("member"))
+    def resolve(self, path: str, follow: Follow | None = None) -> Node:
+        """The node at a C access path; raise ``IntrospectError`` if there is none.
+
+        Steps through a pointer (``->``, unary ``*``, indexing a pointer) call ``follow``; without
+        one (no target to read the pointer from) such a path is an error.
+        """
+        text = path.strip()
+        try:
+            steps = access_path.parse(text, lambda name: name in self.by_name)
+        except access_path.AccessPathError as exc:
+            message = str(exc)
+            if message.startswith("no variable named"):
+                message += self._did_you_mean(text)
+            raise IntrospectError(message) from None
+        node = self.node(self.by_name[steps[0].name])
+        for step in steps[1:]:
+            if step.op == "member":
+                node = self._member(node, step.name)
+            elif step.op == "index" and node.type.strip().kind != "pointer":
+                node = self._element(node, step.index)
             else:
-                node = self._element(node, int(token.group("index"), 0))
-        consumed = "".join(t.group(0) for t in _ACCESSOR.finditer(rest))
-        if consumed != rest:
-            raise IntrospectError(f"cannot parse access path {path!r} after {var.name!r}")
+                if follow is None:
+                    raise IntrospectError(
+                        f"{text!r} follows the pointer {node.path}: that needs a target to read "
+                        "it from (Session.resolve)"
+                    )
+                if step.op == "index":
+                    node = follow(node, step.index)
+                elif step.op == "arrow":
+                    node = self._member(follow(node, 0), step.name, arrow_from=node.path)
+                else:
+                    node = follow(node, 0)
         return node
 
-    def _split_variable(self, path: str) -> tuple[Variable, str]:
-        if path in self.by_name:
-            return self.by_name[path], ""
-        cuts = [m.start() for m in re.finditer(r"[.\[]", path)]
-        for cut in reversed(cuts):
-            var = self.by_name.get(path[:cut])
-            if var is not None:
-                return var, path[cut:]
-        head = re.split(r"[.\[]", path, maxsplit=1)[0]
+    def _did_you_mean(self, text: str) -> str:
+        head = re.split(r"[.\[\-()* ]", text.lstrip("*( "), maxsplit=1)[0]
         candidates = [v.name for v in self.variables if v.name.endswith(f"::{head}")][:5]
-        hint = f" (did you mean {', '.join(candidates)}?)" if candidates else ""
-        raise IntrospectError(f"no variable named {head!r}{hint}")
+        return f" (did you mean {', '.join(candidates)}?)" if candidates else ""
 
-    def _member(self, node: Node, name: str) -> Node:
-        stripped = node.type.strip()
+    # ----- pointers -----
+    def pointer_target(self, node: Node) -> CType:
+        """The type a pointer node points to; ``IntrospectError`` if it cannot be followed."""
+        pointer = node.type.strip()
+        if pointer.kind != "pointer" or node.is_bitfield:
+            raise IntrospectError(f"{node.path} is a {node.type.spell()}, not a pointer")
+        target = pointer.target or CType("void")
+        stripped = self.complete(target)
+        if stripped.kind == "void":
+            raise IntrospectError(
+                f"{node.path} is a {node.type.spell()}: what it points to has no type to show"
+            )
+        if stripped.kind == "function":
+            raise IntrospectError(
+                f"{node.path} is a function pointer ({node.type.spell()}); it cannot be followed"
+            )
+        if stripped.incomplete or target.byte_size is None:
+            why = self.resolver.complete(stripped) or f"{stripped.spell()} has no known size"
+            raise IntrospectError(f"{node.path} cannot be followed: {why}")
+        return target
+
+    def followable(self, node: Node) -> bool:
+        """Whether ``node`` is a pointer whose target type is known (a tree may open it)."""
+        try:
+            self.pointer_target(node)
+        except IntrospectError:
+            return False
+        return True
+
+    def pointee(self, node: Node, value: int, bias: int = 0, index: int = 0) -> Node:
+        """The object that pointer ``node``, holding run-time address ``value``, points to.
+
+        ``index`` selects an element further on, as ``p[index]`` does; ``bias`` is the load
+        bias of the session, subtracted so that the node's address is in ELF terms like every
+        other node's. NULL is an error; whether the memory exists is for the target to say.
+        """
+        target = self.pointer_target(node)
+        if value == 0:
+            raise IntrospectError(f"{node.path} is NULL; there is nothing to follow")
+        step = target.byte_size or 0
+        # Pointer arithmetic wraps at the target's address width, as it does on the target.
+        address = (value + index * step) % (1 << (8 * self.address_size))
+        elf_address = address - bias
+        path = f"{node.path}[{index}]" if index else f"(*{node.path})"
+        pseudo = self._pointee_variable(node, path, elf_address, target)
+        return Node(path, elf_address, target, pseudo)
+
+    def _pointee_variable(self, node: Node, path: str, address: int, target: CType) -> Variable:
+        """A pseudo-variable for the object behind a pointer: where it lives decides writes."""
+        section = next((s for s in self.sections if s.contains(address)), None)
+        origin = node.variable
+        return Variable(
+            path, path, address, None, origin.die_offset, origin.unit, INDIRECT, False,
+            section=section.name if section else None,
+            read_only=(section is not None and not section.writable) or target.is_read_only,
+        )
+
+    def _member(self, node: Node, name: str, arrow_from: str | None = None) -> Node:
+        stripped = self.complete(node.type)
         if stripped.kind not in ("struct", "union"):
             raise IntrospectError(f"{node.path} is a {node.type.spell()}, not a struct or union")
         found = _find_member(stripped.members, name, 0)
         if found is None:
             raise IntrospectError(f"{node.type.spell()} has no member {name!r}")
         member, extra = found
-        return self._member_node(node, member, extra, f"{node.path}.{name}")
+        path = f"{arrow_from}->{name}" if arrow_from is not None else f"{node.path}.{name}"
+        return self._member_node(node, member, extra, path)
 
     def _member_node(self, node: Node, member: Member, extra: int, path: str) -> Node:
         address = None if node.address is None else node.address + extra + member.offset
@@ -376,7 +496,7 @@ class Program:
 
     def children(self, node: Node, max_elements: int = 256) -> list[Node]:
         """The direct parts of a node (members, or the first ``max_elements`` elements)."""
-        stripped = node.type.strip()
+        stripped = self.complete(node.type)
         if stripped.kind in ("struct", "union"):
             result: list[Node] = []
             for member, extra, path in _flatten_members(stripped.members, node.path, 0):
@@ -437,9 +557,6 @@ class _Stream(io.RawIOBase):
         chunk = self.read(len(buffer))
         buffer[: len(chunk)] = chunk
         return len(chunk)
-
-
-_ACCESSOR = re.compile(r"\.(?P<member>[A-Za-z_]\w*)|\[(?P<index>0[xX][0-9a-fA-F]+|\d+)\]")
 
 
 def _find_member(members: list[Member], name: str, extra: int) -> tuple[Member, int] | None:

@@ -6,8 +6,10 @@ its own, more complete type; declarations that some unit defines are dropped, th
 defines stay as variables without storage (or take their address from the symbol table);
 every static address is checked against the allocated sections, because ``--gc-sections``
 leaves ``DW_OP_addr 0`` behind and 0 is real memory on many MCUs; function statics are named
-``function::name``; and names that still collide (file statics of the same name) are prefixed
-with their file, ``file.c::name``.
+``function::name``; and when names still collide, a global keeps its plain name while the file
+statics that share it are prefixed with their file, ``file.c::name`` (then with the unit's full
+path, then its DIE, should that not be enough). Names therefore depend only on the build, not
+on the order in which units happen to be listed.
 """
 
 from __future__ import annotations
@@ -84,11 +86,14 @@ def build_variables(
     starts = [s.address for s in allocated]
     units = scan.units
     defined_names: set[str] = set()
-    pending: list[tuple[RawVariable, str | None, int | None, str | None]] = []
+    pending: list[tuple[RawVariable, str, int | None, str | None, bool]] = []
     for raw in scan.variables:
-        name, type_offset = raw.name, raw.type_offset
-        if raw.spec_offset is not None and (name is None or type_offset is None):
+        name, type_offset, external = raw.name, raw.type_offset, raw.external
+        if raw.spec_offset is not None:
             linked = scan.declarations.get(raw.spec_offset)
+            # gcc puts DW_AT_external on the declaration, not on the defining DIE.
+            external = external or bool(linked and linked[2])
+        if raw.spec_offset is not None and (name is None or type_offset is None):
             linked_name, linked_type = (linked[0], linked[1]) if linked else lookup_die(
                 raw.spec_offset
             )
@@ -100,14 +105,16 @@ def build_variables(
         function = raw.function
         if raw.function_offset is not None and function is None:
             function = _function_name(scan, raw.function_offset, lookup_die)
-        if not raw.declaration:
+        if not raw.declaration and external and function is None:
+            # Only a global definition makes a declaration redundant: a file static of the same
+            # name elsewhere is another object.
             defined_names.add(name)
-        pending.append((raw, name, type_offset, function))
+        pending.append((raw, name, type_offset, function, external))
 
     variables: list[Variable] = []
     seen: set[tuple] = set()
     declared_only: dict[str, Variable] = {}
-    for raw, name, type_offset, function in pending:
+    for raw, name, type_offset, function, external in pending:
         unit_name = units[raw.unit_index].name if raw.unit_index < len(units) else "?"
         if raw.declaration:
             if name in defined_names or name in declared_only or function is not None:
@@ -125,7 +132,7 @@ def build_variables(
             or (names_at is not None and not _named_at(names_at, address, name))
         ):
             storage, address = "discarded", None
-        key = (function, name, raw.address, unit_name if not raw.external else "")
+        key = (function, name, raw.address, unit_name if not external else "")
         if key in seen:
             continue
         seen.add(key)
@@ -134,7 +141,7 @@ def build_variables(
         variables.append(
             Variable(
                 display, c_name, address, type_offset, raw.die_offset, unit_name, storage,
-                raw.external, function,
+                external, function,
             )
         )
     variables.extend(declared_only.values())
@@ -183,19 +190,30 @@ def _section_of(address: int, starts: list[int], allocated: list[Section]) -> Se
 
 
 def _make_unique(variables: list[Variable]) -> None:
-    """Prefix colliding names with their file, then with the full unit path, then the DIE."""
+    """Prefix colliding names with their file, then with the full unit path, then the DIE.
+
+    In the first round a name shared by exactly one global and any number of file statics
+    stays the global's: that is what the name means in C everywhere but inside those files.
+    """
     bases = {id(var): var.name for var in variables}
-    for qualifier in (
+    for round_number, qualifier in enumerate((
         lambda v: os.path.basename(v.unit),
         lambda v: v.unit,
         lambda v: f"{v.unit}#0x{v.die_offset:x}",
-    ):
-        counts: dict[str, int] = {}
+    )):
+        groups: dict[str, list[Variable]] = {}
         for var in variables:
-            counts[var.name] = counts.get(var.name, 0) + 1
-        clashes = {name for name, n in counts.items() if n > 1}
+            groups.setdefault(var.name, []).append(var)
+        clashes = [group for group in groups.values() if len(group) > 1]
         if not clashes:
             return
-        for var in variables:
-            if var.name in clashes:
-                var.name = f"{qualifier(var)}::{bases[id(var)]}"
+        for group in clashes:
+            globals_ = [v for v in group if _is_global(v)]
+            keeper = globals_[0] if round_number == 0 and len(globals_) == 1 else None
+            for var in group:
+                if var is not keeper:
+                    var.name = f"{qualifier(var)}::{bases[id(var)]}"
+
+
+def _is_global(var: Variable) -> bool:
+    return var.external and var.function is None

@@ -6,15 +6,22 @@ once and cycles through pointers terminate). Multi-dimensional arrays become nes
 arrays, so ``a[2][3]`` is reached step by step and a huge array creates no nodes until an element
 is asked for. Bitfields keep DWARF 5's ``data_bit_offset`` meaning whatever the DWARF version:
 DWARF 2–4's MSB-relative ``DW_AT_bit_offset`` is converted using the target's byte order.
+A ``struct foo;`` declaration (``DW_AT_declaration``) stays incomplete until ``complete`` is
+asked for it; that then finds the definition of the same name in another unit through an
+index built on first need, and fills the declaration's node in place, so every pointer and
+typedef that refers to it sees the complete type from then on.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from elftools.dwarf.dwarfinfo import DWARFInfo
+
+    from .dwarf_scan import TypeDefinitions
 
 # DW_ATE_* encodings.
 ATE_ADDRESS = 0x01
@@ -149,11 +156,50 @@ _POINTER_TAGS = ("DW_TAG_pointer_type", "DW_TAG_reference_type", "DW_TAG_rvalue_
 class TypeResolver:
     """Builds ``CType`` trees from a pyelftools ``DWARFInfo`` on demand, cached by DIE offset."""
 
-    def __init__(self, dwarf: DWARFInfo, little_endian: bool, unit_offsets: list[int]) -> None:
+    def __init__(
+        self,
+        dwarf: DWARFInfo,
+        little_endian: bool,
+        unit_offsets: list[int],
+        definitions: Callable[[], TypeDefinitions] | None = None,
+    ) -> None:
         self._dwarf = dwarf
         self._little_endian = little_endian
         self._unit_offsets = unit_offsets
         self._cache: dict[int, CType] = {}
+        self._definitions_source = definitions
+        self._definitions: TypeDefinitions | None = None
+
+    def complete(self, ctype: CType) -> str | None:
+        """Complete an incomplete struct, union or enum from its definition in another unit.
+
+        Returns None when ``ctype`` is (now) complete, otherwise why it cannot be completed.
+        Several definitions of the same name with different sizes are ambiguous (C allows a
+        file-local ``struct foo`` per unit), so none of them is taken.
+        """
+        if not ctype.incomplete:
+            return None
+        spelled = ctype.spell()
+        if not ctype.name or ctype.kind not in ("struct", "union", "enum"):
+            return f"{spelled} is incomplete and has no name to look its definition up by"
+        if self._definitions_source is None:
+            return f"{spelled} is incomplete (no definition index)"
+        if self._definitions is None:
+            self._definitions = self._definitions_source()
+        found = self._definitions.get((ctype.kind, ctype.name), [])
+        if not found:
+            return f"{spelled} is incomplete: no unit of the ELF defines it"
+        if len({size for _, size in found}) > 1:
+            return f"{spelled} is incomplete and {len(found)} units define it differently"
+        definition = self.get(found[0][0])
+        if definition.incomplete or definition.kind != ctype.kind:
+            return f"{spelled} is incomplete: its definition could not be read"
+        ctype.size = definition.size
+        ctype.members = definition.members
+        ctype.enumerators = definition.enumerators
+        ctype.signed = definition.signed
+        ctype.incomplete = False
+        return None
 
     def die_at(self, offset: int) -> Any:
         from bisect import bisect_right
@@ -206,7 +252,7 @@ class TypeResolver:
                 node.signed = underlying.strip().encoding in SIGNED_ENCODINGS
             else:
                 node.signed = any(v < 0 for v in values)
-            node.incomplete = bool(attrs.get("DW_AT_declaration"))
+            node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
         elif tag == "DW_TAG_typedef":
             node.kind = "typedef"
             node.target = self._ref(die)
@@ -227,7 +273,7 @@ class TypeResolver:
             node.target = self._ref(die)
         elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
             node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
-            node.incomplete = bool(attrs.get("DW_AT_declaration")) and size is None
+            node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
             node.members = [self._member(child, node.size) for child in die.iter_children()
                             if child.tag == "DW_TAG_member"]
         elif tag == "DW_TAG_array_type":
@@ -319,6 +365,11 @@ def _attr_int(attrs: dict[str, Any], name: str) -> int | None:
     if attr is None or not isinstance(attr.value, int):
         return None
     return int(attr.value)
+
+
+def _attr_flag(attrs: dict[str, Any], name: str) -> bool:
+    attr = attrs.get(name)
+    return attr is not None and bool(attr.value)
 
 
 def _attr_str(attrs: dict[str, Any], name: str) -> str:

@@ -1,7 +1,9 @@
 """Decoding, encoding and parsing of scalar values by C type and target byte order.
 
 The leaf kinds are integers (any width, signed or not), ``bool``, ``char``, ``float``, ``double``,
-``long double`` (x87 80-bit extended on x86, IEEE binary64 or binary128 elsewhere), enums (shown
+``long double`` (x87 80-bit extended on x86, IEEE binary64 or binary128 elsewhere; x86's
+``__float128`` is binary128 too), all read and written through a Python ``float``, so a value
+beyond double precision is rounded to the nearest double on the way in and out), enums (shown
 and accepted by name), pointers (hex) and bitfields, plus ``char`` arrays as strings. ``parse``
 turns what a user typed into a value and refuses, with ``ValueInputError``, anything out of range
 or of the wrong kind, before a single byte is encoded. Bitfield writes are expressed as the
@@ -80,10 +82,16 @@ class Codec:
         return t.kind == "base" and t.encoding in SIGNED_ENCODINGS
 
     # ----- decode -----
+    def _is_x87(self, ctype: CType, size: int) -> bool:
+        """x87 extended precision: x86's ``long double`` (``__float128`` is IEEE binary128)."""
+        if not self.x87_long_double or size not in (10, 12, 16):
+            return False
+        return size != 16 or "128" not in ctype.strip().name
+
     def decode(self, ctype: CType, data: bytes) -> Scalar:
         kind = self.leaf_kind(ctype)
         if kind == "float":
-            return self._decode_float(data)
+            return self._decode_float(data, self._is_x87(ctype, len(data)))
         raw = int.from_bytes(data, self.byte_order, signed=self.is_signed(ctype))
         if kind == "bool":
             return raw != 0
@@ -105,13 +113,13 @@ class Codec:
         shift = bit_offset if little else len(data) * 8 - bit_offset - bit_size
         return (whole >> shift) & ((1 << bit_size) - 1)
 
-    def _decode_float(self, data: bytes) -> float:
+    def _decode_float(self, data: bytes, x87: bool) -> float:
         order = "<" if self.byte_order == "little" else ">"
         if len(data) == 4:
             return struct.unpack(order + "f", data)[0]
         if len(data) == 8:
             return struct.unpack(order + "d", data)[0]
-        if self.x87_long_double and len(data) in (10, 12, 16):
+        if x87:
             return _x87_to_float(data[:10] if self.byte_order == "little" else data[-10:],
                                  self.byte_order)
         if len(data) == 16:
@@ -128,11 +136,16 @@ class Codec:
                 return struct.pack(order + "f", float(value))
             if size == 8:
                 return struct.pack(order + "d", float(value))
-            if self.x87_long_double and size in (10, 12, 16):
+            if self._is_x87(ctype, size):
                 ext = _float_to_x87(float(value), self.byte_order)
                 return ext + bytes(size - 10) if self.byte_order == "little" else bytes(
                     size - 10) + ext
-            raise ValueInputError(f"cannot encode a {size}-byte floating-point value")
+            if size == 16:
+                return _float_to_binary128(float(value), self.byte_order)
+            raise ValueInputError(
+                f"cannot encode a {size}-byte floating-point value ({ctype.spell()}): only 4-, "
+                "8- and 16-byte IEEE formats and x87 extended precision are supported"
+            )
         number = int(value)
         return number.to_bytes(size, self.byte_order, signed=number < 0)
 
@@ -270,6 +283,23 @@ def _float_to_x87(number: float, order: str) -> bytes:
         value = ((exponent - 1 + 16383) << 64) | mantissa
     value |= sign << 79
     return value.to_bytes(10, order)
+
+
+def _float_to_binary128(number: float, order: str) -> bytes:
+    """IEEE 754 binary128 of a double: exact, since every double is a normal binary128."""
+    sign = 1 if math.copysign(1.0, number) < 0 else 0
+    if math.isnan(number):
+        value = (0x7FFF << 112) | (1 << 111)  # the quiet NaN
+    elif math.isinf(number):
+        value = 0x7FFF << 112
+    elif number == 0:
+        value = 0
+    else:
+        fraction, exponent = math.frexp(abs(number))  # fraction in [0.5, 1): 53 bits at most
+        significand = int(math.ldexp(fraction, 113))  # exact: 113 bits hold the 53
+        value = ((exponent - 1 + 16383) << 112) | (significand & ((1 << 112) - 1))
+    value |= sign << 127
+    return value.to_bytes(16, order)
 
 
 def _binary128_to_float(data: bytes, order: str) -> float:
