@@ -21,6 +21,8 @@ import math
 import threading
 from collections.abc import Callable
 
+import numpy as np
+
 from ..simbody import GroundTruth, World
 from .library import SimLibrary
 
@@ -113,6 +115,13 @@ class SimRobot:
     def ground_truth(self) -> GroundTruth:
         with self._lock:
             return self.world.ground_truth()
+
+    def geom_poses(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(time s, world positions (ngeom, 3), rotation matrices (ngeom, 9)) of every geom,
+        copied in one consistent snapshot, for pictures of the body."""
+        with self._lock:
+            data = self.world.data
+            return float(data.time), data.geom_xpos.copy(), data.geom_xmat.copy()
 
     def joint_angles(self) -> list[float]:
         """True joint angles (rad) in ``simbody.JOINTS`` order."""

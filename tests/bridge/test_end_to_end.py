@@ -82,6 +82,13 @@ def test_masked_write_changes_only_the_bitfield(link) -> None:
         assert (size, t_byte) == (3, byte)
         address = base + byte
         mask = ((1 << size) - 1) << bit
+        # The firmware itself flips neighbours in this byte while it starts (torque on at the
+        # first servo output, the gyro calibration flag for its first cycles): wait until it
+        # has settled, so that any other change would be the masked write's fault.
+        c_byte, c_bit, _ = bitfield(link.elf, "calibrating", "estop")
+        assert c_byte == byte
+        wait_for(lambda: not target.read_memory(address, 1)[0] & (1 << c_bit)
+                 and target.status().cycle_counter > 2, what="the firmware's start-up")
         (before,) = target.read_memory(address, 1)
         after = target.masked_write(address, bytes([(5 << bit) & mask]), bytes([mask]))
         assert after[0] == (before & ~mask) | (5 << bit)

@@ -29,6 +29,7 @@ SUBCOMMAND_MODULES = (
     "qemu",
     "gui",
     "sim",
+    "tune",
 )
 
 

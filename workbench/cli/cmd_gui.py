@@ -12,7 +12,7 @@ from typing import Any
 
 from .common import UserError
 
-DOCKS = ("commands", "tree", "watch", "plots", "params", "log")
+DOCKS = ("commands", "tree", "watch", "plots", "params", "log", "robot")
 
 
 def register(subparsers: Any) -> None:

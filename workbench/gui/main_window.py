@@ -2,10 +2,12 @@
 
 The default layout follows the thesis's debugger: command bar top left, variable tree middle
 left, watch list bottom left, plots middle right, protocol log bottom right (parameters tabbed
-with the plots). Every dock can be moved, tabbed, closed and reopened from the View menu; the
-layout is part of the session. The window owns one ``LinkWorker``; it reacts to its events
-(connected, lost, reconnected) by rebinding the panels, so a link that comes back keeps the
-watch list, the tree and the layout as they were.
+with the plots); the robot view of the simulated body sits top right. Every dock can be moved,
+tabbed, closed and reopened from the View menu; the layout is part of the session. The window
+owns one ``LinkWorker``; it reacts to its events (connected, lost, reconnected) by rebinding
+the panels, so a link that comes back keeps the watch list, the tree and the layout as they
+were. A memory-only target (gdb://) gets the tree, watch list and plots; the panels that need
+the firmware's protocol say they are not available instead of failing.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from firmware_bridge.protocol import LogLevel
+from firmware_bridge.protocol import Capability, LogLevel
 from workbench.model import session_file
 from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState, LinkWorker
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
@@ -38,8 +40,10 @@ from .connect_dialog import ConnectDialog, RecentFiles
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
+from .robot_view import RobotViewPanel
 from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
+from .tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
 
 STATS_INTERVAL_MS = 500
@@ -61,7 +65,7 @@ class MainWindow(QMainWindow):
     def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
         super().__init__()
         self.setWindowTitle("Firmware Workbench")
-        self.resize(1400, 860)
+        self.resize(1600, 1000)
         self.setDockNestingEnabled(True)
         self.recent = RecentFiles()
         self.log = LogBuffer(log_capacity)
@@ -78,6 +82,8 @@ class MainWindow(QMainWindow):
         self.plots = PlotPanel(self.bridge)
         self.log_panel = LogPanel(self.log)
         self.params = ParamsPanel(self.bridge)
+        self.tuning = TuningPanel(self.bridge)
+        self.robot_view = RobotViewPanel()
         self.docks: dict[str, QDockWidget] = {}
         self._build_docks()
         self._build_actions()
@@ -87,7 +93,7 @@ class MainWindow(QMainWindow):
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
         for panel in (self.commands, self.tree, self.watch, self.log_panel, self.params,
-                      self.plots):
+                      self.plots, self.robot_view, self.tuning):
             panel.message.connect(self.show_message)
         self.log_panel.levelChosen.connect(self.set_firmware_level)
         self.stats_timer = QTimer(self)
@@ -115,19 +121,23 @@ class MainWindow(QMainWindow):
         watch = self._dock("watch", "Watch list", self.watch)
         plots = self._dock("plots", "Plots", self.plots)
         params = self._dock("params", "Parameters", self.params)
+        tuning = self._dock("tuning", "Tuning", self.tuning)
         log = self._dock("log", "Protocol log", self.log_panel)
+        robot = self._dock("robot", "Robot view", self.robot_view)
         # No central widget: every panel is a dock, so every panel can move.
         self.setCentralWidget(None)
         self.addDockWidget(left, commands)
         self.splitDockWidget(commands, tree, vertical)
         self.splitDockWidget(tree, watch, vertical)
-        self.addDockWidget(right, plots)
+        self.addDockWidget(right, robot)
+        self.splitDockWidget(robot, plots, vertical)
         self.splitDockWidget(plots, log, vertical)
         self.tabifyDockWidget(plots, params)
+        self.tabifyDockWidget(params, tuning)
         plots.raise_()
-        self.resizeDocks([commands, tree, watch], [100, 380, 360], vertical)
-        self.resizeDocks([plots, log], [430, 410], vertical)
-        self.resizeDocks([tree, plots], [640, 760], Qt.Orientation.Horizontal)
+        self.resizeDocks([commands, tree, watch], [370, 320, 250], vertical)
+        self.resizeDocks([robot, plots, log], [300, 340, 300], vertical)
+        self.resizeDocks([tree, robot], [830, 770], Qt.Orientation.Horizontal)
 
         self.warning_bar = QToolBar("Warnings", self)
         self.warning_bar.setObjectName("toolbar-warnings")
@@ -231,6 +241,8 @@ class MainWindow(QMainWindow):
 
     def _state_changed(self, state: LinkState, message: str) -> None:
         self.status_line.set_state(state, message)
+        if state is not LinkState.CONNECTED:
+            self.robot_view.set_robot(None)
         if state is LinkState.DISCONNECTED:
             self.commands.set_capabilities(None)
             self.target_label.setText("  not connected")
@@ -247,12 +259,19 @@ class MainWindow(QMainWindow):
         self.tree.set_program(info.program)
         self.tree.set_session(info.session)
         self.watch.set_session(info.session)
-        self.commands.set_capabilities(info.hello.capabilities)
-        self.params.refresh()
+        self.commands.set_capabilities(info.capabilities)
+        self.robot_view.set_robot(info.robot)
+        if info.capabilities & Capability.PARAMETERS:
+            self.params.refresh()
+            self.tuning.refresh()
+        else:
+            self.params.set_unavailable("This target has no parameter registry on its link "
+                                        "(memory access only).")
         self.set_firmware_level(self.log_panel.level)
         hello = info.hello
-        self.target_label.setText(f"  {info.url} — {hello.firmware_name} "
-                                  f"{hello.firmware_version}  ELF {info.elf_path or '–'}")
+        name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
+                else "GDB server, memory access only")
+        self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
         self.show_message(f"connected to {info.url}")
 
     def _set_warnings(self, warnings: list[str]) -> None:
@@ -263,6 +282,8 @@ class MainWindow(QMainWindow):
     def set_firmware_level(self, level: LogLevel) -> None:
         if self.bridge.info is None:  # not connected: the level is sent on connecting
             return
+        if not self.bridge.info.capabilities & Capability.LOG:
+            return  # no firmware log on this link (gdb://): the panel filters locally only
 
         def finished(result: Any, error: BaseException | None) -> None:
             if error is not None:
@@ -365,6 +386,8 @@ class MainWindow(QMainWindow):
 
     def shutdown(self) -> None:
         self.stats_timer.stop()
+        self.robot_view.shutdown()
+        self.tuning.shutdown()
         self.plots.shutdown()
         self.watch.timer.stop()
         self.tree.live_timer.stop()

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (
     QFileDialog,
     QHBoxLayout,
     QHeaderView,
+    QLabel,
     QPushButton,
     QTreeWidget,
     QTreeWidgetItem,
@@ -78,6 +79,11 @@ class ParamsPanel(QWidget):
         self.table.setUniformRowHeights(True)
         self.table.header().setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
         self.table.header().resizeSection(0, 200)
+        self.note = QLabel()
+        self.note.setWordWrap(True)
+        self.note.setStyleSheet("color: #666; padding: 6px")
+        self.note.setVisible(False)
+        self.action_buttons: list[QPushButton] = []
         buttons = QHBoxLayout()
         for label, slot in (("Refresh", self.refresh), ("Save to target", self.save_target),
                             ("Load from target", self.load_target),
@@ -86,10 +92,12 @@ class ParamsPanel(QWidget):
             button = QPushButton(label)
             button.clicked.connect(slot)
             buttons.addWidget(button)
+            self.action_buttons.append(button)
         buttons.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
+        layout.addWidget(self.note)
         layout.addWidget(self.table)
         self.table.itemChanged.connect(self._edited)
 
@@ -102,7 +110,23 @@ class ParamsPanel(QWidget):
             return
         self.show_params(result)
 
+    def set_unavailable(self, reason: str) -> None:
+        """No parameters on this target: say why instead of a table and buttons that fail."""
+        self._filling = True
+        try:
+            self.table.clear()
+            self.infos = {}
+        finally:
+            self._filling = False
+        self.note.setText(reason)
+        self.note.setVisible(True)
+        for button in self.action_buttons:
+            button.setEnabled(False)
+
     def show_params(self, infos: list[ParamInfo]) -> None:
+        self.note.setVisible(False)
+        for button in self.action_buttons:
+            button.setEnabled(True)
         self._filling = True
         try:
             self.table.clear()

@@ -10,6 +10,9 @@ reconnecting, where it reopens the same URL every ``retry_interval`` seconds unt
 or ``disconnect`` is called. The ELF and map are loaded once per path and kept across
 reconnects; a missing ELF, an unreadable map or a build-id mismatch becomes a warning, never an
 exception. Frames, firmware messages and the worker's own events go into a ``LogBuffer``.
+A ``gdb://`` URL opens a memory-only target through a GDB server (it needs the ELF): its
+``LinkInfo`` has no HELLO, and its capabilities say that parameters, logs, status and streams
+are not there. Behind ``sim://`` the info also carries the simulated body (``robot``).
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ from typing import Any, Protocol
 
 from firmware_bridge.codec import Frame
 from firmware_bridge.errors import LinkError, TargetError
+from firmware_bridge.gdbremote import open_gdb_target
 from firmware_bridge.links import DEFAULT_BAUDRATE, open_link
-from firmware_bridge.protocol import Hello, LogLevel, LogMessage, StatusRecord
+from firmware_bridge.protocol import Capability, Hello, LogLevel, LogMessage, StatusRecord
 from firmware_bridge.target import LinkStats, Target
 from workbench.introspect.access import Session
 from workbench.introspect.program import IntrospectError, Program
@@ -62,13 +66,20 @@ class LinkInfo:
     """What a successful connection yields; handed to every job."""
 
     url: str
-    hello: Hello
+    hello: Hello | None  # None for a memory-only link (gdb://): no handshake
     program: Program | None
     session: Session | None
     elf_path: str | None
     map_path: str | None
     warnings: list[str] = field(default_factory=list)
     build_mismatch: bool = False
+    capabilities: Capability = Capability.MEMORY
+    robot: Any = None  # the simulated body (a SimRobot) behind sim://, else None
+
+    @property
+    def memory_only(self) -> bool:
+        """A link that reads and writes memory only: no parameters, logs, status, streams."""
+        return self.hello is None
 
 
 class LinkListener(Protocol):
@@ -120,7 +131,7 @@ class LinkWorker:
         self._stopping = False
         self._state = LinkState.DISCONNECTED
         self._settings: LinkSettings | None = None
-        self._target: Target | None = None
+        self._target: Any = None  # a Target, or a GdbRemoteTarget for gdb://
         self._info: LinkInfo | None = None
         self._programs: dict[tuple[str, str | None], Program] = {}
         self._next_retry = 0.0
@@ -164,7 +175,8 @@ class LinkWorker:
         target = self._target
         if target is None:
             return None, None
-        return target.stats, target.last_status
+        # A memory-only target keeps no frame counters and gets no STATUS.
+        return getattr(target, "stats", None), getattr(target, "last_status", None)
 
     def stop(self, timeout: float = 5.0) -> None:
         with self._cond:
@@ -248,7 +260,7 @@ class LinkWorker:
             LinkState.CONNECTING if first else LinkState.RECONNECTING, f"opening {settings.url}"
         )
         try:
-            target = self._open_target(settings)
+            target, robot = self._open_target(settings)
         except TargetError as exc:
             if first:
                 self.log.append(KIND_EVENT, LogLevel.ERROR, str(exc))
@@ -259,32 +271,51 @@ class LinkWorker:
                 self._set_state(LinkState.RECONNECTING, f"{exc}; retrying")
             return
         info = self._describe(settings, target)
+        info.robot = robot
+        if robot is not None:  # the body is there whether or not the firmware announces it
+            info.capabilities |= Capability.SIMULATED_BODY
         self._target, self._info = target, info
         hello = target.hello
-        self.log.append(
-            KIND_EVENT,
-            LogLevel.INFO,
-            f"connected to {settings.url}: {hello.firmware_name} {hello.firmware_version}, "
-            f"build {hello.build_id.hex() or 'unknown'}",
-        )
+        if hello is None:
+            self.log.append(KIND_EVENT, LogLevel.INFO,
+                            f"connected to {settings.url}: memory access only (no parameters, "
+                            "firmware log, status or streaming over this link)")
+        else:
+            self.log.append(
+                KIND_EVENT,
+                LogLevel.INFO,
+                f"connected to {settings.url}: {hello.firmware_name} {hello.firmware_version}, "
+                f"build {hello.build_id.hex() or 'unknown'}",
+            )
         for warning in info.warnings:
             self.log.append(KIND_EVENT, LogLevel.WARNING, warning)
         self.listener.link_connected(info)
         self._set_state(LinkState.CONNECTED, settings.url)
 
-    def _open_target(self, settings: LinkSettings) -> Target:
+    def _open_target(self, settings: LinkSettings) -> tuple[Any, Any]:
+        """The target and the simulated body behind it (``None`` unless sim://)."""
+        if settings.url.startswith("gdb://"):
+            if settings.elf is None:
+                raise TargetError(f"{settings.url}: a gdb:// target needs an ELF (--elf): a GDB "
+                                  "server cannot tell which firmware it runs")
+            try:
+                return open_gdb_target(settings.url, timeout=max(settings.timeout, 2.0),
+                                       elf=settings.elf), None
+            except OSError as exc:
+                raise LinkError(f"cannot open {settings.url}: {exc}") from exc
         port = open_link(settings.url, baudrate=settings.baudrate)
         wrapped: Any = TappedPort(port, self._on_frame)
         try:
-            return Target(
+            target = Target(
                 wrapped, url=settings.url, timeout=settings.timeout, on_message=self._on_message
             )
         except BaseException:
             with contextlib.suppress(Exception):  # already broken: closing is best effort
                 port.close()
             raise
+        return target, getattr(port, "robot", None)
 
-    def _describe(self, settings: LinkSettings, target: Target) -> LinkInfo:
+    def _describe(self, settings: LinkSettings, target: Any) -> LinkInfo:
         warnings: list[str] = []
         elf = settings.elf or (str(target.elf_path) if target.elf_path else None)
         map_path = settings.map_path or (
@@ -298,7 +329,7 @@ class LinkWorker:
         session = None
         mismatch = False
         if program is not None:
-            running = target.hello.build_id
+            running = target.hello.build_id if target.hello is not None else b""
             if running and program.build_id and running != program.build_id:
                 mismatch = True
                 warnings.append(
@@ -309,8 +340,10 @@ class LinkWorker:
                 session = Session(program, target, force=True)
             except IntrospectError as exc:
                 warnings.append(f"cannot use {elf} with this target: {exc}")
+        capabilities = Capability(target.hello.capabilities if target.hello is not None
+                                  else getattr(target, "capabilities", Capability.MEMORY))
         return LinkInfo(settings.url, target.hello, program, session, elf, map_path, warnings,
-                        mismatch)
+                        mismatch, capabilities)
 
     def _program(self, elf: str, map_path: str | None, warnings: list[str]) -> Program | None:
         key = (elf, map_path)

@@ -1,0 +1,130 @@
+"""The robot view and the motion command bar against the real simulated robot (sim://).
+
+The view's frame rate is counted over a second of wall time; a push from the bar must show
+as a fall in the view's ground truth; the direction pad must make the body step (ground-truth
+foot contacts and distance); the special-action list must be the firmware's own. A target
+without a body gets the view's note and no body controls.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import pytest
+from gui_helpers import wait_connected
+
+from workbench.gui.robot_view import NO_BODY_NOTE
+from workbench.model import commands as cmd
+from workbench.model.link_worker import LinkSettings
+
+MIN_FRAME_HZ = 30.0
+
+
+def on_target(qtbot, win, fn) -> Any:
+    box: dict[str, Any] = {}
+    win.bridge.run(fn, lambda result, error: box.update(result=result, error=error))
+    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
+    assert box["error"] is None, box["error"]
+    return box["result"]
+
+
+def test_robot_view_runs_at_30_hz_and_shows_a_fall_after_a_push(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    view = window.robot_view
+    assert view.views.isVisible() and not view.note.isVisible()
+    qtbot.waitUntil(lambda: view.frames > 0 and view.front.frames_painted > 0, timeout=5000)
+    frames, painted, sim_start = view.frames, view.side.frames_painted, view.truth.time_s
+    start = time.monotonic()
+    qtbot.wait(1000)  # the measurement window itself, not a wait for something to happen
+    elapsed = time.monotonic() - start
+    rate = (view.frames - frames) / elapsed
+    paint_rate = (view.side.frames_painted - painted) / elapsed
+    assert rate >= MIN_FRAME_HZ, f"robot view at {rate:.1f} Hz"
+    assert paint_rate >= MIN_FRAME_HZ, f"side view painted at {paint_rate:.1f} Hz"
+    assert view.truth.time_s - sim_start > 0.5  # the pictures follow a running body
+    assert not view.truth.fallen and "upright" in view.truth_label.text()
+
+    bar = window.commands
+    bar.push_direction.setValue(0)
+    bar.push_strength.setValue(12.0)
+    bar.buttons["Push"].click()
+    qtbot.waitUntil(lambda: view.truth.fallen, timeout=8000)
+    qtbot.waitUntil(lambda: "FALLEN" in view.truth_label.text(), timeout=2000)
+    assert view.truth.pitch_deg > 30  # pushed from behind: it falls forwards
+
+    bar.buttons["Reset standing"].click()
+    qtbot.waitUntil(lambda: not view.truth.fallen and view.truth.tilt_deg < 5, timeout=5000)
+    bar.buttons["Lay on back"].click()
+    qtbot.waitUntil(lambda: view.truth.fallen and view.truth.pitch_deg < -60, timeout=5000)
+
+
+def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
+    # The walk is not tuned on the body yet: it steps, then tips over after a few steps. So
+    # this asserts what the pad must do (set the velocity, start the walk, lift the feet in
+    # turn, move the body), not that the walk stays upright.
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    view = window.robot_view
+    qtbot.waitUntil(lambda: view.truth is not None, timeout=5000)
+    x0, y0, _ = view.truth.torso_position
+    window.commands.buttons["pad ↑"].click()
+    expected_vx = window.commands.limits.pad(1, 0, 0)[0]
+    assert window.commands.sliders["vx"].value() == round(expected_vx * 1000)
+    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+                    .walk_velocity[0] > expected_vx * 0.9, timeout=5000)
+
+    single_support: set[str] = set()
+
+    def stepping() -> bool:
+        truth = view.truth
+        if not truth.fallen and truth.left_foot_contact != truth.right_foot_contact:
+            single_support.add("left" if truth.left_foot_contact else "right")
+        return len(single_support) == 2
+
+    qtbot.waitUntil(stepping, timeout=15_000)  # stood on each foot alone: it steps
+    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+                    .walk_steps >= 2, timeout=10_000)
+    x, y, _ = view.truth.torso_position
+    assert math.hypot(x - x0, y - y0) > 0.01
+    window.commands.buttons["pad stop"].click()
+    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+                    .walk_velocity == (0.0, 0.0, 0.0), timeout=5000)
+    assert all(slider.value() == 0 for slider in window.commands.sliders.values())
+
+
+def test_special_actions_are_listed_by_the_firmware_and_play(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    bar = window.commands
+    qtbot.waitUntil(lambda: bar.special_box.isEnabled(), timeout=5000)
+    shown = [bar.special_box.itemText(i) for i in range(bar.special_box.count())]
+    from_firmware = on_target(qtbot, window, lambda i, t: cmd.special_action_names(t))
+    assert shown == from_firmware and len(shown) >= 2
+    crouch = shown.index("crouch") if "crouch" in shown else len(shown) - 1
+    bar.special_box.setCurrentIndex(crouch)
+    bar.buttons["Play"].click()
+    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+                    .special_playing == crouch, timeout=5000)
+
+
+def test_a_target_without_a_body_gets_the_note_and_no_body_controls(
+        qtbot, window, posix_on_port, posix_files) -> None:
+    proc = posix_on_port()
+    window.connect_to(LinkSettings(proc.url, posix_files[0], posix_files[1]))
+    wait_connected(qtbot, window)
+    view = window.robot_view
+    assert view.note.isVisible() and view.note.text() == NO_BODY_NOTE
+    assert view.sampler is None and not view.views.isVisible()
+    assert "Push" not in window.commands.buttons
+    assert "Reset standing" not in window.commands.buttons
+    assert "Emergency stop" in window.commands.buttons  # the firmware has motion commands
+
+
+def test_push_spec_refuses_a_negative_or_nan_strength() -> None:
+    with pytest.raises(ValueError, match="non-negative"):
+        cmd.PushSpec(0.0, -1.0)
+    with pytest.raises(ValueError, match="non-negative"):
+        cmd.PushSpec(0.0, float("nan"))

@@ -1,0 +1,107 @@
+"""Qt-free tuning logic: controller discovery, linked edits with undo, gain sets, metrics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from firmware_bridge.protocol import ParamInfo, ParamType
+from workbench.tuning import controllers, gainsets
+from workbench.tuning.editor import GainEditor
+from workbench.tuning.metrics import response
+
+
+def info(pid: int, name: str, value: float = 0.0, lo: float = -2.0, hi: float = 2.0,
+         ptype: ParamType = ParamType.F32) -> ParamInfo:
+    return ParamInfo(pid, ptype, False, True, value, lo, hi, value, name, "", "")
+
+
+REGISTRY = [
+    info(0, "balance.enable", 1, 0, 1, ParamType.BOOL),
+    info(1, "balance.output_limit", 0.2, 0.0, 0.5),
+    info(2, "balance.ankle_pitch.kp", 0.08), info(3, "balance.ankle_pitch.kd", 0.0),
+    info(4, "balance.ankle_roll.kp", 0.05), info(5, "balance.ankle_roll.kd", 0.0),
+    info(6, "arm.left_elbow.kp", 1.0, 0, 5), info(7, "arm.right_elbow.kp", 1.0, 0, 5),
+    info(8, "arm.left_elbow.enable", 1, 0, 1, ParamType.BOOL),
+    info(9, "robot.adc_lpf_p", 40, 0, 100, ParamType.U8),
+]
+
+
+def test_discovery_follows_the_naming_convention() -> None:
+    found = {c.name: c for c in controllers.discover(REGISTRY)}
+    assert set(found) == {"balance.ankle_pitch", "balance.ankle_roll", "arm.left_elbow",
+                          "arm.right_elbow"}
+    ankle = found["balance.ankle_pitch"]
+    assert set(ankle.gains) == {"kp", "kd"}
+    assert ankle.enable == "balance.enable"  # inherited from the group
+    assert ankle.output_limit is not None and ankle.output_limit.maximum == 0.5
+    assert found["arm.left_elbow"].enable == "arm.left_elbow.enable"  # its own first
+    assert found["arm.right_elbow"].enable is None
+    assert controllers.partners(list(found.values())) == [
+        ("balance.ankle_pitch", "balance.ankle_roll"), ("arm.left_elbow", "arm.right_elbow")]
+    with pytest.raises(KeyError, match="unknown controller 'knee'"):
+        controllers.select(list(found.values()), ["knee"])
+
+
+def make_editor() -> GainEditor:
+    found = controllers.discover(REGISTRY)
+    return GainEditor(found, {i.name: float(i.value) for i in REGISTRY})
+
+
+def test_linked_gains_move_together_and_undo_as_one_step() -> None:
+    editor = make_editor()
+    editor.link("balance.ankle_pitch", "balance.ankle_roll")
+    writes = editor.set("balance.ankle_pitch.kp", 0.3)
+    assert writes == {"balance.ankle_pitch.kp": 0.3, "balance.ankle_roll.kp": 0.3}
+    assert editor.undo() == {"balance.ankle_pitch.kp": 0.08, "balance.ankle_roll.kp": 0.05}
+    assert editor.redo() == writes
+    editor.link("balance.ankle_pitch", "balance.ankle_roll", on=False)
+    assert editor.set("balance.ankle_roll.kd", 0.01) == {"balance.ankle_roll.kd": 0.01}
+    assert not editor.can_redo  # a new action clears redo
+
+
+def test_edits_clamp_to_the_registered_range_and_revert_to_defaults() -> None:
+    editor = make_editor()
+    assert editor.set("arm.left_elbow.kp", 99.0) == {"arm.left_elbow.kp": 5.0}
+    with pytest.raises(ValueError, match="finite"):
+        editor.set("arm.left_elbow.kp", float("nan"))
+    with pytest.raises(KeyError):
+        editor.set("robot.adc_lpf_p", 3)
+    assert editor.revert_to_defaults() == {"arm.left_elbow.kp": 1.0}
+    assert editor.undo() == {"arm.left_elbow.kp": 5.0}
+
+
+def test_gain_sets_round_trip_compare_and_reject_bad_files(tmp_path) -> None:
+    store = gainsets.GainSetStore(tmp_path)
+    a = gainsets.GainSet("soft ankles", {"balance.ankle_pitch.kp": 0.05}, "by hand")
+    b = gainsets.GainSet("stiff", {"balance.ankle_pitch.kp": 0.2, "balance.hip_pitch.kp": 0.1})
+    store.save(a)
+    store.save(b)
+    assert sorted(store.names()) == ["soft ankles", "stiff"]
+    assert store.load("soft ankles") == a
+    rows = {d.name: d for d in gainsets.compare([a, b])}
+    assert rows["balance.ankle_pitch.kp"].values == (0.05, 0.2)
+    assert rows["balance.hip_pitch.kp"].values == (None, 0.1)
+    (tmp_path / "broken.json").write_text("{not json", encoding="utf-8")
+    with pytest.raises(gainsets.GainSetError, match=r"broken\.json"):
+        gainsets.load(tmp_path / "broken.json")
+    assert sorted(store.names()) == ["soft ankles", "stiff"]  # listed around the damage
+
+
+def test_metrics_of_a_known_second_order_step() -> None:
+    t = np.arange(0, 5, 0.001)
+    t0, zeta, wn = 1.0, 0.3, 8.0
+    tau = np.clip(t - t0, 0, None)
+    wd = wn * np.sqrt(1 - zeta**2)
+    phi = np.arccos(zeta)
+    y = np.where(t >= t0, 1 - np.exp(-zeta * wn * tau) * np.sin(wd * tau + phi)
+                 / np.sqrt(1 - zeta**2), 0.0)
+    m = response(t, y, t0, step=1.0)
+    expected_overshoot = 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2))
+    assert m.overshoot_pct == pytest.approx(expected_overshoot, rel=1e-3)
+    assert m.peak_time_s == pytest.approx(np.pi / wd, abs=2e-3)
+    # The 5 % envelope bound: settling no later than ln(0.05 sqrt(1-z^2)) / (-z wn).
+    assert m.settling_time_s is not None
+    assert m.settling_time_s <= np.log(0.05 * np.sqrt(1 - zeta**2)) / (-zeta * wn) + 1e-3
+    with pytest.raises(ValueError, match="no samples"):
+        response(t, y, 10.0)

@@ -1,0 +1,87 @@
+"""``workbench tune``: auto-tune controller gains on the simulated robot, headless.
+
+``workbench tune [--controllers NAMES] [--terms kp,kd] [--budget EVALS] [--seed N] [--json]``
+searches the gains of the named controllers (comma-separated, full or short names; all the
+firmware registers by default) with Nelder-Mead over the training pushes and prints the cost
+of the defaults and of the tuned gains on the training and on the held-out pushes, then the
+tuned gains. ``--json`` prints one object with ``default_cost``, ``tuned_cost``,
+``default_holdout_cost``, ``tuned_holdout_cost`` and ``gains``. ``--save NAME`` stores the
+tuned gains as a gain set. The cost is documented in docs/tuning.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from firmware_bridge.native import NativeBuildMissing
+from firmware_bridge.sim.library import SimLibraryError
+from firmware_bridge.sim.robot import SimRobotError
+from workbench.tuning import autotune
+from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
+from workbench.tuning.search import DEFAULT_TERMS, tunable_gains
+
+from .common import UserError, print_json
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("tune", help="auto-tune controller gains on the simulated robot")
+    parser.add_argument("--controllers", default="",
+                        help="comma-separated controllers (default: all registered)")
+    parser.add_argument("--terms", default=",".join(DEFAULT_TERMS),
+                        help="gains of each controller to search (default kp,kd)")
+    parser.add_argument("--budget", type=int, default=40,
+                        help="cost evaluations the search may spend (default 40)")
+    parser.add_argument("--seed", type=int, default=0, help="sensor-noise and simplex seed")
+    parser.add_argument("--save", metavar="NAME", help="store the tuned gains as a gain set")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.budget < 1 or args.budget > 100_000:
+        raise UserError(f"--budget must be in 1..100000, not {args.budget}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be non-negative, not {args.seed}")
+    names = [n for n in args.controllers.split(",") if n.strip()]
+    terms = [t.strip() for t in args.terms.split(",") if t.strip()]
+    try:
+        _chosen, gains = tunable_gains(names, terms)
+
+        def show(p: autotune.Progress) -> None:
+            if not args.json:
+                print(f"\revaluation {p.evaluations}/{p.budget}: cost {p.cost:.3f}, "
+                      f"best {p.best_cost:.3f}", end="", file=sys.stderr, flush=True)
+
+        result = autotune.tune(gains, budget=args.budget, seed=args.seed, progress=show)
+        if not args.json:
+            print(file=sys.stderr)
+    except (KeyError, ValueError) as exc:
+        raise UserError(str(exc.args[0] if isinstance(exc, KeyError) else exc)) from exc
+    except (NativeBuildMissing, SimLibraryError, SimRobotError) as exc:
+        raise UserError(str(exc)) from exc
+    if args.save:
+        try:
+            path = GainSetStore().save(GainSet(args.save, result.gains,
+                                               f"workbench tune, budget {args.budget}, seed "
+                                               f"{args.seed}", result.as_json()))
+        except GainSetError as exc:
+            raise UserError(str(exc)) from exc
+        if not args.json:
+            print(f"saved gain set {args.save!r} to {path}")
+    if args.json:
+        print_json(result.as_json())
+        return 0
+    print(f"{result.evaluations} evaluations in {result.elapsed_s:.1f} s "
+          f"({result.evaluations_per_minute:.1f} per minute)")
+    print(f"{'':10s} {'training':>10s} {'held-out':>10s}")
+    print(f"{'default':10s} {result.default_cost:10.3f} {_num(result.default_holdout_cost)}")
+    print(f"{'tuned':10s} {result.tuned_cost:10.3f} {_num(result.tuned_holdout_cost)}")
+    print("tuned gains:")
+    for name, value in result.gains.items():
+        print(f"  {name:32s} {value:+.5f}   (was {result.start_gains[name]:+.5f})")
+    return 0
+
+
+def _num(value: float | None) -> str:
+    return f"{'-':>10s}" if value is None else f"{value:10.3f}"

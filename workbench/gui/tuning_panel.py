@@ -1,0 +1,402 @@
+"""The tuning panel: the firmware's controllers as spin boxes and sliders, runs, auto-tuning.
+
+A thin view over ``workbench.tuning``: on connect it lists the parameters, discovers the
+controllers (``controllers.discover``) and builds one row per gain, bounded by the registered
+range; an edit goes through ``GainEditor`` (clamping, linked partners, undo) and the writes it
+returns are sent at once on the link worker. Partners (left/right, pitch/roll) get a link box.
+Gain sets are saved to and loaded from ``GainSetStore``. Push experiments and the auto-tuner
+run headless in a child process (``BackgroundJob``), because this process's simulated robot is
+the one the window is connected to; each finished push run is overlaid on the plot (tilt) and
+added to the runs table with its metrics, which can be exported as CSV.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QDoubleSpinBox,
+    QFileDialog,
+    QGridLayout,
+    QHBoxLayout,
+    QInputDialog,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QSpinBox,
+    QSplitter,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from workbench.tuning import controllers as ctl
+from workbench.tuning.background import BackgroundJob
+from workbench.tuning.editor import GainEditor
+from workbench.tuning.experiments import PushSpec, Run, compute_metrics, write_csv
+from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
+
+from .link_bridge import LinkBridge
+
+SLIDER_STEPS = 1000
+RUN_COLUMNS = ("run", "fell", "peak tilt °", "recovery s", "tilt RMS °", "overshoot %")
+
+
+class GainRow:
+    """Spin box and slider of one gain, kept in step without echoing edits back."""
+
+    def __init__(self, gain: ctl.Gain, on_edit: Any) -> None:
+        self.gain = gain
+        self.spin = QDoubleSpinBox()
+        self.spin.setDecimals(4)
+        self.spin.setRange(gain.minimum, gain.maximum)
+        self.spin.setSingleStep((gain.maximum - gain.minimum) / 200.0)
+        self.spin.setKeyboardTracking(False)
+        self.slider = QSlider(Qt.Orientation.Horizontal)
+        self.slider.setRange(0, SLIDER_STEPS)
+        self._on_edit = on_edit
+        self._quiet = False
+        self.spin.valueChanged.connect(lambda v: self._edited(float(v)))
+        self.slider.valueChanged.connect(lambda s: self._edited(self._from_slider(s)))
+
+    def _from_slider(self, s: int) -> float:
+        g = self.gain
+        return g.minimum + (g.maximum - g.minimum) * s / SLIDER_STEPS
+
+    def show(self, value: float) -> None:
+        self._quiet = True
+        try:
+            self.spin.setValue(value)
+            g = self.gain
+            span = g.maximum - g.minimum
+            self.slider.setValue(round((value - g.minimum) / span * SLIDER_STEPS) if span else 0)
+        finally:
+            self._quiet = False
+
+    def _edited(self, value: float) -> None:
+        if not self._quiet:
+            self._on_edit(self.gain.name, value)
+
+
+class TuningPanel(QWidget):
+    message = Signal(str)
+    _job_event = Signal(str, object)  # kind, payload: from the job's reader thread
+
+    def __init__(self, bridge: LinkBridge, parent: QWidget | None = None,
+                 store: GainSetStore | None = None) -> None:
+        super().__init__(parent)
+        self.bridge = bridge
+        self.store = store or GainSetStore()
+        self.editor: GainEditor | None = None
+        self.controllers: list[ctl.Controller] = []
+        self.rows: dict[str, GainRow] = {}
+        self.link_boxes: dict[tuple[str, str], QCheckBox] = {}
+        self.runs: list[Run] = []
+        self.job: BackgroundJob | None = None
+        self.best_gains: dict[str, float] | None = None
+        self._job_event.connect(self._on_job_event, Qt.ConnectionType.QueuedConnection)
+
+        buttons = QHBoxLayout()
+        self.action_buttons: dict[str, QPushButton] = {}
+        for label, slot in (("Refresh", self.refresh), ("Undo", self.undo), ("Redo", self.redo),
+                            ("Defaults", self.revert), ("Store to target", self.store_target),
+                            ("Save set…", self._save_set_dialog),
+                            ("Load set…", self._load_set_dialog)):
+            button = QPushButton(label)
+            button.clicked.connect(slot)
+            buttons.addWidget(button)
+            self.action_buttons[label] = button
+        buttons.addStretch(1)
+        self.gain_area = QWidget()
+        self.gain_grid = QGridLayout(self.gain_area)
+
+        experiment = QHBoxLayout()
+        self.push_force = QDoubleSpinBox()
+        self.push_force.setRange(0.0, 200.0)
+        self.push_force.setValue(10.0)
+        self.push_force.setSuffix(" N")
+        self.push_direction = QDoubleSpinBox()
+        self.push_direction.setRange(-360.0, 360.0)
+        self.push_direction.setSuffix(" °")
+        self.push_at = QDoubleSpinBox()
+        self.push_at.setRange(0.0, 10.0)
+        self.push_at.setValue(1.0)
+        self.push_at.setSuffix(" s")
+        self.walking = QCheckBox("walking")
+        self.run_button = QPushButton("Run push")
+        self.run_button.clicked.connect(self.run_push)
+        export = QPushButton("Export runs…")
+        export.clicked.connect(self._export_dialog)
+        for w in (QLabel("Push"), self.push_force, QLabel("dir"), self.push_direction,
+                  QLabel("at"), self.push_at, self.walking, self.run_button, export):
+            experiment.addWidget(w)
+        experiment.addStretch(1)
+
+        tune = QHBoxLayout()
+        self.budget = QSpinBox()
+        self.budget.setRange(1, 10_000)
+        self.budget.setValue(30)
+        self.tune_button = QPushButton("Auto-tune")
+        self.tune_button.clicked.connect(self.start_tuning)
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setEnabled(False)
+        self.cancel_button.clicked.connect(self.cancel_job)
+        self.apply_best_button = QPushButton("Apply best")
+        self.apply_best_button.setEnabled(False)
+        self.apply_best_button.clicked.connect(self.apply_best)
+        self.tune_status = QLabel("")
+        for w in (QLabel("Budget"), self.budget, self.tune_button, self.cancel_button,
+                  self.apply_best_button, self.tune_status):
+            tune.addWidget(w)
+        tune.addStretch(1)
+
+        self.plot = pg.PlotWidget()
+        self.plot.setLabel("left", "tilt", "°")
+        self.plot.setLabel("bottom", "time after push", "s")
+        self.plot.addLegend()
+        self.table = QTableWidget(0, len(RUN_COLUMNS))
+        self.table.setHorizontalHeaderLabels(list(RUN_COLUMNS))
+        splitter = QSplitter(Qt.Orientation.Vertical)
+        splitter.addWidget(self.gain_area)
+        splitter.addWidget(self.plot)
+        splitter.addWidget(self.table)
+        splitter.setStretchFactor(1, 2)  # the overlay gets the room the gain rows leave
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(2, 2, 2, 2)
+        layout.addLayout(buttons)
+        layout.addLayout(experiment)
+        layout.addLayout(tune)
+        layout.addWidget(splitter)
+
+    # ----- controllers -----
+    def refresh(self) -> None:
+        self.bridge.run(lambda info, target: target.param_list(), self._listed)
+
+    def _listed(self, infos: Any, error: BaseException | None) -> None:
+        if error is not None:
+            self.message.emit(f"controllers not read: {error}")
+            return
+        self.show_controllers(ctl.discover(infos), {i.name: float(i.value) for i in infos})
+
+    def show_controllers(self, found: list[ctl.Controller], values: dict[str, float]) -> None:
+        while self.gain_grid.count():
+            item = self.gain_grid.takeAt(0)
+            if item.widget() is not None:
+                item.widget().deleteLater()
+        self.controllers = found
+        self.editor = GainEditor(found, values) if found else None
+        self.rows = {}
+        self.link_boxes = {}
+        if not found:
+            self.gain_grid.addWidget(QLabel("no controllers (no parameter named *.kp)"), 0, 0)
+            return
+        for col, head in enumerate(("controller", "Kp", "", "Ki", "", "Kd", "", "limit", "")):
+            self.gain_grid.addWidget(QLabel(f"<b>{head}</b>"), 0, col)
+        for r, c in enumerate(found, start=1):
+            self.gain_grid.addWidget(QLabel(c.name), r, 0)
+            for k, term in enumerate(("kp", "ki", "kd")):
+                if term in c.gains:
+                    self._add_row(c.gains[term], r, 1 + 2 * k)
+            if c.output_limit is not None and c.output_limit.name not in self.rows:
+                self._add_row(c.output_limit, r, 7)
+        row = len(found) + 1
+        for col, (a, b) in enumerate(ctl.partners(found)):
+            box = QCheckBox(f"link {a.rsplit('.', 1)[-1]} ↔ {b.rsplit('.', 1)[-1]}")
+            box.toggled.connect(lambda on, a=a, b=b: self.set_linked(a, b, on))
+            self.gain_grid.addWidget(box, row + col // 3, col % 3 * 3, 1, 3)
+            self.link_boxes[(a, b)] = box
+
+    def _add_row(self, gain: ctl.Gain, r: int, col: int) -> None:
+        row = GainRow(gain, self.edit)
+        assert self.editor is not None
+        row.show(self.editor.values[gain.name])
+        self.gain_grid.addWidget(row.spin, r, col)
+        self.gain_grid.addWidget(row.slider, r, col + 1)
+        self.rows[gain.name] = row
+
+    def set_linked(self, a: str, b: str, on: bool) -> None:
+        if self.editor is not None:
+            self.editor.link(a, b, on)
+
+    # ----- edits (applied live) -----
+    def edit(self, name: str, value: float) -> None:
+        if self.editor is not None:
+            self._send(self.editor.set(name, value))
+
+    def undo(self) -> None:
+        if self.editor is not None:
+            self._send(self.editor.undo())
+
+    def redo(self) -> None:
+        if self.editor is not None:
+            self._send(self.editor.redo())
+
+    def revert(self) -> None:
+        if self.editor is not None:
+            self._send(self.editor.revert_to_defaults())
+
+    def apply_values(self, values: dict[str, float], label: str) -> None:
+        if self.editor is None:
+            return
+        known = {n: v for n, v in values.items() if n in self.editor.gains}
+        self._send(self.editor.set_many(known, label))
+
+    def _send(self, writes: dict[str, float]) -> None:
+        for name, value in writes.items():
+            if name in self.rows:
+                self.rows[name].show(value)
+        if not writes:
+            return
+
+        def job(info: Any, target: Any) -> dict[str, float]:
+            return {n: float(target.param_set(n, v)) for n, v in writes.items()}
+
+        self.bridge.run(job, self._sent)
+
+    def _sent(self, stored: Any, error: BaseException | None) -> None:
+        if error is not None:
+            self.message.emit(f"gain not set: {error}")
+            self.refresh()  # show what the firmware really holds
+            return
+        assert self.editor is not None
+        for name, value in stored.items():
+            self.editor.confirm(name, value)
+            if name in self.rows:
+                self.rows[name].show(value)
+
+    def store_target(self) -> None:
+        self.bridge.run(lambda info, target: target.param_save(),
+                        lambda _r, e: self.message.emit(
+                            f"gains not stored: {e}" if e else "gains stored on the target"))
+
+    # ----- gain sets -----
+    def save_set(self, name: str) -> None:
+        if self.editor is None:
+            return
+        try:
+            path = self.store.save(GainSet(name, self.editor.snapshot(), "from the panel"))
+        except GainSetError as exc:
+            self.message.emit(str(exc))
+            return
+        self.message.emit(f"gain set {name!r} saved to {path}")
+
+    def load_set(self, name: str) -> None:
+        try:
+            self.apply_values(self.store.load(name).values, f"load {name}")
+        except GainSetError as exc:
+            self.message.emit(str(exc))
+
+    def _save_set_dialog(self) -> None:
+        name, ok = QInputDialog.getText(self, "Save gain set", "Name:")
+        if ok and name.strip():
+            self.save_set(name.strip())
+
+    def _load_set_dialog(self) -> None:
+        names = self.store.names()
+        if not names:
+            self.message.emit(f"no gain sets in {self.store.folder}")
+            return
+        name, ok = QInputDialog.getItem(self, "Load gain set", "Set:", names, 0, False)
+        if ok:
+            self.load_set(name)
+
+    # ----- background jobs: push runs and auto-tuning -----
+    def _start(self, job: dict[str, Any]) -> None:
+        if self.job is not None and self.job.running:
+            self.message.emit("a tuning job is already running")
+            return
+        self.job = BackgroundJob(
+            job, on_progress=lambda p: self._job_event.emit("progress", p),
+            on_result=lambda r: self._job_event.emit(job["kind"], r),
+            on_error=lambda e: self._job_event.emit("error", e))
+        self.job.start()
+        self.cancel_button.setEnabled(True)
+
+    def run_push(self) -> None:
+        spec = PushSpec(self.push_force.value(), self.push_direction.value(), 0.1,
+                        self.push_at.value(), self.push_at.value() + 2.0,
+                        self.walking.isChecked())
+        gains = self.editor.snapshot() if self.editor is not None else {}
+        self._start({"kind": "experiment", "spec": {"kind": "PushSpec", **spec.__dict__},
+                     "gains": gains})
+
+    def start_tuning(self) -> None:
+        names = [c.name for c in self.controllers]
+        self.best_gains = None
+        self.tune_status.setText("starting…")
+        self._start({"kind": "tune", "controllers": names, "budget": self.budget.value(),
+                     "start": self.editor.snapshot() if self.editor is not None else None})
+
+    def cancel_job(self) -> None:
+        if self.job is not None:
+            self.job.cancel()
+
+    def apply_best(self) -> None:
+        if self.best_gains:
+            self.apply_values(self.best_gains, "auto-tuned")
+
+    def _on_job_event(self, kind: str, payload: Any) -> None:
+        if kind == "progress":
+            self.best_gains = payload["best_gains"]
+            self.apply_best_button.setEnabled(True)
+            self.tune_status.setText(f"{payload['evaluations']}/{payload['budget']}: best cost "
+                                     f"{payload['best_cost']:.3f}")
+            return
+        self.cancel_button.setEnabled(False)
+        if kind == "error":
+            self.tune_status.setText(str(payload))
+            self.message.emit(f"tuning job: {payload}")
+        elif kind == "tune":
+            self.best_gains = payload["gains"]
+            self.apply_best_button.setEnabled(True)
+            self.tune_status.setText(
+                f"cost {payload['default_cost']:.2f} → {payload['tuned_cost']:.2f}; held-out "
+                f"{_num(payload['default_holdout_cost'])} → {_num(payload['tuned_holdout_cost'])}")
+        elif kind == "experiment":
+            self.add_run(_run_from_json(payload))
+
+    def add_run(self, run: Run) -> None:
+        self.runs.append(run)
+        pen = pg.intColor(len(self.runs) - 1, hues=9)
+        self.plot.plot(run.t - run.event_s, run.channels["truth.tilt_deg"], pen=pen,
+                       name=f"{len(self.runs)}: {run.label}")
+        row = self.table.rowCount()
+        self.table.insertRow(row)
+        m = run.metrics.get("truth.tilt_deg")
+        s = run.summary
+        cells = (f"{row + 1}: {run.label}", "yes" if run.fell else "no",
+                 _num(s.get("peak_tilt_deg")), _num(s.get("recovery_time_s")),
+                 _num(s.get("tilt_rms_deg")), _num(m.overshoot_pct if m else None))
+        for col, text in enumerate(cells):
+            self.table.setItem(row, col, QTableWidgetItem(text))
+
+    def _export_dialog(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Export runs", "runs.csv", "CSV (*.csv)")
+        if path:
+            try:
+                write_csv(self.runs, path)
+            except OSError as exc:
+                self.message.emit(f"runs not exported: {exc}")
+
+    def shutdown(self) -> None:
+        if self.job is not None:
+            self.job.cancel()
+
+
+def _num(value: Any) -> str:
+    return "–" if value is None else f"{float(value):.3g}"
+
+
+def _run_from_json(data: dict[str, Any]) -> Run:
+    spec_data = {k: v for k, v in data["spec"].items() if k != "kind"}
+    channels = {k: np.array([np.nan if v is None else v for v in a], dtype=np.float64)
+                for k, a in data["channels"].items()}
+    run = Run(data["label"], PushSpec(**spec_data), data["gains"], np.array(data["t"]),
+              channels, float(data["event_s"]), bool(data["fell"]), data["fall_time_s"])
+    compute_metrics(run)
+    return run
