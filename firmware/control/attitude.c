@@ -24,6 +24,15 @@ static const param_def_t attitude_params[] = {
     {"attitude.accel_gate", PARAM_F32, PARAM_FLAG_PERSISTENT, "g",
      "Use the accelerometers only while their magnitude is within 1 g +- this", {.f = 0.01f},
      {.f = 1.0f}, {.f = 0.15f}, &attitude_state.accel_gate_g},
+    {"attitude.bias_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad/s",
+     "Largest learned gyro bias, beyond the calibrated one", {.f = 0.0f}, {.f = 1.0f},
+     {.f = 0.1f}, &attitude_state.bias_limit},
+    {"attitude.realign_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
+     "Jump to the accelerometers' tilt when it differs by more than this while still (0 off)",
+     {.f = 0.0f}, {.f = 90.0f}, {.f = 25.0f}, &attitude_state.realign_deg},
+    {"attitude.realign_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
+     "How long the difference must last before the jump", {.f = 10.0f}, {.f = 5000.0f},
+     {.f = 300.0f}, &attitude_state.realign_ms},
 };
 
 unsigned attitude_register_params(void)
@@ -47,6 +56,7 @@ void attitude_reset(void)
     a->accel_trusted = 0;
     a->calib_remaining = 0;
     a->calib_count = 0;
+    a->realign_cycles = 0;
 }
 
 int attitude_calibrate(uint16_t cycles)
@@ -58,6 +68,19 @@ int attitude_calibrate(uint16_t cycles)
     attitude_state.calib_count = 0;
     attitude_state.calib_remaining = cycles;
     return 0;
+}
+
+/* An angle into [-pi, pi]: tumbling must not wind the estimate up past a full turn. */
+static float wrap_pi(float v)
+{
+    const float two_pi = 6.2831853f;
+    while (v > 3.1415927f) {
+        v -= two_pi;
+    }
+    while (v < -3.1415927f) {
+        v += two_pi;
+    }
+    return v;
 }
 
 static int finite_f(float v)
@@ -96,17 +119,49 @@ void attitude_update(const float gyro[3], const float acc[3], float dt)
     }
     a->acc_roll = atan2f(acc[1], acc[2]);
     a->acc_pitch = atan2f(-acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
+    {
+        /* Put down by hand (or a fall the estimate lost): the accelerometers have disagreed
+         * by more than realign_deg for realign_ms while the body was still. Then the estimate
+         * jumps to them, and the bias learns nothing from the jump: the PI filter would
+         * take seconds to converge, teaching itself a false bias on the way. */
+        float dr = wrap_pi(a->acc_roll - a->roll), dp = wrap_pi(a->acc_pitch - a->pitch);
+        float lim = a->realign_deg * 0.0174532925f;
+        /* Judged against the calibrated bias: the learned one is suspect exactly when the
+         * estimate was lost. */
+        float still = fabsf(gyro[0] - a->calib_bias[0]) + fabsf(gyro[1] - a->calib_bias[1]);
+        if (a->accel_trusted && lim > 0.0f && still < 0.3f &&
+            (fabsf(dr) > lim || fabsf(dp) > lim)) {
+            a->realign_cycles = (uint16_t)(a->realign_cycles + 1u);
+        } else {
+            a->realign_cycles = 0;
+        }
+        /* (0.01 ms of slack: 30 x 0.01 s is 299.99997 ms in float) */
+        if (a->realign_cycles > 0u &&
+            (float)a->realign_cycles * dt * 1000.0f >= a->realign_ms - 0.01f) {
+            a->roll = a->acc_roll;
+            a->pitch = a->acc_pitch;
+            memcpy(a->bias, a->calib_bias, sizeof a->bias);
+            a->realign_cycles = 0;
+            a->realignments++;
+        }
+    }
     if (a->enabled) {
-        float er = a->accel_trusted ? a->acc_roll - a->roll : 0.0f;
-        float ep = a->accel_trusted ? a->acc_pitch - a->pitch : 0.0f;
+        float er = a->accel_trusted ? wrap_pi(a->acc_roll - a->roll) : 0.0f;
+        float ep = a->accel_trusted ? wrap_pi(a->acc_pitch - a->pitch) : 0.0f;
         a->bias[0] -= a->ki * er * dt;
         a->bias[1] -= a->ki * ep * dt;
-        a->roll += (gyro[0] - a->bias[0] + a->kp * er) * dt;
-        a->pitch += (gyro[1] - a->bias[1] + a->kp * ep) * dt;
+        /* A real gyro's zero-rate level moves by a fraction of a degree per second; a larger
+         * estimate was learned from motion (a fall, a lift), not from drift. */
+        for (i = 0; i < 2u; i++) {
+            float lo = a->calib_bias[i] - a->bias_limit, hi = a->calib_bias[i] + a->bias_limit;
+            a->bias[i] = a->bias[i] < lo ? lo : (a->bias[i] > hi ? hi : a->bias[i]);
+        }
+        a->roll = wrap_pi(a->roll + (gyro[0] - a->bias[0] + a->kp * er) * dt);
+        a->pitch = wrap_pi(a->pitch + (gyro[1] - a->bias[1] + a->kp * ep) * dt);
     } else {
         memcpy(a->bias, a->calib_bias, sizeof a->bias);
-        a->roll += (gyro[0] - a->bias[0]) * dt;
-        a->pitch += (gyro[1] - a->bias[1]) * dt;
+        a->roll = wrap_pi(a->roll + (gyro[0] - a->bias[0]) * dt);
+        a->pitch = wrap_pi(a->pitch + (gyro[1] - a->bias[1]) * dt);
     }
     for (i = 0; i < 3u; i++) {
         a->rate[i] = gyro[i] - a->bias[i];

@@ -8,7 +8,9 @@
  * near 1 g, so walking jolts and falls do not teach the filter a false bias. The corrected
  * rate (rate - bias) is what balance uses: with it the PID's I term no longer integrates the
  * drift, as the thesis's outlook proposes. Switched off, the rate is only corrected by the
- * bias of the last calibration (sensor calibration command).
+ * bias of the last calibration (sensor calibration command). When the accelerometers have
+ * disagreed with the estimate by more than attitude.realign_deg for attitude.realign_ms while
+ * the body was still (put down by hand), the estimate jumps to them.
  */
 #ifndef ATTITUDE_H
 #define ATTITUDE_H
@@ -26,6 +28,11 @@ typedef struct {
     float calib_bias[3];      /* rad/s, from the last calibration */
     float rate[3];            /* rad/s, bias-corrected output */
     uint8_t accel_trusted;
+    float bias_limit;         /* parameter: |bias - calib_bias| bound, rad/s */
+    float realign_deg;        /* parameter: disagreement that makes the estimate jump, 0 off */
+    float realign_ms;         /* parameter: how long it must last (body still, 1 g) */
+    uint16_t realign_cycles;  /* cycles the disagreement has lasted */
+    uint32_t realignments;    /* jumps since start */
     uint16_t calib_remaining; /* cycles left of a running calibration */
     uint16_t calib_count;
     float calib_sum[3];

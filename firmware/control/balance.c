@@ -1,9 +1,10 @@
 /*
  * balance.c - the balance PIDs and the support-foot joint selection (see balance.h).
  *
- * Signs: a positive pitch rate (about +y, torso tipping forward) is countered by pitching the
- * ankles toward +pitch (toes down) and the hips back; the gains carry the sign, so a wrongly
- * mounted gyro is fixed by a parameter, not a rebuild.
+ * Signs: each controller's error is -rate, and the gain carries the sign, so a wrongly mounted
+ * gyro is fixed by a parameter, not a rebuild. On the simulated robot a positive roll rate
+ * (about +x: tipping to the right) is countered by a positive ankle roll, which leans the legs
+ * to the left, so the ankle roll gain is negative.
  */
 #include "balance.h"
 
@@ -16,12 +17,13 @@
 balance_state_t balance_state;
 
 #define B_F(v) {.f = (v)}
-#define GAINS(grp, name, kp_def, kd_def)                                                              \
+#define GAINS(grp, name, kp_def, ki_def, kd_def)                                               \
     {"balance." name ".kp", PARAM_F32, PARAM_FLAG_PERSISTENT, "s",                             \
      "Proportional gain: rad of correction per rad/s", B_F(-2), B_F(2), B_F(kp_def),              \
      &balance_state.pid[grp].kp},                                                              \
     {"balance." name ".ki", PARAM_F32, PARAM_FLAG_PERSISTENT, "",                              \
-     "Integral gain: rad of correction per rad of accumulated tilt", B_F(-10), B_F(10), B_F(0),\
+     "Integral gain: rad of correction per rad of accumulated tilt", B_F(-10), B_F(10),        \
+     B_F(ki_def),                                                                              \
      &balance_state.pid[grp].ki},                                                              \
     {"balance." name ".kd", PARAM_F32, PARAM_FLAG_PERSISTENT, "s^2",                           \
      "Derivative gain: rad of correction per rad/s^2", B_F(-0.2f), B_F(0.2f), B_F(kd_def),         \
@@ -31,13 +33,25 @@ static const param_def_t balance_params[] = {
     {"balance.enable", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "", "Balance control on", {.u = 0},
      {.u = 1}, {.u = 1}, &balance_state.enabled},
     {"balance.output_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad",
-     "Largest correction of any joint", B_F(0), B_F(0.5f), B_F(0.2f), &balance_state.output_limit},
-    GAINS(BALANCE_ANKLE_PITCH, "ankle_pitch", 0.08f, 0.0f),
-    GAINS(BALANCE_ANKLE_ROLL, "ankle_roll", 0.08f, 0.0f),
-    GAINS(BALANCE_HIP_PITCH, "hip_pitch", 0.05f, 0.0f),
-    GAINS(BALANCE_HIP_ROLL, "hip_roll", 0.05f, 0.0f),
-    GAINS(BALANCE_SHOULDER_PITCH, "shoulder_pitch", 0.15f, 0.0f),
-    GAINS(BALANCE_SHOULDER_ROLL, "shoulder_roll", 0.10f, 0.0f),
+     "Largest correction of any joint", B_F(0), B_F(0.5f), B_F(0.5f), &balance_state.output_limit},
+    {"balance.fade_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
+     "Time a leg's correction takes to fade in or out when the support foot changes",
+     B_F(10), B_F(1000), B_F(120), &balance_state.fade_ms},
+    {"balance.i_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad",
+     "Largest integral term of any controller (anti-windup)", B_F(0), B_F(0.5f), B_F(0.1f),
+     &balance_state.i_limit},
+    /* Tuned on the simulated robot (tests/sim/test_motion_scenarios.py): the ankles' roll
+     * damps the sway of walking and kicking (the zigzag falls without it). Every other group
+     * is 0: a hip roll correction of either sign made the standing robot fall from side
+     * pushes it survives without one; shoulder roll gains large enough to matter (-2) shook
+     * the torso so that the head reflex fired while walking; an ankle roll I term leaned
+     * against the kick's deliberate weight shift and toppled it. */
+    GAINS(BALANCE_ANKLE_PITCH, "ankle_pitch", 0.0f, 0.0f, 0.0f),
+    GAINS(BALANCE_ANKLE_ROLL, "ankle_roll", -0.15f, 0.0f, 0.0f),
+    GAINS(BALANCE_HIP_PITCH, "hip_pitch", 0.0f, 0.0f, 0.0f),
+    GAINS(BALANCE_HIP_ROLL, "hip_roll", 0.0f, 0.0f, 0.0f),
+    GAINS(BALANCE_SHOULDER_PITCH, "shoulder_pitch", 0.0f, 0.0f, 0.0f),
+    GAINS(BALANCE_SHOULDER_ROLL, "shoulder_roll", 0.0f, 0.0f, 0.0f),
 };
 
 unsigned balance_register_params(void)
@@ -55,9 +69,9 @@ void balance_reset(void)
     unsigned g;
     for (g = 0; g < BALANCE_GROUP_COUNT; g++) {
         balance_pid_clear(&balance_state.pid[g]);
-        balance_state.pid[g].i_limit = 0.1f;
     }
     balance_state.support = SUPPORT_NONE;
+    balance_state.leg_weight[0] = balance_state.leg_weight[1] = 0.0f;
 }
 
 void balance_pid_clear(balance_pid_t *c)
@@ -98,6 +112,17 @@ static int leg_corrected(support_foot_t support, int left)
     return support == SUPPORT_BOTH || (left ? support == SUPPORT_LEFT : support == SUPPORT_RIGHT);
 }
 
+/* The leg's four corrected joints get the outputs times its weight. The joint order of a leg
+ * (robot_joints.h) is hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll. */
+static void add_leg(float *t, unsigned hip_yaw, float weight)
+{
+    const balance_pid_t *pid = balance_state.pid;
+    t[hip_yaw + 1u] += weight * pid[BALANCE_HIP_ROLL].output;
+    t[hip_yaw + 2u] += weight * pid[BALANCE_HIP_PITCH].output;
+    t[hip_yaw + 4u] += weight * pid[BALANCE_ANKLE_PITCH].output;
+    t[hip_yaw + 5u] += weight * pid[BALANCE_ANKLE_ROLL].output;
+}
+
 void balance_process(support_foot_t support, float roll_rate, float pitch_rate, float *t)
 {
     balance_state_t *b = &balance_state;
@@ -111,21 +136,22 @@ void balance_process(support_foot_t support, float roll_rate, float pitch_rate, 
     }
     for (g = 0; g < BALANCE_GROUP_COUNT; g++) {
         int pitch = (g % 2u) == 0u;
+        b->pid[g].i_limit = b->i_limit;
         (void)balance_pid_step(&b->pid[g], pitch ? -pitch_rate : -roll_rate, BALANCE_DT,
                                b->output_limit);
     }
-    if (leg_corrected(support, 1)) {
-        t[JOINT_LEFT_ANKLE_PITCH] += b->pid[BALANCE_ANKLE_PITCH].output;
-        t[JOINT_LEFT_ANKLE_ROLL] += b->pid[BALANCE_ANKLE_ROLL].output;
-        t[JOINT_LEFT_HIP_PITCH] += b->pid[BALANCE_HIP_PITCH].output;
-        t[JOINT_LEFT_HIP_ROLL] += b->pid[BALANCE_HIP_ROLL].output;
+    /* A leg's share of the correction fades in and out when the support foot changes: the
+     * walk switches support every step, and a correction that appeared or vanished in one
+     * cycle would be a step in the joint target (an acceleration spike at every step). */
+    for (g = 0; g < 2u; g++) {
+        float want = leg_corrected(support, g == 0u) ? 1.0f : 0.0f;
+        float rate = b->fade_ms > 0.0f ? BALANCE_DT * 1000.0f / b->fade_ms : 1.0f;
+        float *w = &b->leg_weight[g];
+        *w = *w < want ? (*w + rate > want ? want : *w + rate)
+                       : (*w - rate < want ? want : *w - rate);
     }
-    if (leg_corrected(support, 0)) {
-        t[JOINT_RIGHT_ANKLE_PITCH] += b->pid[BALANCE_ANKLE_PITCH].output;
-        t[JOINT_RIGHT_ANKLE_ROLL] += b->pid[BALANCE_ANKLE_ROLL].output;
-        t[JOINT_RIGHT_HIP_PITCH] += b->pid[BALANCE_HIP_PITCH].output;
-        t[JOINT_RIGHT_HIP_ROLL] += b->pid[BALANCE_HIP_ROLL].output;
-    }
+    add_leg(t, JOINT_LEFT_HIP_YAW, b->leg_weight[0]);
+    add_leg(t, JOINT_RIGHT_HIP_YAW, b->leg_weight[1]);
     /* Both shoulders in every supported case: the arms are the one lever that never lands. */
     t[JOINT_LEFT_SHOULDER_PITCH] += b->pid[BALANCE_SHOULDER_PITCH].output;
     t[JOINT_RIGHT_SHOULDER_PITCH] += b->pid[BALANCE_SHOULDER_PITCH].output;

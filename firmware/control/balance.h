@@ -41,6 +41,9 @@ typedef struct {
     uint8_t enabled;
     uint8_t support;       /* support_foot_t used this cycle */
     float output_limit;    /* rad */
+    float i_limit;         /* rad: the bound every controller's integral term gets */
+    float fade_ms;         /* fade time of a leg's correction when the support changes */
+    float leg_weight[2];   /* 0..1: share of the correction the left, right leg gets now */
     balance_pid_t pid[BALANCE_GROUP_COUNT];
 } balance_state_t;
 

@@ -31,6 +31,15 @@ static const param_def_t head_reflex_params[] = {
     {"reflex.filter", PARAM_F32, PARAM_FLAG_PERSISTENT, "",
      "Low-pass factor p of the accelerations (out = in (1 - p) + out p)", {.f = 0.0f},
      {.f = 0.95f}, {.f = 0.6f}, &head_reflex_state.filter},
+    {"reflex.use_attitude", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
+     "Judge the tilt of the attitude filter (gyros and accelerometers), not of the "
+     "accelerometers alone", {.u = 0}, {.u = 1}, {.u = 1}, &head_reflex_state.use_attitude},
+    {"reflex.lead_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
+     "Look-ahead: fire when tilt + tilt rate x lead exceeds on_deg", {.f = 0.0f},
+     {.f = 1000.0f}, {.f = 150.0f}, &head_reflex_state.lead_ms},
+    {"reflex.freefall_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
+     "How long the acceleration must stay below freefall_g", {.f = 0.0f}, {.f = 1000.0f},
+     {.f = 60.0f}, &head_reflex_state.freefall_ms},
     {"reflex.safe_tilt_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
      "Head tilt of the safe pose (chin to the chest)", {.f = -40.0f}, {.f = 60.0f}, {.f = 50.0f},
      &head_reflex_state.safe_tilt_deg},
@@ -57,6 +66,15 @@ void head_reflex_reset(void)
     r->calm_ms = 0;
 }
 
+void head_reflex_set_attitude(float roll, float pitch, float roll_rate, float pitch_rate)
+{
+    head_reflex_state_t *r = &head_reflex_state;
+    r->roll = roll;
+    r->pitch = pitch;
+    r->roll_rate = roll_rate;
+    r->pitch_rate = pitch_rate;
+}
+
 void head_reflex_process(const float accel_g[3], uint32_t cycle, float *targets)
 {
     head_reflex_state_t *r = &head_reflex_state;
@@ -71,12 +89,35 @@ void head_reflex_process(const float accel_g[3], uint32_t cycle, float *targets)
     horiz = sqrtf(r->acc[0] * r->acc[0] + r->acc[1] * r->acc[1]);
     r->magnitude_g = sqrtf(horiz * horiz + r->acc[2] * r->acc[2]);
     r->tilt_deg = atan2f(horiz, r->acc[2]) * DEG_PER_RAD;
+    if (r->use_attitude) {
+        /* The fused tilt instead: walking's jolts swing the accelerometers' direction by 20
+         * degrees and more, the fused estimate by a few. The lead term looks ahead along the
+         * rate at which the tilt grows, so the reflex fires while a fall has time left. */
+        float tilt = sqrtf(r->roll * r->roll + r->pitch * r->pitch);
+        float grow = tilt > 1e-3f ? (r->roll * r->roll_rate + r->pitch * r->pitch_rate) / tilt
+                                  : 0.0f;
+        r->tilt_deg = tilt * DEG_PER_RAD;
+        r->tilt_rate_deg_s = grow * DEG_PER_RAD;
+    } else {
+        r->tilt_rate_deg_s = 0.0f;
+    }
+    r->predicted_deg = r->tilt_deg + (r->tilt_rate_deg_s > 0.0f ? r->tilt_rate_deg_s : 0.0f) *
+                                         r->lead_ms * 0.001f;
+    /* Free fall must last freefall_ms: a foot landing or the hips dropping at a step make the
+     * measured acceleration dip below half a g for a cycle or two. */
+    if (r->magnitude_g < r->freefall_g) {
+        r->freefall_cycles = r->freefall_cycles < 0xFFFFu ? (uint16_t)(r->freefall_cycles + 1u)
+                                                          : r->freefall_cycles;
+    } else {
+        r->freefall_cycles = 0;
+    }
     if (!r->enabled) {
         r->active = 0;
         return;
     }
     if (!r->active) {
-        if (r->tilt_deg > r->on_deg || r->magnitude_g < r->freefall_g) {
+        if (r->predicted_deg > r->on_deg ||
+            (r->magnitude_g < r->freefall_g && 10.0f * (float)r->freefall_cycles >= r->freefall_ms)) {
             r->active = 1;
             r->calm_ms = 0;
             r->triggers++;

@@ -186,6 +186,8 @@ void motion_cycle(void)
     memcpy(out, motion_targets, sizeof motion_out.joint_target);
     balance_process((support_foot_t)motion_state.support, attitude_state.rate[0],
                     attitude_state.rate[1], out);
+    head_reflex_set_attitude(attitude_state.roll, attitude_state.pitch, attitude_state.rate[0],
+                             attitude_state.rate[1]);
     head_reflex_process(motion_in.accel_g, motion_state.cycles, out);
     motion_io_write();
 }

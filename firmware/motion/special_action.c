@@ -3,9 +3,10 @@
  *
  * Poses are in 0.1 degree over the 19 body joints (the head belongs to HeadPath) in joint
  * order: left leg (hip yaw, roll, pitch, knee, ankle pitch, roll), left arm (shoulder pitch,
- * roll, elbow), right leg, right arm, waist yaw. The key poses are a first tuning from the
- * geometry (feet under the hips, centre of mass over the support foot); they still want tuning
- * on the simulated robot.
+ * roll, elbow), right leg, right arm, waist yaw. The kicks and the crouch are tuned on the
+ * simulated robot (the kicks shift the hips 13 degrees over the support foot: at 9 the robot
+ * fell toward the lifted foot); the two stand-up actions are still a first guess from the
+ * geometry and do not get the simulated robot up (see tests/sim/test_motion_scenarios.py).
  */
 #include "special_action.h"
 
@@ -48,14 +49,14 @@ static const int16_t pb_sit[] = SYM(1100, -1300, 500, 0, -1200, 0);
 static const int16_t pb_fold[] = SYM(1200, -1350, 700, 0, 700, 0);
 
 /* Kick with the left foot: weight onto the right foot, lift, swing back, kick, put down. */
-static const int16_t kl_shift[] = LEGS(150, -300, 150, 150, -300, 150, 90);
-static const int16_t kl_lift[] = LEGS(450, -800, 350, 150, -300, 150, 90);
-static const int16_t kl_back[] = LEGS(150, -900, 300, 150, -300, 150, 90);
-static const int16_t kl_kick[] = LEGS(600, -250, 50, 150, -300, 150, 90);
-static const int16_t kr_shift[] = LEGS_MIRROR(150, -300, 150, 150, -300, 150, 90);
-static const int16_t kr_lift[] = LEGS_MIRROR(450, -800, 350, 150, -300, 150, 90);
-static const int16_t kr_back[] = LEGS_MIRROR(150, -900, 300, 150, -300, 150, 90);
-static const int16_t kr_kick[] = LEGS_MIRROR(600, -250, 50, 150, -300, 150, 90);
+static const int16_t kl_shift[] = LEGS(150, -300, 150, 150, -300, 150, 130);
+static const int16_t kl_lift[] = LEGS(450, -800, 350, 150, -300, 150, 130);
+static const int16_t kl_back[] = LEGS(150, -900, 300, 150, -300, 150, 130);
+static const int16_t kl_kick[] = LEGS(600, -250, 50, 150, -300, 150, 130);
+static const int16_t kr_shift[] = LEGS_MIRROR(150, -300, 150, 150, -300, 150, 130);
+static const int16_t kr_lift[] = LEGS_MIRROR(450, -800, 350, 150, -300, 150, 130);
+static const int16_t kr_back[] = LEGS_MIRROR(150, -900, 300, 150, -300, 150, 130);
+static const int16_t kr_kick[] = LEGS_MIRROR(600, -250, 50, 150, -300, 150, 130);
 
 static const kf_state_t s_standup_front[] = {
     {pf_reach, 600, 1, 3, SUPPORT_NONE},

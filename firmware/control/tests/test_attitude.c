@@ -28,6 +28,7 @@ static float integral_after(int enabled, int cycles)
     attitude_state.kp = 1.0f;
     attitude_state.ki = 0.2f;
     attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
     c.ki = 1.0f;
     c.i_limit = 100.0f;
     for (i = 0; i < cycles; i++) {
@@ -48,6 +49,7 @@ static void test_bias_is_learned(void **state)
     attitude_state.kp = 1.0f;
     attitude_state.ki = 0.2f;
     attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
     for (i = 0; i < 6000; i++) {
         attitude_update(gyro, acc, 0.01f);
     }
@@ -80,6 +82,8 @@ static void test_tilt_and_gate(void **state)
     attitude_state.kp = 2.0f;
     attitude_state.ki = 0.0f;
     attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
+    attitude_state.realign_deg = 0.0f; /* the filter's own convergence here */
     for (i = 0; i < 500; i++) {
         attitude_update(gyro, tilted, 0.01f);
     }
@@ -110,6 +114,64 @@ static void test_calibration_averages(void **state)
     assert_true(isfinite(attitude_state.roll) && isfinite(attitude_state.rate[0]));
 }
 
+/* Set down upright after lying on the front: the estimate (90 degrees pitch) jumps to the
+ * accelerometers after realign_ms of a still disagreement, and the bias learns nothing. */
+static void test_realigns_when_put_down(void **state)
+{
+    const float gyro[3] = {0.0f, 0.0f, 0.0f};
+    const float upright[3] = {0.0f, 0.0f, 1.0f};
+    const float moving[3] = {0.3f, 0.3f, 0.0f};
+    int i;
+    (void)state;
+    attitude_reset();
+    attitude_state.enabled = 1;
+    attitude_state.kp = 1.0f;
+    attitude_state.ki = 0.2f;
+    attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
+    attitude_state.realign_deg = 25.0f;
+    attitude_state.realign_ms = 300.0f;
+    attitude_state.realignments = 0;
+    attitude_state.pitch = 1.5708f;
+    for (i = 0; i < 29; i++) {
+        attitude_update(gyro, upright, 0.01f);
+    }
+    assert_int_equal(attitude_state.realignments, 0);
+    assert_true(attitude_state.pitch > 1.0f); /* only the slow pull so far */
+    attitude_update(gyro, upright, 0.01f);
+    assert_int_equal(attitude_state.realignments, 1);
+    assert_float_equal(attitude_state.pitch, 0.0f, 0.005); /* and this cycle's update */
+    /* While turning fast the same disagreement is the filter's business, not a jump. */
+    attitude_state.pitch = 1.0f;
+    for (i = 0; i < 100; i++) {
+        attitude_update(moving, upright, 0.01f);
+    }
+    assert_int_equal(attitude_state.realignments, 1);
+}
+
+/* Tumbling: the estimate stays within one turn and the learned bias within its bound, however
+ * far the accelerometers disagree along the way. */
+static void test_tumbling_stays_bounded(void **state)
+{
+    const float spin[3] = {3.0f, -2.0f, 0.0f};
+    const float side[3] = {0.0f, 1.0f, 0.05f}; /* 1 g, lying on the side: trusted */
+    int i;
+    (void)state;
+    attitude_reset();
+    attitude_state.enabled = 1;
+    attitude_state.kp = 1.0f;
+    attitude_state.ki = 0.2f;
+    attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
+    attitude_state.realign_deg = 0.0f;
+    for (i = 0; i < 500; i++) {
+        attitude_update(spin, side, 0.01f);
+        assert_true(fabsf(attitude_state.roll) <= 3.1416f && fabsf(attitude_state.pitch) <= 3.1416f);
+        assert_true(fabsf(attitude_state.bias[0]) <= 0.1001f);
+        assert_true(fabsf(attitude_state.bias[1]) <= 0.1001f);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -117,6 +179,8 @@ int main(void)
         cmocka_unit_test(test_benefit_for_the_i_term),
         cmocka_unit_test(test_tilt_and_gate),
         cmocka_unit_test(test_calibration_averages),
+        cmocka_unit_test(test_realigns_when_put_down),
+        cmocka_unit_test(test_tumbling_stays_bounded),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -103,12 +103,44 @@ static void test_joints_by_support_foot(void **state)
     assert_false(changed(t, JOINT_LEFT_ANKLE_PITCH));
 }
 
+/* A leg that stops supporting loses its correction over fade_ms, not in one cycle. */
+static void test_leg_correction_fades_with_the_support(void **state)
+{
+    float t[JOINT_COUNT];
+    float previous;
+    unsigned cycle;
+    (void)state;
+    balance_reset();
+    balance_state.enabled = 1;
+    balance_state.output_limit = 0.2f;
+    balance_state.fade_ms = 50.0f; /* 5 cycles */
+    balance_state.pid[BALANCE_ANKLE_ROLL].kp = 0.1f;
+    for (cycle = 0; cycle < 10u; cycle++) {
+        memset(t, 0, sizeof t);
+        balance_process(SUPPORT_BOTH, 0.5f, 0.0f, t);
+    }
+    assert_float_equal(t[JOINT_RIGHT_ANKLE_ROLL], -0.05f, 1e-6);
+    previous = t[JOINT_RIGHT_ANKLE_ROLL];
+    for (cycle = 0; cycle < 5u; cycle++) {
+        memset(t, 0, sizeof t);
+        balance_process(SUPPORT_LEFT, 0.5f, 0.0f, t);
+        /* Fading: each cycle a fifth less, never a jump to 0 before the fifth cycle. */
+        assert_float_equal(t[JOINT_RIGHT_ANKLE_ROLL], -0.05f * (4.0f - (float)cycle) / 5.0f,
+                           1e-6);
+        assert_true(fabsf(t[JOINT_RIGHT_ANKLE_ROLL] - previous) <= 0.0101f);
+        previous = t[JOINT_RIGHT_ANKLE_ROLL];
+        assert_float_equal(t[JOINT_LEFT_ANKLE_ROLL], -0.05f, 1e-6);
+    }
+    assert_float_equal(balance_state.leg_weight[1], 0.0f, 1e-6);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pid_terms),
         cmocka_unit_test(test_integral_is_bounded),
         cmocka_unit_test(test_joints_by_support_foot),
+        cmocka_unit_test(test_leg_correction_fades_with_the_support),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

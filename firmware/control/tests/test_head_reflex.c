@@ -28,6 +28,9 @@ static int setup(void **state)
     head_reflex_state.filter = 0.6f;
     head_reflex_state.safe_tilt_deg = 50.0f;
     head_reflex_state.triggers = 0;
+    head_reflex_state.use_attitude = 0;
+    head_reflex_state.lead_ms = 0.0f;
+    head_reflex_state.freefall_ms = 0.0f;
     return 0;
 }
 
@@ -100,6 +103,65 @@ static void test_disabled_never_fires(void **state)
     assert_true(head_reflex_state.tilt_deg > 70.0f);
 }
 
+static const float upright[3] = {0.0f, 0.0f, 1.0f};
+
+/* On the fused attitude: a tilt growing at 100 deg/s fires 150 ms of growth early. */
+static void test_attitude_lead_fires_before_the_threshold(void **state)
+{
+    (void)state;
+    head_reflex_state.use_attitude = 1;
+    head_reflex_state.lead_ms = 150.0f;
+    head_reflex_set_attitude(0.0f, 20.0f * 0.0174533f, 0.0f, 0.0f);
+    head_reflex_process(upright, 1, t);
+    assert_int_equal(head_reflex_state.active, 0); /* 20 degrees, still: no */
+    assert_float_equal(head_reflex_state.tilt_deg, 20.0f, 1e-3);
+    /* 30 degrees and falling at 100 deg/s: 30 + 15 > 40. */
+    head_reflex_set_attitude(0.0f, 30.0f * 0.0174533f, 0.0f, 100.0f * 0.0174533f);
+    head_reflex_process(upright, 2, t);
+    assert_int_equal(head_reflex_state.active, 1);
+    assert_float_equal(head_reflex_state.predicted_deg, 45.0f, 1e-2);
+    assert_int_equal(head_reflex_state.fired_cycle, 2);
+}
+
+/* A tilt that is coming back (rate toward upright) is not extrapolated. */
+static void test_attitude_recovering_tilt_does_not_fire(void **state)
+{
+    (void)state;
+    head_reflex_state.use_attitude = 1;
+    head_reflex_state.lead_ms = 150.0f;
+    head_reflex_set_attitude(-35.0f * 0.0174533f, 0.0f, 3.0f, 0.0f);
+    head_reflex_process(upright, 1, t);
+    assert_int_equal(head_reflex_state.active, 0);
+    assert_true(head_reflex_state.tilt_rate_deg_s < 0.0f);
+    assert_float_equal(head_reflex_state.predicted_deg, 35.0f, 1e-2);
+}
+
+/* With use_attitude the jolting accelerometers of walking do not count as tilt, and a dip of
+ * the acceleration shorter than freefall_ms does not count as free fall. */
+static void test_attitude_ignores_jolts_and_short_dips(void **state)
+{
+    float jolt[3] = {0.9f, 0.0f, 0.6f}; /* 56 degrees from the accelerometers alone */
+    float dip[3] = {0.0f, 0.0f, 0.2f};
+    int i;
+    (void)state;
+    head_reflex_state.use_attitude = 1;
+    head_reflex_state.lead_ms = 150.0f;
+    head_reflex_state.freefall_ms = 60.0f;
+    head_reflex_set_attitude(0.02f, 0.03f, 0.1f, 0.1f);
+    for (i = 0; i < 10; i++) {
+        head_reflex_process(jolt, (uint32_t)i, t);
+    }
+    for (i = 0; i < 5; i++) { /* 50 ms below 0.35 g */
+        head_reflex_process(dip, (uint32_t)i, t);
+    }
+    head_reflex_process(upright, 20, t);
+    assert_int_equal(head_reflex_state.triggers, 0);
+    for (i = 0; i < 12; i++) { /* a real drop */
+        head_reflex_process(dip, (uint32_t)(30 + i), t);
+    }
+    assert_int_equal(head_reflex_state.triggers, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -107,6 +169,9 @@ int main(void)
         cmocka_unit_test_setup(test_free_fall_fires, setup),
         cmocka_unit_test_setup(test_quiet_under_walking_sway, setup),
         cmocka_unit_test_setup(test_disabled_never_fires, setup),
+        cmocka_unit_test_setup(test_attitude_lead_fires_before_the_threshold, setup),
+        cmocka_unit_test_setup(test_attitude_recovering_tilt_does_not_fire, setup),
+        cmocka_unit_test_setup(test_attitude_ignores_jolts_and_short_dips, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -87,7 +87,10 @@ static void test_head_path_runs_before_the_module_and_reflex_last(void **state)
     motion_standing_pose(pose);
     assert_float_equal(motion_out.joint_target[JOINT_LEFT_KNEE_PITCH],
                        pose[JOINT_LEFT_KNEE_PITCH], 1e-5);
-    /* Tilted 60 degrees: the reflex takes the head over in the same cycle. */
+    /* Tilted 60 degrees: the reflex takes the head over in the same cycle. (Judged on the
+     * accelerometers alone here: the attitude filter would need seconds to follow a tilt
+     * that appears without any gyro rate.) */
+    head_reflex_state.use_attitude = 0;
     motion_in.accel_g[0] = sinf(1.047f);
     motion_in.accel_g[2] = cosf(1.047f);
     run(5);
