@@ -9,10 +9,11 @@ import json
 import numpy as np
 from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QDragEnterEvent, QDropEvent
-from PySide6.QtWidgets import QApplication
+from PySide6.QtWidgets import QApplication, QDialogButtonBox
 
 from workbench.model import session_file
 from workbench.model.link_worker import LinkSettings, LinkState
+from workbench.plots.live_curve import LiveCurve
 from workbench.plots.plot_panel import PlotPanel
 
 CONNECT_MS = 15_000
@@ -107,6 +108,10 @@ def test_cursors_and_statistics_on_known_data(qtbot) -> None:
     assert abs(float(fields[5]) - 2 ** -0.5) < 0.01
     ramp = next(r for r in rows if r.startswith("ramp")).split()
     assert float(ramp[1]) == 2.0 and float(ramp[2]) == 3.0 and float(ramp[6]) == 1.0  # Δy
+    # Cursors between samples: Δy uses the samples held at A and B (2.00 and 3.50).
+    panel.set_cursor_positions(2.005, 3.505)
+    ramp = next(r for r in panel.readout_rows() if r.startswith("ramp")).split()
+    assert float(ramp[6]) == 1.5
     panel.shutdown()
 
 
@@ -162,15 +167,19 @@ def test_plots_are_part_of_the_session_file(qtbot, window, tmp_path) -> None:
     panel.views[0].state.curves[1].scale = 2.5
     panel.set_history(120)
     panel.set_arrangement("tabbed")
+    panel.set_cursors(True)
     path = tmp_path / "session.json"
     assert window.save_session(path)
     saved = json.loads(path.read_text())["plots"]
     assert saved["arrangement"] == "tabbed" and saved["history_s"] == 120
+    assert saved["cursors"] is True
     panel.clear_plots()
+    panel.set_cursors(False)
     assert window.open_session(path, connect=False)
     assert [v.state.paths() for v in panel.views] == [["a.b", "c"], ["x", "y"]]
     assert panel.views[0].state.curves[1].scale == 2.5
     assert panel.views[1].state.xy
+    assert panel.cursors_on and panel.cursor_action.isChecked()
     # A damaged plots section refuses the whole session.
     bad = json.loads(path.read_text())
     bad["plots"]["plots"][0]["curves"][0]["color"] = "red"
@@ -181,3 +190,178 @@ def test_plots_are_part_of_the_session_file(qtbot, window, tmp_path) -> None:
         assert "colour" in str(exc)
     else:
         raise AssertionError("a bad colour was accepted")
+
+
+def _double_click(view, scene_pos) -> None:
+    """A real double-click on the plot's viewport, as Qt delivers one."""
+    from PySide6.QtCore import QEvent
+    from PySide6.QtGui import QMouseEvent
+
+    pos = QPointF(view.mapFromScene(scene_pos))
+    left, none = Qt.MouseButton.LeftButton, Qt.MouseButton.NoButton
+    for kind, buttons in ((QEvent.Type.MouseButtonPress, left),
+                          (QEvent.Type.MouseButtonRelease, none),
+                          (QEvent.Type.MouseButtonDblClick, left),
+                          (QEvent.Type.MouseButtonRelease, none)):
+        event = QMouseEvent(kind, pos, QPointF(view.viewport().mapToGlobal(pos.toPoint())),
+                            left, buttons, Qt.KeyboardModifier.NoModifier)
+        QApplication.sendEvent(view.viewport(), event)
+
+
+def test_legend_double_click_edits_colour_visibility_scale_and_offset(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    view = panel.views[0]
+    panel._draw(0.0, 10.0)
+    _sample, label = next((s, lbl) for s, lbl in view.legend.items if lbl.text == "ramp")
+    _double_click(view, label.sceneBoundingRect().center())
+    dialog = panel.curve_dialog
+    assert dialog is not None and dialog.isVisible() and dialog.curve.path == "ramp"
+    # A bad colour: refused with a reason, and accepting anyway changes nothing.
+    dialog.color_edit.setText("#12345z")
+    ok = dialog.buttons.button(QDialogButtonBox.StandardButton.Ok)
+    assert not ok.isEnabled() and "colour" in dialog.error.text()
+    dialog.accept()
+    assert dialog.isVisible() and view.state.curves[1].color != "#12345z"
+    dialog.color_edit.setText("#00aa00")
+    dialog.scale_spin.setValue(2.0)
+    dialog.offset_spin.setValue(-1.0)
+    ok.click()
+    ramp = view.state.curves[1]
+    assert (ramp.color, ramp.scale, ramp.offset) == ("#00aa00", 2.0, -1.0)
+    item = view.items["ramp"]
+    assert item.opts["pen"].color().name() == "#00aa00"
+    assert "ramp ×2 -1" in next(lbl.text for s, lbl in view.legend.items if s.item is item)
+    x, y = item.getData()
+    assert np.allclose(y, 2.0 * x - 1.0)  # drawn scaled and offset at once
+    # Hide it, through the dialog again; Cancel afterwards changes nothing.
+    panel.edit_curve(view, "ramp").visible_box.setChecked(False)
+    panel.curve_dialog.buttons.button(QDialogButtonBox.StandardButton.Ok).click()
+    assert not ramp.visible and not view.items["ramp"].isVisible()
+    cancelled = panel.edit_curve(view, "ramp")
+    cancelled.scale_spin.setValue(99.0)
+    cancelled.reject()
+    assert ramp.scale == 2.0
+    # Remove it.
+    panel.edit_curve(view, "ramp").remove_button.click()
+    assert [c.path for c in view.state.curves] == ["sine"] and "ramp" not in view.items
+    panel.shutdown()
+
+
+def test_double_click_on_the_plot_area_opens_nothing(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    view = panel.views[0]
+    _double_click(view, view.getViewBox().sceneBoundingRect().center())
+    assert panel.curve_dialog is None
+    panel.shutdown()
+
+
+def test_only_plots_on_screen_are_drawn_and_a_tab_is_drawn_when_shown(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    panel.set_arrangement("tabbed")
+    panel.tabs.setCurrentIndex(1)  # the XY plot in front, the time plot hidden
+    qtbot.waitUntil(lambda: not panel.views[0].isVisible(), timeout=2000)
+    panel._draw(0.0, 2.0)
+    assert panel.views[0].items["sine"].getData()[0] is None or \
+        len(panel.views[0].items["sine"].getData()[0]) == 0
+    panel.set_paused(True)
+    panel.views[0].setXRange(1.0, 2.0, padding=0)
+    panel.tabs.setCurrentIndex(0)
+    x, _ = panel.views[0].items["sine"].getData()
+    assert x is not None and x[0] >= 1.0 and x[-1] <= 2.0  # drawn on coming into view
+    panel.shutdown()
+
+
+def test_value_axis_follows_the_data_until_the_user_zooms(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    view = panel.views[0]
+    panel._draw(0.0, 10.0)  # sine in -1..1, ramp 0..10
+    y0, y1 = view.getViewBox().viewRange()[1]
+    assert y0 <= -1.0 and y1 >= 10.0 and y1 - y0 < 2 * 11
+    panel._draw(0.5, 9.5)  # still fits: the axis stays where it is
+    assert view.getViewBox().viewRange()[1] == [y0, y1]
+    view.getViewBox().sigRangeChangedManually.emit([False, True])  # as a wheel zoom does
+    assert not view.follow_y and panel.paused
+    view.setYRange(100, 200, padding=0)
+    panel._draw(0.0, 10.0)
+    assert view.getViewBox().viewRange()[1] == [100, 200]  # the user's zoom is kept
+    view.setXRange(0.0, 10.0, padding=0)
+    panel.autoscale()  # fits the window shown now, also while paused
+    y0, y1 = view.getViewBox().viewRange()[1]
+    assert view.follow_y and y0 <= -1.0 and 10.0 <= y1 < 100
+    # pyqtgraph's own autorange button hands the value axis back to follow_range.
+    view.follow_y = False
+    view.getViewBox().enableAutoRange(axis="y")
+    panel._draw(0.0, 10.0)
+    assert view.follow_y and not view.getViewBox().autoRangeEnabled()[1]
+    panel.shutdown()
+
+
+def test_a_stack_labels_only_its_lowest_time_axis(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    panel.add_plot(["sine"])
+    top, _xy, bottom = panel.views
+    assert not top.getAxis("bottom").style["showValues"]
+    lowest = bottom.getAxis("bottom")
+    assert lowest.style["showValues"] and lowest.label.isVisible()
+    panel.set_arrangement("tabbed")  # each tab stands alone: all labelled
+    assert top.getAxis("bottom").style["showValues"]
+    panel.shutdown()
+
+
+def test_live_curve_knows_its_bounds_and_breaks_lines_at_nan(qtbot) -> None:
+    curve = LiveCurve()
+    finite = curve.show_data(np.array([0.0, 1.0, 2.0, 3.0]), np.array([1.0, np.nan, -2.0, 5.0]))
+    assert finite.tolist() == [1.0, -2.0, 5.0] and curve.opts["connect"] == "finite"
+    assert curve.dataBounds(0) == (0.0, 3.0) and curve.dataBounds(1) == (-2.0, 5.0)
+    curve.show_data(np.array([0.0, 1.0]), np.array([4.0, 6.0]))
+    assert curve.opts["connect"] == "all" and curve.dataBounds(1) == (4.0, 6.0)
+    curve.setData(np.array([0.0, 1.0]), np.array([-9.0, 9.0]))  # not through show_data
+    assert curve.dataBounds(1) == (-9.0, 9.0)  # computed by pyqtgraph, not stale
+
+
+def test_cursors_ride_with_the_live_window_and_stay_put_when_paused(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    end = panel.store.last_time()  # 9.99
+    panel.views[0].setXRange(end - 4.0, end, padding=0)  # a window of 4 s
+    panel.refresh()
+    panel.set_cursors(True)
+    a, b = panel.cursor_positions()
+    assert abs(a - (end - 3.0)) < 1e-6 and abs(b - (end - 1.0)) < 1e-6  # 1/4 and 3/4 in
+
+    def arrive(seconds: float) -> None:
+        last = panel.store.last_time()
+        t = last + np.arange(1, int(seconds * 100) + 1) * 0.01
+        for name in ("sine", "ramp"):
+            panel.store.append(name, t, t)
+
+    arrive(1.0)
+    panel.refresh()
+    end = panel.store.last_time()
+    a, b = panel.cursor_positions()
+    assert abs(a - (end - 3.0)) < 1e-6 and abs(b - (end - 1.0)) < 1e-6  # same place on screen
+    assert panel.readout_rows()[0].startswith(f"A = {a:.4f} s   B = {b:.4f} s   Δt = 2.0000 s")
+    panel.views[0].cursors[1].sigDragged.emit(panel.views[0].cursors[1])  # the user drags B
+    assert panel.paused
+    panel.set_cursor_positions(end - 3.5, end - 0.5)
+    arrive(1.0)
+    panel.refresh()
+    assert panel.cursor_positions() == (end - 3.5, end - 0.5)  # paused: they stay at their time
+    panel.set_paused(False)
+    panel.refresh()  # running again: they keep that place in the window
+    end = panel.store.last_time()
+    a, b = panel.cursor_positions()
+    assert abs(a - (end - 3.5)) < 1e-6 and abs(b - (end - 0.5)) < 1e-6
+    assert panel.settings()["cursors"] is True
+    panel.shutdown()
+
+
+def test_curves_of_a_new_plot_get_different_colours_and_the_live_span(qtbot) -> None:
+    panel = _known_panel(qtbot)
+    first = panel.views[0]
+    colours = [c.color for c in first.state.curves] + [c.color for c in panel.views[1].state.curves]
+    assert len(set(colours)) == len(colours) == 3  # sine, ramp, and the XY plot's sine
+    view = panel.add_plot(["sine", "ramp"])
+    assert len({c.color for c in view.state.curves} | set(colours)) == 5
+    x0, x1 = view.getViewBox().viewRange()[0]
+    assert abs((x1 - x0) - panel.span_s) < 1e-6  # not pyqtgraph's initial unit range
+    panel.shutdown()

@@ -1,12 +1,13 @@
 """Bounded per-channel ring buffers of (target time, value), shared by link and GUI threads.
 
 The link thread appends whole blocks (a stream record, a poll) with ``append``; the GUI timer
-takes what it will draw with ``view``, which clips to a time window with a binary search on
-each of the ring's two segments, so a ten-minute history costs nothing when the view shows the
-last ten seconds. One lock guards all channels and is held only for copies, never for drawing.
+takes what it will draw with ``decimated``, which clips to a time window with a binary search
+on each of the ring's two segments and reduces it to min/max pixel columns on views of the
+ring's storage (``decimate``), so neither a ten-minute history nor a zoomed-out view of all of
+it costs more than the pixels drawn. ``view`` copies a window for statistics and export. One
+lock guards all channels and is held for those reductions and copies, never for drawing.
 Memory is fixed when a channel is added: ``capacity`` samples of two float64 each, the oldest
-overwritten. ``peak_downsample`` reduces a long view to the minimum and maximum of each pixel
-column, so no spike disappears from the plot.
+overwritten. ``peak_downsample`` reduces an array already copied the same way.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import threading
 from collections.abc import Hashable
 
 import numpy as np
+
+from .decimate import column_size, decimate_run
 
 
 class RingBuffer:
@@ -58,20 +61,52 @@ class RingBuffer:
             return [slice(start, start + self.count)]
         return [slice(start, self.capacity), slice(0, self.head)]
 
-    def view(self, t0: float | None = None, t1: float | None = None
-             ) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of the samples with ``t0 <= t <= t1`` (all when the bounds are None)."""
-        ts, vs = [], []
+    def pieces(self, t0: float | None = None, t1: float | None = None
+               ) -> list[tuple[np.ndarray, np.ndarray, int]]:
+        """Views (not copies) of the samples with ``t0 <= t <= t1``, in time order.
+
+        Each piece is ``(times, values, absolute index of its first sample)``; a window that
+        spans the ring's wrap comes in two pieces. Valid only until the next ``append``.
+        """
+        pieces = []
+        before = self.total - self.count  # absolute index of the oldest sample held
         for seg in self._segments():
             t = self.t[seg]
             lo = 0 if t0 is None else int(np.searchsorted(t, t0, "left"))
             hi = len(t) if t1 is None else int(np.searchsorted(t, t1, "right"))
             if hi > lo:
-                ts.append(t[lo:hi])
-                vs.append(self.v[seg][lo:hi])
-        if not ts:
+                pieces.append((t[lo:hi], self.v[seg][lo:hi], before + lo))
+            before += len(t)
+        return pieces
+
+    def view(self, t0: float | None = None, t1: float | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the samples with ``t0 <= t <= t1`` (all when the bounds are None)."""
+        pieces = self.pieces(t0, t1)
+        if not pieces:
             return np.empty(0), np.empty(0)
-        return np.concatenate(ts), np.concatenate(vs)
+        return (np.concatenate([t for t, _, _ in pieces]),
+                np.concatenate([v for _, v, _ in pieces]))
+
+    def decimated(self, t0: float | None, t1: float | None, columns: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """The window reduced to at most about ``columns`` min/max columns (new arrays)."""
+        pieces = self.pieces(t0, t1)
+        if not pieces:
+            return np.empty(0), np.empty(0)
+        per = column_size(sum(len(t) for t, _, _ in pieces), columns)
+        parts = [decimate_run(t, v, first, per) for t, v, first in pieces]
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate([t for t, _ in parts]), np.concatenate([v for _, v in parts])
+
+    def value_at(self, at: float) -> float | None:
+        """The value held at time ``at``: the last sample not after it (None: none yet)."""
+        for seg in reversed(self._segments()):
+            i = int(np.searchsorted(self.t[seg], at, "right")) - 1
+            if i >= 0:
+                return float(self.v[seg][i])
+        return None
 
     def last_time(self) -> float | None:
         return None if self.count == 0 else float(self.t[(self.head - 1) % self.capacity])
@@ -124,6 +159,21 @@ class SampleStore:
             if ring is None:
                 return np.empty(0), np.empty(0)
             return ring.view(t0, t1)
+
+    def decimated(self, key: Hashable, t0: float | None, t1: float | None, columns: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """``key``'s window as min/max columns, computed on the ring in place under the lock."""
+        with self._lock:
+            ring = self._rings.get(key)
+            if ring is None:
+                return np.empty(0), np.empty(0)
+            return ring.decimated(t0, t1, columns)
+
+    def value_at(self, key: Hashable, at: float) -> float | None:
+        """``key``'s value held at time ``at`` (binary search: no copy of the history)."""
+        with self._lock:
+            ring = self._rings.get(key)
+            return None if ring is None else ring.value_at(at)
 
     def last_time(self) -> float | None:
         """The newest sample time over every channel."""

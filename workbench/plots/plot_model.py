@@ -1,15 +1,18 @@
 """The plots' state without Qt: plots, their curves and settings, and their session form.
 
 A ``PlotsState`` is what the session file keeps of the plot area: how plots are arranged
-(stacked or tabbed), the history length, and each plot with its curves (path, colour,
-visibility, scale, offset) or, for an XY plot, the variable on the X axis. ``from_json``
-checks every field and raises ``ValueError`` naming the first bad one, so a damaged session
-is refused as a whole. ``channel_specs`` lists what the acquisition must deliver.
+(stacked or tabbed), the history length, whether the A/B cursors are shown, and each plot with
+its curves (path, colour, visibility, scale, offset) or, for an XY plot, the variable on the X
+axis. ``from_json`` checks every field and raises ``ValueError`` naming the first bad one, so a
+damaged session is refused as a whole. ``channel_specs`` lists what the acquisition must
+deliver.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +22,12 @@ PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e
            "#17becf", "#7f7f7f", "#bcbd22")
 ARRANGEMENTS = ("stacked", "tabbed")
 HISTORY_MIN_S, HISTORY_MAX_S = 1.0, 3600.0
+_COLOUR = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
+
+
+def is_colour(text: object) -> bool:
+    """Whether ``text`` is a ``#rgb`` or ``#rrggbb`` colour."""
+    return isinstance(text, str) and _COLOUR.fullmatch(text) is not None
 
 
 @dataclass
@@ -39,7 +48,7 @@ class CurveState:
                 or not data["path"]:
             raise ValueError(f"plot curve needs a non-empty 'path', got {data!r}")
         color = data.get("color", PALETTE[0])
-        if not isinstance(color, str) or not color.startswith("#") or len(color) not in (4, 7):
+        if not is_colour(color):
             raise ValueError(f"curve {data['path']}: colour {color!r} is not #rgb or #rrggbb")
         visible = data.get("visible", True)
         if not isinstance(visible, bool):
@@ -49,6 +58,8 @@ class CurveState:
             offset = float(data.get("offset", 0.0))
         except (TypeError, ValueError):
             raise ValueError(f"curve {data['path']}: scale and offset must be numbers") from None
+        if not (math.isfinite(scale) and math.isfinite(offset)):
+            raise ValueError(f"curve {data['path']}: scale and offset must be finite")
         return cls(data["path"], color, visible, scale, offset)
 
 
@@ -88,10 +99,15 @@ class PlotsState:
     arrangement: str = "stacked"
     history_s: float = 60.0
     divider: int = 1
+    cursors: bool = False  # A/B cursors shown
     _colors: Any = field(default=None, repr=False, compare=False)
 
-    def next_color(self) -> str:
+    def next_color(self, filling: PlotState | None = None) -> str:
+        """The first palette colour no curve uses yet (counting ``filling``, a plot being built
+        that is not in ``plots`` yet), cycling once all are taken."""
         used = [c.color for p in self.plots for c in p.curves]
+        if filling is not None and filling not in self.plots:
+            used += [c.color for c in filling.curves]
         if self._colors is None:
             self._colors = itertools.cycle(PALETTE)
         for color in PALETTE:
@@ -108,7 +124,7 @@ class PlotsState:
                 continue
             if path in [c.path for c in plot.curves] or path == plot.x_path:
                 continue
-            curve = CurveState(path, self.next_color())
+            curve = CurveState(path, self.next_color(plot))
             plot.curves.append(curve)
             added.append(curve)
         return added
@@ -122,7 +138,8 @@ class PlotsState:
 
     def to_json(self) -> dict[str, Any]:
         return {"arrangement": self.arrangement, "history_s": self.history_s,
-                "divider": self.divider, "plots": [p.to_json() for p in self.plots]}
+                "divider": self.divider, "cursors": self.cursors,
+                "plots": [p.to_json() for p in self.plots]}
 
     @classmethod
     def from_json(cls, data: Any) -> PlotsState:
@@ -140,8 +157,11 @@ class PlotsState:
         divider = data.get("divider", 1)
         if not isinstance(divider, int) or not 1 <= divider <= 65535:
             raise ValueError("plots: divider must be an integer in 1..65535")
+        cursors = data.get("cursors", False)
+        if not isinstance(cursors, bool):
+            raise ValueError("plots: 'cursors' must be true or false")
         plots = data.get("plots", [])
         if not isinstance(plots, list):
             raise ValueError("plots: 'plots' must be a list")
         return cls([PlotState.from_json(p) for p in plots], arrangement, float(history),
-                   divider)
+                   divider, cursors)

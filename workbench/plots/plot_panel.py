@@ -1,30 +1,40 @@
-"""The Plots dock: live pyqtgraph plots fed from the sample store by a GUI timer.
-
-Variables dropped on a plot become curves of it; dropped on the area below the plots they
-make a new plot (a struct or array adds its numeric leaves). Plots are stacked with a linked
-time axis or tabbed; each curve has a colour, visibility, scale and offset (double-click its
-legend row). The timer (``FRAME_HZ``) redraws only when the store has new samples, and only the
-visible time window, peak-downsampled to the plot's pixel width, so a long history costs no
-drawing time. Pause freezes the view while the buffers keep filling; dragging or zooming a
-plot pauses too. A/B cursors give Δt, Δy and statistics between them; otherwise statistics
-cover the visible window. XY plots draw curves against one X variable. A trigger (level and
-edge on one curve) pauses the view on a capture window with pre-trigger history. The plots'
-state is a ``PlotsState`` (Qt-free) so the session file keeps it.
+"""The Plots dock: live pyqtgraph plots fed from the sample store by a GUI timer. Variables
+dropped on a plot become curves of it; dropped on the area below the plots they make a new plot
+(a struct or array adds its numeric leaves). Plots are stacked with a linked time axis or
+tabbed; each curve has a colour, visibility, scale and offset (double-click its legend row:
+``CurveDialog``). The timer (``FRAME_HZ``) redraws only when the store has new samples, only
+the plots on screen, and only the visible time window, reduced on the ring buffers in place to
+min/max columns of the plot's pixel width (``decimate``), so a long history costs no drawing
+time; the value axis follows the data with hysteresis (``follow_range``) so its ticks are not
+rebuilt every frame, and the statistics read-out is refreshed a few times a second, as fast as
+anyone reads it. In a stack only the lowest time axis carries labels. Pause freezes the view
+while the buffers keep filling; dragging or zooming a plot pauses too. A/B cursors give Δt, Δy
+and statistics between them; otherwise statistics cover the visible window. XY plots draw
+curves against one X variable. A trigger (level and edge on one curve) pauses the view on a
+capture window with pre-trigger history. The plots' state is a ``PlotsState`` (Qt-free) so the
+session file keeps it.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPoint, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QDragEnterEvent, QDragMoveEvent, QDropEvent, QPainter
+from PySide6.QtGui import (
+    QAction,
+    QDragEnterEvent,
+    QDragMoveEvent,
+    QDropEvent,
+    QMouseEvent,
+    QPainter,
+)
 from PySide6.QtSvg import QSvgGenerator
 from PySide6.QtWidgets import (
     QCheckBox,
-    QColorDialog,
     QComboBox,
     QDoubleSpinBox,
     QFileDialog,
@@ -44,8 +54,11 @@ from workbench.introspect.program import IntrospectError
 from workbench.model.leaf_values import is_leaf
 
 from .acquisition import Acquisition
-from .analysis import find_trigger, statistics, value_at, write_csv
-from .buffers import SampleStore, peak_downsample
+from .analysis import find_trigger, statistics, write_csv
+from .buffers import SampleStore
+from .curve_dialog import CurveDialog
+from .follow_range import follow_range
+from .live_curve import LiveCurve
 from .plot_model import CurveState, PlotsState, PlotState
 
 if TYPE_CHECKING:
@@ -53,6 +66,8 @@ if TYPE_CHECKING:
     from workbench.model.link_worker import JobFunction, LinkInfo
 
 FRAME_HZ = 40
+READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
+READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 MAX_LEAVES = 64
 
@@ -64,21 +79,40 @@ class PlotView(pg.PlotWidget):
 
     dropped = Signal(object, list)  # PlotView, paths
     interacted = Signal(object)
+    legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
 
     def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = self.addLegend(offset=(5, 5))
-        self.items: dict[str, pg.PlotDataItem] = {}
+        self.legend = self.addLegend(offset=(5, 5), brush=(255, 255, 255, 200))
+        self.items: dict[str, LiveCurve] = {}
+        self.follow_y = True  # the value axis follows the data until the user zooms or pans
+        self.refit_y = False  # fit the value axis to the data next frame, however it fits now
         self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
-                                        label=name, labelOpts={"position": 0.95})
+                                        label=name, labelOpts={"position": 0.95, "color": c,
+                                                               "fill": (255, 255, 255, 220)})
                         for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
         if not state.xy:
             self.setLabel("bottom", "target time", units="s")
-        self.getViewBox().sigRangeChangedManually.connect(lambda *_: self.interacted.emit(self))
+        # Values as they are: an automatic SI prefix rewrites the axis labels on every range
+        # change (a cost per frame) and turns an XY plot's label into "x (x0.001)".
+        for side in ("bottom", "left", "top", "right"):  # hidden ones follow the range too
+            self.getAxis(side).enableAutoSIPrefix(False)
+        self.getViewBox().sigRangeChangedManually.connect(self._changed_by_hand)
+        if not state.xy:
+            self.getViewBox().disableAutoRange(axis="y")  # follow_range does it, more cheaply
         self.rebuild()
+
+    def _changed_by_hand(self, *_: object) -> None:
+        self.follow_y = False
+        self.interacted.emit(self)
+
+    def shown(self) -> bool:
+        """On screen: not in a hidden tab, not collapsed to nothing by the splitter."""
+        # Not visibleRegion(): it stays empty on platforms that do not expose windows (offscreen).
+        return self.isVisible() and self.width() > 0 and self.height() > 0
 
     def rebuild(self) -> None:
         for item in self.items.values():
@@ -87,7 +121,10 @@ class PlotView(pg.PlotWidget):
         self.items = {}
         for curve in self.state.curves:
             pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
-            item = self.plot([], [], pen=pen, name=self._label(curve))
+            # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
+            # frame, what the ring buffer's decimation already did.
+            item = LiveCurve(pen=pen, name=self._label(curve))
+            self.addItem(item)
             item.setVisible(curve.visible)
             self.items[curve.path] = item
         if self.state.xy:
@@ -95,10 +132,28 @@ class PlotView(pg.PlotWidget):
 
     @staticmethod
     def _label(curve: CurveState) -> str:
-        extra = ""
-        if curve.scale != 1.0 or curve.offset != 0.0:
-            extra = f" ×{curve.scale:g}{curve.offset:+g}"
+        extra = f" ×{curve.scale:g}" if curve.scale != 1.0 else ""
+        if curve.offset != 0.0:
+            extra += f" {curve.offset:+g}"
         return curve.path + extra
+
+    def legend_row_at(self, scene_pos: Any) -> str | None:
+        """The path of the curve whose legend row (sample or label) is at ``scene_pos``."""
+        for sample, label in self.legend.items:
+            if label.sceneBoundingRect().contains(scene_pos) or \
+                    sample.sceneBoundingRect().contains(scene_pos):
+                return next((p for p, item in self.items.items() if item is sample.item), None)
+        return None
+
+    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
+        # Taken here, before the scene: there the legend grabs the double-click (it is
+        # draggable) and pyqtgraph's click signal never reports it.
+        path = self.legend_row_at(self.mapToScene(event.position().toPoint()))
+        if path is None:
+            super().mouseDoubleClickEvent(event)
+            return
+        event.accept()
+        self.legend_double_clicked.emit(self, path)
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
         if event.mimeData().hasFormat(PATHS_MIME):
@@ -153,8 +208,11 @@ class PlotPanel(QWidget):
         self.paused = False
         self.span_s = DEFAULT_SPAN_S
         self.cursors_on = False
+        self.cursor_fractions = [0.25, 0.75]  # where A and B sit in the window while running
         self.trigger_armed_at: float | None = None
         self._drawn_generation = -1
+        self._readout_at = 0.0
+        self.curve_dialog: CurveDialog | None = None
         self._build()
         self.timer = QTimer(self)
         self.timer.setInterval(int(1000 / FRAME_HZ))
@@ -197,6 +255,9 @@ class PlotPanel(QWidget):
 
         trig = QHBoxLayout()
         self.trigger_channel = QComboBox()
+        self.trigger_channel.setMinimumContentsLength(24)  # long C paths stay readable
+        self.trigger_channel.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.trigger_level = QDoubleSpinBox(minimum=-1e9, maximum=1e9, decimals=3)
         self.trigger_edge = QComboBox()
         self.trigger_edge.addItems(["rising", "falling", "either"])
@@ -215,6 +276,7 @@ class PlotPanel(QWidget):
         self.splitter = QSplitter(Qt.Orientation.Vertical)
         self.tabs = QTabWidget()
         self.tabs.setVisible(False)
+        self.tabs.currentChanged.connect(self._tab_changed)
         layout.addWidget(self.splitter, 1)
         layout.addWidget(self.tabs, 1)
         self.drop_zone = DropZone()
@@ -224,7 +286,7 @@ class PlotPanel(QWidget):
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.readout.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.readout.setWordWrap(False)
-        self.readout.setMaximumHeight(96)  # the plots keep the room; the table is a summary
+        self.readout.setMaximumHeight(self.readout.fontMetrics().lineSpacing() * READOUT_ROWS + 4)
         layout.addWidget(self.readout)
         self.status = QLabel("not connected")
         layout.addWidget(self.status)
@@ -307,11 +369,15 @@ class PlotPanel(QWidget):
 
     def _make_view(self, plot: PlotState) -> PlotView:
         view = PlotView(plot)
+        if not plot.xy:  # the live window's span from the start, not pyqtgraph's unit range
+            t1 = self.store.last_time() or 0.0
+            view.setXRange(t1 - self.span_s, t1, padding=0)
         view.dropped.connect(self.add_to_plot)
         view.interacted.connect(lambda _v: self.pause_action.setChecked(True))
-        view.scene().sigMouseClicked.connect(lambda ev, v=view: self._legend_click(v, ev))
+        view.legend_double_clicked.connect(self.edit_curve)
         for line in view.cursors:
             line.sigPositionChanged.connect(self._cursor_moved)
+            line.sigDragged.connect(self._cursor_dragged)
         self.views.append(view)
         self._refresh_trigger_channels()
         return view
@@ -331,9 +397,18 @@ class PlotPanel(QWidget):
                 for line in view.cursors:
                     if line.scene() is None:
                         view.addItem(line)
+        # A stack shares one time axis: labels on the lowest only leave the room to the curves.
+        for view in time_views:
+            labelled = tabbed or view is time_views[-1]
+            axis = view.getAxis("bottom")
+            axis.setStyle(showValues=labelled)
+            axis.showLabel(labelled)
         self.splitter.setVisible(not tabbed)
         self.tabs.setVisible(tabbed)
         self.drop_zone.setMinimumHeight(34 if self.views else 120)
+
+    def _tab_changed(self, _index: int) -> None:
+        self._redraw_now()  # hidden tabs are not drawn: the one coming into view needs its curves
 
     def clear_plots(self) -> None:
         for view in self.views:
@@ -361,37 +436,77 @@ class PlotPanel(QWidget):
         self.paused = paused
         if self.pause_action.isChecked() != paused:
             self.pause_action.setChecked(paused)
+        if paused:
+            self._update_readout()  # the frozen view's figures at once, not at the next tick
         if not paused:
+            self._keep_cursor_fractions()
             self._drawn_generation = -1
 
     def autoscale(self) -> None:
         for view in self.views:
-            view.enableAutoRange(axis="y")
             if view.state.xy:
+                view.enableAutoRange(axis="y")
                 view.enableAutoRange(axis="x")
+            else:
+                view.follow_y = view.refit_y = True
+        self._redraw_now()
+
+    def _window_or_latest(self) -> tuple[float, float]:
+        window = self.visible_window()
+        if window is not None and window[1] > window[0]:
+            return window
+        t1 = self.store.last_time() or 0.0
+        return t1 - self.span_s, t1
 
     def set_cursors(self, on: bool) -> None:
-        self.cursors_on = on
-        t1 = self.store.last_time() or 0.0
+        self.cursors_on = self.state.cursors = on
+        if self.cursor_action.isChecked() != on:
+            self.cursor_action.setChecked(on)
+        t0, t1 = self._window_or_latest()
         for view in self.views:
             if view.state.xy:
                 continue
-            for k, line in enumerate(view.cursors):
+            for line, fraction in zip(view.cursors, self.cursor_fractions, strict=True):
                 if on:
                     if line.scene() is None:
                         view.addItem(line)
-                    line.setValue(t1 - self.span_s * (0.75 - 0.5 * k))
+                    line.setValue(t0 + fraction * (t1 - t0))
                 elif line.scene() is not None:
                     view.removeItem(line)
         self._update_readout()
 
     def set_cursor_positions(self, a: float, b: float) -> None:
         if not self.cursors_on:
-            self.cursor_action.setChecked(True)
+            self.set_cursors(True)
         for view in self.views:
             view.cursors[0].setValue(a)
             view.cursors[1].setValue(b)
+        self._keep_cursor_fractions()
         self._update_readout()
+
+    def _keep_cursor_fractions(self) -> None:
+        """Remember where in the window the cursors are, for when they ride with it again."""
+        positions = self.cursor_positions()
+        t0, t1 = self._window_or_latest()
+        if positions is not None and t1 > t0:
+            self.cursor_fractions = [min(1.0, max(0.0, (p - t0) / (t1 - t0)))
+                                     for p in positions]
+
+    def _ride_cursors(self, t0: float, t1: float) -> None:
+        # While the plots run the cursors keep their place on screen, as an oscilloscope's
+        # do; paused (or dragged, which pauses) they stay at their time for measuring.
+        if not self.cursors_on:
+            return
+        for view in self.views:
+            if view.state.xy:
+                continue
+            for line, fraction in zip(view.cursors, self.cursor_fractions, strict=True):
+                line.blockSignals(True)  # one read-out update per frame at most, not per line
+                line.setValue(t0 + fraction * (t1 - t0))
+                line.blockSignals(False)
+
+    def _cursor_dragged(self, _line: pg.InfiniteLine) -> None:
+        self.pause_action.setChecked(True)
 
     def _cursor_moved(self, line: pg.InfiniteLine) -> None:
         # Every plot's cursor follows the one that moved: the time axis is shared.
@@ -411,39 +526,42 @@ class PlotPanel(QWidget):
         return None
 
     # ----- legend: colour, visibility, scale, offset -----
-    def _legend_click(self, view: PlotView, event: Any) -> None:
-        if not event.double():
-            return
-        for sample, label in view.legend.items:
-            if label.sceneBoundingRect().contains(event.scenePos()) or \
-                    sample.sceneBoundingRect().contains(event.scenePos()):
-                path = next((p for p, item in view.items.items() if item is sample.item), None)
-                if path is not None:
-                    self.edit_curve(view, path)
-                return
-
-    def edit_curve(self, view: PlotView, path: str) -> None:
+    def edit_curve(self, view: PlotView, path: str) -> CurveDialog:
+        """Open the settings of one curve (non-modal: the plots run on behind it)."""
         curve = next(c for c in view.state.curves if c.path == path)
-        choice, ok = QInputDialog.getItem(self, path, "Change", [
-            "visibility", "colour", "scale", "offset", "remove"], 0, False)
-        if not ok:
-            return
-        if choice == "visibility":
-            curve.visible = not curve.visible
-        elif choice == "colour":
-            color = QColorDialog.getColor(parent=self)
-            if color.isValid():
-                curve.color = color.name()
-        elif choice in ("scale", "offset"):
-            value, ok = QInputDialog.getDouble(self, path, choice, getattr(curve, choice),
-                                               -1e9, 1e9, 6)
-            if ok:
-                setattr(curve, choice, value)
-        elif choice == "remove":
-            view.state.curves.remove(curve)
-            self.reacquire()
+        if self.curve_dialog is not None:
+            self.curve_dialog.close()
+        dialog = CurveDialog(curve, self)
+        dialog.accepted_curve.connect(lambda edited: self._apply_curve(view, curve, edited))
+        dialog.remove_requested.connect(lambda: self._remove_curve(view, curve))
+        dialog.finished.connect(dialog.deleteLater)
+        self.curve_dialog = dialog
+        dialog.open()
+        return dialog
+
+    def _apply_curve(self, view: PlotView, curve: CurveState, edited: CurveState) -> None:
+        if curve not in view.state.curves:
+            return  # removed meanwhile (plots cleared): nothing to apply to
+        curve.color, curve.visible = edited.color, edited.visible
+        curve.scale, curve.offset = edited.scale, edited.offset
         view.rebuild()
+        self._redraw_now()
+
+    def _remove_curve(self, view: PlotView, curve: CurveState) -> None:
+        if curve in view.state.curves:
+            view.state.curves.remove(curve)
+            view.rebuild()
+            self._refresh_trigger_channels()
+            self.reacquire()
+            self._redraw_now()
+
+    def _redraw_now(self) -> None:
+        """Draw the current window now, also when paused (after a change of what is shown)."""
         self._drawn_generation = -1
+        window = self.visible_window()
+        if window is not None and window[1] > window[0]:
+            self._draw(*window)
+            self._update_readout(*window)
 
     # ----- trigger -----
     def _refresh_trigger_channels(self) -> None:
@@ -477,6 +595,7 @@ class PlotPanel(QWidget):
         for view in self.views:
             if not view.state.xy:
                 view.setXRange(hit - pre, hit - pre + self.span_s, padding=0)
+        self._update_readout(hit - pre, hit - pre + self.span_s)
         self.message.emit(f"triggered at t = {hit:.3f} s on {path}")
 
     # ----- drawing -----
@@ -508,21 +627,50 @@ class PlotPanel(QWidget):
             if not view.state.xy:
                 view.setXRange(t0, t_end, padding=0)
                 break  # the others are linked
+        self._ride_cursors(t0, t_end)
+        self._settle_transforms()
+        now = time.monotonic()
+        if now - self._readout_at >= READOUT_INTERVAL_S:
+            self._readout_at = now
+            self._update_readout(t0, t_end)
 
     def _draw(self, t0: float, t1: float) -> None:
+        """Give every curve on screen its data for [t0, t1]; plots off screen are skipped."""
         for view in self.views:
-            width = max(100, view.width())
+            if not view.shown():
+                continue
             if view.state.xy:
                 self._draw_xy(view, t0, t1)
                 continue
+            box = view.getViewBox()
+            if box.autoRangeEnabled()[1]:  # pyqtgraph's own "A" button or menu: ours instead
+                box.disableAutoRange(axis="y")
+                view.follow_y = view.refit_y = True
+            columns = max(100, int(box.width()))
+            lo, hi = np.inf, -np.inf
             for curve in view.state.curves:
                 item = view.items.get(curve.path)
                 if item is None or not curve.visible:
                     continue
-                t, v = self.store.view(curve.path, t0, t1)
-                t, v = peak_downsample(t, v, width)
-                item.setData(t, v * curve.scale + curve.offset)
-        self._update_readout(t0, t1)
+                t, v = self.store.decimated(curve.path, t0, t1, columns)
+                if curve.scale != 1.0 or curve.offset != 0.0:
+                    v = v * curve.scale + curve.offset
+                finite = item.show_data(t, v)
+                if finite.size:
+                    lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
+            if view.follow_y and lo <= hi:
+                current = None if view.refit_y else view.getViewBox().viewRange()[1]
+                view.refit_y = False
+                fitted = follow_range(current, lo, hi)
+                if fitted is not None:
+                    view.setYRange(*fitted, padding=0)
+
+    def _settle_transforms(self) -> None:
+        # pyqtgraph applies a range change to the view's transform when it paints, and that
+        # change schedules a second paint of every plot; applying it now paints each once.
+        for view in self.views:
+            if view.shown():
+                view.getViewBox().updateMatrix()
 
     def _draw_xy(self, view: PlotView, t0: float, t1: float) -> None:
         if view.state.x_path is None:
@@ -535,7 +683,7 @@ class PlotPanel(QWidget):
             yt, yv = self.store.view(curve.path, t0, t1)
             idx = np.searchsorted(xt, yt, "right") - 1
             keep = idx >= 0
-            item.setData(xv[idx[keep]], yv[keep] * curve.scale + curve.offset)
+            item.show_data(xv[idx[keep]], yv[keep] * curve.scale + curve.offset, sorted_x=False)
 
     def _update_status(self) -> None:
         acquisition = self.acquisition
@@ -559,8 +707,13 @@ class PlotPanel(QWidget):
             t0, t1 = min(a, b), max(a, b)
         rows.append(f"{'curve':32} {'min':>10} {'max':>10} {'mean':>10} {'std':>10} "
                     f"{'rms':>10}" + (f" {'Δy':>10}" if cursors else ""))
+        shown: set[tuple[str, float, float]] = set()
         for plot in self.state.plots:
             for curve in plot.curves:
+                key = (curve.path, curve.scale, curve.offset)
+                if key in shown:
+                    continue  # the same variable in two plots: the same figures, once
+                shown.add(key)
                 # Only the window is copied: statistics never scan a long history.
                 t, v = self.store.view(curve.path, t0, t1)
                 v = v * curve.scale + curve.offset
@@ -570,8 +723,10 @@ class PlotPanel(QWidget):
                 row = (f"{curve.path[-32:]:32} {s.minimum:10.4g} {s.maximum:10.4g} "
                        f"{s.mean:10.4g} {s.std:10.4g} {s.rms:10.4g}")
                 if cursors is not None:
-                    ya, yb = value_at(t, v, cursors[0]), value_at(t, v, cursors[1])
-                    row += f" {yb - ya:10.4g}" if ya is not None and yb is not None else " " * 11
+                    # Looked up in the store: the sample held at A may be before the window.
+                    ya, yb = (self.store.value_at(curve.path, c) for c in cursors)
+                    if ya is not None and yb is not None:
+                        row += f" {(yb - ya) * curve.scale:10.4g}"
                 rows.append(row)
         return rows
 
@@ -580,7 +735,7 @@ class PlotPanel(QWidget):
             window = self.visible_window()
             if window is not None:
                 t0, t1 = window
-        self.readout.setText("\n".join(self.readout_rows(t0, t1)[:7]))
+        self.readout.setText("\n".join(self.readout_rows(t0, t1)[:READOUT_ROWS]))
 
     # ----- export -----
     def export_csv(self, path: str | Path, *, visible_only: bool = True) -> int:
@@ -640,6 +795,7 @@ class PlotPanel(QWidget):
         for plot in state.plots:
             self._make_view(plot)
         self.set_arrangement(state.arrangement)
+        self.set_cursors(state.cursors)
         self.reacquire()
 
     def shutdown(self) -> None:
