@@ -102,7 +102,9 @@ def test_masked_write_changes_only_the_bitfield(link) -> None:
 
 def test_read_many_agrees_with_single_reads(link) -> None:
     with open_target(link.url) as target:
-        names = ["fw_identity", "fw_active_module", "fw_led_on", "fw_flags"]
+        # Variables the running firmware does not change by itself (the LED and the flags
+        # do: a read-many and the single reads after it would see different moments).
+        names = ["fw_identity", "fw_led_blink_ms", "log_level", "fw_cycle_warn_fraction"]
         ranges = [(address_of(target, link.elf, n), symbol(link.elf, n)[1]) for n in names]
         assert target.read_many(ranges) == [target.read_memory(a, n) for a, n in ranges]
         # more ranges than one request can hold: split into several READ_MANY frames
