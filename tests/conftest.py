@@ -10,9 +10,11 @@ artefact fails and says how to build it: a missing build is not a reason to pass
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import subprocess
+import sys
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -107,3 +109,21 @@ def posix_firmware(
     yield start
     for firmware in started:
         firmware.stop()
+
+
+@pytest.fixture(autouse=True)
+def _garbage_collected_in_the_main_thread() -> Iterator[None]:
+    """While Qt is loaded, collect cycles in the main thread only (see workbench/gui/gc_guard.py).
+
+    Otherwise a worker thread of one test (a link worker, the simulated robot) may collect the
+    widgets an earlier test left in reference cycles, run their Qt destructors and deadlock with
+    the main thread.
+    """
+    if "PySide6.QtCore" not in sys.modules:
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.collect()

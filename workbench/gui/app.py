@@ -18,6 +18,7 @@ from firmware_bridge.protocol import LogLevel
 from workbench.model import session_file
 from workbench.model.link_worker import LinkInfo, LinkSettings
 
+from .gc_guard import collect_in_gui_thread
 from .main_window import MainWindow
 
 
@@ -81,6 +82,7 @@ def _extras(window: MainWindow, options: GuiOptions) -> None:
 def run(options: GuiOptions) -> int:
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("Firmware Workbench")
+    collect_in_gui_thread(app)  # worker threads must never run Qt destructors
     window = MainWindow()
     window.show()
     start(window, options)
