@@ -11,11 +11,11 @@ with STORAGE_ERROR and an ERROR log.
 from __future__ import annotations
 
 import math
-import threading
 import time
 
 import numpy as np
 import pytest
+from stream_support import Collector
 
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.protocol import LogLevel, LogMessage, Status
@@ -40,35 +40,12 @@ def wait_for(predicate, timeout: float, what: str):  # type: ignore[no-untyped-d
         time.sleep(0.02)
 
 
-class Collector:
-    """Stream sink keeping every sample block; waits for a count with a deadline."""
-
-    def __init__(self) -> None:
-        self.samples: list[np.ndarray] = []
-        self.cond = threading.Condition()
-
-    def __call__(self, handle, times, samples) -> None:  # type: ignore[no-untyped-def]
-        with self.cond:
-            self.samples.append(samples.copy())
-            self.cond.notify_all()
-
-    def count(self) -> int:
-        return sum(len(s) for s in self.samples)
-
-    def wait_for(self, n: int) -> None:
-        deadline = time.monotonic() + DEADLINE_S
-        with self.cond:
-            while self.count() < n:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    pytest.fail(f"only {self.count()} of {n} samples arrived in {DEADLINE_S} s")
-                self.cond.wait(left)
 
 
 def test_a_stream_at_the_control_rate_has_no_gaps(target, program) -> None:
     node = program.resolve("sched_stats.cycle_counter")
     streamer = Streamer(target)
-    sink = Collector()
+    sink = Collector(DEADLINE_S)
     handle = streamer.configure(0, [(node.address, node.size)], divider=1, sink=sink)
     streamer.start([handle])
     sink.wait_for(150)

@@ -8,11 +8,11 @@ not fit the firmware's buffers or the link budget.
 
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
 import pytest
+from stream_support import Collector
 
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.native import POSIX_EXECUTABLE
@@ -27,31 +27,6 @@ from workbench.plots.buffers import SampleStore
 DEADLINE_S = 10.0
 
 
-class Collector:
-    """A stream sink that keeps every block and lets the test wait for a sample count."""
-
-    def __init__(self) -> None:
-        self.times: list[np.ndarray] = []
-        self.samples: list[np.ndarray] = []
-        self.cond = threading.Condition()
-
-    def __call__(self, handle, times, samples) -> None:
-        with self.cond:
-            self.times.append(times.copy())
-            self.samples.append(samples.copy())
-            self.cond.notify_all()
-
-    def count(self) -> int:
-        return sum(len(t) for t in self.times)
-
-    def wait_for(self, n: int) -> None:
-        deadline = time.monotonic() + DEADLINE_S
-        with self.cond:
-            while self.count() < n:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    pytest.fail(f"only {self.count()} of {n} samples arrived in {DEADLINE_S} s")
-                self.cond.wait(left)
 
 
 def _counter(program: Program, session: Session) -> tuple[int, int]:

@@ -8,6 +8,8 @@
 #include <link.h>
 #include <string.h>
 
+#include "fw_main.h"
+
 typedef struct {
     uintptr_t anchor;
     const struct dl_phdr_info *found; /* valid only inside the callback */
@@ -176,4 +178,22 @@ size_t host_image_regions(const void *anchor, fw_mem_region_t *out, size_t max)
     req.max = max;
     req.n = 0;
     return (size_t)with_image(anchor, regions_visit, &req);
+}
+
+size_t host_image_firmware_build_id(uint8_t *out, size_t max)
+{
+    return host_image_build_id(&fw_identity, out, max);
+}
+
+size_t host_image_firmware_regions(fw_mem_region_t *out, size_t max)
+{
+    return host_image_regions(&fw_identity, out, max);
+}
+
+void host_irq_lock(void)
+{
+}
+
+void host_irq_unlock(void)
+{
 }

@@ -21,4 +21,13 @@ size_t host_image_build_id(const void *anchor, uint8_t *out, size_t max);
  */
 size_t host_image_regions(const void *anchor, fw_mem_region_t *out, size_t max);
 
+/* The two fw_platform_t hooks every host platform shares: build-id and regions of the image
+ * that holds the firmware (found through fw_identity). */
+size_t host_image_firmware_build_id(uint8_t *out, size_t max);
+size_t host_image_firmware_regions(fw_mem_region_t *out, size_t max);
+
+/* The host platforms raise ticks in the same thread between polls: nothing to hold off. */
+void host_irq_lock(void);
+void host_irq_unlock(void);
+
 #endif /* HOST_IMAGE_H */

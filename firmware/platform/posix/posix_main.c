@@ -92,30 +92,12 @@ static size_t posix_pc_tx_space(void)
     return link_fd < 0 ? TX_BUFFER : host_ring_space(&tx_ring);
 }
 
-/* Ticks are raised by the same thread between polls, so there is nothing to hold off. */
-static void posix_irq_lock(void)
-{
-}
-
-static void posix_irq_unlock(void)
-{
-}
-
-static size_t posix_build_id(uint8_t *out, size_t max)
-{
-    return host_image_build_id(&fw_identity, out, max);
-}
-
-static size_t posix_mem_regions(fw_mem_region_t *out, size_t max)
-{
-    return host_image_regions(&fw_identity, out, max);
-}
 
 static const fw_platform_t posix_platform = {
     posix_time_us,     posix_clock_ns,    posix_pc_read,     posix_pc_write,
     posix_pc_tx_space, host_bus_count,    host_bus_write,    host_bus_read,
     host_bus_busy,     host_adc_read,     host_storage_read, host_storage_write,
-    posix_irq_lock,    posix_irq_unlock,  posix_build_id,    posix_mem_regions,
+    host_irq_lock,     host_irq_unlock,   host_image_firmware_build_id, host_image_firmware_regions,
 };
 
 static void on_signal(int sig)

@@ -62,30 +62,12 @@ static size_t sim_pc_tx_space(void)
     return host_ring_space(&sim_tx);
 }
 
-/* The host calls us from one thread and ticks are raised between polls: nothing to lock. */
-static void sim_irq_lock(void)
-{
-}
-
-static void sim_irq_unlock(void)
-{
-}
-
-static size_t sim_build_id(uint8_t *out, size_t max)
-{
-    return host_image_build_id(&fw_identity, out, max);
-}
-
-static size_t sim_mem_regions(fw_mem_region_t *out, size_t max)
-{
-    return host_image_regions(&fw_identity, out, max);
-}
 
 static const fw_platform_t sim_platform = {
     sim_time_us,      sim_clock_ns,       sim_pc_read,       sim_pc_write,
     sim_pc_tx_space,  host_bus_count,     host_bus_write,    host_bus_read,
     host_bus_busy,    host_adc_read,      host_storage_read, host_storage_write,
-    sim_irq_lock,     sim_irq_unlock,     sim_build_id,      sim_mem_regions,
+    host_irq_lock,    host_irq_unlock,    host_image_firmware_build_id, host_image_firmware_regions,
 };
 
 /* The host_devices listener: hands the master's packet to the host's servos, in 64-bit time. */
