@@ -211,14 +211,21 @@ def test_status_messages_count_cycles_without_gaps(messages) -> None:
 def test_a_burst_larger_than_the_rx_ring_loses_nothing(target, program) -> None:
     session = Session(program, target)
     before = target.status()
+    sent_before = target.stats.tx_frames
     count = 2000  # about 18 KB of requests against a 4 KB receive ring
     burst = b"".join(encode_frame(Command.PARAM_COUNT, (200 + i) & 0xFF, b"")
                      for i in range(count))
     target.write_raw(burst)
-    after = wait_for(
-        lambda: (s := target.status()).rx_frames >= before.rx_frames + count + 1 and s,
-        60, "the firmware to take in the whole burst")
-    assert after.rx_frames == before.rx_frames + count + 1
+    # Every frame the PC sent arrives: the burst plus the framed requests since (the STATUS
+    # polls, and any retry of one that timed out while the firmware worked through the burst;
+    # a retry may still be on its way when the first attempt's late reply comes back, so the
+    # count is awaited rather than taken once).
+    def all_arrived():  # type: ignore[no-untyped-def]
+        status = target.status()
+        sent = count + target.stats.tx_frames - sent_before
+        return status.rx_frames - before.rx_frames == sent and status
+
+    after = wait_for(all_arrived, 60, "every frame the PC sent to arrive")
     assert after.rx_crc_errors == before.rx_crc_errors
     assert after.rx_bad_frames == before.rx_bad_frames
     # The UART never lost a byte either (QEMU's UART holds the sender back).
