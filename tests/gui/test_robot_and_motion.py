@@ -8,7 +8,6 @@ without a body gets the view's note and no body controls.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -62,9 +61,10 @@ def test_robot_view_runs_at_30_hz_and_shows_a_fall_after_a_push(qtbot, window, s
 
 
 def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
-    # The walk is not tuned on the body yet: it steps, then tips over after a few steps. So
-    # this asserts what the pad must do (set the velocity, start the walk, lift the feet in
-    # turn, move the body), not that the walk stays upright.
+    # What the pad must do: set the velocity, start the walk, lift the feet in turn and move
+    # the body forward. How far and how well the walk goes is the walk scenarios' business
+    # (tests/sim); here the start is gentle (the first steps are short), so the distance is
+    # awaited rather than read after a fixed number of steps.
     window.connect_to(LinkSettings(sim_url))
     wait_connected(qtbot, window)
     view = window.robot_view
@@ -87,8 +87,13 @@ def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
     qtbot.waitUntil(stepping, timeout=15_000)  # stood on each foot alone: it steps
     qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
                     .walk_steps >= 2, timeout=10_000)
-    x, y, _ = view.truth.torso_position
-    assert math.hypot(x - x0, y - y0) > 0.01
+
+    def walked_forward() -> bool:
+        x, y, _ = view.truth.torso_position
+        return x - x0 > 0.03 and abs(y - y0) < x - x0  # 3 cm, and forward more than sideways
+
+    qtbot.waitUntil(walked_forward, timeout=20_000)
+    assert not view.truth.fallen
     window.commands.buttons["pad stop"].click()
     qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
                     .walk_velocity == (0.0, 0.0, 0.0), timeout=5000)
