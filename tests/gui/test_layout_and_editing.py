@@ -9,6 +9,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QLineEdit
 
+from workbench.gui.tree_model import ADDRESS as TREE_ADDRESS
 from workbench.gui.tree_model import VALUE as TREE_VALUE
 from workbench.gui.var_mime import PATHS_MIME
 from workbench.gui.watch_model import VALUE as WATCH_VALUE
@@ -76,6 +77,24 @@ def test_drag_struct_from_tree_to_watch_list_and_values_refresh(qtbot, window, s
     entry = watch.watch.entries[row]
     assert entry.minimum is not None and entry.maximum is not None
     assert entry.minimum <= first < entry.maximum
+
+
+def test_tree_shows_run_time_addresses_of_the_attached_target(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    model = window.tree.model
+    node = model.item(model.index_of_path("fw_led_blink_ms")).node
+    box: dict[str, Any] = {}
+    window.bridge.run(lambda info, target: (info.session.bias, info.session.runtime_address(node)),
+                      lambda result, error: box.update(result=result, error=error))
+    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
+    assert box["error"] is None, box["error"]
+    bias, run_time = box["result"]
+    assert bias != 0  # the simulated firmware is a shared library loaded where the OS chose
+    index = model.index_of_path("fw_led_blink_ms")
+    assert model.data(index.siblingAtColumn(TREE_ADDRESS)) == f"0x{run_time:x}"
+    tip = model.data(index.siblingAtColumn(TREE_ADDRESS), Qt.ItemDataRole.ToolTipRole)
+    assert f"ELF 0x{node.address:x}" in tip
 
 
 def test_tree_edit_through_the_editor_writes_and_reads_back(qtbot, window, sim_url) -> None:

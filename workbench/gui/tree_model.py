@@ -113,6 +113,17 @@ class VariableTreeModel(QAbstractItemModel):
 
     def set_session(self, session: Session | None) -> None:
         self.session = session
+        # The address column shows run-time addresses while a target is attached (a host
+        # build is loaded at a bias), so a new session changes every address shown.
+        if self._roots:
+            self.dataChanged.emit(self.index(0, ADDRESS), self.index(len(self._roots) - 1,
+                                                                      ADDRESS))
+
+    def run_time_address(self, node: Node) -> int | None:
+        """Where ``node`` lives on the attached target (its ELF address with no target)."""
+        if node.address is None:
+            return None
+        return node.address + (self.session.bias if self.session is not None else 0)
 
     def set_filter(self, text: str) -> None:
         """Show only variables whose path contains ``text`` (case-insensitive)."""
@@ -264,7 +275,12 @@ class VariableTreeModel(QAbstractItemModel):
                 return item.error
             if node is not None:
                 where = "read-only" if is_read_only(node) else "writable"
-                return f"{node.path}: {node.type.spell()} ({where})"
+                text = f"{node.path}: {node.type.spell()} ({where})"
+                if column == ADDRESS and node.address is not None and self.session is not None \
+                        and self.session.bias:
+                    text += f"\nrun-time 0x{self.run_time_address(node):x}, " \
+                            f"ELF 0x{node.address:x} (load bias 0x{self.session.bias:x})"
+                return text
         if role == Qt.ItemDataRole.ForegroundRole and column == VALUE and item.error:
             return QBrush(QColor("#b00020"))
         if role == Qt.ItemDataRole.ForegroundRole and column == VALUE and item.node is not None \
@@ -285,10 +301,11 @@ class VariableTreeModel(QAbstractItemModel):
                 return item.error
             return item.text
         if column == ADDRESS:
-            if node.address is None:
+            address = self.run_time_address(node)
+            if address is None:
                 return ""
             bits = f".{node.bit_offset}:{node.bit_size}" if node.is_bitfield else ""
-            return f"0x{node.address:x}{bits}"
+            return f"0x{address:x}{bits}"
         if column == SECTION:
             return node.variable.section or ""
         return ""

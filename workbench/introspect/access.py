@@ -97,7 +97,8 @@ class Session(AbstractContextManager):
         return None
 
     # ----- reads -----
-    def _runtime(self, node: Node) -> int:
+    def runtime_address(self, node: Node) -> int:
+        """Where ``node`` lives on the target: its ELF address plus the load bias."""
         if node.address is None:
             raise IntrospectError(f"{node.path} has no storage ({node.variable.storage})")
         return node.address + self.bias
@@ -117,7 +118,7 @@ class Session(AbstractContextManager):
         """The run-time address a pointer node holds, read from the target."""
         self.program.pointer_target(node)  # refuses void and function pointers first
         size = node.size or self.program.address_size
-        return int.from_bytes(self._read(self._runtime(node), size), self.codec.byte_order)
+        return int.from_bytes(self._read(self.runtime_address(node), size), self.codec.byte_order)
 
     def follow(self, node: Node, index: int = 0) -> Node:
         """The object pointer ``node`` points to (``index`` elements further on, as ``p[i]``).
@@ -128,7 +129,7 @@ class Session(AbstractContextManager):
         value = self.pointer_value(node)
         pointee = self.program.pointee(node, value, self.bias, index)
         try:
-            self._read(self._runtime(pointee), 1)
+            self._read(self.runtime_address(pointee), 1)
         except RemoteError as exc:
             raise IntrospectError(
                 f"{node.path} points to 0x{value:x}, which the target cannot read ({exc})"
@@ -144,7 +145,7 @@ class Session(AbstractContextManager):
         if length is None:
             raise IntrospectError(f"{node.path} has an incomplete type ({node.type.spell()})")
         try:
-            data = self._read(self._runtime(node), length)
+            data = self._read(self.runtime_address(node), length)
         except RemoteError as exc:
             if not node.through_pointer:
                 raise
@@ -187,7 +188,7 @@ class Session(AbstractContextManager):
         var = node.variable
         if var.read_only or self.program.type_of(var).is_read_only or node.type.is_read_only:
             raise WriteRefused(f"{node.path} is read-only ({var.section or 'const'}); not written")
-        address = self._runtime(node)
+        address = self.runtime_address(node)
         if self.codec.is_text_array(node.type):
             try:
                 data = encode_string(_unquote(text), node.size or 0)
