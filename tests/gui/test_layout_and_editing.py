@@ -5,11 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 from gui_helpers import wait_connected
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QModelIndex, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QLineEdit
 
 from workbench.gui.tree_model import ADDRESS as TREE_ADDRESS
+from workbench.gui.tree_model import TYPE as TREE_TYPE
 from workbench.gui.tree_model import VALUE as TREE_VALUE
 from workbench.gui.var_mime import PATHS_MIME
 from workbench.gui.watch_model import VALUE as WATCH_VALUE
@@ -185,3 +186,49 @@ def test_watch_list_reorder_remove_and_formats(qtbot, window, sim_url) -> None:
     panel.view.selectRow(2)
     panel.remove_selected()
     assert [e.path for e in watch.watch.entries] == ["fw_warn_overruns", "fw_led_blink_ms"]
+
+
+def expand_path(qtbot, view, model, path: str) -> QModelIndex:
+    """Expand ``path``'s row (fetched already, or top-level) and return its index."""
+    qtbot.waitUntil(lambda: model.index_of_path(path).isValid(), timeout=5000)
+    index = model.index_of_path(path)
+    view.expand(index)
+    return index
+
+
+def test_a_pointer_row_expands_to_the_object_it_points_to(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    view, model = window.tree.view, window.tree.model
+    expand_path(qtbot, view, model, "param_table")
+    qtbot.waitUntil(lambda: model.index_of_path("param_table[0]").isValid(), timeout=5000)
+    pointer = model.index_of_path("param_table[0]")
+    assert model.hasChildren(pointer)  # a followable pointer shows an expander before any read
+    view.expand(pointer)
+    # The registry's first entry: a param_def_t in the firmware's constant data.
+    entry = expand_path(qtbot, view, model, "(*param_table[0])")
+    assert model.data(entry) == "*param_table[0]"
+    assert model.data(entry.siblingAtColumn(TREE_TYPE)) == "const param_def_t"
+    qtbot.waitUntil(lambda: model.index_of_path("(*param_table[0]).name").isValid(),
+                    timeout=5000)
+    name_row = model.index_of_path("(*param_table[0]).name")
+    assert model.hasChildren(name_row)  # a pointer found through a pointer follows too
+    name = read_on_target(qtbot, window, "(*param_table[0]).name")
+    assert isinstance(name, int) and name != 0
+
+    view.collapse(pointer)  # forgotten: the pointer may point elsewhere when opened again
+    assert model.rowCount(pointer) == 0
+    view.expand(pointer)
+    qtbot.waitUntil(lambda: model.rowCount(pointer) == 1, timeout=5000)
+
+
+def test_a_null_pointer_row_says_so_instead_of_a_child(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    view, model = window.tree.view, window.tree.model
+    used = int(read_on_target(qtbot, window, "param_n"))
+    expand_path(qtbot, view, model, "param_table")
+    path = f"param_table[{used}]"  # the first unused slot of the registry: NULL
+    pointer = expand_path(qtbot, view, model, path)
+    qtbot.waitUntil(lambda: model.rowCount(pointer) == 1, timeout=5000)
+    assert "NULL" in model.data(model.index(0, TREE_VALUE, pointer))

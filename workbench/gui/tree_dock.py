@@ -112,6 +112,8 @@ class VariablePanel(QWidget):
         self.rate_box.valueChanged.connect(self._rate_changed)
         self.view.clicked.connect(self._clicked)
         self.view.expanded.connect(self._expanded)
+        self.view.collapsed.connect(self.model.forget_pointee)
+        self.model.followRequested.connect(self._follow)
         self.model.editRequested.connect(self.write)
 
     # ----- program and session -----
@@ -139,6 +141,21 @@ class VariablePanel(QWidget):
         item = self.model.item(index)
         if item is not None:
             self.read_items(item.children or [])
+
+    def _follow(self, item: TreeItem) -> None:
+        """Look up on the target what pointer row ``item`` points to, then show and read it."""
+        node = item.node
+        if self.model.session is None or node is None:
+            self.model.add_pointee(item, None, "not connected: a pointer is followed on the "
+                                               "target")
+            return
+
+        def finished(pointee: Any, error: BaseException | None) -> None:
+            self.model.add_pointee(item, pointee, None if error is None else str(error))
+            if error is None:
+                self.read_items(item.children or [])
+
+        self.bridge.run(lambda info, target: info.session.follow(node), finished)
 
     def read_items(self, items: list[TreeItem], key: str | None = None,
                    done: Any = None) -> None:

@@ -5,7 +5,9 @@ created only when the view expands it (``canFetchMore``/``fetchMore``), arrays i
 ``PAGE`` elements, so an array of thousands of elements or a program of many thousands of
 variables opens at once. Types are resolved when a row is first shown. Values are read on the
 link worker: ``leaves_to_read`` names the rows to refresh and ``apply_values`` fills them in.
-Editing the value column hands the text to ``editRequested``; the window writes it.
+Editing the value column hands the text to ``editRequested``; the window writes it. A pointer
+whose target type is known has one child, the object it points to: expanding it asks the dock
+(``followRequested``) to read the pointer on the target, and collapsing it forgets the answer.
 """
 
 from __future__ import annotations
@@ -44,8 +46,8 @@ _ROOT = QModelIndex()
 
 
 class TreeItem:
-    __slots__ = ("_node", "children", "error", "label", "parent", "program", "row", "text",
-                 "total", "variable")
+    __slots__ = ("_node", "children", "error", "following", "label", "parent", "program", "row",
+                 "text", "total", "variable")
 
     def __init__(self, program: Program, parent: TreeItem | None, row: int,
                  variable: Variable | None = None, node: Node | None = None,
@@ -60,6 +62,7 @@ class TreeItem:
         self.total = -1  # number of children there will be (-1: not known yet)
         self.text = ""
         self.error: str | None = None
+        self.following = False  # a pointer whose target is being looked up on the target
 
     @property
     def node(self) -> Node | None:
@@ -77,7 +80,9 @@ class TreeItem:
                 self.total = 0
             else:
                 stripped = node.type.strip()
-                if is_leaf(node):
+                if stripped.kind == "pointer" and self.program.followable(node):
+                    self.total = 1  # the object it points to, found on the target
+                elif is_leaf(node):
                     self.total = 0
                 elif stripped.kind in ("struct", "union"):
                     self.total = len(self.program.children(node))
@@ -88,8 +93,16 @@ class TreeItem:
         return self.total
 
 
+def is_pointer(item: TreeItem) -> bool:
+    node = item.node
+    return node is not None and node.type.strip().kind == "pointer"
+
+
 class VariableTreeModel(QAbstractItemModel):
     editRequested = Signal(str, str)  # path, text
+    # A pointer row was expanded: its target must be read to know what it points to. The
+    # dock asks the link and answers with ``add_pointee`` (the model never waits on a link).
+    followRequested = Signal(object)  # TreeItem
 
     def __init__(self, parent: Any = None) -> None:
         super().__init__(parent)
@@ -215,6 +228,8 @@ class VariableTreeModel(QAbstractItemModel):
         item = self.item(parent)
         if item is None:
             return len(self._roots) < len(self._matching)
+        if is_pointer(item) and item.following:
+            return False
         fetched = len(item.children) if item.children is not None else 0
         return fetched < item.child_count()
 
@@ -229,6 +244,11 @@ class VariableTreeModel(QAbstractItemModel):
                 self.endInsertRows()
             return
         if item.node is None:
+            return
+        if is_pointer(item):
+            if not item.following and not item.children:
+                item.following = True
+                self.followRequested.emit(item)
             return
         if item.children is None:
             item.children = []
@@ -255,6 +275,38 @@ class VariableTreeModel(QAbstractItemModel):
             item.children.append(TreeItem(item.program, item, start + offset, node=child,
                                           label=label))
         self.endInsertRows()
+
+    def add_pointee(self, item: TreeItem, pointee: Node | None, error: str | None) -> None:
+        """Show what pointer row ``item`` points to (or why it cannot be followed)."""
+        item.following = False
+        if item.program is not self.program or item.children or not self._attached(item):
+            return  # the tree was rebuilt, or the row was answered already
+        label = f"*{item.node.path}" if item.node is not None else "*"  # the C expression
+        child = TreeItem(item.program, item, 0, node=pointee, label=label)
+        if pointee is None:
+            child.error = error or "cannot follow"
+            child.total = 0
+        self.beginInsertRows(self.createIndex(item.row, 0, item), 0, 0)
+        item.children = [child]
+        self.endInsertRows()
+
+    def forget_pointee(self, index: AnyIndex) -> None:
+        """Drop a collapsed pointer's target row: the pointer may point elsewhere next time."""
+        item = self.item(index)
+        if item is None or not is_pointer(item) or not item.children:
+            return
+        self.beginRemoveRows(self.createIndex(item.row, 0, item), 0, len(item.children) - 1)
+        item.children = None
+        self.endRemoveRows()
+
+    def _attached(self, item: TreeItem) -> bool:
+        """Whether ``item`` is still a row of this model (not of a tree since replaced)."""
+        while item.parent is not None:
+            siblings = item.parent.children or []
+            if item.row >= len(siblings) or siblings[item.row] is not item:
+                return False
+            item = item.parent
+        return item.row < len(self._roots) and self._roots[item.row] is item
 
     def headerData(self, section: int, orientation: Qt.Orientation,
                    role: int = Qt.ItemDataRole.DisplayRole) -> Any:
