@@ -30,7 +30,7 @@ from workbench.introspect.values import ValueInputError, decode_string
 from workbench.model.leaf_values import format_leaf, read_length
 
 from .link_bridge import LinkBridge
-from .tree_model import VALUE, TreeItem, VariableTreeModel
+from .tree_model import ADDRESS, VALUE, TreeItem, VariableTreeModel
 from .value_delegate import ValueDelegate
 
 FILTER_DELAY_MS = 150
@@ -125,7 +125,21 @@ class VariablePanel(QWidget):
 
     def set_session(self, session: Session | None) -> None:
         self.model.set_session(session)
+        self._fit_address_column(session)
         self._visible_timer.start()
+
+    def _fit_address_column(self, session: Session | None) -> None:
+        """Make the address column as wide as the target's addresses (a host build's run-time
+        addresses have twelve hex digits, an MCU's eight), measured once, not per row."""
+        program = self.model.program
+        if program is None:
+            return
+        bias = session.bias if session is not None else 0
+        highest = max((s.address + s.size for s in program.sections), default=0) + bias
+        sample = "0x" + "f" * max(4, len(f"{highest:x}")) + ".31:1"
+        width = self.view.fontMetrics().horizontalAdvance(sample) + 16
+        self.view.header().resizeSection(ADDRESS, max(width, self.view.header().sectionSize(
+            ADDRESS)))
 
     def _node_for(self, index: Any) -> Any:
         item = self.model.item(index)
