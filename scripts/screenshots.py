@@ -28,7 +28,8 @@ TIME_PLOTS = (
     ["walk_state.target[0].x", "walk_state.target[1].x", "walk_state.sway"],
     ["robot_gyro_rad_s[0]", "robot_gyro_rad_s[1]"],
 )
-XY_PLOTS = (["walk_state.foot[0].x", "walk_state.foot[0].lift"],)
+XY_PLOTS = (["walk_state.foot[0].x", "walk_state.foot[0].lift"],
+            ["walk_state.foot[1].x", "walk_state.foot[1].lift"])
 WATCH = ["sched_stats.cycle_counter", "sched_stats.overruns", "walk_state.steps",
          "walk_state.support", "attitude_state.roll", "attitude_state.pitch",
          "head_reflex_state.triggers"]
