@@ -258,7 +258,7 @@ class Streamer:
             if handles and self.target.alive:
                 self.stop(handles)
         finally:
-            self.target.listen(Message.STREAM_DATA, None)
+            self.target.unlisten(Message.STREAM_DATA, self._on_record)
 
     def _mask(self, handles: Sequence[StreamHandle]) -> int:
         mask = 0
@@ -275,8 +275,10 @@ class Streamer:
         index, tag, count, seq, cycle = HEADER.unpack_from(data)
         with self._lock:
             handle = self._handles.get(index)
-        if handle is None or handle.tag != tag:
-            self.unknown_records += 1
+        if handle is None:
+            return  # a stream another streamer of this target configured
+        if handle.tag != tag:
+            self.unknown_records += 1  # a record of this index's previous configuration
             return
         body = memoryview(data)[HEADER.size:]
         if count == 0 or len(body) != count * handle.sample_size:

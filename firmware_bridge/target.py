@@ -182,7 +182,7 @@ class Target:
         self._send_lock = threading.Lock()
         self._pending: dict[tuple[int, int], _Pending] = {}
         self._subscribers: list[Subscription] = []
-        self._frame_listeners: dict[int, Callable[[bytes], None]] = {}
+        self._frame_listeners: dict[int, list[Callable[[bytes], None]]] = {}
         self._tx_seq = 0
         self._rx_seq: int | None = None
         self._dead: LinkError | None = None
@@ -414,17 +414,24 @@ class Target:
         with self._lock, contextlib.suppress(ValueError):
             self._subscribers.remove(sub)
 
-    def listen(self, cmd: int, callback: Callable[[bytes], None] | None) -> None:
+    def listen(self, cmd: int, callback: Callable[[bytes], None]) -> None:
         """Hand the DATA of every unsolicited ``cmd`` frame to ``callback`` (reader thread).
 
-        One listener per command (``None`` removes it); used for stream records, which are
-        too many for the LOG/STATUS subscriptions' per-message objects.
+        Used for stream records, which are too many for the LOG/STATUS subscriptions'
+        per-message objects. Several listeners may share a command (the plots' streamer and
+        a tuning experiment's both hear every record and keep their own streams' records).
         """
         with self._lock:
-            if callback is None:
-                self._frame_listeners.pop(cmd, None)
-            else:
-                self._frame_listeners[cmd] = callback
+            listeners = self._frame_listeners.setdefault(cmd, [])
+            if callback not in listeners:
+                listeners.append(callback)
+
+    def unlisten(self, cmd: int, callback: Callable[[bytes], None]) -> None:
+        """Stop handing ``cmd`` frames to ``callback`` (nothing happens if it was not listening)."""
+        with self._lock:
+            listeners = self._frame_listeners.get(cmd, [])
+            if callback in listeners:
+                listeners.remove(callback)
 
     # --- parameters --------------------------------------------------------------------------
 
@@ -654,13 +661,18 @@ class Target:
                     if pending.reply is None:
                         pending.resend = True
                         pending.cond.notify_all()
-        elif (listener := self._frame_listeners.get(frame.cmd)) is not None:
-            try:
-                listener(frame.data)
-            except Exception:  # a listener's bug must not kill the link's reader
-                log.exception("listener of frame %#04x failed", frame.cmd)
+        elif listeners := self._listeners_of(frame.cmd):
+            for listener in listeners:
+                try:
+                    listener(frame.data)
+                except Exception:  # a listener's bug must not kill the link's reader
+                    log.exception("listener of frame %#04x failed", frame.cmd)
         else:
             log.debug("ignored frame %#04x from %s", frame.cmd, self.url)
+
+    def _listeners_of(self, cmd: int) -> list[Callable[[bytes], None]]:
+        with self._lock:
+            return list(self._frame_listeners.get(cmd, ()))
 
     def _track_seq(self, seq: int) -> None:
         with self._lock:

@@ -105,3 +105,22 @@ def test_metrics_of_a_known_second_order_step() -> None:
     assert m.settling_time_s <= np.log(0.05 * np.sqrt(1 - zeta**2)) / (-zeta * wn) + 1e-3
     with pytest.raises(ValueError, match="no samples"):
         response(t, y, 10.0)
+
+
+def test_compare_sets_side_by_side_with_the_target() -> None:
+    a = gainsets.GainSet("a", {"x.kp": 0.1, "x.kd": 0.01})
+    b = gainsets.GainSet("b", {"x.kp": 0.1, "x.kd": 0.02, "y.kp": 1.0})
+    # The target holds float32: 0.1 comes back as 0.10000000149..., which is not a difference.
+    now = {"x.kp": float(np.float32(0.1)), "x.kd": 0.02, "y.kp": 1.5}
+    table = gainsets.compare_sets([a, b], now)
+    assert table.columns == ("a", "b", "target now")
+    rows = {r.name: r for r in table.rows}
+    assert set(rows) == {"x.kp", "x.kd", "y.kp"}
+    assert not rows["x.kp"].differs
+    assert rows["x.kd"].differs and rows["x.kd"].differs_at(1) and rows["x.kd"].differs_at(2)
+    assert rows["y.kp"].values == (None, 1.0, 1.5) and rows["y.kp"].differs
+    assert [r.name for r in table.differing] == ["x.kd", "y.kp"]
+    text = table.as_text().splitlines()
+    assert text[1].startswith("* x.kd") and text[2].startswith("  x.kp")
+    exact = gainsets.compare_sets([a], now, tolerance=0.0)  # rows: what the saved set has
+    assert {r.name for r in exact.differing} == {"x.kp", "x.kd"}

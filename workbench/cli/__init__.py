@@ -30,6 +30,7 @@ SUBCOMMAND_MODULES = (
     "gui",
     "sim",
     "tune",
+    "experiment",
 )
 
 

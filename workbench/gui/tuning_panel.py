@@ -4,10 +4,14 @@ A thin view over ``workbench.tuning``: on connect it lists the parameters, disco
 controllers (``controllers.discover``) and builds one row per gain, bounded by the registered
 range; an edit goes through ``GainEditor`` (clamping, linked partners, undo) and the writes it
 returns are sent at once on the link worker. Partners (left/right, pitch/roll) get a link box.
-Gain sets are saved to and loaded from ``GainSetStore``. Push experiments and the auto-tuner
-run headless in a child process (``BackgroundJob``), because this process's simulated robot is
-the one the window is connected to; each finished push run is overlaid on the plot (tilt) and
-added to the runs table with its metrics, which can be exported as CSV.
+Gain sets are saved to and loaded from ``GainSetStore`` and compared side by side with the
+target's gains (``tuning_compare``). A step or pulse (on a parameter or a variable by C path)
+runs live on the connected target through the link worker (``live.run_live``, recorded by
+streaming), as does a push on a connected ``sim://`` (the robot view shows it); a push can
+instead run headless in a child process, like the auto-tuner (``BackgroundJob``), because this
+process's one simulated robot is the window's. Every finished run is overlaid on the plot (the
+chosen channel, against the time since its event) and added to the runs table with its
+metrics and gain set; runs export as CSV.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
+    QComboBox,
     QDoubleSpinBox,
     QFileDialog,
     QGridLayout,
@@ -36,15 +41,28 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.tuning import controllers as ctl
+from workbench.tuning import live
 from workbench.tuning.background import BackgroundJob
 from workbench.tuning.editor import GainEditor
-from workbench.tuning.experiments import PushSpec, Run, compute_metrics, write_csv
+from workbench.tuning.experiments import (
+    TILT,
+    PushSpec,
+    Run,
+    Spec,
+    StepSpec,
+    compute_metrics,
+    gains_label,
+    write_csv,
+)
 from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
 
 from .link_bridge import LinkBridge
+from .tuning_compare import CompareDialog
 
 SLIDER_STEPS = 1000
-RUN_COLUMNS = ("run", "fell", "peak tilt °", "recovery s", "tilt RMS °", "overshoot %")
+RUN_COLUMNS = ("run", "gains", "fell", "peak tilt °", "recovery s", "channel", "peak",
+               "overshoot %", "settling s", "RMS")
+STEP_SUGGESTIONS = ("balance.output_limit", "robot_joints[3].offset_units")
 
 
 class GainRow:
@@ -99,6 +117,9 @@ class TuningPanel(QWidget):
         self.runs: list[Run] = []
         self.job: BackgroundJob | None = None
         self.best_gains: dict[str, float] | None = None
+        self.live_token: live.CancelToken | None = None  # the live run in progress
+        self.current_set: str | None = None  # the gain set loaded or saved, until an edit
+        self.compare_dialog: CompareDialog | None = None
         self._job_event.connect(self._on_job_event, Qt.ConnectionType.QueuedConnection)
 
         buttons = QHBoxLayout()
@@ -106,7 +127,8 @@ class TuningPanel(QWidget):
         for label, slot in (("Refresh", self.refresh), ("Undo", self.undo), ("Redo", self.redo),
                             ("Defaults", self.revert), ("Store to target", self.store_target),
                             ("Save set…", self._save_set_dialog),
-                            ("Load set…", self._load_set_dialog)):
+                            ("Load set…", self._load_set_dialog),
+                            ("Compare sets…", self.open_compare)):
             button = QPushButton(label)
             button.clicked.connect(slot)
             buttons.addWidget(button)
@@ -128,14 +150,46 @@ class TuningPanel(QWidget):
         self.push_at.setValue(1.0)
         self.push_at.setSuffix(" s")
         self.walking = QCheckBox("walking")
+        self.push_live = QCheckBox("live")
+        self.push_live.setChecked(True)
+        self.push_live.setToolTip("push the connected simulated robot (the robot view shows "
+                                  "it); off: a fresh robot in a child process")
         self.run_button = QPushButton("Run push")
         self.run_button.clicked.connect(self.run_push)
         export = QPushButton("Export runs…")
         export.clicked.connect(self._export_dialog)
         for w in (QLabel("Push"), self.push_force, QLabel("dir"), self.push_direction,
-                  QLabel("at"), self.push_at, self.walking, self.run_button, export):
+                  QLabel("at"), self.push_at, self.walking, self.push_live, self.run_button,
+                  export):
             experiment.addWidget(w)
         experiment.addStretch(1)
+
+        step = QHBoxLayout()
+        self.step_variable = QComboBox()
+        self.step_variable.setEditable(True)
+        self.step_variable.setMinimumContentsLength(24)
+        self.step_variable.setToolTip("a parameter name or a variable's C path on the target")
+        self.step_variable.addItems(list(STEP_SUGGESTIONS))
+        self.step_amplitude = QDoubleSpinBox()
+        self.step_amplitude.setRange(-1e6, 1e6)
+        self.step_amplitude.setDecimals(4)
+        self.step_amplitude.setValue(-0.05)
+        self.step_duration = QDoubleSpinBox()
+        self.step_duration.setRange(0.0, 60.0)
+        self.step_duration.setDecimals(2)
+        self.step_duration.setSuffix(" s")
+        self.step_duration.setSpecialValueText("step")  # 0: a step (kept), else a pulse
+        self.step_seconds = QDoubleSpinBox()
+        self.step_seconds.setRange(0.2, 60.0)
+        self.step_seconds.setValue(2.0)
+        self.step_seconds.setSuffix(" s")
+        self.step_button = QPushButton("Run step")
+        self.step_button.clicked.connect(self.run_step)
+        for w in (QLabel("Step"), self.step_variable, QLabel("by"), self.step_amplitude,
+                  QLabel("pulse"), self.step_duration, QLabel("record"), self.step_seconds,
+                  self.step_button):
+            step.addWidget(w)
+        step.addStretch(1)
 
         tune = QHBoxLayout()
         self.budget = QSpinBox()
@@ -156,20 +210,34 @@ class TuningPanel(QWidget):
         tune.addStretch(1)
 
         self.plot = pg.PlotWidget()
-        self.plot.setLabel("left", "tilt", "°")
-        self.plot.setLabel("bottom", "time after push", "s")
+        self.plot.setLabel("left", TILT)
+        self.plot.setLabel("bottom", "time after the event", "s")
         self.plot.addLegend()
+        self.plot_channel = QComboBox()
+        self.plot_channel.setToolTip("the channel overlaid and measured in the table")
+        self.plot_channel.currentTextChanged.connect(lambda _t: self._redraw())
+        self.run_status = QLabel("")
+        plot_row = QHBoxLayout()
+        plot_row.addWidget(QLabel("Channel"))
+        plot_row.addWidget(self.plot_channel, 1)
+        plot_row.addWidget(self.run_status, 1)
+        plot_box = QWidget()
+        plot_layout = QVBoxLayout(plot_box)
+        plot_layout.setContentsMargins(0, 0, 0, 0)
+        plot_layout.addLayout(plot_row)
+        plot_layout.addWidget(self.plot, 1)
         self.table = QTableWidget(0, len(RUN_COLUMNS))
         self.table.setHorizontalHeaderLabels(list(RUN_COLUMNS))
         splitter = QSplitter(Qt.Orientation.Vertical)
         splitter.addWidget(self.gain_area)
-        splitter.addWidget(self.plot)
+        splitter.addWidget(plot_box)
         splitter.addWidget(self.table)
         splitter.setStretchFactor(1, 2)  # the overlay gets the room the gain rows leave
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
         layout.addLayout(experiment)
+        layout.addLayout(step)
         layout.addLayout(tune)
         layout.addWidget(splitter)
 
@@ -182,6 +250,11 @@ class TuningPanel(QWidget):
             self.message.emit(f"controllers not read: {error}")
             return
         self.show_controllers(ctl.discover(infos), {i.name: float(i.value) for i in infos})
+        typed = self.step_variable.currentText()
+        names = [i.name for i in infos if not i.read_only and i.type.name != "BOOL"]
+        self.step_variable.clear()
+        self.step_variable.addItems(list(dict.fromkeys([*STEP_SUGGESTIONS, *names])))
+        self.step_variable.setEditText(typed)
 
     def show_controllers(self, found: list[ctl.Controller], values: dict[str, float]) -> None:
         while self.gain_grid.count():
@@ -226,6 +299,7 @@ class TuningPanel(QWidget):
     # ----- edits (applied live) -----
     def edit(self, name: str, value: float) -> None:
         if self.editor is not None:
+            self.current_set = None
             self._send(self.editor.set(name, value))
 
     def undo(self) -> None:
@@ -283,6 +357,7 @@ class TuningPanel(QWidget):
         except GainSetError as exc:
             self.message.emit(str(exc))
             return
+        self.current_set = name
         self.message.emit(f"gain set {name!r} saved to {path}")
 
     def load_set(self, name: str) -> None:
@@ -290,6 +365,17 @@ class TuningPanel(QWidget):
             self.apply_values(self.store.load(name).values, f"load {name}")
         except GainSetError as exc:
             self.message.emit(str(exc))
+            return
+        self.current_set = name
+
+    def open_compare(self) -> CompareDialog:
+        """The compare view (non-modal): saved sets and the gains the target holds now."""
+        if self.compare_dialog is not None:
+            self.compare_dialog.close()  # a fresh one lists the sets saved since
+        self.compare_dialog = CompareDialog(
+            self.store, lambda: self.editor.snapshot() if self.editor else None, self)
+        self.compare_dialog.show()
+        return self.compare_dialog
 
     def _save_set_dialog(self) -> None:
         name, ok = QInputDialog.getText(self, "Save gain set", "Name:")
@@ -321,9 +407,59 @@ class TuningPanel(QWidget):
         spec = PushSpec(self.push_force.value(), self.push_direction.value(), 0.1,
                         self.push_at.value(), self.push_at.value() + 2.0,
                         self.walking.isChecked())
+        info = self.bridge.info
+        if self.push_live.isChecked() and info is not None and info.robot is not None:
+            self.run_live(spec)
+            return
         gains = self.editor.snapshot() if self.editor is not None else {}
         self._start({"kind": "experiment", "spec": {"kind": "PushSpec", **spec.__dict__},
                      "gains": gains})
+
+    def run_step(self) -> None:
+        duration = self.step_duration.value()
+        seconds = self.step_seconds.value()
+        try:
+            spec = StepSpec(self.step_variable.currentText().strip(),
+                            self.step_amplitude.value(), duration or None,
+                            min(0.5, seconds / 4), seconds)
+        except ValueError as exc:
+            self.message.emit(f"step not run: {exc}")
+            return
+        self.run_live(spec)
+
+    def run_live(self, spec: Spec) -> None:
+        """Run ``spec`` on the connected target, on the link worker; the GUI never waits."""
+        if self.live_token is not None:
+            self.message.emit("an experiment is already running on the target")
+            return
+        if self.bridge.worker is None or self.bridge.info is None:
+            self.message.emit("experiments need a connected target")
+            return
+        token = live.CancelToken()
+        self.live_token = token
+        controllers = list(self.controllers)
+        gains = self.editor.snapshot() if self.editor is not None else None
+        gain_set = self.current_set
+
+        def job(info: Any, target: Any) -> Run:
+            run = live.run_live(spec, target, info.session, controllers=controllers,
+                                robot=info.robot, gains=gains, cancel=token)
+            run.summary["gain_set"] = gain_set
+            return run
+
+        self.run_status.setText(f"running: {spec.label}…")
+        self.cancel_button.setEnabled(True)
+        self.bridge.run(job, self._live_done)
+
+    def _live_done(self, run: Any, error: BaseException | None) -> None:
+        self.live_token = None
+        self.cancel_button.setEnabled(self.job is not None and self.job.running)
+        if error is not None:
+            self.run_status.setText(f"run failed: {error}")
+            self.message.emit(f"experiment: {error}")
+            return
+        self.run_status.setText(f"done: {run.label}")
+        self.add_run(run)
 
     def start_tuning(self) -> None:
         names = [c.name for c in self.controllers]
@@ -333,6 +469,8 @@ class TuningPanel(QWidget):
                      "start": self.editor.snapshot() if self.editor is not None else None})
 
     def cancel_job(self) -> None:
+        if self.live_token is not None:
+            self.live_token.cancel()  # the run restores what it changed, then reports
         if self.job is not None:
             self.job.cancel()
 
@@ -361,19 +499,42 @@ class TuningPanel(QWidget):
             self.add_run(_run_from_json(payload))
 
     def add_run(self, run: Run) -> None:
+        run.summary.setdefault("gain_set", self.current_set)
         self.runs.append(run)
-        pen = pg.intColor(len(self.runs) - 1, hues=9)
-        self.plot.plot(run.t - run.event_s, run.channels["truth.tilt_deg"], pen=pen,
-                       name=f"{len(self.runs)}: {run.label}")
-        row = self.table.rowCount()
-        self.table.insertRow(row)
-        m = run.metrics.get("truth.tilt_deg")
-        s = run.summary
-        cells = (f"{row + 1}: {run.label}", "yes" if run.fell else "no",
-                 _num(s.get("peak_tilt_deg")), _num(s.get("recovery_time_s")),
-                 _num(s.get("tilt_rms_deg")), _num(m.overshoot_pct if m else None))
-        for col, text in enumerate(cells):
-            self.table.setItem(row, col, QTableWidgetItem(text))
+        known = {self.plot_channel.itemText(i) for i in range(self.plot_channel.count())}
+        keep = self.plot_channel.currentText() if known else ""
+        self.plot_channel.blockSignals(True)  # one redraw below, not one per new channel
+        try:
+            self.plot_channel.addItems([n for n in run.channels if n not in known])
+            self.plot_channel.setCurrentText(keep if keep in run.channels else _primary(run))
+        finally:
+            self.plot_channel.blockSignals(False)
+        self._redraw()
+
+    def _redraw(self) -> None:
+        channel = self.plot_channel.currentText()
+        self.plot.clear()
+        self.plot.setLabel("left", channel)
+        for k, run in enumerate(self.runs):
+            if channel in run.channels:
+                gains = run.summary.get("gain_set") or gains_label(run.gains)
+                self.plot.plot(run.t - run.event_s, run.channels[channel],
+                               pen=pg.intColor(k, hues=9),
+                               name=f"{k + 1}: {run.label} [{gains}]")
+        self.table.setRowCount(0)
+        for k, run in enumerate(self.runs):
+            self.table.insertRow(k)
+            m = run.metrics.get(channel)
+            s = run.summary
+            fell = s.get("fell")
+            cells = (f"{k + 1}: {run.label}", s.get("gain_set") or gains_label(run.gains),
+                     "–" if fell is None else "yes" if fell else "no",
+                     _num(s.get("peak_tilt_deg")), _num(s.get("recovery_time_s")),
+                     channel if m is not None else "–",
+                     _num(m.peak if m else None), _num(m.overshoot_pct if m else None),
+                     _num(m.settling_time_s if m else None), _num(m.rms if m else None))
+            for col, text in enumerate(cells):
+                self.table.setItem(k, col, QTableWidgetItem(text))
 
     def _export_dialog(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Export runs", "runs.csv", "CSV (*.csv)")
@@ -384,8 +545,19 @@ class TuningPanel(QWidget):
                 self.message.emit(f"runs not exported: {exc}")
 
     def shutdown(self) -> None:
+        if self.live_token is not None:
+            self.live_token.cancel()
         if self.job is not None:
             self.job.cancel()
+
+
+def _primary(run: Run) -> str:
+    """The channel a run is about: tilt when there is ground truth, else what was stepped."""
+    if TILT in run.channels:
+        return TILT
+    if isinstance(run.spec, StepSpec) and run.spec.variable in run.channels:
+        return run.spec.variable
+    return next(iter(run.channels), "")
 
 
 def _num(value: Any) -> str:

@@ -129,16 +129,67 @@ class GainSetStore:
 class Difference:
     name: str
     values: tuple[float | None, ...]  # one per compared set, None where a set lacks it
+    tolerance: float = 0.0  # relative: values this close count as equal
+
+    def same(self, a: float | None, b: float | None) -> bool:
+        if a is None or b is None:
+            return a is b
+        return abs(a - b) <= self.tolerance * max(abs(a), abs(b))
 
     @property
     def differs(self) -> bool:
-        return len(set(self.values)) > 1
+        return any(not self.same(self.values[0], v) for v in self.values[1:])
+
+    def differs_at(self, column: int) -> bool:
+        """Whether column ``column`` differs from the first (the reference) column."""
+        return not self.same(self.values[0], self.values[column])
 
 
-def compare(sets: Sequence[GainSet]) -> list[Difference]:
+def compare(sets: Sequence[GainSet], tolerance: float = 0.0) -> list[Difference]:
     """Row per parameter in any of ``sets``, sorted by name."""
     names = sorted({n for s in sets for n in s.values})
-    return [Difference(n, tuple(s.values.get(n) for s in sets)) for n in names]
+    return [Difference(n, tuple(s.values.get(n) for s in sets), tolerance) for n in names]
+
+
+#: The target stores gains as float32: a set saved from it and read back agrees to ~6e-8.
+FLOAT32_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Gain sets side by side: one column per set (the first is the reference)."""
+
+    columns: tuple[str, ...]
+    rows: tuple[Difference, ...]
+
+    @property
+    def differing(self) -> list[Difference]:
+        return [r for r in self.rows if r.differs]
+
+    def as_text(self) -> str:
+        """A plain table, differing rows marked with ``*``."""
+        width = max([len("parameter"), *(len(r.name) for r in self.rows)])
+        cells = [f"{c[:12]:>12}" for c in self.columns]
+        lines = [f"  {'parameter':<{width}} " + " ".join(cells)]
+        for r in self.rows:
+            values = " ".join("           –" if v is None else f"{v:12.6g}" for v in r.values)
+            lines.append(f"{'*' if r.differs else ' '} {r.name:<{width}} {values}")
+        return "\n".join(lines)
+
+
+def compare_sets(sets: Sequence[GainSet], current: Mapping[str, float] | None = None, *,
+                 current_label: str = "target now",
+                 tolerance: float = FLOAT32_TOLERANCE) -> Comparison:
+    """``sets`` (and the target's ``current`` values, as the last column) side by side; rows
+    are every parameter any saved set has (all of ``current``'s when no set is given)."""
+    columns = [s.name for s in sets]
+    tables: list[Mapping[str, float]] = [s.values for s in sets]
+    if current is not None:
+        columns.append(current_label)
+        tables.append(current)
+    names = sorted({n for s in sets for n in s.values} if sets else set(current or {}))
+    rows = tuple(Difference(n, tuple(t.get(n) for t in tables), tolerance) for n in names)
+    return Comparison(tuple(columns), rows)
 
 
 def restrict(values: Mapping[str, float], names: Sequence[str]) -> dict[str, float]:

@@ -1,0 +1,248 @@
+"""Live experiments: steps, pulses and pushes on a connected target, recorded by streaming.
+
+On the in-process ``sim://`` (one target for the module: a process has one) and on the POSIX
+firmware over a real TCP socket, so "any target" is shown on a non-simulated one too. Every
+metric is recomputed here from the recorded arrays with plain loops, independently of
+``metrics.response``'s vectorised code.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from firmware_bridge.links import open_link
+from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
+from firmware_bridge.protocol import Command
+from firmware_bridge.stream import StreamLimits
+from firmware_bridge.target import Target, open_target
+from workbench.introspect.access import Session
+from workbench.introspect.program import Program
+from workbench.plots.acquisition import Acquisition, ChannelSpec
+from workbench.plots.buffers import SampleStore
+from workbench.tuning import controllers as ctl
+from workbench.tuning import live
+from workbench.tuning.experiments import TILT, PushSpec, Run, StepSpec
+
+OFFSET = "robot_joints[3].offset_units"  # the left knee's assembly offset, servo units
+PRESENT = "robot_joint_present[3]"
+LIMIT = "balance.output_limit"
+LIMIT_VAR = "balance_state.output_limit"  # where the firmware keeps that parameter
+
+
+def direct(t: np.ndarray, v: np.ndarray, t0: float, step: float = 0.0,
+           band: float | None = None, window: float = 1.5) -> dict[str, float | None]:
+    """The documented metrics, computed sample by sample."""
+    before = [x for ti, x in zip(t, v, strict=True) if ti < t0]
+    after = [(ti, x) for ti, x in zip(t, v, strict=True) if ti >= t0]
+    baseline = sum(before) / len(before)
+    peak_t, peak = max(((ti, x - baseline) for ti, x in after), key=lambda p: abs(p[1]))
+    final = baseline + step
+    scale = abs(step) if step else abs(peak)
+    band = 0.05 * scale if band is None else band
+    settle: float | None = 0.0
+    for k, (_ti, x) in enumerate(after):
+        if abs(x - final) > band:
+            settle = None if k == len(after) - 1 else after[k + 1][0] - t0
+    inside = [(x - final) ** 2 for ti, x in after if ti <= t0 + window + 1e-12]
+    return {"baseline": baseline, "peak": peak, "peak_time_s": peak_t - t0,
+            "settling_time_s": settle, "rms": math.sqrt(sum(inside) / len(inside))}
+
+
+def assert_metrics_match(run: Run, channel: str, step: float = 0.0,
+                         band: float | None = None) -> None:
+    m = run.metrics[channel]
+    expected = direct(run.t, run.channels[channel], run.event_s, step, band)
+    assert m.baseline == pytest.approx(expected["baseline"], abs=1e-9)
+    assert m.peak == pytest.approx(expected["peak"], abs=1e-9)
+    assert m.peak_time_s == pytest.approx(expected["peak_time_s"], abs=1e-9)
+    assert m.rms == pytest.approx(expected["rms"], abs=1e-9)
+    if expected["settling_time_s"] is None:
+        assert m.settling_time_s is None
+    else:
+        assert m.settling_time_s == pytest.approx(expected["settling_time_s"], abs=1e-9)
+
+
+def assert_streamed_on_cycles(run: Run) -> None:
+    assert run.summary["target_mode"] == "stream"
+    assert run.summary["lost_samples"] == 0
+    # The firmware's cycle counter is the time base: one sample per 10 ms cycle, no gaps.
+    assert np.allclose(np.diff(run.t), 0.01, atol=1e-9)
+
+
+def streams_in_use(target: Target) -> int:
+    limits = StreamLimits.decode(target.request(Command.STREAM_INFO))
+    return sum(1 for s in limits.streams if s.state != 0)
+
+
+# ----- sim:// -----------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def sim(native_file) -> Iterator[tuple[Target, Session, object]]:
+    port = open_link("sim://?storage=none")
+    target = Target(port, url="sim://")
+    program = Program.load(target.elf_path)
+    yield target, Session(program, target), port.robot
+    target.close()
+
+
+def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
+    target, session, robot = sim
+    found = ctl.discover(target.param_list())
+    # A plot already streams a variable on the same target: it must keep every sample.
+    store = SampleStore()
+    plots = Acquisition(session, store, mode="stream")
+    plots.reconfigure([ChannelSpec("sched_stats.cycle_counter")])
+    try:
+        step = live.run_live(StepSpec(OFFSET, 10.0, None, 0.3, 1.2), target, session,
+                             record=[PRESENT, "robot_gyro_rad_s[1]"], controllers=found,
+                             robot=robot)
+        pulse = live.run_live(StepSpec(LIMIT, -0.05, 0.3, 0.3, 1.2), target, session,
+                              controllers=found, robot=robot)
+        plot_stats = plots.stats()
+        counter = store.view("sched_stats.cycle_counter")
+    finally:
+        plots.stop()
+    assert plot_stats.lost == 0
+    counts = np.asarray(counter[1])
+    assert np.all(np.diff(counts) == 1)  # the plot's stream went on, sample after sample
+
+    assert_streamed_on_cycles(step)
+    v = step.channels[OFFSET]
+    assert np.all(v[step.t < step.event_s] == 0.0) and v[-1] == 10.0
+    assert step.summary["write_window_cycles"] <= 2  # the write took at most two cycles
+    assert_metrics_match(step, OFFSET, step=10.0)
+    assert_metrics_match(step, PRESENT)
+    assert_metrics_match(step, TILT, band=2.0)
+    # The knee servo followed its new zero: 10 units of 0.293 ° each, within a unit.
+    assert abs(step.metrics[PRESENT].peak) == pytest.approx(math.radians(10 * 300 / 1024),
+                                                            abs=math.radians(0.3))
+    assert session.read(OFFSET) == 0  # restored after the run
+
+    assert_streamed_on_cycles(pulse)
+    limit = pulse.channels[LIMIT]
+    base = pulse.summary["base"]
+    during = (pulse.t > pulse.event_s) & (pulse.t <= pulse.event_s + 0.3)
+    assert np.allclose(limit[during], base - 0.05, atol=1e-6)
+    assert limit[-1] == pytest.approx(base)
+    assert_metrics_match(pulse, LIMIT)
+    # Each controller's terms were streamed alongside; output = p + i + d within the limit.
+    terms = ["balance_state.pid[0].p", "balance_state.pid[0].i", "balance_state.pid[0].d"]
+    total = sum(pulse.channels[n] for n in terms)
+    out = pulse.channels["balance_state.pid[0].output"]
+    inside = np.abs(total) < base - 0.05 - 1e-3
+    assert np.allclose(out[inside], total[inside], atol=1e-6)
+    assert target.param_get(LIMIT) == pytest.approx(base)
+    assert streams_in_use(target) == 0  # the run's stream is gone, the plot's stopped
+
+
+def test_live_push_on_sim_records_truth_on_the_cycle_time_base(sim) -> None:
+    target, session, robot = sim
+    run = live.run_live(PushSpec(10.0, 0.0, 0.1, 0.4, 1.6), target, session, robot=robot)
+    assert_streamed_on_cycles(run)
+    assert run.event_s == pytest.approx(0.4, abs=1e-9)  # applied at exactly its cycle
+    tilt = run.channels[TILT]
+    assert np.isfinite(tilt).all()  # a truth sample for every streamed cycle
+    assert_metrics_match(run, TILT, band=2.0)
+    assert not run.fell and run.summary["recovery_time_s"] == run.metrics[TILT].settling_time_s
+    # The push moved the robot: the peak is well above the standing sway (< 0.5 °).
+    assert abs(run.metrics[TILT].peak) > 1.0
+    assert robot.after_step is None  # the truth hook is gone
+
+
+def test_cancel_restores_the_variable(sim) -> None:
+    target, session, _robot = sim
+    token = live.CancelToken()
+    box: dict[str, BaseException] = {}
+
+    def go() -> None:
+        try:
+            live.run_live(StepSpec(OFFSET, 5.0, None, 0.1, 30.0), target, session,
+                          record=[PRESENT], cancel=token)
+        except BaseException as exc:  # handed to the test thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=go)
+    worker.start()
+    deadline = threading.Event()
+    for _ in range(200):  # until the step has been written (at most 10 s)
+        if session.read(OFFSET) == 5:
+            break
+        deadline.wait(0.05)
+    assert session.read(OFFSET) == 5
+    token.cancel()
+    worker.join(timeout=10)
+    assert isinstance(box.get("error"), live.Cancelled)
+    assert session.read(OFFSET) == 0
+    assert streams_in_use(target) == 0
+
+
+# ----- the POSIX firmware over TCP --------------------------------------------------------------
+
+@pytest.fixture
+def posix(posix_firmware, native_file) -> Iterator[tuple[Target, Session]]:
+    firmware = posix_firmware("tcp")
+    program = Program.load(native_file(POSIX_EXECUTABLE), native_file(POSIX_MAP))
+    with open_target(firmware.url) as target:
+        yield target, Session(program, target)
+
+
+def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
+    target, session = posix
+    assert target.url.startswith("socket://")
+    found = ctl.discover(target.param_list())
+    pulse = live.run_live(StepSpec(OFFSET, 10.0, 0.2, 0.2, 0.8), target, session,
+                          controllers=found)
+    assert_streamed_on_cycles(pulse)
+    assert pulse.summary["fell"] is None  # no body: nothing can tell
+    assert_metrics_match(pulse, OFFSET)
+    v = pulse.channels[OFFSET]
+    assert v.max() == 10.0 and v[-1] == 0.0
+    # About 20 cycles high (0.2 s); host timing may stretch it by a few cycles, not shrink it.
+    assert 20 <= int((v == 10.0).sum()) <= 26
+
+    step = live.run_live(StepSpec(LIMIT, -0.05, None, 0.2, 0.8), target, session,
+                         record=[LIMIT_VAR])
+    assert_streamed_on_cycles(step)
+    streamed = step.channels[LIMIT_VAR]
+    base = step.summary["base"]
+    assert_metrics_match(step, LIMIT_VAR)
+    assert streamed[-1] == pytest.approx(base - 0.05, abs=1e-6)
+    # The firmware's own variable shows the write in the first cycles after the event time.
+    first = step.t[np.flatnonzero(np.abs(streamed - base) > 1e-6)[0]]
+    assert step.event_s < first <= step.event_s + 0.01 * (step.summary["write_window_cycles"]
+                                                            + 1) + 1e-9
+    assert target.param_get(LIMIT) == pytest.approx(base)
+    assert session.read(OFFSET) == 0
+
+    polled = live.run_live(StepSpec(OFFSET, -3.0, None, 0.2, 0.8), target, session,
+                           record=[OFFSET], mode="poll")
+    assert polled.summary["target_mode"] == "poll"
+    assert polled.summary["timebase"] == "cycle counter"
+    assert_metrics_match(polled, OFFSET, step=-3.0)
+    assert polled.channels[OFFSET][-1] == -3.0 and session.read(OFFSET) == 0
+
+
+def test_refused_experiments_change_nothing(posix) -> None:
+    target, session = posix
+    limit_before = target.param_get(LIMIT)
+    cases = [
+        (StepSpec("no_such_thing", 1.0), "no parameter or variable named 'no_such_thing'"),
+        (StepSpec(LIMIT, 5.0), r"outside its registered range 0\.\.0\.5"),
+        (StepSpec(OFFSET, 0.5), r"is an integer \(int16_t\)"),
+        (StepSpec(OFFSET, 40000.0), "does not fit"),
+        (StepSpec("fw_identity", 1.0), r"fw_identity is read-only \(\.rodata\)"),
+        (StepSpec("balance_state", 1.0), "a step needs an integer or a floating-point"),
+    ]
+    for spec, message in cases:
+        with pytest.raises(live.LiveError, match=message):
+            live.run_live(spec, target, session, record=[OFFSET])
+    with pytest.raises(live.LiveError, match="needs the simulated body"):
+        live.run_live(PushSpec(5.0), target, session)
+    assert target.param_get(LIMIT) == limit_before
+    assert session.read(OFFSET) == 0
+    assert streams_in_use(target) == 0  # not even a stream was configured
