@@ -80,7 +80,11 @@ def test_dock_runs_a_live_step_and_a_live_push_on_the_connected_sim(qtbot, windo
     panel.step_duration.setValue(0.3)
     panel.step_seconds.setValue(1.2)
     qtbot.mouseClick(panel.step_button, Qt.MouseButton.LeftButton)
-    assert panel.live_token is not None  # running on the link worker, the GUI goes on
+    assert panel.live_token is not None  # running off the GUI thread, the GUI goes on
+    # ... and off the link worker: a read through the window's link is served meanwhile,
+    # well before the 1.2 s recording is over.
+    assert target_value_of(qtbot, window, "sched_stats.cycle_counter") > 0
+    assert panel.live_token is not None and panel.table.rowCount() == 0
     qtbot.waitUntil(lambda: panel.table.rowCount() == 1, timeout=20_000)
     run = panel.runs[0]
     assert run.summary["target_mode"] == "stream" and run.summary["lost_samples"] == 0

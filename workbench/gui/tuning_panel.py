@@ -6,7 +6,7 @@ range; an edit goes through ``GainEditor`` (clamping, linked partners, undo) and
 returns are sent at once on the link worker. Partners (left/right, pitch/roll) get a link box.
 Gain sets are saved to and loaded from ``GainSetStore`` and compared side by side with the
 target's gains (``tuning_compare``). A step or pulse (on a parameter or a variable by C path)
-runs live on the connected target through the link worker (``live.run_live``, recorded by
+runs live on the connected target on a thread of its own (``live.run_live``, recorded by
 streaming), as does a push on a connected ``sim://`` (the robot view shows it); a push can
 instead run headless in a child process, like the auto-tuner (``BackgroundJob``), because this
 process's one simulated robot is the window's. Every finished run is overlaid on the plot (the
@@ -16,6 +16,7 @@ metrics and gain set; runs export as CSV.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import numpy as np
@@ -104,6 +105,7 @@ class GainRow:
 class TuningPanel(QWidget):
     message = Signal(str)
     _job_event = Signal(str, object)  # kind, payload: from the job's reader thread
+    _live_event = Signal(object, object)  # run, error: from a live experiment's thread
 
     def __init__(self, bridge: LinkBridge, parent: QWidget | None = None,
                  store: GainSetStore | None = None) -> None:
@@ -121,6 +123,7 @@ class TuningPanel(QWidget):
         self.current_set: str | None = None  # the gain set loaded or saved, until an edit
         self.compare_dialog: CompareDialog | None = None
         self._job_event.connect(self._on_job_event, Qt.ConnectionType.QueuedConnection)
+        self._live_event.connect(self._live_done, Qt.ConnectionType.QueuedConnection)
 
         buttons = QHBoxLayout()
         self.action_buttons: dict[str, QPushButton] = {}
@@ -428,7 +431,7 @@ class TuningPanel(QWidget):
         self.run_live(spec)
 
     def run_live(self, spec: Spec) -> None:
-        """Run ``spec`` on the connected target, on the link worker; the GUI never waits."""
+        """Run ``spec`` on the connected target, on a thread of its own; the GUI never waits."""
         if self.live_token is not None:
             self.message.emit("an experiment is already running on the target")
             return
@@ -441,15 +444,30 @@ class TuningPanel(QWidget):
         gains = self.editor.snapshot() if self.editor is not None else None
         gain_set = self.current_set
 
-        def job(info: Any, target: Any) -> Run:
-            run = live.run_live(spec, target, info.session, controllers=controllers,
-                                robot=info.robot, gains=gains, cancel=token)
-            run.summary["gain_set"] = gain_set
-            return run
+        def experiment(info: Any, target: Any) -> None:
+            try:
+                run = live.run_live(spec, target, info.session, controllers=controllers,
+                                    robot=info.robot, gains=gains, cancel=token)
+                run.summary["gain_set"] = gain_set
+            except Exception as exc:  # reported in the panel, as any failed job is
+                self._live_event.emit(None, exc)
+            else:
+                self._live_event.emit(run, None)
+
+        def start(info: Any, target: Any) -> None:
+            # The run lasts seconds: on a thread of its own, so that the link worker goes on
+            # serving the watch list, the tree and gain edits meanwhile (the target takes
+            # requests from several threads; the stream records reach every listener).
+            threading.Thread(target=experiment, args=(info, target), daemon=True,
+                             name="tuning-experiment").start()
 
         self.run_status.setText(f"running: {spec.label}…")
         self.cancel_button.setEnabled(True)
-        self.bridge.run(job, self._live_done)
+        self.bridge.run(start, self._live_started)
+
+    def _live_started(self, _result: Any, error: BaseException | None) -> None:
+        if error is not None:
+            self._live_done(None, error)
 
     def _live_done(self, run: Any, error: BaseException | None) -> None:
         self.live_token = None
