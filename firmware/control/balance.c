@@ -72,6 +72,7 @@ void balance_reset(void)
     }
     balance_state.support = SUPPORT_NONE;
     balance_state.leg_weight[0] = balance_state.leg_weight[1] = 0.0f;
+    balance_state.tilt_valid = 0;
 }
 
 void balance_pid_clear(balance_pid_t *c)
@@ -86,13 +87,16 @@ static float clampf(float v, float lo, float hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
-float balance_pid_step(balance_pid_t *c, float error, float dt, float limit)
+float balance_pid_step(balance_pid_t *c, float error, float di, float dt, float limit)
 {
     if (error != error) {
         error = 0.0f; /* a NaN rate must not poison the integral for ever */
     }
+    if (di != di) {
+        di = 0.0f;
+    }
     c->error = error;
-    c->integral += error * dt;
+    c->integral += di;
     if (c->ki != 0.0f) {
         float bound = c->i_limit / (c->ki < 0.0f ? -c->ki : c->ki);
         c->integral = clampf(c->integral, -bound, bound);
@@ -123,22 +127,41 @@ static void add_leg(float *t, unsigned hip_yaw, float weight)
     t[hip_yaw + 5u] += weight * pid[BALANCE_ANKLE_ROLL].output;
 }
 
-void balance_process(support_foot_t support, float roll_rate, float pitch_rate, float *t)
+/* The change of an angle from prev to now, across the +-pi seam the right way round. */
+static float angle_change(float now, float prev)
+{
+    float d = now - prev;
+    if (d > 3.1415927f) {
+        d -= 6.2831853f;
+    } else if (d < -3.1415927f) {
+        d += 6.2831853f;
+    }
+    return d;
+}
+
+void balance_process(support_foot_t support, const balance_input_t *in, float *t)
 {
     balance_state_t *b = &balance_state;
+    float di[2]; /* the integral's increment: roll, pitch */
     unsigned g;
     b->support = (uint8_t)support;
     if (!b->enabled || support == SUPPORT_NONE) {
         for (g = 0; g < BALANCE_GROUP_COUNT; g++) {
             balance_pid_clear(&b->pid[g]);
         }
+        b->tilt_valid = 0;
         return;
     }
+    di[0] = b->tilt_valid ? -angle_change(in->roll, b->tilt_prev[0]) : 0.0f;
+    di[1] = b->tilt_valid ? -angle_change(in->pitch, b->tilt_prev[1]) : 0.0f;
+    b->tilt_prev[0] = in->roll;
+    b->tilt_prev[1] = in->pitch;
+    b->tilt_valid = 1;
     for (g = 0; g < BALANCE_GROUP_COUNT; g++) {
         int pitch = (g % 2u) == 0u;
         b->pid[g].i_limit = b->i_limit;
-        (void)balance_pid_step(&b->pid[g], pitch ? -pitch_rate : -roll_rate, BALANCE_DT,
-                               b->output_limit);
+        (void)balance_pid_step(&b->pid[g], pitch ? -in->pitch_rate : -in->roll_rate,
+                               di[pitch ? 1 : 0], BALANCE_DT, b->output_limit);
     }
     /* A leg's share of the correction fades in and out when the support foot changes: the
      * walk switches support every step, and a correction that appeared or vanished in one

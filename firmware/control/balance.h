@@ -3,8 +3,11 @@
  *
  * Groups: ankle pitch and roll, hip pitch and roll, shoulder pitch and roll. Each controller
  * has setpoint 0 (no rotation), error e = -rate, and
- *     u = Kp e + Ki E + Kd (e - e_prev) / dt,   E = sum of e dt (clamped: anti-windup),
- * added to its joints' targets. Which joints get it depends on the support foot the active
+ *     u = Kp e + Ki E + Kd (e - e_prev) / dt,   E = integral of e (clamped: anti-windup),
+ * added to its joints' targets. E is summed from the fused tilt's change, not from the rate:
+ * E += -(tilt - tilt_prev). Without drift compensation the tilt is the integral of the rate,
+ * so that is the same sum; with it, the accelerometers' pull keeps the tilt, and so E, from
+ * wandering with the gyro's drift: what makes the I term usable (the thesis's outlook). Which joints get it depends on the support foot the active
  * motion module reports: both feet, all; one foot, that leg and both shoulders; none (fallen
  * or airborne), no correction, and the controllers are reset. Every term and output lives in
  * the group's struct, so the workbench can plot P, I and D separately.
@@ -44,6 +47,8 @@ typedef struct {
     float i_limit;         /* rad: the bound every controller's integral term gets */
     float fade_ms;         /* fade time of a leg's correction when the support changes */
     float leg_weight[2];   /* 0..1: share of the correction the left, right leg gets now */
+    float tilt_prev[2];    /* rad: the fused roll, pitch of the last cycle (for E) */
+    uint8_t tilt_valid;    /* tilt_prev holds a cycle's tilt (not after a reset) */
     balance_pid_t pid[BALANCE_GROUP_COUNT];
 } balance_state_t;
 
@@ -53,11 +58,18 @@ extern balance_state_t balance_state;
 unsigned balance_register_params(void);
 void balance_reset(void);
 
-/* One PID step; returns the output. */
-float balance_pid_step(balance_pid_t *c, float error, float dt, float limit);
+/* One PID step with error e and the integral's increment di (e dt for a plain PID); returns
+ * the output. */
+float balance_pid_step(balance_pid_t *c, float error, float di, float dt, float limit);
 void balance_pid_clear(balance_pid_t *c);
 
-/* One cycle: roll_rate and pitch_rate (rad/s, filtered), add corrections to targets. */
-void balance_process(support_foot_t support, float roll_rate, float pitch_rate, float *targets);
+/* The inputs of one cycle: filtered, bias-corrected rates (rad/s) and the fused tilt (rad). */
+typedef struct {
+    float roll_rate, pitch_rate;
+    float roll, pitch;
+} balance_input_t;
+
+/* One cycle: add the corrections the support foot calls for to targets. */
+void balance_process(support_foot_t support, const balance_input_t *in, float *targets);
 
 #endif /* BALANCE_H */

@@ -184,8 +184,14 @@ void motion_cycle(void)
     head_path_process(motion_targets);
     run_active_module();
     memcpy(out, motion_targets, sizeof motion_out.joint_target);
-    balance_process((support_foot_t)motion_state.support, attitude_state.rate[0],
-                    attitude_state.rate[1], out);
+    {
+        balance_input_t in;
+        in.roll_rate = attitude_state.rate[0];
+        in.pitch_rate = attitude_state.rate[1];
+        in.roll = attitude_state.roll;
+        in.pitch = attitude_state.pitch;
+        balance_process((support_foot_t)motion_state.support, &in, out);
+    }
     head_reflex_set_attitude(attitude_state.roll, attitude_state.pitch, attitude_state.rate[0],
                              attitude_state.rate[1]);
     head_reflex_process(motion_in.accel_g, motion_state.cycles, out);

@@ -1,7 +1,7 @@
 /*
  * Unit tests of the gyro drift compensation, including the measurement of its benefit: with a
- * constant gyro bias of 0.05 rad/s on a robot at rest, a balance I term (Ki = 1) integrates
- * the bias without compensation, and stays near zero with it.
+ * constant gyro bias of 0.05 rad/s on a robot at rest, a balance I term (Ki = 1, fed as in
+ * motion_cycle) integrates the bias without compensation, and stays near zero with it.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -21,7 +21,7 @@ static float integral_after(int enabled, int cycles)
 {
     const float gyro[3] = {BIAS, -BIAS, 0.0f};
     const float acc[3] = {0.0f, 0.0f, 1.0f};
-    balance_pid_t c = {0};
+    float t[JOINT_COUNT];
     int i;
     attitude_reset();
     attitude_state.enabled = (uint8_t)enabled;
@@ -29,13 +29,22 @@ static float integral_after(int enabled, int cycles)
     attitude_state.ki = 0.2f;
     attitude_state.accel_gate_g = 0.15f;
     attitude_state.bias_limit = 0.1f;
-    c.ki = 1.0f;
-    c.i_limit = 100.0f;
+    attitude_state.realign_deg = 0.0f; /* the filter alone, no jump back to the accelerometers */
+    balance_reset();
+    balance_state.enabled = 1;
+    balance_state.output_limit = 100.0f;
+    balance_state.i_limit = 100.0f;
+    balance_state.pid[BALANCE_ANKLE_ROLL].ki = 1.0f;
     for (i = 0; i < cycles; i++) {
+        balance_input_t in;
         attitude_update(gyro, acc, 0.01f);
-        (void)balance_pid_step(&c, -attitude_state.rate[0], 0.01f, 100.0f);
+        in.roll_rate = attitude_state.rate[0];
+        in.pitch_rate = attitude_state.rate[1];
+        in.roll = attitude_state.roll;
+        in.pitch = attitude_state.pitch;
+        balance_process(SUPPORT_BOTH, &in, t);
     }
-    return c.i;
+    return balance_state.pid[BALANCE_ANKLE_ROLL].i;
 }
 
 static void test_bias_is_learned(void **state)
@@ -65,9 +74,11 @@ static void test_benefit_for_the_i_term(void **state)
     (void)state;
     printf("I term after 60 s with a 0.05 rad/s gyro bias: %.4f rad without, %.4f rad with "
            "drift compensation\n", (double)without, (double)with);
-    assert_float_equal(without, -3.0f, 0.01);   /* -bias * 60 s */
-    assert_true(fabsf(with) < 0.35f);            /* settles while the bias is learned */
-    assert_true(fabsf(with) < 0.15f * fabsf(without));
+    assert_float_equal(without, -3.0f, 0.02);   /* -bias * 60 s */
+    /* With it, the integral is minus the fused tilt's change, which the accelerometers hold
+     * near 0 (measured: 0.0000 rad); without, every second adds the bias. */
+    assert_true(fabsf(with) < 0.01f);
+    assert_true(fabsf(with) < 0.01f * fabsf(without));
 }
 
 static void test_tilt_and_gate(void **state)
