@@ -1,0 +1,75 @@
+"""Push recovery of the balance control on the simulated robot, at every phase of the gait.
+
+The scenario tests push at one chosen instant; a push's effect depends on where in the step it
+lands (which foot carries the weight, how far the sway has gone). This benchmark pushes at
+``--phases`` instants spread over two steps (one gait cycle) and counts the falls with the
+default balance gains and with ``balance.enable = 0`` on the same timeline, in the same run:
+
+* walking forward at 0.15 m/s, pushed from the front (``--force-front``, default 8.5 N for 0.1 s,
+  the ``push-walking`` scenario's impulse);
+* walking, pushed from the left and from the right (``--force-side``, default 5 N for 0.1 s);
+* standing, pushed from the left (``--force-stand``, default 16 N for 0.1 s: the standing pose
+  takes 15 N without balance, topples at 16).
+
+It prints, per case, the falls with and without balance and their ratio (a figure below 1 is a
+benefit). Each run is a fresh headless robot, seed 0, faster than real time.
+
+Run: ``PYTHONPATH=. .venv/bin/python bench/push_recovery.py [--phases N]``
+(``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default ``build/dev/native``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and (REPO / "build/dev/native").is_dir():
+    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(REPO / "build/dev/native")
+
+from firmware_bridge.sim import scenario as sc  # noqa: E402
+
+GAIT_CYCLE_S = 0.6  # two steps of walk.x.time_per_step (300 ms): the pushes cover one cycle
+FIRST_PUSH_S = 3.0  # the walk's gentle start is over
+AFTER_PUSH_S = 3.0
+
+
+def fell(balance: bool, force: float, direction: float, at: float, walking: bool) -> bool:
+    actions = [sc.Action(0.0, "param", {"name": "balance.enable", "value": int(balance)})]
+    if walking:
+        actions.append(sc.Action(0.5, "walk", {"vx": 0.15, "vy": 0.0, "vyaw": 0.0}))
+    actions.append(sc.Action(at, "push", {"force_n": force, "direction_deg": direction,
+                                          "duration_s": 0.1}))
+    result = sc.run(sc.Scenario("push-phase", at + AFTER_PUSH_S, tuple(actions)))
+    return bool(result.metrics["fell"])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--phases", type=int, default=16)
+    parser.add_argument("--force-front", type=float, default=8.5)
+    parser.add_argument("--force-side", type=float, default=5.0)
+    parser.add_argument("--force-stand", type=float, default=16.0)
+    args = parser.parse_args()
+    cases = (("walking, pushed from the front", args.force_front, 180.0, True),
+             ("walking, pushed from the left", args.force_side, 270.0, True),
+             ("walking, pushed from the right", args.force_side, 90.0, True),
+             ("standing, pushed from the left", args.force_stand, 270.0, False))
+    start = time.perf_counter()
+    for label, force, direction, walking in cases:
+        times = [FIRST_PUSH_S + GAIT_CYCLE_S * i / args.phases for i in range(args.phases)]
+        on = sum(fell(True, force, direction, t, walking) for t in times)
+        off = sum(fell(False, force, direction, t, walking) for t in times)
+        ratio = f"{on / off:.2f}" if off else "n/a (no falls without balance)"
+        print(f"{label}, {force:g} N x 0.1 s at {args.phases} phases: falls with balance "
+              f"{on}/{args.phases}, without {off}/{args.phases}; ratio {ratio}", flush=True)
+    print(f"({time.perf_counter() - start:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
