@@ -63,7 +63,7 @@ static void test_integral_follows_the_tilt(void **state)
     balance_reset();
     balance_state.enabled = 1;
     balance_state.output_limit = 1.0f;
-    balance_state.i_limit = 1.0f;
+    balance_state.i_limit = 10.0f; /* the anti-windup bound far away */
     balance_state.pid[BALANCE_ANKLE_ROLL].ki = 1.0f;
     balance_state.pid[BALANCE_ANKLE_PITCH].ki = 1.0f;
     balance_process(SUPPORT_BOTH, &in, t); /* the first cycle only takes the reference */
