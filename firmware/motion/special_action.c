@@ -5,8 +5,16 @@
  * order: left leg (hip yaw, roll, pitch, knee, ankle pitch, roll), left arm (shoulder pitch,
  * roll, elbow), right leg, right arm, waist yaw. The kicks and the crouch are tuned on the
  * simulated robot (the kicks shift the hips 13 degrees over the support foot: at 9 the robot
- * fell toward the lifted foot); the two stand-up actions are still a first guess from the
- * geometry and do not get the simulated robot up (see tests/sim/test_motion_scenarios.py).
+ * fell toward the lifted foot), and so are the stand-ups (scenarios standup-front and
+ * standup-back, tests/sim/test_standup.py). Both need the hip to flex to 130, the knee to
+ * -150 and the ankle to 80 degrees (robot_config.c): only that deep a squat puts the feet
+ * under the centre of mass while the hands still touch the floor; within the earlier 100,
+ * -140 and 60 degrees every flat-footed pose with the centre of mass over the feet kept the
+ * hands 6 cm or more above the floor. The face-down stand-up works on every seed tried and
+ * with all its dwell times scaled by 0.8 to 1.25. The face-up one rolls backward over the
+ * shoulders onto the front first and is not reliable yet: the roll gets over on some seeds
+ * only (on the others the straight arms prop the robot up at about 140 degrees of tilt and
+ * it falls back onto its back).
  */
 #include "special_action.h"
 
@@ -37,16 +45,35 @@ static const uint8_t sa_body_joints[] = {
 static const int16_t p_stand[] = SYM(150, -300, 150, 0, 0, 200);
 static const int16_t p_crouch[] = SYM(500, -1000, 500, 0, 150, 300);
 
-/* Face down: arms reach forward over the head, legs tuck, arms push the torso up. */
-static const int16_t pf_reach[] = SYM(100, -100, 0, 0, 1500, 0);
-static const int16_t pf_tuck[] = SYM(900, -1300, 500, 0, 900, 0);
-static const int16_t pf_push[] = SYM(1100, -1350, 500, 0, -300, 0);
-static const int16_t p_squat[] = SYM(700, -1300, 600, 0, 0, 200);
+/* Both legs alike, no hip roll, the arms' shoulder roll given (left; the right mirrored). */
+#define ARMS(hp, kn, ap, sp, sr, el) \
+    {0, 0, hp, kn, ap, 0, sp, sr, el, 0, 0, hp, kn, ap, 0, sp, -(sr), el, 0}
 
-/* Face up: arms back to prop, sit up, fold forward over the feet. */
-static const int16_t pb_prop[] = SYM(600, -200, 0, 0, -900, 0);
-static const int16_t pb_sit[] = SYM(1100, -1300, 500, 0, -1200, 0);
-static const int16_t pb_fold[] = SYM(1200, -1350, 700, 0, 700, 0);
+/* Face down: the arms go out sideways along the floor, turn and swing down under the
+ * shoulders (a push-up that does not drag the hands through the floor), the knees come under
+ * the chest; then on hands and flat feet (hip 130, knee -150, ankle 80: torso 55 degrees
+ * forward, the centre of mass between hands and toes), the ankles and arms take the torso
+ * back until the centre of mass is over the feet, the hands lift and the legs unfold. */
+static const int16_t pf_spread[] = ARMS(150, -300, 150, 0, 900, 0);
+static const int16_t pf_turn[] = ARMS(150, -300, 150, 900, 900, 0);
+static const int16_t pf_press[] = ARMS(150, -300, 150, 900, 50, 0);
+static const int16_t pf_kneel[] = ARMS(1300, -1500, 300, 900, 50, 0);
+static const int16_t p_crawl[] = ARMS(1300, -1500, 800, 600, 50, 0);
+static const int16_t p_shift[] = ARMS(1300, -1500, 700, 500, 50, 0);
+static const int16_t p_over_feet[] = ARMS(1300, -1500, 600, 400, 50, 0);
+static const int16_t p_rise[] = SYM(1100, -1450, 600, 0, 0, 200);
+
+/* Face up: sit up, tuck the legs, and roll backward over the shoulders with the arms pushing
+ * the floor behind the head; when the roll gets over it lands kneeling face down, the legs
+ * still tucked. The arms swing out sideways and round to under the shoulders and push up onto
+ * hands and feet, and the rest is the face-down stand-up from p_crawl on. */
+static const int16_t pb_flat[] = SYM(0, 0, 0, 0, 0, 0);
+static const int16_t pb_sit[] = SYM(1000, 0, 0, 0, 0, 0);
+static const int16_t pb_tuck[] = SYM(1000, -1500, 800, 0, -300, 0);
+static const int16_t pb_roll[] = SYM(1300, -1500, 700, 0, -1200, 0);
+static const int16_t pb_wide[] = ARMS(1300, -1500, 700, -1200, 900, 0);
+static const int16_t pb_reach[] = ARMS(1300, -1500, 700, 1100, 900, 0);
+static const int16_t pb_press[] = ARMS(1300, -1500, 800, 1100, 50, 0);
 
 /* Kick with the left foot: weight onto the right foot, lift, swing back, kick, put down. */
 static const int16_t kl_shift[] = LEGS(150, -300, 150, 150, -300, 150, 130);
@@ -58,18 +85,39 @@ static const int16_t kr_lift[] = LEGS_MIRROR(450, -800, 350, 150, -300, 150, 130
 static const int16_t kr_back[] = LEGS_MIRROR(150, -900, 300, 150, -300, 150, 130);
 static const int16_t kr_kick[] = LEGS_MIRROR(600, -250, 50, 150, -300, 150, 130);
 
+/* A stand-up cannot stop half-way (it would leave the robot kneeling or on its head), so an
+ * abort plays on to the end; balance (SUPPORT_BOTH) only acts once the robot is on its feet. */
 static const kf_state_t s_standup_front[] = {
-    {pf_reach, 600, 1, 3, SUPPORT_NONE},
-    {pf_tuck, 700, 2, 3, SUPPORT_NONE},
-    {pf_push, 800, 3, 3, SUPPORT_BOTH},
-    {p_squat, 800, 4, 4, SUPPORT_BOTH},
+    {pf_spread, 300, 1, 1, SUPPORT_NONE},
+    {pf_turn, 300, 2, 2, SUPPORT_NONE},
+    {pf_press, 400, 3, 3, SUPPORT_NONE},
+    {pf_kneel, 700, 4, 4, SUPPORT_NONE},
+    {p_crawl, 500, 5, 5, SUPPORT_NONE},
+    {p_crawl, 200, 6, 6, SUPPORT_NONE},
+    {p_shift, 400, 7, 7, SUPPORT_NONE},
+    {p_over_feet, 400, 8, 8, SUPPORT_NONE},
+    {p_over_feet, 200, 9, 9, SUPPORT_NONE},
+    {p_rise, 700, 10, 10, SUPPORT_BOTH},
     {p_stand, 800, KF_END, KF_END, SUPPORT_BOTH},
 };
 static const kf_state_t s_standup_back[] = {
-    {pb_prop, 600, 1, 3, SUPPORT_NONE},
-    {pb_sit, 800, 2, 3, SUPPORT_NONE},
-    {pb_fold, 800, 3, 3, SUPPORT_BOTH},
-    {p_squat, 800, 4, 4, SUPPORT_BOTH},
+    {pb_flat, 300, 1, 1, SUPPORT_NONE},
+    {pb_sit, 800, 2, 2, SUPPORT_NONE},
+    {pb_sit, 200, 3, 3, SUPPORT_NONE},
+    {pb_tuck, 600, 4, 4, SUPPORT_NONE},
+    {pb_tuck, 200, 5, 5, SUPPORT_NONE},
+    {pb_roll, 200, 6, 6, SUPPORT_NONE},
+    {pb_roll, 550, 7, 7, SUPPORT_NONE},
+    {pb_wide, 300, 8, 8, SUPPORT_NONE},
+    {pb_reach, 400, 9, 9, SUPPORT_NONE},
+    {pb_press, 400, 10, 10, SUPPORT_NONE},
+    {pb_press, 200, 11, 11, SUPPORT_NONE},
+    {p_crawl, 500, 12, 12, SUPPORT_NONE},
+    {p_crawl, 200, 13, 13, SUPPORT_NONE},
+    {p_shift, 400, 14, 14, SUPPORT_NONE},
+    {p_over_feet, 400, 15, 15, SUPPORT_NONE},
+    {p_over_feet, 200, 16, 16, SUPPORT_NONE},
+    {p_rise, 700, 17, 17, SUPPORT_BOTH},
     {p_stand, 800, KF_END, KF_END, SUPPORT_BOTH},
 };
 /* An abort before the kick puts the lifted foot straight down again (state 4). */

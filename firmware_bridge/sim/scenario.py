@@ -219,6 +219,23 @@ BUILTIN = {
         "crouch, then stand again: no fall",
         {"fell": False, "upright_s": {"min": 4.0}, "overruns": 0},
     ),
+    # Lying counts as fallen, so "fell" is left out: getting up shows in upright_s instead.
+    "standup-front": Scenario(
+        "standup-front", 13.0,
+        (Action(0.5, "lay", "front"), Action(1.5, "special", "standup_front"),
+         Action(7.0, "stop", True)),
+        "lying on the front, settle 1 s, stand up (standup_front), then stand: upright for "
+        "the last 5 s",
+        {"upright_s": {"min": 5.0}, "overruns": 0},
+    ),
+    "standup-back": Scenario(
+        "standup-back", 15.0,
+        (Action(0.5, "lay", "back"), Action(1.5, "special", "standup_back"),
+         Action(9.0, "stop", True)),
+        "lying on the back, settle 1 s, stand up (standup_back), then stand: upright for "
+        "the last 5 s",
+        {"upright_s": {"min": 5.0}, "overruns": 0},
+    ),
     "reflex-false-alarms": Scenario(
         "reflex-false-alarms", 60.0, _BUSY_MINUTE,
         "a minute of walking forward, turning, sideways, backward and kicking with both feet: "

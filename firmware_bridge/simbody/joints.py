@@ -59,9 +59,9 @@ def _leg(side: str, first_id: int, bus: int) -> list[Joint]:
         Joint(f"{side}_hip_yaw", first_id, bus, "RX-64", YAW, (-45, 45), mirror),
         Joint(f"{side}_hip_roll", first_id + 1, bus, "RX-64", ROLL,
               (-25, 45) if side == "left" else (-45, 25), mirror),
-        Joint(f"{side}_hip_pitch", first_id + 2, bus, "RX-64", PITCH, (-30, 100), 1),
-        Joint(f"{side}_knee_pitch", first_id + 3, bus, "RX-64", PITCH, (-140, 0), 1),
-        Joint(f"{side}_ankle_pitch", first_id + 4, bus, "RX-64", PITCH, (-60, 60), 1),
+        Joint(f"{side}_hip_pitch", first_id + 2, bus, "RX-64", PITCH, (-30, 130), 1),
+        Joint(f"{side}_knee_pitch", first_id + 3, bus, "RX-64", PITCH, (-150, 0), 1),
+        Joint(f"{side}_ankle_pitch", first_id + 4, bus, "RX-64", PITCH, (-80, 80), 1),
         Joint(f"{side}_ankle_roll", first_id + 5, bus, "RX-64", ROLL, (-30, 30), mirror),
     ]
 

@@ -153,10 +153,10 @@ static void test_angle_unit_conversion_honours_direction_offset_and_limits(void 
     assert_int_equal(robot_rad_to_units(JOINT_LEFT_HIP_ROLL, 10.0f * unit), 515u);
     assert_float_equal(robot_units_to_rad(JOINT_LEFT_HIP_ROLL, 515u), 10.0f * unit, 1e-5f);
     assert_float_equal(robot_units_to_rad(JOINT_RIGHT_HIP_ROLL, 502u), 10.0f * unit, 1e-5f);
-    /* Limits: the knee cannot be commanded straighter than 0 or past -140 degrees. */
+    /* Limits: the knee cannot be commanded straighter than 0 or past -150 degrees. */
     assert_int_equal(robot_rad_to_units(JOINT_LEFT_KNEE_PITCH, 1.0f), 512u);
     assert_int_equal(robot_rad_to_units(JOINT_LEFT_KNEE_PITCH, -10.0f),
-                     robot_rad_to_units(JOINT_LEFT_KNEE_PITCH, -140.0f * 3.14159265f / 180.0f));
+                     robot_rad_to_units(JOINT_LEFT_KNEE_PITCH, -150.0f * 3.14159265f / 180.0f));
     /* A NaN target parks the joint at its lower limit instead of sending garbage. */
     assert_int_equal(robot_rad_to_units(JOINT_LEFT_HIP_YAW, NAN),
                      robot_rad_to_units(JOINT_LEFT_HIP_YAW, -45.0f * 3.14159265f / 180.0f));
