@@ -12,9 +12,12 @@
  * -140 and 60 degrees every flat-footed pose with the centre of mass over the feet kept the
  * hands 6 cm or more above the floor. The face-down stand-up works on every seed tried and
  * with all its dwell times scaled by 0.8 to 1.25. The face-up one rolls backward over the
- * shoulders onto the front first and is not reliable yet: the roll gets over on some seeds
- * only (on the others the straight arms prop the robot up at about 140 degrees of tilt and
- * it falls back onto its back).
+ * shoulders onto the front first. The roll only gets over if it starts from rest and is
+ * thrown fast: the tuck rocks the robot 55 degrees back and must be held until that has died
+ * out (held 200 ms the throw started while still rocking and got over on 3 of 5 seeds, the
+ * straight arms propping the robot at 140 degrees of tilt on the others), and the arms and
+ * hips must swing in at once (a 350 ms ramp got over on none). Held 250 to 500 ms and ramped
+ * in 10 to 100 ms it got over on all of seeds 0-4 (40 of 40 runs through the firmware).
  */
 #include "special_action.h"
 
@@ -105,8 +108,8 @@ static const kf_state_t s_standup_back[] = {
     {pb_sit, 800, 2, 2, SUPPORT_NONE},
     {pb_sit, 200, 3, 3, SUPPORT_NONE},
     {pb_tuck, 600, 4, 4, SUPPORT_NONE},
-    {pb_tuck, 200, 5, 5, SUPPORT_NONE},
-    {pb_roll, 200, 6, 6, SUPPORT_NONE},
+    {pb_tuck, 400, 5, 5, SUPPORT_NONE},
+    {pb_roll, 50, 6, 6, SUPPORT_NONE},
     {pb_roll, 550, 7, 7, SUPPORT_NONE},
     {pb_wide, 300, 8, 8, SUPPORT_NONE},
     {pb_reach, 400, 9, 9, SUPPORT_NONE},

@@ -4,10 +4,9 @@ Each built-in scenario (``standup-front``, ``standup-back``) runs once per sessi
 the real firmware and the MuJoCo body; a per-cycle watcher records the pelvis height, the torso
 tilt and, at the end, the foot contacts from the simulator's ground truth. The issue asks for
 "lying -> standing, then ``stand`` for 5 s" with zero overruns. Both scenarios must start
-really lying and run without overruns; the face-down stand-up must get the robot up. The
-face-up one (a backward roll onto the front, then the face-down stand-up) gets over on some
-seeds only, so its outcome is not asserted here (see the comment at the top of
-``firmware/motion/special_action.c``): that part of the issue is still open.
+really lying and run without overruns, and both must get the robot up and keep it standing:
+the face-down one directly, the face-up one by a backward roll onto the front followed by the
+face-down sequence (see the comment at the top of ``firmware/motion/special_action.c``).
 """
 
 from __future__ import annotations
@@ -77,8 +76,8 @@ def test_standup_scenarios_start_lying_with_no_overruns(sim_library: Path, name:
     assert r.metrics["overruns"] == 0
 
 
-def test_standup_front_gets_up_and_stands_five_seconds(sim_library: Path) -> None:
-    name = "standup-front"
+@pytest.mark.parametrize("name", ["standup-front", "standup-back"])
+def test_standup_gets_up_and_stands_five_seconds(sim_library: Path, name: str) -> None:
     r = run_once(name, sim_library)
     # The issue: standing (the stand module) for 5 s after getting up.
     assert r.metrics["upright_s"] >= 5.0
