@@ -41,12 +41,16 @@ static const param_def_t balance_params[] = {
      "Largest integral term of any controller (anti-windup)", B_F(0), B_F(0.5f), B_F(0.1f),
      &balance_state.i_limit},
     /* Tuned on the simulated robot (tests/sim/test_motion_scenarios.py): the ankles' roll
-     * damps the sway of walking and kicking (the zigzag falls without it). Every other group
-     * is 0: a hip roll correction of either sign made the standing robot fall from side
-     * pushes it survives without one; shoulder roll gains large enough to matter (-2) shook
-     * the torso so that the head reflex fired while walking; an ankle roll I term leaned
-     * against the kick's deliberate weight shift and toppled it. */
-    GAINS(BALANCE_ANKLE_PITCH, "ankle_pitch", 0.0f, 0.0f, 0.0f),
+     * damps the sway of walking and kicking (the zigzag falls without it); the ankles' pitch
+     * halves the tuner's held-out cost (cost.py: 2.68 -> 1.65 at 0.03) and cuts the standing
+     * robot's recovery from a push from behind (at 0.04, 11 N x 0.1 s: peak tilt 10.1 -> 7.5
+     * degrees, recovery 1.9 -> 0.5 s); every scenario passes at 0.03 and 0.04, at 0.05 the
+     * robot fell in reflex-false-alarms and at 0.06 in a kick, so 0.03 keeps a margin. Every
+     * other group is 0: a hip roll correction of either sign made the standing robot fall
+     * from side pushes it survives without one; shoulder roll gains large enough to matter
+     * (-2) shook the torso so that the head reflex fired while walking; an ankle roll I term
+     * leaned against the kick's deliberate weight shift and toppled it. */
+    GAINS(BALANCE_ANKLE_PITCH, "ankle_pitch", 0.03f, 0.0f, 0.0f),
     GAINS(BALANCE_ANKLE_ROLL, "ankle_roll", -0.15f, 0.0f, 0.0f),
     GAINS(BALANCE_HIP_PITCH, "hip_pitch", 0.0f, 0.0f, 0.0f),
     GAINS(BALANCE_HIP_ROLL, "hip_roll", 0.0f, 0.0f, 0.0f),
