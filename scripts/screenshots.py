@@ -1,27 +1,37 @@
 """Re-capture the README's screenshots from the real application at work on the simulated robot.
 
-Run with ``QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/screenshots.py [OUT_DIR]``. It
-opens the main window on ``sim://``, starts the walk from the command bar's direction pad,
-drops the walk's foot targets, the sway and the gyro rates onto plots, expands a struct in the
-variable tree, watches a few variables, and after some seconds of walking grabs the whole
-window and the docks the README shows (``window.png``, ``tree.png``, ``watch.png``,
-``log.png``, ``robot.png``, ``plots-stacked-xy.png``). Nothing is staged: every curve and
-value is what the firmware produced in that run. The tuning dock's capture is made by the
-tuning experiments (``docs/tuning.md``), since it needs runs to overlay.
+Run with ``QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/screenshots.py [OUT_DIR]``. First
+it opens the main window on ``sim://``, starts the walk from the command bar's direction pad,
+drops the walk's foot targets, the sway and the gyro rates onto plots and each foot's lift
+against its forward position onto XY plots, expands a struct in the variable tree, watches a
+few variables, and after some seconds of walking grabs the whole window and the docks the
+README shows (``window.png``, ``tree.png``, ``watch.png``, ``log.png``, ``robot.png``,
+``plots-stacked-xy.png``). Then, in a fresh window, the tuning dock runs live pushes with the
+default gains and with the ankle pitch controller's Kp at 0, and a joint-offset pulse, and is
+captured with their overlay (``tuning.png``). Nothing is staged: every curve and value is what
+the firmware produced in that run. Settings, sessions and gain sets go to a temporary folder.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QApplication
+_STATE = tempfile.mkdtemp(prefix="workbench-screenshots-")
+for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME"):
+    os.environ[_name] = os.path.join(_STATE, _name.lower())
 
-from firmware_bridge.protocol import LogLevel
-from workbench.gui.gc_guard import collect_in_gui_thread
-from workbench.gui.main_window import MainWindow
-from workbench.model.link_worker import LinkSettings
+from PySide6.QtCore import QEventLoop  # noqa: E402
+from PySide6.QtWidgets import QApplication, QWidget  # noqa: E402
+
+from firmware_bridge.protocol import LogLevel  # noqa: E402
+from workbench.gui.gc_guard import collect_in_gui_thread  # noqa: E402
+from workbench.gui.main_window import MainWindow  # noqa: E402
+from workbench.model.link_worker import LinkSettings  # noqa: E402
 
 WALK_SECONDS = 9.0
 TIME_PLOTS = (
@@ -35,46 +45,114 @@ WATCH = ["sched_stats.cycle_counter", "sched_stats.overruns", "walk_state.steps"
          "head_reflex_state.triggers"]
 DOCKS = {"tree": "tree.png", "watch": "watch.png", "log": "log.png", "robot": "robot.png",
          "plots": "plots-stacked-xy.png"}
+PUSH_N = 11.0  # for 0.1 s from behind: a clear sway the standing robot survives
 
 
-def main(out: Path) -> int:
-    out.mkdir(parents=True, exist_ok=True)
-    app = QApplication.instance() or QApplication(sys.argv[:1])
-    collect_in_gui_thread(app)
-    window = MainWindow()
+class Timeout(RuntimeError):
+    pass
+
+
+def spin_until(app: QApplication, done: Callable[[], bool], timeout_s: float = 30.0) -> None:
+    """Run the event loop until ``done()``; a target that never answers raises ``Timeout``."""
+    end = time.monotonic() + timeout_s
+    while not done():
+        if time.monotonic() > end:
+            raise Timeout(f"gave up after {timeout_s} s")
+        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
+
+
+def spin_for(app: QApplication, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    spin_until(app, lambda: time.monotonic() > end, seconds + 1.0)
+
+
+def save(widget: QWidget, path: Path, failures: list[str]) -> None:
+    if not widget.grab().save(str(path)):
+        failures.append(path.name)
+
+
+def open_window(app: QApplication) -> MainWindow:
+    window = MainWindow(retry_interval=0.3)
     window.resize(1600, 1000)
     window.show()
-    window.log_panel.set_level(LogLevel.parse("debug"))
-    failures: list[str] = []
+    window.connect_to(LinkSettings(f"sim://?storage={_STATE}/params.bin"))
+    spin_until(app, lambda: window.bridge.info is not None)
+    return window
 
-    def on_connected(_info: object) -> None:
+
+def capture_walking(app: QApplication, out: Path, failures: list[str]) -> None:
+    window = open_window(app)
+    try:
+        window.log_panel.set_level(LogLevel.parse("debug"))
         window.watch.model.add_paths(WATCH)
         index = window.tree.model.index_of_path("walk_state")
-        if index.isValid():
-            window.tree.view.expand(index)
-            window.tree.view.scrollTo(index, window.tree.view.ScrollHint.PositionAtTop)
+        window.tree.view.expand(index)
+        window.tree.view.scrollTo(index, window.tree.view.ScrollHint.PositionAtTop)
         for paths in TIME_PLOTS:
             window.plots.add_plot(paths)
         for paths in XY_PLOTS:
             window.plots.add_plot(paths, xy=True)
         window.tree.live_box.setChecked(True)
         window.commands.buttons["pad ↑"].click()
-        QTimer.singleShot(int(WALK_SECONDS * 1000), capture)
-
-    def capture() -> None:
+        spin_for(app, WALK_SECONDS)
         window.plots.autoscale()
-        for name, file in (("window", "window.png"), *DOCKS.items()):
-            widget = window if name == "window" else window.docks[name]
-            if not widget.grab().save(str(out / file)):
-                failures.append(file)
+        spin_for(app, 0.3)
+        save(window, out / "window.png", failures)
+        for name, file in DOCKS.items():
+            save(window.docks[name], out / file, failures)
+    finally:
+        window.shutdown()
         window.close()
-        app.quit()
 
-    window.bridge.connected.connect(on_connected)
-    window.connect_to(LinkSettings("sim://"))
-    QTimer.singleShot(60_000, app.quit)  # a target that never connects must not hang this
-    app.exec()
-    window.shutdown()
+
+def capture_tuning(app: QApplication, out: Path, failures: list[str]) -> None:
+    window = open_window(app)
+    try:
+        panel = window.tuning
+        spin_until(app, lambda: "balance.ankle_pitch.kp" in panel.rows)
+        panel.save_set("default")
+        panel.push_force.setValue(PUSH_N)
+        panel.push_at.setValue(0.5)
+        for runs, without_pitch in ((1, False), (2, True)):
+            if without_pitch:
+                panel.rows["balance.ankle_pitch.kp"].spin.setValue(0.0)
+                spin_for(app, 0.5)
+                panel.save_set("no ankle pitch")
+                window.bridge.run(lambda info, target: info.robot.reset_standing(), None)
+                spin_for(app, 1.5)
+            panel.run_push()
+            spin_until(app, lambda n=runs: len(panel.runs) == n)
+        panel.load_set("default")
+        window.bridge.run(lambda info, target: info.robot.reset_standing(), None)
+        spin_for(app, 1.5)
+        panel.step_variable.setEditText("robot_joints[3].offset_units")
+        panel.step_amplitude.setValue(10)
+        panel.step_duration.setValue(0.3)
+        panel.step_seconds.setValue(2.5)
+        panel.run_step()
+        spin_until(app, lambda: len(panel.runs) == 3)
+        panel.plot_channel.setCurrentText("truth.tilt_deg")
+        dock = window.docks["tuning"]
+        dock.setFloating(True)
+        dock.resize(1250, 900)
+        spin_for(app, 0.5)
+        save(dock, out / "tuning.png", failures)
+    finally:
+        window.shutdown()
+        window.close()
+
+
+def main(out: Path) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    collect_in_gui_thread(app)
+    failures: list[str] = []
+    try:
+        capture_walking(app, out, failures)
+        capture_tuning(app, out, failures)
+    except Timeout as exc:
+        print(f"screenshots: {exc}", file=sys.stderr)
+        return 1
     for file in failures:
         print(f"screenshots: could not save {file}", file=sys.stderr)
     return 1 if failures else 0
