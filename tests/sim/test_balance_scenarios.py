@@ -84,18 +84,19 @@ def test_drift_compensation_holds_the_tilt_estimate_that_an_i_term_integrates(
     for seed in SEEDS:
         on = stand_wander(sim_library, seed, compensation=True)
         off = stand_wander(sim_library, seed, compensation=False)
-        # Measured (30 s, seeds 0 and 1): the estimate wandered 0.78 and 0.75 degrees with
-        # compensation, 27.9 and 17.2 without (ratios 36 and 23). Asserted: a factor 5, the
+        # Measured (30 s, seeds 0 and 1): the estimate wandered 0.84 and 1.04 degrees with
+        # compensation, 27.6 and 18.1 without (ratios 33 and 17). Asserted: a factor 5, the
         # compensated estimate within 3 degrees of where it settled, and the drift alone
         # moving the other past 8. The drift is a random walk, so the ratio depends on the
-        # seed: seeds 2..4 gave 25, 24 and 5.9 (off 6.9 degrees), so other seeds need other
-        # bounds; near 25 degrees the uncompensated error is cut short by attitude.realign_deg.
+        # seed: seeds 2..4 gave ratios 25, 24 and 5.9 (off 6.9 degrees) in an earlier build,
+        # so other seeds need other bounds; near 25 degrees the uncompensated error is cut
+        # short by attitude.realign_deg.
         assert off.estimate_deg >= 5.0 * on.estimate_deg, (seed, on, off)
         assert on.estimate_deg < 3.0, (seed, on)
         assert off.estimate_deg > 8.0, (seed, off)
         # The I term itself (the gap between its integral and the true roll's change):
-        # measured 0.49 and 1.37 degrees with compensation, 13.5 (at its anti-windup bound,
-        # so a floor) and 5.7 without. Asserted: a factor 3 and within 2.5 degrees with it.
+        # measured 0.49 and 1.38 degrees with compensation, 13.5 (at its anti-windup bound,
+        # so a floor) and 7.1 without. Asserted: a factor 3 and within 2.5 degrees with it.
         # (Summed from the rate instead of the fused tilt's change, as the first version of
         # balance.c did, the I term wandered 1.0 to 3.2 degrees with compensation.)
         assert off.i_term_deg >= 3.0 * on.i_term_deg, (seed, on, off)
