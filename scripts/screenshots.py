@@ -75,7 +75,7 @@ def open_window(app: QApplication) -> MainWindow:
     window = MainWindow(retry_interval=0.3)
     window.resize(1600, 1000)
     window.show()
-    window.connect_to(LinkSettings(f"sim://?storage={_STATE}/params.bin"))
+    window.connect_to(LinkSettings("sim://"))  # its storage is under the XDG state folder
     spin_until(app, lambda: window.bridge.info is not None)
     return window
 
