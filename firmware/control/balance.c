@@ -42,7 +42,7 @@ static const param_def_t balance_params[] = {
      &balance_state.i_limit},
     /* Tuned on the simulated robot (tests/sim/test_motion_scenarios.py): the ankles' roll
      * damps the sway of walking and kicking (the zigzag falls without it); the ankles' pitch
-     * halves the tuner's held-out cost (cost.py: 2.68 -> 1.65 at 0.03) and cuts the standing
+     * halves the tuner's held-out cost (cost.py: 2.68 -> 1.64 at 0.03) and cuts the standing
      * robot's recovery from a push from behind (at 0.04, 11 N x 0.1 s: peak tilt 10.1 -> 7.5
      * degrees, recovery 1.9 -> 0.5 s); every scenario passes at 0.03 and 0.04, at 0.05 the
      * robot fell in reflex-false-alarms and at 0.06 in a kick, so 0.03 keeps a margin. Every
