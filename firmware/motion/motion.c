@@ -23,7 +23,6 @@
 #include "stand.h"
 #include "walk.h"
 
-#define DEG 0.0174532925f
 
 motion_state_t motion_state;
 float motion_targets[JOINT_COUNT];
@@ -34,17 +33,9 @@ static const motion_module_t *const motion_modules[MOTION_MODULE_COUNT] = {
 
 void motion_standing_pose(float *t)
 {
-    unsigned i;
-    for (i = 0; i < JOINT_COUNT; i++) {
-        t[i] = 0.0f;
-    }
-    /* The simulated robot's joints.standing_pose(): knees bent 30 degrees, feet flat. */
-    t[JOINT_LEFT_HIP_PITCH] = t[JOINT_RIGHT_HIP_PITCH] = 15.0f * DEG;
-    t[JOINT_LEFT_KNEE_PITCH] = t[JOINT_RIGHT_KNEE_PITCH] = -30.0f * DEG;
-    t[JOINT_LEFT_ANKLE_PITCH] = t[JOINT_RIGHT_ANKLE_PITCH] = 15.0f * DEG;
-    t[JOINT_LEFT_ELBOW_PITCH] = t[JOINT_RIGHT_ELBOW_PITCH] = 20.0f * DEG;
-    t[JOINT_LEFT_SHOULDER_ROLL] = 8.0f * DEG;
-    t[JOINT_RIGHT_SHOULDER_ROLL] = -8.0f * DEG;
+    /* The robot layer owns the pose (robot.stand_knee_bend_deg), so that tuning the parameter
+     * moves what the Stand module holds, not only the pose before any module ran. */
+    motion_io_standing_pose(t);
 }
 
 static void activate(uint8_t id)

@@ -30,3 +30,8 @@ void motion_io_calibrate_gyros(void)
 {
     robot_calibrate_gyros();
 }
+
+void motion_io_standing_pose(float *targets)
+{
+    robot_standing_pose(targets);
+}

@@ -32,5 +32,7 @@ void motion_io_read(void);
 void motion_io_write(void);
 /* Start the robot layer's gyro zero-rate calibration (the robot must keep still). */
 void motion_io_calibrate_gyros(void);
+/* The robot's standing pose (rad per joint), as its parameters give it now. */
+void motion_io_standing_pose(float *targets);
 
 #endif /* MOTION_IO_H */

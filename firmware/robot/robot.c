@@ -33,10 +33,15 @@ void robot_init(void)
 
 void robot_hold(void)
 {
+    robot_standing_pose(robot_joint_target);
+}
+
+void robot_standing_pose(float *targets)
+{
     unsigned j;
     robot_config_update_pose();
     for (j = 0; j < JOINT_COUNT; j++) {
-        robot_joint_target[j] = robot_hold_pose[j];
+        targets[j] = robot_hold_pose[j];
     }
 }
 

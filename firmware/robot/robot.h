@@ -101,6 +101,9 @@ void robot_adc_sample(void);
 /* Set every joint target to the standing pose. */
 void robot_hold(void);
 
+/* The standing pose (rad per joint) from robot.stand_knee_bend_deg as it is now. */
+void robot_standing_pose(float *targets);
+
 /* Start a gyro bias calibration over robot.gyro_calib_cycles cycles (the robot must be still);
  * also started by setting fw_flags.calibrating, which is cleared when it is done. */
 void robot_calibrate_gyros(void);
