@@ -9,13 +9,12 @@ Measures, in one run, over ``sim://`` (in-process simulated robot, real-time pac
 
 Unsolicited STATUS messages are switched off during the measurement so that only the
 requests' own bytes are counted. Run: ``PYTHONPATH=. .venv/bin/python bench/link.py``
-(``FIRMWARE_BRIDGE_NATIVE`` as for the tests; default ``build/dev/native``).
+(``FIRMWARE_BRIDGE_NATIVE`` as for the tests; default: the installed build).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -25,8 +24,6 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and (REPO / "build/dev/native").is_dir():
-    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(REPO / "build/dev/native")
 
 from firmware_bridge.native import POSIX_EXECUTABLE, native_path  # noqa: E402
 from firmware_bridge.target import Target, open_target  # noqa: E402

@@ -17,13 +17,12 @@ Two measurements, both of the real firmware as the simulated robot runs it:
   that of steady walking. It reports walking per idle cycle in the same run.
 
 Run: ``PYTHONPATH=. .venv/bin/python bench/motion_cycle.py [--cycles N] [--no-callgrind]``
-(``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default ``build/dev/native``).
+(``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default: the installed build).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import shutil
 import statistics
@@ -34,8 +33,6 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and (REPO / "build/dev/native").is_dir():
-    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(REPO / "build/dev/native")
 
 from firmware_bridge.protocol import MotionCommand, encode_walk  # noqa: E402
 from firmware_bridge.sim.direct import DirectLink  # noqa: E402

@@ -15,21 +15,18 @@ It prints, per case, the falls with and without balance and their ratio (a figur
 benefit). Each run is a fresh headless robot, seed 0, faster than real time.
 
 Run: ``PYTHONPATH=. .venv/bin/python bench/push_recovery.py [--phases N]``
-(``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default ``build/dev/native``).
+(``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default: the installed build).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and (REPO / "build/dev/native").is_dir():
-    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(REPO / "build/dev/native")
 
 from firmware_bridge.sim import scenario as sc  # noqa: E402
 

@@ -12,21 +12,18 @@ It prints each one's real-time factor, the full run's cost relative to physics a
 Python overhead per firmware tick (full minus physics alone minus firmware alone, per 10 ms
 cycle) and the status queries per cycle the servos answered. Run:
 ``PYTHONPATH=. .venv/bin/python bench/sim.py [--seconds S]`` (``FIRMWARE_BRIDGE_NATIVE`` as
-for the tests; default ``build/dev/native``).
+for the tests; default: the installed build).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and (REPO / "build/dev/native").is_dir():
-    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(REPO / "build/dev/native")
 
 from firmware_bridge.sim.library import SimLibrary  # noqa: E402
 from firmware_bridge.sim.robot import SimRobot  # noqa: E402

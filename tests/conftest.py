@@ -1,9 +1,10 @@
 """Shared fixtures: where the firmware build is, and the POSIX firmware as a child process.
 
-The firmware artefacts are found as ``firmware_bridge.native`` finds them; when
-``FIRMWARE_BRIDGE_NATIVE`` is unset, the developer build ``build/dev/native`` is used if it
-exists (the variable is then set for child processes too). A test that needs a missing
-artefact fails and says how to build it: a missing build is not a reason to pass quietly.
+The firmware artefacts are found as ``firmware_bridge.native`` finds them: the build that
+``pip install -e .`` made of the current sources (``scripts/test`` runs it every time), or the
+directory ``FIRMWARE_BRIDGE_NATIVE`` names. A developer build lying around (``build/dev``) is
+not picked up by itself: it goes stale the moment the C sources change. A test that needs a
+missing artefact fails and says how to build it: a missing build is not a reason to pass.
 ``posix_firmware`` starts ``humanoid_posix`` on TCP or a pty, waits (with a deadline) for its
 "listening" line, and stops every process it started when the test ends.
 """
@@ -11,7 +12,6 @@ artefact fails and says how to build it: a missing build is not a reason to pass
 from __future__ import annotations
 
 import gc
-import os
 import signal
 import subprocess
 import sys
@@ -25,9 +25,6 @@ import pytest
 from firmware_bridge.native import POSIX_EXECUTABLE, NativeBuildMissing, native_path
 
 REPO = Path(__file__).resolve().parents[1]
-_DEV_NATIVE = REPO / "build" / "dev" / "native"
-if not os.environ.get("FIRMWARE_BRIDGE_NATIVE") and _DEV_NATIVE.is_dir():
-    os.environ["FIRMWARE_BRIDGE_NATIVE"] = str(_DEV_NATIVE)
 
 START_DEADLINE_S = 10.0
 
@@ -41,8 +38,8 @@ def native_file() -> Callable[[str], Path]:
             return native_path(name)
         except NativeBuildMissing as exc:
             pytest.fail(
-                f"{exc}; for a developer build run `cmake -S firmware -B build/dev "
-                "-DCMAKE_BUILD_TYPE=RelWithDebInfo && cmake --build build/dev -j2`"
+                f"{exc}; build it with `.venv/bin/pip install -e .`, or point "
+                "FIRMWARE_BRIDGE_NATIVE at a developer build's native/ directory"
             )
 
     return find
