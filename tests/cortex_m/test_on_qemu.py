@@ -12,6 +12,7 @@ import struct
 import time
 
 import pytest
+from wait_support import wait_for
 
 from firmware_bridge.codec import encode_frame
 from firmware_bridge.errors import LinkError, RemoteError
@@ -22,18 +23,6 @@ from workbench.introspect.access import Session
 
 RAM_START, RAM_SIZE = 0x2000_0000, 4 * 1024 * 1024
 FLASH_START, FLASH_SIZE = 0x0, 4 * 1024 * 1024
-
-
-def wait_for(predicate, timeout: float, what: str):  # type: ignore[no-untyped-def]
-    """Poll ``predicate`` until it returns something truthy; fail after ``timeout`` seconds."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.02)
 
 
 def test_handshake_carries_the_elfs_build_id_and_anchor(target, program) -> None:
@@ -111,17 +100,17 @@ def test_the_firmware_understands_a_double_written_by_name(target, program) -> N
     session = Session(program, target)
     assert session.read("cm_load_alarms") == 0  # idle cycles are far below half the period
     session.write("cm_load_alarm_threshold", "1e-12")
-    wait_for(lambda: session.read("cm_load_alarms") >= 3, 20, "load alarms to count")
+    wait_for(lambda: session.read("cm_load_alarms") >= 3, "load alarms to count", 20)
     session.write("cm_load_alarm_threshold", "2.5")
     settled = session.read("cm_load_alarms")
     cycles = session.read("sched_stats.cycle_counter")
-    wait_for(lambda: session.read("sched_stats.cycle_counter") >= cycles + 3, 20, "more cycles")
+    wait_for(lambda: session.read("sched_stats.cycle_counter") >= cycles + 3, "more cycles", 20)
     assert session.read("cm_load_alarms") <= settled + 1  # one cycle may have been under way
 
 
 def test_cycle_load_double_tracks_the_cycle_time(target, program) -> None:
     session = Session(program, target)
-    wait_for(lambda: session.read("sched_stats.cycle_counter") > 3, 20, "a few control cycles")
+    wait_for(lambda: session.read("sched_stats.cycle_counter") > 3, "a few control cycles", 20)
     load = session.read("cm_cycle_load")
     last_ns = session.read("sched_stats.last_cycle_ns")
     assert isinstance(load, float) and not math.isnan(load)
@@ -137,7 +126,7 @@ def test_bitfield_masked_write_leaves_its_neighbours(target, program) -> None:
     assert session.write("fw_flags.estop", "1") == 1
     # The emergency stop drops torque (the motion layer's reaction, in its next cycle);
     # nothing else moved.
-    wait_for(lambda: session.read("fw_flags.torque_on") == 0, 10, "torque to drop")
+    wait_for(lambda: session.read("fw_flags.torque_on") == 0, "torque to drop", 10)
     assert session.read("fw_flags") == {**before, "estop": 1, "mode": 5, "torque_on": 0}
     with pytest.raises(Exception, match="mode"):
         session.write("fw_flags.mode", "8")  # 3 bits: refused before anything is sent
@@ -173,19 +162,19 @@ def _logs(received: list, level: LogLevel) -> list[LogMessage]:
 def test_logs_at_info_debug_and_warning_and_the_level_filter(messages, program) -> None:
     target, received = messages
     # INFO: sent at start, before the handshake; QEMU's wait=on kept it for us.
-    wait_for(lambda: _logs(received, LogLevel.INFO), 10, "the start-up INFO log")
+    wait_for(lambda: _logs(received, LogLevel.INFO), "the start-up INFO log", 10)
     assert _logs(received, LogLevel.INFO)[0].text == "firmware started, default parameters"
     # DEBUG: a parameter change is logged once the level allows it.
     target.param_set("core.led_blink_ms", 300)
     target.set_log_level("debug")
     target.param_set("core.led_blink_ms", 400)
-    debug = wait_for(lambda: _logs(received, LogLevel.DEBUG), 10, "a DEBUG log")
+    debug = wait_for(lambda: _logs(received, LogLevel.DEBUG), "a DEBUG log", 10)
     assert debug[0].text == "param core.led_blink_ms changed"
     # WARNING: the core warns in the cycle after the overrun counter moves.
     session = Session(program, target)
     target.set_log_level("warning")
     session.write("sched_stats.overruns", "3")
-    warning = wait_for(lambda: _logs(received, LogLevel.WARNING), 20, "a WARNING log")
+    warning = wait_for(lambda: _logs(received, LogLevel.WARNING), "a WARNING log", 20)
     assert warning[0].text == "3 timer overrun(s), 3 in total"
     target.param_set("core.led_blink_ms", 450)  # filtered out at level warning
     target.status()
@@ -197,7 +186,7 @@ def test_status_messages_count_cycles_without_gaps(messages) -> None:
     assert target.set_status_period(20) == 20  # every second control cycle
     records = wait_for(lambda: [m for m in received if hasattr(m, "cycle_counter")][-6:]
                        if sum(hasattr(m, "cycle_counter") for m in received) >= 8 else None,
-                       60, "eight STATUS messages")
+                       "eight STATUS messages", 60)
     counters = [r.cycle_counter for r in records]
     steps = {b - a for a, b in itertools.pairwise(counters)}
     assert steps == {2}, counters
@@ -225,7 +214,7 @@ def test_a_burst_larger_than_the_rx_ring_loses_nothing(target, program) -> None:
         sent = count + target.stats.tx_frames - sent_before
         return status.rx_frames - before.rx_frames == sent and status
 
-    after = wait_for(all_arrived, 60, "every frame the PC sent to arrive")
+    after = wait_for(all_arrived, "every frame the PC sent to arrive", 60)
     assert after.rx_crc_errors == before.rx_crc_errors
     assert after.rx_bad_frames == before.rx_bad_frames
     # The UART never lost a byte either (QEMU's UART holds the sender back).

@@ -11,11 +11,11 @@ with STORAGE_ERROR and an ERROR log.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
 from stream_support import Collector
+from wait_support import wait_for
 
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.protocol import LogLevel, LogMessage, Status
@@ -27,18 +27,6 @@ from firmware_bridge.target import open_target
 from workbench.introspect.access import Session
 
 DEADLINE_S = 30.0
-
-
-def wait_for(predicate, timeout: float, what: str):  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.02)
-
 
 
 
@@ -70,7 +58,7 @@ def test_servo_buses_on_uart1_and_uart2_answer_through_the_bus_master(image, pro
         # it on top of the servos' 500 us return delay, or most replies come in late.
         target.param_set("robot.servo_reply_timeout_us", 5000)
         valid = wait_for(lambda: all(v := session.read("robot_present_valid")) and v,
-                         DEADLINE_S, "every servo's present position")
+                         "every servo's present position", DEADLINE_S)
         assert len(valid) == len(JOINTS)
         # Both emulated buses heard the bus master: SYNC_WRITEs and READs, and answered them.
         for index, stats in enumerate(bridge.stats):
@@ -90,10 +78,10 @@ def test_servo_buses_on_uart1_and_uart2_answer_through_the_bus_master(image, pro
             return all(math.isclose(p, t, abs_tol=1.01 * UNIT_RAD)
                        for p, t in zip(present, target_before, strict=True))
 
-        wait_for(matches, DEADLINE_S, "present positions equal to the goals sent")
+        wait_for(matches, "present positions equal to the goals sent", DEADLINE_S)
         cycles = session.read("sched_stats.cycle_counter")
-        wait_for(lambda: session.read("sched_stats.cycle_counter") > cycles + 5, DEADLINE_S,
-                 "more control cycles")
+        wait_for(lambda: session.read("sched_stats.cycle_counter") > cycles + 5,
+                 "more control cycles", DEADLINE_S)
         queries = session.read("robot_bus_stats")
         print(f"status queries per cycle on the emulated MCU: {queries['status_queries']} "
               f"(timeouts {queries['timeouts']} in that cycle)")
@@ -109,7 +97,7 @@ def test_a_write_protected_store_fails_param_save_with_an_error_log(messages, pr
     assert failed.value.status == Status.STORAGE_ERROR
     errors = wait_for(lambda: [m for m in received
                                if isinstance(m, LogMessage) and m.level == LogLevel.ERROR],
-                      10, "an ERROR log")
+                      "an ERROR log", 10)
     assert errors[0].text.startswith("storage: write of ")
     assert errors[0].text.endswith("refused, EEPROM write-protected")
     # Lifting the protection makes the same save work; nothing was lost meanwhile.

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import struct
 
-from sim_wait import wait_for
+from wait_support import wait_for
 
 from firmware_bridge.simbody import JOINT_NAMES, JOINTS
 

@@ -1,4 +1,4 @@
-"""Waiting on a condition with a deadline (never sleep-and-hope)."""
+"""Waiting on a condition with a deadline (never sleep-and-hope), for every test folder."""
 
 from __future__ import annotations
 
