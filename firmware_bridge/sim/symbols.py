@@ -63,20 +63,26 @@ class FirmwareSymbols:
 
     def bitfield(self, member: str, sibling: str) -> Bitfield:
         """Layout of bitfield ``member`` in the struct that also has a member ``sibling``."""
-        with open(self.elf_path, "rb") as f:
-            elf = ELFFile(f)
-            for cu in elf.get_dwarf_info().iter_CUs():
-                for die in cu.iter_DIEs():
-                    if die.tag != "DW_TAG_structure_type":
-                        continue
-                    members = {
-                        child.attributes["DW_AT_name"].value.decode(): child
-                        for child in die.iter_children()
-                        if child.tag == "DW_TAG_member" and "DW_AT_name" in child.attributes
-                    }
-                    if member in members and sibling in members:
-                        return _bit_layout(members[member].attributes)
-        raise LookupError(f"no struct with members {member!r} and {sibling!r}")
+        return bitfield_layout(self.elf_path, member, sibling)
+
+
+def bitfield_layout(elf_path: Path, member: str, sibling: str) -> Bitfield:
+    """Layout of bitfield ``member`` in the struct of ``elf_path`` that also has a member
+    ``sibling`` (the first such struct in the DWARF; little-endian targets)."""
+    with open(elf_path, "rb") as f:
+        elf = ELFFile(f)
+        for cu in elf.get_dwarf_info().iter_CUs():
+            for die in cu.iter_DIEs():
+                if die.tag != "DW_TAG_structure_type":
+                    continue
+                members = {
+                    child.attributes["DW_AT_name"].value.decode(): child
+                    for child in die.iter_children()
+                    if child.tag == "DW_TAG_member" and "DW_AT_name" in child.attributes
+                }
+                if member in members and sibling in members:
+                    return _bit_layout(members[member].attributes)
+    raise LookupError(f"no struct with members {member!r} and {sibling!r} in {elf_path}")
 
 
 def _bit_layout(attrs: dict) -> Bitfield:  # type: ignore[type-arg]

@@ -1,5 +1,5 @@
-"""What the tests need to know from a firmware ELF, read independently with pyelftools:
-the GNU build-id, symbol values, and the bit layout of a bitfield member."""
+"""What the tests need to know from a firmware ELF: the GNU build-id and symbol values, read
+with pyelftools, and the bit layout of a bitfield member (the simulated robot's own reader)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ from pathlib import Path
 
 from elftools.elf.elffile import ELFFile
 from elftools.elf.sections import NoteSection, SymbolTableSection
+
+from firmware_bridge.sim.symbols import bitfield_layout
 
 
 def gnu_build_id(path: Path) -> bytes:
@@ -35,26 +37,5 @@ def symbol(path: Path, name: str) -> tuple[int, int]:
 def bitfield(path: Path, member: str, sibling: str) -> tuple[int, int, int]:
     """``(byte_offset, bit_offset_from_lsb, bit_size)`` of ``member`` in the struct that also
     has a member named ``sibling`` (little-endian targets only)."""
-    with open(path, "rb") as f:
-        elf = ELFFile(f)
-        for cu in elf.get_dwarf_info().iter_CUs():
-            for die in cu.iter_DIEs():
-                if die.tag != "DW_TAG_structure_type":
-                    continue
-                members = {
-                    child.attributes["DW_AT_name"].value.decode(): child
-                    for child in die.iter_children()
-                    if child.tag == "DW_TAG_member" and "DW_AT_name" in child.attributes
-                }
-                if member in members and sibling in members:
-                    attrs = members[member].attributes
-                    size = attrs["DW_AT_bit_size"].value
-                    if "DW_AT_data_bit_offset" in attrs:
-                        bit = attrs["DW_AT_data_bit_offset"].value
-                    else:  # DWARF <= 4: offset of the MSB within the storage unit
-                        unit = attrs["DW_AT_byte_size"].value * 8
-                        base = attrs.get("DW_AT_data_member_location")
-                        msb = attrs["DW_AT_bit_offset"].value
-                        bit = (base.value if base else 0) * 8 + unit - msb - size
-                    return bit // 8, bit % 8, size
-    raise LookupError(f"no struct with members {member!r} and {sibling!r} in {path}")
+    layout = bitfield_layout(path, member, sibling)
+    return layout.byte_offset, layout.bit_offset, layout.bit_size
