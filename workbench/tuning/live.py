@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from firmware_bridge.errors import RemoteError, TargetError
-from firmware_bridge.protocol import Capability, Command, MotionModule, ParamType, Status
-from firmware_bridge.stream import HEADER, Streamer, StreamError, StreamHandle, StreamLimits
+from firmware_bridge.protocol import Capability, MotionModule, ParamType, Status
+from firmware_bridge.stream import HEADER, Streamer, StreamError, StreamHandle
 from workbench.introspect.access import Session
 from workbench.introspect.program import IntrospectError, Node
 from workbench.introspect.values import Codec, ValueInputError
@@ -297,14 +297,15 @@ class _StreamRecorder(_Recorder):
                  cancel: CancelToken | None) -> None:
         super().__init__(columns, cancel)
         self.session = session
-        # STREAM_INFO first, before a streamer takes the listener: which index is free?
-        limits = StreamLimits.decode(target.request(Command.STREAM_INFO))
+        # The streamer's own STREAM_INFO says which indices are free (the plots use the low ones).
+        self.streamer = Streamer(target)
+        limits = self.streamer.limits
         free = [s.index for s in limits.streams if s.state == 0]
         if not free:
+            self.streamer.close()
             raise StreamError(Status.TOO_LARGE,
                               f"all {limits.stream_max} streams of the firmware are in use")
         self.index = max(free)
-        self.streamer = Streamer(target)
         wants = [Want(c.path, c.address, c.decoder.length) for c in columns]
         try:
             plan = plan_stream(wants, limits.ranges_max, limits.record_max - HEADER.size)
