@@ -58,11 +58,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import RemoteError
-from ..native import SIM_LIBRARY, native_path
 from ..protocol import MotionCommand, MotionState, encode_special_action, encode_walk
 from ..simbody import JOINT_NAMES
 from .direct import DirectLink
-from .library import SimLibrary
+from .headless import headless_robot
 from .robot import SimRobot
 from .symbols import FirmwareSymbols
 
@@ -449,18 +448,9 @@ def run(scenario: Scenario, *, seed: int = 0, seconds: float | None = None,
     duration = scenario.seconds if seconds is None else seconds
     if not duration > 0:
         raise ScenarioError(f"seconds must be positive, not {duration}")
-    path = library_path if library_path is not None else native_path(SIM_LIBRARY)
-    library = SimLibrary.claim(path)
-    try:
-        library.init(None)
-        robot = SimRobot(library, seed=seed)
-        try:
-            return _run(scenario, robot, DirectLink(library), path, seed, duration,
-                        record_states, on_cycle)
-        finally:
-            robot.close()
-    finally:
-        library.release()
+    with headless_robot(library_path, seed) as (robot, link):
+        return _run(scenario, robot, link, robot.library.path, seed, duration, record_states,
+                    on_cycle)
 
 
 def _run(scenario: Scenario, robot: SimRobot, link: DirectLink, elf: Path, seed: int,

@@ -21,9 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from firmware_bridge.sim.direct import DirectLink
-from firmware_bridge.sim.library import SimLibrary
-from firmware_bridge.sim.robot import SimRobot
+from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.symbols import FirmwareSymbols
 from workbench.introspect.program import Program
 
@@ -44,35 +42,29 @@ class Wander:
 def stand_wander(library_path: Path, seed: int, compensation: bool) -> Wander:
     """How far the tilt estimate and an ankle-roll I term wander in a 30 s stand."""
     program = Program.load(library_path, use_cache=False)
-    with SimLibrary.claim(library_path) as library:
-        library.init(None)
-        robot = SimRobot(library, seed=seed)
-        try:
-            link = DirectLink(library)
-            bias = FirmwareSymbols(library_path, link.hello).load_bias
-            roll_at = program.resolve("attitude_state.roll").address + bias
-            pitch_at = program.resolve("attitude_state.pitch").address + bias
-            integral_at = program.resolve(  # pid[BALANCE_ANKLE_ROLL]
-                "balance_state.pid[1].integral").address + bias
-            link.param_set("attitude.drift_compensation", int(compensation))
-            # An I term in use, the sign of the default ankle-roll P gain.
-            link.param_set("balance.ankle_roll.ki", KI)
-            errors, gaps, integrals = [], [], []
-            for cycle in range(round(STAND_S * 100)):
-                robot.advance_us(10_000)
-                if cycle % 10 == 9 and (cycle + 1) / 100 >= SETTLED_S:
-                    roll, = struct.unpack("<f", link.read_memory(roll_at, 4))
-                    pitch, = struct.unpack("<f", link.read_memory(pitch_at, 4))
-                    integral, = struct.unpack("<f", link.read_memory(integral_at, 4))
-                    truth = robot.ground_truth()
-                    assert not truth.fallen
-                    errors.append(math.hypot(math.degrees(roll) - truth.roll_deg,
-                                             math.degrees(pitch) - truth.pitch_deg))
-                    # E sums minus the roll's change: E + roll is constant while it is true.
-                    gaps.append(math.degrees(integral) + truth.roll_deg)
-                    integrals.append(integral)
-        finally:
-            robot.close()
+    with headless_robot(library_path, seed=seed) as (robot, link):
+        bias = FirmwareSymbols(library_path, link.hello).load_bias
+        roll_at = program.resolve("attitude_state.roll").address + bias
+        pitch_at = program.resolve("attitude_state.pitch").address + bias
+        integral_at = program.resolve(  # pid[BALANCE_ANKLE_ROLL]
+            "balance_state.pid[1].integral").address + bias
+        link.param_set("attitude.drift_compensation", int(compensation))
+        # An I term in use, the sign of the default ankle-roll P gain.
+        link.param_set("balance.ankle_roll.ki", KI)
+        errors, gaps, integrals = [], [], []
+        for cycle in range(round(STAND_S * 100)):
+            robot.advance_us(10_000)
+            if cycle % 10 == 9 and (cycle + 1) / 100 >= SETTLED_S:
+                roll, = struct.unpack("<f", link.read_memory(roll_at, 4))
+                pitch, = struct.unpack("<f", link.read_memory(pitch_at, 4))
+                integral, = struct.unpack("<f", link.read_memory(integral_at, 4))
+                truth = robot.ground_truth()
+                assert not truth.fallen
+                errors.append(math.hypot(math.degrees(roll) - truth.roll_deg,
+                                         math.degrees(pitch) - truth.pitch_deg))
+                # E sums minus the roll's change: E + roll is constant while it is true.
+                gaps.append(math.degrees(integral) + truth.roll_deg)
+                integrals.append(integral)
     e, g = np.array(errors), np.array(gaps)
     bound = I_LIMIT / abs(KI)
     return Wander(float(np.abs(e - e[0]).max()), float(np.abs(g - g[0]).max()),

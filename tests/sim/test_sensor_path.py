@@ -7,33 +7,25 @@ import struct
 
 import numpy as np
 
-from firmware_bridge.sim.direct import DirectLink
-from firmware_bridge.sim.library import SimLibrary
-from firmware_bridge.sim.robot import SimRobot
+from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.symbols import FirmwareSymbols
 
 
 def test_firmware_gyro_and_accel_follow_the_true_motion(sim_library) -> None:
-    with SimLibrary.claim(sim_library) as library:
-        library.init(None)
-        robot = SimRobot(library, seed=3)
-        try:
-            link = DirectLink(library)
-            symbols = FirmwareSymbols(sim_library, link.hello)
-            gyro_at = symbols.address("robot_gyro_rad_s")
-            accel_at = symbols.address("robot_accel_g")
-            robot.advance_us(1_000_000)  # standing still: the bias calibration (0.5 s) is done
-            still = struct.unpack("<3f", link.read_memory(accel_at, 12))
-            assert abs(still[2] - 1.0) < 0.05 and abs(still[0]) < 0.05
-            assert np.abs(struct.unpack("<3f", link.read_memory(gyro_at, 12))).max() < 0.05
-            robot.push(25.0, direction_deg=90.0, duration_s=0.1)  # sideways: a roll rate
-            firmware, truth = [], []
-            for _ in range(60):
-                robot.advance_us(10_000)
-                firmware.append(struct.unpack("<3f", link.read_memory(gyro_at, 12)))
-                truth.append(robot.world.data.sensordata[:3].copy())
-        finally:
-            robot.close()
+    with headless_robot(sim_library, seed=3) as (robot, link):
+        symbols = FirmwareSymbols(sim_library, link.hello)
+        gyro_at = symbols.address("robot_gyro_rad_s")
+        accel_at = symbols.address("robot_accel_g")
+        robot.advance_us(1_000_000)  # standing still: the bias calibration (0.5 s) is done
+        still = struct.unpack("<3f", link.read_memory(accel_at, 12))
+        assert abs(still[2] - 1.0) < 0.05 and abs(still[0]) < 0.05
+        assert np.abs(struct.unpack("<3f", link.read_memory(gyro_at, 12))).max() < 0.05
+        robot.push(25.0, direction_deg=90.0, duration_s=0.1)  # sideways: a roll rate
+        firmware, truth = [], []
+        for _ in range(60):
+            robot.advance_us(10_000)
+            firmware.append(struct.unpack("<3f", link.read_memory(gyro_at, 12)))
+            truth.append(robot.world.data.sensordata[:3].copy())
     fw, tr = np.array(firmware), np.array(truth)
     roll_fw, roll_tr = fw[:, 0], tr[:, 0]
     assert np.abs(roll_tr).max() > 0.3  # the push really rolled it

@@ -14,9 +14,7 @@ from pathlib import Path
 import pytest
 
 from firmware_bridge.protocol import MotionCommand, MotionModule, encode_select
-from firmware_bridge.sim.direct import DirectLink
-from firmware_bridge.sim.library import SimLibrary
-from firmware_bridge.sim.robot import SimRobot
+from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.simbody import JOINT_NAMES
 
 BEND_DEG = 45.0  # the default is 30
@@ -24,21 +22,15 @@ SETTLE_S = 3.0  # motion.stand_time_ms is 1 s; the servos follow at their speed 
 
 
 def test_the_stand_module_holds_the_knee_bend_the_parameter_sets(sim_library: Path) -> None:
-    with SimLibrary.claim(sim_library) as library:
-        library.init(None)
-        robot = SimRobot(library, seed=0)
-        try:
-            link = DirectLink(library)
-            for _ in range(100):
-                robot.advance_us(10_000)
-            link.param_set("robot.stand_knee_bend_deg", BEND_DEG)
-            link.request(MotionCommand.SELECT, encode_select(MotionModule.STAND))
-            for _ in range(round(SETTLE_S * 100)):
-                robot.advance_us(10_000)
-            angles = dict(zip(JOINT_NAMES, robot.joint_angles(), strict=True))
-            truth = robot.ground_truth()
-        finally:
-            robot.close()
+    with headless_robot(sim_library, seed=0) as (robot, link):
+        for _ in range(100):
+            robot.advance_us(10_000)
+        link.param_set("robot.stand_knee_bend_deg", BEND_DEG)
+        link.request(MotionCommand.SELECT, encode_select(MotionModule.STAND))
+        for _ in range(round(SETTLE_S * 100)):
+            robot.advance_us(10_000)
+        angles = dict(zip(JOINT_NAMES, robot.joint_angles(), strict=True))
+        truth = robot.ground_truth()
     for side in ("left", "right"):
         # The body itself, within 2 degrees of the new pose (servo deadband and load).
         assert math.degrees(angles[f"{side}_knee_pitch"]) == pytest.approx(-BEND_DEG, abs=2.0)

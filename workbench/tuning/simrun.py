@@ -29,6 +29,7 @@ from firmware_bridge.protocol import (
     encode_walk,
 )
 from firmware_bridge.sim.direct import DirectLink
+from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.library import SimLibrary
 from firmware_bridge.sim.robot import SimRobot
 from workbench.introspect.access import load_bias
@@ -101,22 +102,12 @@ def run(spec: Spec, gains: Mapping[str, float] | None = None, *, seed: int = 0,
         record: Sequence[str] = (), library_path: Path | None = None,
         cancel: CancelToken | None = None, label: str = "", truth: bool = True) -> Run:
     """One experiment on a fresh simulated robot; the ``Run`` has its metrics computed."""
-    path = library_path if library_path is not None else native_path(SIM_LIBRARY)
-    library = SimLibrary.claim(path)
-    try:
-        library.init(None)
-        robot = SimRobot(library, seed=seed)
-        try:
-            link = DirectLink(library)
-            applied = {}
-            for name, value in (gains or {}).items():
-                applied[name] = float(link.param_set(name, float(value)))
-            reader = _Reader(Program.load(path), link, record) if record else None
-            result = _cycles(spec, robot, link, reader, cancel, truth)
-        finally:
-            robot.close()
-    finally:
-        library.release()
+    with headless_robot(library_path, seed) as (robot, link):
+        applied = {}
+        for name, value in (gains or {}).items():
+            applied[name] = float(link.param_set(name, float(value)))
+        reader = _Reader(Program.load(robot.library.path), link, record) if record else None
+        result = _cycles(spec, robot, link, reader, cancel, truth)
     t, channels, event_s, fall = result
     out = Run(label or spec.label, spec, applied, t, channels, event_s,
               fall is not None, fall)
