@@ -1,4 +1,5 @@
-"""Helpers of the window tests: waiting for the link, a free port, a restartable firmware."""
+"""Helpers of the window tests: waiting for the link, a job on it, a free port, a restartable
+firmware."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import socket
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -18,6 +20,15 @@ CONNECT_TIMEOUT_MS = 15_000
 def wait_connected(qtbot, win, timeout: int = CONNECT_TIMEOUT_MS) -> None:
     qtbot.waitUntil(lambda: win.bridge.state is LinkState.CONNECTED
                     and win.bridge.info is not None, timeout=timeout)
+
+
+def on_target(qtbot, win, fn, timeout: int = 5000) -> Any:
+    """Run ``fn(info, target)`` on the window's own link thread and return its result."""
+    box: dict[str, Any] = {}
+    win.bridge.run(fn, lambda result, error: box.update(result=result, error=error))
+    qtbot.waitUntil(lambda: "result" in box, timeout=timeout)
+    assert box["error"] is None, box["error"]
+    return box["result"]
 
 
 def free_port() -> int:

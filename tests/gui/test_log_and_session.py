@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import pytest
-from gui_helpers import wait_connected
+from gui_helpers import on_target, wait_connected
 from PySide6.QtCore import Qt
 
 from firmware_bridge.protocol import LogLevel
@@ -17,14 +16,6 @@ from workbench.model.link_worker import LinkSettings
 from workbench.model.log_buffer import KIND_FIRMWARE
 
 CHANGED = "param core.led_blink_ms changed"
-
-
-def run_job(qtbot, win, fn) -> Any:
-    box: dict[str, Any] = {}
-    win.bridge.run(fn, lambda result, error: box.update(result=result, error=error))
-    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
-    assert box["error"] is None, box["error"]
-    return box["result"]
 
 
 def firmware_lines(win) -> list[str]:
@@ -45,7 +36,7 @@ def test_level_filters_the_view_and_sets_the_firmware_level(qtbot, window, sim_u
 
     panel.level_box.setCurrentIndex(panel.level_box.findData(LogLevel.DEBUG))
     qtbot.waitUntil(lambda: level_event(window, "debug"), timeout=5000)
-    run_job(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 321))
+    on_target(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 321))
     qtbot.waitUntil(lambda: any(CHANGED in line for line in panel.shown_lines()), timeout=5000)
 
     # Back to info: the firmware itself stops sending debug messages.
@@ -55,10 +46,10 @@ def test_level_filters_the_view_and_sets_the_firmware_level(qtbot, window, sim_u
         timeout=5000)
     assert not any(CHANGED in line for line in panel.shown_lines())  # hidden in the view
     sent_before = firmware_lines(window).count(CHANGED)
-    run_job(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 456))
-    cycle = run_job(qtbot, window, lambda info, target: target.status().cycle_counter)
+    on_target(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 456))
+    cycle = on_target(qtbot, window, lambda info, target: target.status().cycle_counter)
     # Wait (on a condition) until the firmware has run well past the change.
-    qtbot.waitUntil(lambda: run_job(qtbot, window,
+    qtbot.waitUntil(lambda: on_target(qtbot, window,
                                     lambda info, t: t.status().cycle_counter) > cycle + 5,
                     timeout=5000)
     assert firmware_lines(window).count(CHANGED) == sent_before  # none sent at info

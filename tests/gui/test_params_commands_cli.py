@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gui_helpers import wait_connected
+from gui_helpers import on_target, wait_connected
 from PySide6.QtGui import QImage
 
 from firmware_bridge.codec import Frame
@@ -22,12 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def target_value(qtbot, win, name: str) -> Any:
-    box: dict[str, Any] = {}
-    win.bridge.run(lambda info, target: target.param_get(name),
-                   lambda result, error: box.update(result=result, error=error))
-    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
-    assert box["error"] is None
-    return box["result"]
+    return on_target(qtbot, win, lambda info, target: target.param_get(name))
 
 
 def test_parameter_table_groups_sets_and_refuses(qtbot, window, sim_url) -> None:

@@ -9,10 +9,9 @@ without a body gets the view's note and no body controls.
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import pytest
-from gui_helpers import wait_connected
+from gui_helpers import on_target, wait_connected
 
 from workbench.gui.robot_view import NO_BODY_NOTE
 from workbench.model import commands as cmd
@@ -20,13 +19,6 @@ from workbench.model.link_worker import LinkSettings
 
 MIN_FRAME_HZ = 30.0
 
-
-def on_target(qtbot, win, fn) -> Any:
-    box: dict[str, Any] = {}
-    win.bridge.run(fn, lambda result, error: box.update(result=result, error=error))
-    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
-    assert box["error"] is None, box["error"]
-    return box["result"]
 
 
 def test_robot_view_runs_at_30_hz_and_shows_a_fall_after_a_push(qtbot, window, sim_url) -> None:

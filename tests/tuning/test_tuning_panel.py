@@ -19,7 +19,7 @@ for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_H
     os.environ[_name] = str(_PRIVATE / _name.lower())
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "gui"))
 
-from gui_helpers import wait_connected  # noqa: E402
+from gui_helpers import on_target, wait_connected  # noqa: E402
 
 from workbench.gui.main_window import MainWindow  # noqa: E402
 from workbench.model.link_worker import LinkSettings  # noqa: E402
@@ -27,12 +27,7 @@ from workbench.tuning.gainsets import GainSetStore  # noqa: E402
 
 
 def target_value(qtbot, win, name: str) -> Any:
-    box: dict[str, Any] = {}
-    win.bridge.run(lambda info, target: target.param_get(name),
-                   lambda result, error: box.update(result=result, error=error))
-    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
-    assert box["error"] is None
-    return box["result"]
+    return on_target(qtbot, win, lambda info, target: target.param_get(name))
 
 
 @pytest.fixture
@@ -107,12 +102,7 @@ def test_dock_runs_a_live_step_and_a_live_push_on_the_connected_sim(qtbot, windo
 
 
 def target_value_of(qtbot, win, path: str) -> Any:
-    box: dict[str, Any] = {}
-    win.bridge.run(lambda info, target: info.session.read(path),
-                   lambda result, error: box.update(result=result, error=error))
-    qtbot.waitUntil(lambda: "result" in box, timeout=5000)
-    assert box["error"] is None
-    return box["result"]
+    return on_target(qtbot, win, lambda info, target: info.session.read(path))
 
 
 def test_compare_view_highlights_what_differs(qtbot, window, tmp_path) -> None:
