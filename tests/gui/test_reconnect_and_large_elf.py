@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from gui_helpers import wait_connected
 from PySide6.QtCore import QElapsedTimer, QModelIndex, QTimer
+from PySide6.QtTest import QTest
 
 from workbench.gui.watch_model import VALUE
 from workbench.model.link_worker import LinkSettings, LinkState
@@ -79,6 +80,10 @@ def large_elf(tmp_path_factory) -> Path:
 
 def test_large_elf_loads_and_filters_without_blocking_the_gui(
         qtbot, window, sim_url, large_elf: Path) -> None:
+    # The first layout and paint of the freshly shown window (300 ms and more on a loaded
+    # machine) is not part of loading an ELF: done before the measurement starts.
+    QTest.qWaitForWindowExposed(window)
+    window.repaint()
     gaps: list[float] = []
     clock = QElapsedTimer()
     clock.start()
