@@ -17,19 +17,26 @@
 
 #define BIAS 0.05f
 
+/* A fresh filter: mode, gains and realignment as given; accelerometers trusted within 1 g +-
+ * 0.15 g, the learned bias within 0.1 rad/s of the calibrated one. */
+static void start_filter(int enabled, float kp, float ki, float realign_deg)
+{
+    attitude_reset();
+    attitude_state.enabled = (uint8_t)enabled;
+    attitude_state.kp = kp;
+    attitude_state.ki = ki;
+    attitude_state.accel_gate_g = 0.15f;
+    attitude_state.bias_limit = 0.1f;
+    attitude_state.realign_deg = realign_deg;
+}
+
 static float integral_after(int enabled, int cycles)
 {
     const float gyro[3] = {BIAS, -BIAS, 0.0f};
     const float acc[3] = {0.0f, 0.0f, 1.0f};
     float t[JOINT_COUNT];
     int i;
-    attitude_reset();
-    attitude_state.enabled = (uint8_t)enabled;
-    attitude_state.kp = 1.0f;
-    attitude_state.ki = 0.2f;
-    attitude_state.accel_gate_g = 0.15f;
-    attitude_state.bias_limit = 0.1f;
-    attitude_state.realign_deg = 0.0f; /* the filter alone, no jump back to the accelerometers */
+    start_filter(enabled, 1.0f, 0.2f, 0.0f); /* no realigning: the filter alone */
     balance_reset();
     balance_state.enabled = 1;
     balance_state.output_limit = 100.0f;
@@ -53,12 +60,7 @@ static void test_bias_is_learned(void **state)
     const float acc[3] = {0.0f, 0.0f, 1.0f};
     int i;
     (void)state;
-    attitude_reset();
-    attitude_state.enabled = 1;
-    attitude_state.kp = 1.0f;
-    attitude_state.ki = 0.2f;
-    attitude_state.accel_gate_g = 0.15f;
-    attitude_state.bias_limit = 0.1f;
+    start_filter(1, 1.0f, 0.2f, 0.0f);
     for (i = 0; i < 6000; i++) {
         attitude_update(gyro, acc, 0.01f);
     }
@@ -88,13 +90,7 @@ static void test_tilt_and_gate(void **state)
     const float jolt[3] = {0.0f, 0.0f, 1.6f};
     int i;
     (void)state;
-    attitude_reset();
-    attitude_state.enabled = 1;
-    attitude_state.kp = 2.0f;
-    attitude_state.ki = 0.0f;
-    attitude_state.accel_gate_g = 0.15f;
-    attitude_state.bias_limit = 0.1f;
-    attitude_state.realign_deg = 0.0f; /* the filter's own convergence here */
+    start_filter(1, 2.0f, 0.0f, 0.0f); /* the filter's own convergence here */
     for (i = 0; i < 500; i++) {
         attitude_update(gyro, tilted, 0.01f);
     }
@@ -134,13 +130,7 @@ static void test_realigns_when_put_down(void **state)
     const float moving[3] = {0.3f, 0.3f, 0.0f};
     int i;
     (void)state;
-    attitude_reset();
-    attitude_state.enabled = 1;
-    attitude_state.kp = 1.0f;
-    attitude_state.ki = 0.2f;
-    attitude_state.accel_gate_g = 0.15f;
-    attitude_state.bias_limit = 0.1f;
-    attitude_state.realign_deg = 25.0f;
+    start_filter(1, 1.0f, 0.2f, 25.0f);
     attitude_state.realign_ms = 300.0f;
     attitude_state.realignments = 0;
     attitude_state.pitch = 1.5708f;
@@ -168,13 +158,7 @@ static void test_tumbling_stays_bounded(void **state)
     const float side[3] = {0.0f, 1.0f, 0.05f}; /* 1 g, lying on the side: trusted */
     int i;
     (void)state;
-    attitude_reset();
-    attitude_state.enabled = 1;
-    attitude_state.kp = 1.0f;
-    attitude_state.ki = 0.2f;
-    attitude_state.accel_gate_g = 0.15f;
-    attitude_state.bias_limit = 0.1f;
-    attitude_state.realign_deg = 0.0f;
+    start_filter(1, 1.0f, 0.2f, 0.0f);
     for (i = 0; i < 500; i++) {
         attitude_update(spin, side, 0.01f);
         assert_true(fabsf(attitude_state.roll) <= 3.1416f && fabsf(attitude_state.pitch) <= 3.1416f);
