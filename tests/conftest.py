@@ -7,15 +7,23 @@ not picked up by itself: it goes stale the moment the C sources change. A test t
 missing artefact fails and says how to build it: a missing build is not a reason to pass.
 ``posix_firmware`` starts ``humanoid_posix`` on TCP or a pty, waits (with a deadline) for its
 "listening" line, and stops every process it started when the test ends.
+
+Every test runs offscreen with private Qt settings, last-session file and introspection cache
+(a temporary directory), so no test needs a display or touches the user's files; ``window`` is
+a real ``MainWindow`` (shut down after the test, which also closes its link) and ``sim_url``
+gives the simulated robot a parameter file of the test's own.
 """
 
 from __future__ import annotations
 
 import gc
+import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+import urllib.parse
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +33,11 @@ import pytest
 from firmware_bridge.native import POSIX_EXECUTABLE, NativeBuildMissing, native_path
 
 REPO = Path(__file__).resolve().parents[1]
+
+_PRIVATE = Path(tempfile.mkdtemp(prefix="workbench-tests-"))
+os.environ["QT_QPA_PLATFORM"] = "offscreen"
+for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME"):
+    os.environ[_name] = str(_PRIVATE / _name.lower())
 
 START_DEADLINE_S = 10.0
 
@@ -124,3 +137,19 @@ def _garbage_collected_in_the_main_thread() -> Iterator[None]:
         yield
     finally:
         gc.collect()
+
+
+@pytest.fixture
+def sim_url(tmp_path: Path) -> str:
+    return "sim://?" + urllib.parse.urlencode({"storage": str(tmp_path / "sim-params.bin")})
+
+
+@pytest.fixture
+def window(qtbot) -> Iterator[object]:
+    from workbench.gui.main_window import MainWindow  # Qt only for the tests that ask
+
+    win = MainWindow(retry_interval=0.3)
+    qtbot.addWidget(win)
+    win.show()
+    yield win
+    win.shutdown()
