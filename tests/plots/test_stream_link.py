@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from stream_support import Collector
 
-from firmware_bridge.errors import RemoteError
+from firmware_bridge.errors import RemoteError, TargetError
 from firmware_bridge.native import POSIX_EXECUTABLE
 from firmware_bridge.protocol import Capability, Status
 from firmware_bridge.stream import Streamer, StreamError, wire_efficiency
@@ -131,6 +131,47 @@ def test_reconfiguring_while_running_never_mixes_layouts(sim_url: str) -> None:
         _, uptime = store.view("sched_stats.uptime_ms")
         assert np.all(np.diff(uptime) >= 0)
         assert stats.lost == 0
+
+
+def test_plots_take_free_streams_and_leave_another_clients_running(sim_url: str) -> None:
+    # A tuning experiment records on a stream of its own beside the plots; the plots must
+    # configure around it, not over it.
+    with open_target(sim_url) as target:
+        program = Program.load(target.elf_path)
+        session = Session(program, target)
+        address, size = _counter(program, session)
+        other = Streamer(target)
+        sink = Collector()
+        held = other.configure(0, [(address, size)], sink=sink)
+        other.start([held])
+        store = SampleStore()
+        acquisition = Acquisition(session, store, mode="stream")
+
+        def plots_get(n: int) -> None:
+            deadline = time.monotonic() + DEADLINE_S
+            while store.count("sched_stats.uptime_ms") < n:
+                assert time.monotonic() < deadline, "no samples"
+                time.sleep(0.02)
+
+        acquisition.reconfigure([ChannelSpec("sched_stats.uptime_ms")])
+        plots_get(20)
+        [plots_stream] = acquisition.stats().streams
+        assert plots_stream.index != 0
+        # Every other index taken too: a second rate has nowhere to go and is refused, and
+        # the plots' stream and the other client's stream both keep running.
+        for state in other.info().streams:
+            if state.state == 0:
+                other.configure(state.index, [(address, size)])
+        with pytest.raises(TargetError, match="free"):
+            acquisition.reconfigure([ChannelSpec("sched_stats.uptime_ms"),
+                                     ChannelSpec("sched_stats.cycle_counter", divider=2)])
+        plots_get(store.count("sched_stats.uptime_ms") + 20)
+        sink.wait_for(sink.count() + 20)
+        acquisition.stop()
+        other.close()
+        values = np.concatenate(sink.samples).view("<u4").reshape(-1).astype(np.int64)
+        assert np.all(np.diff(values) == 1)  # never reconfigured under it, nothing lost
+        assert held.stats.lost_samples == 0
 
 
 def test_polling_carries_target_time(sim_url: str) -> None:

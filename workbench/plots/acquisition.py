@@ -150,19 +150,28 @@ class Acquisition:
             wants = [Want(c.path, c.address, c.decoder.length) for c in group]
             plans.append((divider, group, plan_stream(wants, limits.ranges_max,
                                                       limits.record_max - HEADER.size)))
+        # Another client of the same target (a tuning experiment's recorder) may hold streams:
+        # take only indices that are free or ours, never configure over someone's stream; and
+        # refuse before stopping anything, so that a refused change keeps the plots running.
+        ours = {h.index for h in self._handles}
+        free = sorted({s.index for s in streamer.info().streams if s.state == 0} | ours)
+        if len(plans) > len(free):
+            raise TargetError(f"{len(plans)} different rates need {len(plans)} streams, but "
+                              f"only {len(free)} of the firmware's {limits.stream_max} are "
+                              "free (another client holds the rest)")
         if self._handles:
             streamer.stop(self._handles)
             self._handles = []
         columns: dict[int, list[tuple[Channel, int]]] = {}
         handles = []
-        for index, (_divider, group, plan) in enumerate(plans):
+        for index, (_divider, group, plan) in zip(free, plans, strict=False):
             offsets = np.cumsum([0] + [n for _, n in plan.ranges])
             by_path = {c.path: c for c in group}
             columns[index] = [(by_path[p.key], int(offsets[p.index]) + p.offset)
                               for p in plan.pieces]
         # Records of the new configuration can only come after START, below.
         self._columns = columns
-        for index, (divider, _group, plan) in enumerate(plans):
+        for index, (divider, _group, plan) in zip(free, plans, strict=False):
             try:
                 handles.append(streamer.configure(index, plan.ranges, divider=divider,
                                                   sink=self._on_block))
