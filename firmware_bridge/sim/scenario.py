@@ -138,6 +138,13 @@ def _fall_matrix() -> tuple[Action, ...]:
 
 FALL_MATRIX_FORCES_N = (20.0, 40.0, 80.0)
 PUSH_WALKING_FORCE_N = 8.5  # for 0.1 s
+# A side push while walking, from the robot's right, for 0.1 s, at an instant of the gait
+# where it topples the robot without balance. Measured at that instant on seeds 0-4
+# (impulses 0.3-2.0 N s in 0.1 steps): without balance it falls from 0.5 N s up, with
+# balance it walks on up to 1.5 N s, so 0.8 N s has a margin either way. At other instants
+# of the gait both fall, or neither does (bench/push_recovery.py counts them).
+PUSH_SIDE_WALKING_FORCE_N = 8.0
+PUSH_SIDE_WALKING_AT_S = 3.25
 
 # The walk-zigzag timeline: forward-left and forward-right in turn, a change every 2 s.
 _ZIGZAG = tuple(_walk(0.5 + 2.0 * i, 0.12, 0.06 if i % 2 else -0.06) for i in range(10))
@@ -195,6 +202,13 @@ BUILTIN = {
         (_walk(0.5, 0.15), _push(4.0, PUSH_WALKING_FORCE_N, 180.0, 0.1)),
         "walking forward at 0.15 m/s, a 0.85 N s push from the front at 4 s: with balance on the "
         "robot must walk on (with balance.enable = 0 the same push topples it)",
+        {"fell": False, "overruns": 0},
+    ),
+    "push-side-walking": Scenario(
+        "push-side-walking", 7.0,
+        (_walk(0.5, 0.15), _push(PUSH_SIDE_WALKING_AT_S, PUSH_SIDE_WALKING_FORCE_N, 90.0, 0.1)),
+        "walking forward at 0.15 m/s, a 0.8 N s push from the right side at 3.25 s: with "
+        "balance on the robot must walk on (with balance.enable = 0 the same push topples it)",
         {"fell": False, "overruns": 0},
     ),
     "fall-matrix": Scenario(

@@ -93,13 +93,15 @@ def test_crouch_goes_down_and_stands_again(run: Runner) -> None:
     assert m["overruns"] == 0
 
 
-def test_balance_survives_a_front_push_while_walking_that_topples_it_without(
-        run: Runner, sim_library: Path) -> None:
-    on = run("push-walking")
-    builtin = scenario.BUILTIN["push-walking"]
+@pytest.mark.parametrize("name", ["push-walking", "push-side-walking"])
+def test_balance_survives_a_push_while_walking_that_topples_it_without(
+        run: Runner, sim_library: Path, name: str) -> None:
+    # push-walking: from the front; push-side-walking: from the side.
+    on = run(name)
+    builtin = scenario.BUILTIN[name]
     # The same timeline and impulse, with balance switched off before anything happens.
     off_scenario = dataclasses.replace(
-        builtin, name="push-walking-balance-off",
+        builtin, name=f"{name}-balance-off",
         actions=(scenario.Action(0.0, "param", {"name": "balance.enable", "value": 0}),
                  *builtin.actions))
     off = scenario.run(off_scenario, library_path=sim_library).metrics
@@ -137,7 +139,7 @@ def test_no_reflex_in_a_minute_of_walking_turning_and_kicking(run: Runner) -> No
 def test_the_scenarios_are_built_ins_of_the_cli(sim_library: Path,
                                                 capsys: pytest.CaptureFixture[str]) -> None:
     for name in ("walk-forward", "walk-sideways", "turn", "walk-zigzag", "push-walking",
-                 "fall-matrix",
+                 "push-side-walking", "fall-matrix",
                  "reflex-false-alarms", "kick-left", "kick-right", "crouch"):
         assert name in scenario.BUILTIN
     assert main(["sim", "run", "turn", "--json"]) == 0
