@@ -14,6 +14,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from wait_support import wait_for
 
 from firmware_bridge.links import open_link
 from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
@@ -138,6 +139,38 @@ def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
     assert np.allclose(out[inside], total[inside], atol=1e-6)
     assert target.param_get(LIMIT) == pytest.approx(base)
     assert streams_in_use(target) == 0  # the run's stream is gone, the plot's stopped
+
+
+def test_plots_rebuilt_during_an_experiment_leave_its_stream_alone(sim) -> None:
+    # Opening another ELF or changing the plotted rates rebuilds the plots' streams while an
+    # experiment may be recording on one of its own: it must lose nothing.
+    target, session, robot = sim
+    specs = [ChannelSpec("sched_stats.cycle_counter"), ChannelSpec("walk_state.sway", 2)]
+    plots = [Acquisition(session, SampleStore(), mode="stream")]
+    plots[0].reconfigure(specs)
+    rebuilt: list[int] = []
+
+    def rebuild() -> None:
+        # The experiment's own stream is the third one running.
+        wait_for(lambda: streams_in_use(target) == 3, "the experiment's stream", 10.0)
+        for _ in range(4):
+            plots[-1].stop()
+            plots.append(Acquisition(session, SampleStore(), mode="stream"))
+            plots[-1].reconfigure(specs)
+            rebuilt.append(streams_in_use(target))
+
+    worker = threading.Thread(target=rebuild)
+    worker.start()
+    try:
+        run = live.run_live(StepSpec(OFFSET, 10.0, None, 0.3, 1.2), target, session,
+                            controllers=ctl.discover(target.param_list()), robot=robot)
+    finally:
+        worker.join()
+        plots[-1].stop()
+    # Each rebuild found the experiment still recording beside the plots' two streams.
+    assert rebuilt == [3, 3, 3, 3]
+    assert_streamed_on_cycles(run)
+    assert run.channels[OFFSET][-1] == 10.0
 
 
 def test_live_push_on_sim_records_truth_on_the_cycle_time_base(sim) -> None:
