@@ -308,6 +308,33 @@ def test_a_stack_labels_only_its_lowest_time_axis(qtbot) -> None:
     panel.shutdown()
 
 
+def test_a_short_plot_spreads_its_legend_over_columns_so_every_entry_shows(qtbot) -> None:
+    panel = PlotPanel()
+    qtbot.addWidget(panel)
+    panel.resize(800, 300)
+    panel.show()
+    t = np.arange(0, 10, 0.01)
+    names = [f"walk_state.target[{i}].x" for i in range(5)]
+    for name in names:
+        panel.store.add(name, 2000)
+        panel.store.append(name, t, np.sin(t))
+    panel.add_plot(names)
+    panel.add_plot(names[:2])
+    panel.add_plot(names[:1])
+    view = panel.views[0]
+
+    def entries_inside() -> bool:
+        area = view.getViewBox().sceneBoundingRect()
+        return all(area.contains(label.sceneBoundingRect())
+                   for _sample, label in view.legend.items)
+
+    # Three plots in 300 px: the five-curve legend cannot stand in one column of five rows.
+    qtbot.waitUntil(lambda: view.legend.columnCount > 1 and entries_inside(), timeout=3000)
+    panel.resize(800, 1400)  # tall enough for one column again
+    qtbot.waitUntil(lambda: view.legend.columnCount == 1 and entries_inside(), timeout=3000)
+    panel.shutdown()
+
+
 def test_live_curve_knows_its_bounds_and_breaks_lines_at_nan(qtbot) -> None:
     curve = LiveCurve()
     finite = curve.show_data(np.array([0.0, 1.0, 2.0, 3.0]), np.array([1.0, np.nan, -2.0, 5.0]))

@@ -17,6 +17,7 @@ session file keeps it.
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -70,6 +71,7 @@ READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyo
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 MAX_LEAVES = 64
+LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
 
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
 
@@ -86,7 +88,8 @@ class PlotView(pg.PlotWidget):
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = self.addLegend(offset=(5, 5), brush=(255, 255, 255, 200))
+        self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
+                                     brush=(255, 255, 255, 200))
         self.items: dict[str, LiveCurve] = {}
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
         self.refit_y = False  # fit the value axis to the data next frame, however it fits now
@@ -129,6 +132,32 @@ class PlotView(pg.PlotWidget):
             self.items[curve.path] = item
         if self.state.xy:
             self.setLabel("bottom", self.state.x_path or "drop the X variable first")
+        self.fit_legend()
+
+    def fit_legend(self) -> None:
+        """As many legend columns as it takes for every row to fit the plot's height: in a
+        short plot of a stack, a one-column legend runs past the bottom edge and hides the
+        entries there."""
+        legend = self.__dict__.get("legend")  # None while the base class is being built
+        if legend is None or not legend.items:
+            return
+        items = legend.items
+        row_px = max(max(label.boundingRect().height(), sample.boundingRect().height())
+                     for sample, label in items)
+        left, top, right, bottom = legend.layout.getContentsMargins()
+        room_px = (self.getViewBox().sceneBoundingRect().height() - LEGEND_OFFSET_PX - top
+                   - bottom)
+        rows = max(1, int(room_px // max(row_px, 1.0)))
+        # No more columns than the width takes, though: then the bottom rows overflow instead.
+        column_px = max(sample.boundingRect().width() + label.boundingRect().width()
+                        for sample, label in items) + max(legend.layout.horizontalSpacing(), 0)
+        width_px = self.getViewBox().sceneBoundingRect().width() - LEGEND_OFFSET_PX - left - right
+        fit = max(1, int(width_px // max(column_px, 1.0)))
+        legend.setColumnCount(max(1, min(math.ceil(len(items) / rows), fit)))
+
+    def resizeEvent(self, event: Any) -> None:
+        super().resizeEvent(event)
+        self.fit_legend()
 
     @staticmethod
     def _label(curve: CurveState) -> str:
