@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from PySide6.QtCore import QMimeData
+from PySide6.QtGui import QDragMoveEvent, QDropEvent
 
 PATHS_MIME = "application/x-firmware-workbench-paths"
 
@@ -27,3 +28,17 @@ def paths_from_mime(mime: QMimeData) -> list[str]:
     if not isinstance(paths, list):
         return []
     return [p for p in paths if isinstance(p, str) and p]
+
+
+def accept_paths_drag(event: QDragMoveEvent) -> None:
+    """A drag-enter or drag-move handler's whole job: accept a drag of variables."""
+    if event.mimeData().hasFormat(PATHS_MIME):
+        event.acceptProposedAction()
+
+
+def take_dropped_paths(event: QDropEvent) -> list[str]:
+    """The paths of a drop, accepted when there are any (``[]``: not ours, or damaged)."""
+    paths = paths_from_mime(event.mimeData())
+    if paths:
+        event.acceptProposedAction()
+    return paths

@@ -49,7 +49,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.gui.var_mime import PATHS_MIME, paths_from_mime
+from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
 from workbench.introspect.access import Session
 from workbench.introspect.program import IntrospectError
 from workbench.model.leaf_values import is_leaf
@@ -185,17 +185,14 @@ class PlotView(pg.PlotWidget):
         self.legend_double_clicked.emit(self, path)
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
-        if event.mimeData().hasFormat(PATHS_MIME):
-            event.acceptProposedAction()
+        accept_paths_drag(event)
 
     def dragMoveEvent(self, event: QDragMoveEvent) -> None:
-        if event.mimeData().hasFormat(PATHS_MIME):
-            event.acceptProposedAction()
+        accept_paths_drag(event)
 
     def dropEvent(self, event: QDropEvent) -> None:
-        paths = paths_from_mime(event.mimeData())
+        paths = take_dropped_paths(event)
         if paths:
-            event.acceptProposedAction()
             self.dropped.emit(self, paths)
 
 
@@ -212,13 +209,11 @@ class DropZone(QLabel):
         self.setAcceptDrops(True)
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
-        if event.mimeData().hasFormat(PATHS_MIME):
-            event.acceptProposedAction()
+        accept_paths_drag(event)
 
     def dropEvent(self, event: QDropEvent) -> None:
-        paths = paths_from_mime(event.mimeData())
+        paths = take_dropped_paths(event)
         if paths:
-            event.acceptProposedAction()
             self.dropped.emit(paths)
 
 
