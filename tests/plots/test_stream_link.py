@@ -13,6 +13,7 @@ import time
 import numpy as np
 import pytest
 from stream_support import Collector
+from wait_support import wait_for
 
 from firmware_bridge.errors import RemoteError, TargetError
 from firmware_bridge.native import POSIX_EXECUTABLE
@@ -148,10 +149,8 @@ def test_plots_take_free_streams_and_leave_another_clients_running(sim_url: str)
         acquisition = Acquisition(session, store, mode="stream")
 
         def plots_get(n: int) -> None:
-            deadline = time.monotonic() + DEADLINE_S
-            while store.count("sched_stats.uptime_ms") < n:
-                assert time.monotonic() < deadline, "no samples"
-                time.sleep(0.02)
+            wait_for(lambda: store.count("sched_stats.uptime_ms") >= n, "the plots' samples",
+                     DEADLINE_S)
 
         acquisition.reconfigure([ChannelSpec("sched_stats.uptime_ms")])
         plots_get(20)
