@@ -17,6 +17,7 @@ motion_output_t motion_out;
 void motion_io_read(void)
 {
     memcpy(motion_in.joint_present, robot_joint_present, sizeof motion_in.joint_present);
+    memcpy(motion_in.joint_load, robot_joint_load, sizeof motion_in.joint_load);
     memcpy(motion_in.gyro_rad_s, robot_gyro_rad_s, sizeof motion_in.gyro_rad_s);
     memcpy(motion_in.accel_g, robot_accel_g, sizeof motion_in.accel_g);
 }

@@ -15,6 +15,7 @@
 
 typedef struct {
     float joint_present[JOINT_COUNT]; /* rad */
+    float joint_load[JOINT_COUNT];    /* signed fraction of the servo's torque */
     float gyro_rad_s[3];              /* x roll, y pitch, z yaw; filtered */
     float accel_g[3];
 } motion_input_t;

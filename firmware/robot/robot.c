@@ -12,6 +12,7 @@
 
 float robot_joint_target[JOINT_COUNT];
 float robot_joint_present[JOINT_COUNT];
+float robot_joint_load[JOINT_COUNT];
 uint32_t robot_manual_mask;
 float robot_manual_target[JOINT_COUNT];
 
@@ -25,6 +26,7 @@ void robot_init(void)
     robot_manual_mask = 0;
     for (j = 0; j < JOINT_COUNT; j++) {
         robot_joint_present[j] = 0.0f;
+        robot_joint_load[j] = 0.0f;
         robot_manual_target[j] = 0.0f;
     }
     robot_servos_init(fw_platform());

@@ -62,6 +62,7 @@ typedef struct {
 /* --- the interface to motion modules (keep these names) -------------------------------- */
 extern float robot_joint_target[JOINT_COUNT];  /* rad, written by motion every cycle */
 extern float robot_joint_present[JOINT_COUNT]; /* rad, from the servos' last replies */
+extern float robot_joint_load[JOINT_COUNT];    /* fraction of the servo's torque, signed as the joint's angle */
 extern float robot_gyro_rad_s[3];              /* filtered, bias-corrected */
 extern float robot_accel_g[3];                 /* filtered */
 extern uint16_t robot_adc_raw[ROBOT_ADC_CHANNELS];      /* last sample, counts */
@@ -112,5 +113,8 @@ void robot_calibrate_gyros(void);
  * 1024 steps over 300 degrees), honouring direction and offset; targets are clamped. */
 uint16_t robot_rad_to_units(unsigned joint, float angle_rad);
 float robot_units_to_rad(unsigned joint, uint16_t units);
+/* A present load (bits 0-9 magnitude out of 1023, bit 10 set for the negative direction of the
+ * servo) as a signed fraction of the servo's torque, in the joint's sign (direction honoured). */
+float robot_load_fraction(unsigned joint, uint16_t raw);
 
 #endif /* ROBOT_H */

@@ -146,6 +146,19 @@ uint16_t robot_rad_to_units(unsigned joint, float angle_rad)
     return (uint16_t)rounded;
 }
 
+float robot_load_fraction(unsigned joint, uint16_t raw)
+{
+    float load;
+    if (joint >= JOINT_COUNT) {
+        return 0.0f;
+    }
+    load = (float)(raw & 0x3FFu) / 1023.0f;
+    if ((raw & 0x400u) != 0u) {
+        load = -load;
+    }
+    return robot_joints[joint].reversed ? -load : load;
+}
+
 float robot_units_to_rad(unsigned joint, uint16_t units)
 {
     const robot_joint_config_t *j;

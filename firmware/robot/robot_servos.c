@@ -168,6 +168,7 @@ void robot_servos_cycle_begin(void)
         servo = dxl_bus_servo(&robot_buses[wired_bus[j]], wired_id[j]);
         if (servo != NULL && servo->seen) {
             robot_joint_present[j] = robot_units_to_rad(j, servo->present_position);
+            robot_joint_load[j] = robot_load_fraction(j, servo->present_load);
             robot_present_valid[j] = 1;
         }
     }

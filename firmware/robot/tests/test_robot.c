@@ -49,6 +49,7 @@ static uint8_t seen[HOST_BUS_COUNT][MAX_SEEN];
 static size_t seen_len[HOST_BUS_COUNT];
 static uint8_t answering[256];           /* IDs that answer */
 static uint16_t servo_position[256];     /* what they report */
+static uint16_t servo_load[256];         /* raw: bit 10 the direction */
 static unsigned reads_answered;
 
 static void listener(void *ctx, unsigned bus, const uint8_t *data, size_t n, uint32_t end_us)
@@ -63,6 +64,7 @@ static void listener(void *ctx, unsigned bus, const uint8_t *data, size_t n, uin
         uint8_t reply[DXL_MAX_PACKET];
         size_t len;
         dxl_put_u16(params, servo_position[data[2]]);
+        dxl_put_u16(&params[4], servo_load[data[2]]);
         len = dxl_build(reply, sizeof reply, data[2], 0u, params, data[6]);
         /* 20 us return delay, as a tuned servo would have. */
         assert_int_equal(host_bus_deliver(bus, reply, len, end_us + 20u), 0);
@@ -92,6 +94,7 @@ static int setup(void **state)
     memset(seen_len, 0, sizeof seen_len);
     memset(answering, 0, sizeof answering);
     memset(servo_position, 0, sizeof servo_position);
+    memset(servo_load, 0, sizeof servo_load);
     reads_answered = 0;
     host_devices_init(t_time_us);
     host_bus_set_listener(listener, NULL);
@@ -259,12 +262,18 @@ static void test_present_angles_from_status_queries_and_a_missing_servo(void **s
     answering[4] = 0;                  /* left knee: unplugged */
     servo_position[10] = 512u + 100u;  /* head pan turned */
     servo_position[12] = 512u + 50u;   /* right hip roll, mirrored */
+    servo_load[6] = 0x400u | 256u;     /* left ankle roll: a quarter of its torque, negative */
+    servo_load[12] = 512u;             /* right hip roll: half, positive, mirrored */
     run_cycles(20);
     assert_true(reads_answered > 100u);
     assert_true(robot_present_valid[JOINT_HEAD_PAN]);
     assert_float_equal(robot_joint_present[JOINT_HEAD_PAN], robot_units_to_rad(JOINT_HEAD_PAN, 612u),
                        1e-6f);
     assert_true(robot_joint_present[JOINT_RIGHT_HIP_ROLL] < 0.0f);
+    /* Loads as signed fractions of the servo's torque, in the joint's sign. */
+    assert_float_equal(robot_joint_load[JOINT_LEFT_ANKLE_ROLL], -256.0f / 1023.0f, 1e-6f);
+    assert_float_equal(robot_joint_load[JOINT_RIGHT_HIP_ROLL], -512.0f / 1023.0f, 1e-6f);
+    assert_float_equal(robot_joint_load[JOINT_HEAD_PAN], 0.0f, 1e-9f);
     assert_false(robot_present_valid[JOINT_LEFT_KNEE_PITCH]);
     missing = dxl_bus_servo(&robot_buses[0], 4u);
     assert_non_null(missing);
