@@ -98,10 +98,10 @@ class SimRobot:
     # --- disturbances and ground truth (any thread) ------------------------------------
 
     def push(self, force_n: float, direction_deg: float = 0.0, duration_s: float = 0.1,
-             elevation_deg: float = 0.0) -> None:
+             elevation_deg: float = 0.0, rise_s: float = 0.0) -> None:
         """Push the torso (see :meth:`World.push`)."""
         with self._lock:
-            self.world.push(force_n, direction_deg, duration_s, elevation_deg)
+            self.world.push(force_n, direction_deg, duration_s, elevation_deg, rise_s)
 
     def reset_standing(self) -> None:
         with self._lock:

@@ -50,9 +50,15 @@ class GroundTruth:
 
 @dataclass(frozen=True)
 class Push:
-    force: np.ndarray  # N, world frame
+    force: np.ndarray  # N, world frame, once fully risen
     start_s: float
     end_s: float
+    rise_s: float = 0.0  # the force grows linearly from 0 over this time, then holds
+
+    def force_at(self, time_s: float) -> np.ndarray:
+        if self.rise_s <= 0.0 or time_s >= self.start_s + self.rise_s:
+            return self.force
+        return self.force * ((time_s - self.start_s) / self.rise_s)
 
 
 class World:
@@ -245,19 +251,23 @@ class World:
     # -- disturbances --------------------------------------------------------------------
 
     def push(self, force_n: float, direction_deg: float = 0.0, duration_s: float = 0.1,
-             elevation_deg: float = 0.0) -> None:
+             elevation_deg: float = 0.0, rise_s: float = 0.0) -> None:
         """Push the torso from now on for ``duration_s``: ``direction_deg`` 0 is the world's
         +x (the robot's front after a reset), 90 is +y (its left); ``elevation_deg`` tilts the
-        force up from the horizontal. An impulse is a short push: ``J = force * duration``."""
+        force up from the horizontal. An impulse is a short push: ``J = force * duration``.
+        With ``rise_s`` the force grows linearly from zero over that time and then holds, as
+        a hand that leans on the robot (the impulse is then ``force * (duration - rise/2)``)."""
         if not (math.isfinite(force_n) and force_n >= 0.0):
             raise ValueError(f"push force must be a finite non-negative number, not {force_n}")
         if not (math.isfinite(duration_s) and duration_s > 0.0):
             raise ValueError(f"push duration must be positive, not {duration_s}")
+        if not (math.isfinite(rise_s) and 0.0 <= rise_s <= duration_s):
+            raise ValueError(f"push rise time must be between 0 and the duration, not {rise_s}")
         a, e = math.radians(direction_deg), math.radians(elevation_deg)
         force = force_n * np.array([math.cos(a) * math.cos(e), math.sin(a) * math.cos(e),
                                     math.sin(e)])
         start = float(self.data.time)
-        self._push = Push(force, start, start + duration_s)
+        self._push = Push(force, start, start + duration_s, rise_s)
         self.data.xfrc_applied[self._torso, :3] = 0.0
 
     # -- time ----------------------------------------------------------------------------
@@ -275,7 +285,7 @@ class World:
         d.ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
         if self._push is not None:
             if self._push.start_s <= d.time < self._push.end_s - 1e-9:
-                d.xfrc_applied[self._torso, :3] = self._push.force
+                d.xfrc_applied[self._torso, :3] = self._push.force_at(float(d.time))
             else:
                 d.xfrc_applied[self._torso, :3] = 0.0
                 if d.time >= self._push.end_s - 1e-9:

@@ -100,6 +100,25 @@ def test_a_light_touch_does_not() -> None:
     assert not world.ground_truth().fallen
 
 
+def test_a_push_with_a_rise_time_builds_up_then_holds() -> None:
+    world = World(seed=2)
+    world.advance(0.5)
+    world.push(6.0, 90.0, duration_s=1.0, rise_s=0.4)
+    applied = []
+    torso = world.model.body("torso").id
+    for _ in range(round(1.2 / world.timestep)):
+        world.step()
+        applied.append(float(world.data.xfrc_applied[torso, 1]))
+    steps_per_s = 1.0 / world.timestep
+    # Linear from 0 over 0.4 s (sampled at each step's start), then 6 N, then nothing.
+    assert applied[0] == pytest.approx(0.0, abs=1e-9)
+    assert applied[round(0.2 * steps_per_s)] == pytest.approx(3.0, rel=0.02)
+    assert applied[round(0.7 * steps_per_s)] == pytest.approx(6.0)
+    assert applied[round(1.1 * steps_per_s)] == 0.0
+    impulse = sum(applied) * world.timestep
+    assert impulse == pytest.approx(6.0 * (1.0 - 0.4 / 2), rel=0.01)
+
+
 def scenario(seed: int) -> tuple[np.ndarray, np.ndarray]:
     world = World(seed=seed)
     states, samples = [], []
@@ -175,6 +194,10 @@ def test_bad_arguments_are_refused() -> None:
         world.push(float("nan"))
     with pytest.raises(ValueError):
         world.push(10.0, duration_s=0.0)
+    with pytest.raises(ValueError):
+        world.push(10.0, duration_s=1.0, rise_s=1.5)
+    with pytest.raises(ValueError):
+        world.push(10.0, duration_s=1.0, rise_s=-0.1)
     with pytest.raises(ValueError):
         world.lay("side")
     with pytest.raises(KeyError):
