@@ -1,7 +1,7 @@
 # Control building blocks: the fixed-point ADC low-pass filter (lpf_*), balance PIDs
-# (balance_*), gyro drift compensation (attitude_*) and the head reflex (head_reflex_*).
+# (balance_*) with the lean against a lasting side push (lean_*), gyro drift compensation (attitude_*) and the head reflex (head_reflex_*).
 # Portable C99, no heap.
-add_library(fw_control STATIC lpf.c balance.c attitude.c head_reflex.c)
+add_library(fw_control STATIC lpf.c balance.c lean.c attitude.c head_reflex.c)
 target_include_directories(fw_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                               ${CMAKE_CURRENT_SOURCE_DIR}/../robot)
 target_link_libraries(fw_control PUBLIC fw_core)
@@ -10,7 +10,7 @@ target_compile_options(fw_control PRIVATE -Wall -Wextra -Werror)
 
 if(FW_BUILD_TESTS)
   find_package(cmocka CONFIG REQUIRED)
-  foreach(name lpf balance attitude head_reflex)
+  foreach(name lpf balance lean attitude head_reflex)
     add_executable(test_${name} tests/test_${name}.c)
     target_link_libraries(test_${name} PRIVATE fw_control ${CMOCKA_LIBRARIES} m)
     target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE_DIR})

@@ -10,6 +10,7 @@
 
 #include <string.h>
 
+#include "lean.h"
 #include "param.h"
 
 #define BALANCE_DT 0.01f
@@ -65,7 +66,7 @@ unsigned balance_register_params(void)
     for (i = 0; i < sizeof balance_params / sizeof balance_params[0]; i++) {
         refused += param_register(&balance_params[i]) == PARAM_NO_ID;
     }
-    return refused;
+    return refused + lean_register_params();
 }
 
 void balance_reset(void)
@@ -77,6 +78,7 @@ void balance_reset(void)
     balance_state.support = SUPPORT_NONE;
     balance_state.leg_weight[0] = balance_state.leg_weight[1] = 0.0f;
     balance_state.tilt_valid = 0;
+    lean_reset();
 }
 
 void balance_pid_clear(balance_pid_t *c)
@@ -154,6 +156,7 @@ void balance_process(support_foot_t support, const balance_input_t *in, float *t
             balance_pid_clear(&b->pid[g]);
         }
         b->tilt_valid = 0;
+        lean_reset();
         return;
     }
     di[0] = b->tilt_valid ? -angle_change(in->roll, b->tilt_prev[0]) : 0.0f;
@@ -176,6 +179,17 @@ void balance_process(support_foot_t support, const balance_input_t *in, float *t
         float *w = &b->leg_weight[g];
         *w = *w < want ? (*w + rate > want ? want : *w + rate)
                        : (*w - rate < want ? want : *w - rate);
+    }
+    {
+        /* The lean once both legs carry their whole correction: standing, not the moments of
+         * double support in a walk. */
+        int standing = support == SUPPORT_BOTH && b->leg_weight[0] >= 1.0f &&
+                       b->leg_weight[1] >= 1.0f;
+        float sway = lean_step(in->ankle_roll_load, in->roll_rate, standing);
+        t[JOINT_LEFT_HIP_ROLL] -= sway;
+        t[JOINT_RIGHT_HIP_ROLL] -= sway;
+        t[JOINT_LEFT_ANKLE_ROLL] += sway;
+        t[JOINT_RIGHT_ANKLE_ROLL] += sway;
     }
     add_leg(t, JOINT_LEFT_HIP_YAW, b->leg_weight[0]);
     add_leg(t, JOINT_RIGHT_HIP_YAW, b->leg_weight[1]);

@@ -10,7 +10,9 @@
  * wandering with the gyro's drift: what makes the I term usable (the thesis's outlook). Which joints get it depends on the support foot the active
  * motion module reports: both feet, all; one foot, that leg and both shoulders; none (fallen
  * or airborne), no correction, and the controllers are reset. Every term and output lives in
- * the group's struct, so the workbench can plot P, I and D separately.
+ * the group's struct, so the workbench can plot P, I and D separately. Standing on both feet,
+ * balance also leans the body into a lasting side push, driven by the ankles' roll load
+ * (lean.h; its state is lean_state).
  */
 #ifndef BALANCE_H
 #define BALANCE_H
@@ -67,6 +69,7 @@ void balance_pid_clear(balance_pid_t *c);
 typedef struct {
     float roll_rate, pitch_rate;
     float roll, pitch;
+    float ankle_roll_load; /* both ankle rolls' loads summed: fractions of the servo's torque */
 } balance_input_t;
 
 /* One cycle: add the corrections the support foot calls for to targets. */

@@ -181,6 +181,8 @@ void motion_cycle(void)
         in.pitch_rate = attitude_state.rate[1];
         in.roll = attitude_state.roll;
         in.pitch = attitude_state.pitch;
+        in.ankle_roll_load = motion_in.joint_load[JOINT_LEFT_ANKLE_ROLL] +
+                             motion_in.joint_load[JOINT_RIGHT_ANKLE_ROLL];
         balance_process((support_foot_t)motion_state.support, &in, out);
     }
     head_reflex_set_attitude(attitude_state.roll, attitude_state.pitch, attitude_state.rate[0],

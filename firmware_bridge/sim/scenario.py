@@ -113,9 +113,12 @@ class Scenario:
     metrics: tuple[str, ...] = METRICS
 
 
-def _push(at: float, force_n: float, direction_deg: float, duration_s: float) -> Action:
-    return Action(at, "push", {"force_n": force_n, "direction_deg": direction_deg,
-                               "duration_s": duration_s})
+def _push(at: float, force_n: float, direction_deg: float, duration_s: float,
+          rise_s: float = 0.0) -> Action:
+    push = {"force_n": force_n, "direction_deg": direction_deg, "duration_s": duration_s}
+    if rise_s:
+        push["rise_s"] = rise_s
+    return Action(at, "push", push)
 
 
 def _walk(at: float, vx: float = 0.0, vy: float = 0.0, vyaw: float = 0.0) -> Action:
@@ -145,6 +148,16 @@ PUSH_WALKING_FORCE_N = 8.5  # for 0.1 s
 # of the gait both fall, or neither does (bench/push_recovery.py counts them).
 PUSH_SIDE_WALKING_FORCE_N = 8.0
 PUSH_SIDE_WALKING_AT_S = 3.25
+# A hand leaning on the standing robot's side: from its right, building up over 2 s and held
+# for 2 s more (22.5 N s in all). A short shove of the standing robot is caught by the feet
+# alone about as well as physics allows (see the README), so this is the side push balance
+# is for while standing: the lean (lean.h) moves the body over the feet against it.
+# Measured (bench/lean_threshold.py, seeds 0-1, both sides): without balance it stands up to
+# 5.7 N, with balance up to 8.0-9.7 N; at 7.5 N, seeds 0-4 from both sides stood (tilt < 4
+# degrees) with balance and fell without.
+PUSH_SIDE_STANDING_FORCE_N = 7.5
+PUSH_SIDE_STANDING_RISE_S = 2.0
+PUSH_SIDE_STANDING_DURATION_S = 4.0
 
 # The walk-zigzag timeline: forward-left and forward-right in turn, a change every 2 s.
 _ZIGZAG = tuple(_walk(0.5 + 2.0 * i, 0.12, 0.06 if i % 2 else -0.06) for i in range(10))
@@ -209,6 +222,15 @@ BUILTIN = {
         (_walk(0.5, 0.15), _push(PUSH_SIDE_WALKING_AT_S, PUSH_SIDE_WALKING_FORCE_N, 90.0, 0.1)),
         "walking forward at 0.15 m/s, a 0.8 N s push from the right side at 3.25 s: with "
         "balance on the robot must walk on (with balance.enable = 0 the same push topples it)",
+        {"fell": False, "overruns": 0},
+    ),
+    "push-side-standing": Scenario(
+        "push-side-standing", 10.0,
+        (_push(3.0, PUSH_SIDE_STANDING_FORCE_N, 90.0, PUSH_SIDE_STANDING_DURATION_S,
+               PUSH_SIDE_STANDING_RISE_S),),
+        "standing, a push from the right side at 3 s that builds up to 7.5 N over 2 s and holds "
+        "for 2 s more (22.5 N s): with balance on the robot leans into it and stands (with "
+        "balance.enable = 0 the same push topples it)",
         {"fell": False, "overruns": 0},
     ),
     "fall-matrix": Scenario(
@@ -312,9 +334,14 @@ def _parse_action(index: int, table: Any) -> Action:
     value = table[kind]
     if kind == "push":
         if not isinstance(value, dict) or "force_n" not in value or set(value) - {
-                "force_n", "direction_deg", "duration_s", "elevation_deg"}:
+                "force_n", "direction_deg", "duration_s", "elevation_deg", "rise_s"}:
             raise ScenarioError(f"{where}: push = {{ force_n, direction_deg, duration_s, "
-                                "elevation_deg }} (force_n required)")
+                                "elevation_deg, rise_s }} (force_n required)")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                   for v in value.values()):
+            raise ScenarioError(f"{where}: push values must be numbers")
+        if not 0.0 <= value.get("rise_s", 0.0) <= value.get("duration_s", 0.1):
+            raise ScenarioError(f"{where}: push rise_s must be between 0 and duration_s")
     elif kind == "param":
         if not isinstance(value, dict) or set(value) != {"name", "value"}:
             raise ScenarioError(f"{where}: param = {{ name = \"...\", value = ... }}")
@@ -538,7 +565,8 @@ def _apply(action: Action, robot: SimRobot, link: DirectLink,
     v = action.value
     if action.kind == "push":
         robot.push(float(v["force_n"]), float(v.get("direction_deg", 0.0)),
-                   float(v.get("duration_s", 0.1)), float(v.get("elevation_deg", 0.0)))
+                   float(v.get("duration_s", 0.1)), float(v.get("elevation_deg", 0.0)),
+                   float(v.get("rise_s", 0.0)))
     elif action.kind == "reset":
         if v:
             robot.reset_standing()

@@ -112,6 +112,24 @@ def test_balance_survives_a_push_while_walking_that_topples_it_without(
     assert on["overruns"] == 0 and off["overruns"] == 0
 
 
+def test_balance_leans_into_a_lasting_side_push_that_topples_it_without(
+        run: Runner, sim_library: Path) -> None:
+    on = run("push-side-standing")
+    builtin = scenario.BUILTIN["push-side-standing"]
+    off_scenario = dataclasses.replace(
+        builtin, name="push-side-standing-balance-off",
+        actions=(scenario.Action(0.0, "param", {"name": "balance.enable", "value": 0}),
+                 *builtin.actions))
+    off = scenario.run(off_scenario, library_path=sim_library).metrics
+    push = next(a for a in builtin.actions if a.kind == "push")
+    assert push.value["rise_s"] > 0.0  # a push that builds up, not a shove
+    assert off["fell"] is True and off["falls"][0]["fall_s"] > push.at_s  # toppled by the push
+    # Stood through it and after it, hardly tilted: the lean kept both feet down.
+    assert on["fell"] is False and on["max_tilt_deg"] < 8.0
+    assert on["upright_s"] == pytest.approx(builtin.seconds)
+    assert on["overruns"] == 0 and off["overruns"] == 0
+
+
 def test_fall_matrix_reflex_fires_before_every_impact(run: Runner) -> None:
     m = run("fall-matrix")
     falls = m["falls"]
@@ -139,7 +157,7 @@ def test_no_reflex_in_a_minute_of_walking_turning_and_kicking(run: Runner) -> No
 def test_the_scenarios_are_built_ins_of_the_cli(sim_library: Path,
                                                 capsys: pytest.CaptureFixture[str]) -> None:
     for name in ("walk-forward", "walk-sideways", "turn", "walk-zigzag", "push-walking",
-                 "push-side-walking", "fall-matrix",
+                 "push-side-walking", "push-side-standing", "fall-matrix",
                  "reflex-false-alarms", "kick-left", "kick-right", "crouch"):
         assert name in scenario.BUILTIN
     assert main(["sim", "run", "turn", "--json"]) == 0
@@ -156,10 +174,16 @@ def test_motion_actions_are_checked_when_read() -> None:
         {"at": 0.0, "stop": False},
         {"at": 0.0, "special": ""},
         {"at": 0.0, "special": 3},
+        {"at": 0.0, "push": {"force_n": "hard"}},
+        {"at": 0.0, "push": {"force_n": 5.0, "duration_s": 1.0, "rise_s": 2.0}},
+        {"at": 0.0, "push": {"force_n": 5.0, "rise_s": float("inf")}},
     ]
     for action in bad:
         with pytest.raises(scenario.ScenarioError):
             scenario.parse({"actions": [action]})
+    ramp = scenario.parse({"actions": [
+        {"at": 1.0, "push": {"force_n": 5.0, "duration_s": 3.0, "rise_s": 1.0}}]})
+    assert ramp.actions[0].value["rise_s"] == 1.0
 
 
 def test_an_unknown_special_action_is_a_clear_error(sim_library: Path) -> None:

@@ -51,14 +51,14 @@ static void test_integral_is_bounded(void **state)
 }
 
 /* Rates of 0.5 rad/s (both axes, or roll only) at a level tilt. */
-static const balance_input_t both_rates = {0.5f, 0.5f, 0.0f, 0.0f};
-static const balance_input_t roll_rate = {0.5f, 0.0f, 0.0f, 0.0f};
+static const balance_input_t both_rates = {0.5f, 0.5f, 0.0f, 0.0f, 0.0f};
+static const balance_input_t roll_rate = {0.5f, 0.0f, 0.0f, 0.0f, 0.0f};
 
 /* The integral follows the fused tilt's change, the right way round across +-pi. */
 static void test_integral_follows_the_tilt(void **state)
 {
     float t[JOINT_COUNT];
-    balance_input_t in = {0.0f, 0.0f, 0.1f, -0.2f};
+    balance_input_t in = {0.0f, 0.0f, 0.1f, -0.2f, 0.0f};
     (void)state;
     balance_reset();
     balance_state.enabled = 1;
