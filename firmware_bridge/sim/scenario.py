@@ -23,7 +23,9 @@ Scenario files are TOML::
     fell = false
     max_tilt_deg = { max = 20.0 }
 
-Other actions: ``torque = false``, ``reset = true``, ``lay = "front"``, motion commands
+A push may also take ``elevation_deg`` (the force tilted up from the horizontal) and
+``rise_s`` (the force builds up linearly over that time, then holds: a hand leaning on the
+robot). Other actions: ``torque = false``, ``reset = true``, ``lay = "front"``, motion commands
 ``walk = { vx = 0.1, vy = 0.0, vyaw = 0.0 }`` (m/s, rad/s), ``stop = true`` (walk to a
 standstill, then stand) and ``special = "kick_left"`` (a special action by name).
 ``metrics = [...]`` names the metrics a text report shows (all by default; JSON always has
