@@ -37,12 +37,7 @@ static const param_def_t attitude_params[] = {
 
 unsigned attitude_register_params(void)
 {
-    unsigned refused = 0;
-    size_t i;
-    for (i = 0; i < sizeof attitude_params / sizeof attitude_params[0]; i++) {
-        refused += param_register(&attitude_params[i]) == PARAM_NO_ID;
-    }
-    return refused;
+    return PARAM_REGISTER_TABLE(attitude_params);
 }
 
 void attitude_reset(void)

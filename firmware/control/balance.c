@@ -61,12 +61,7 @@ static const param_def_t balance_params[] = {
 
 unsigned balance_register_params(void)
 {
-    unsigned refused = 0;
-    size_t i;
-    for (i = 0; i < sizeof balance_params / sizeof balance_params[0]; i++) {
-        refused += param_register(&balance_params[i]) == PARAM_NO_ID;
-    }
-    return refused + lean_register_params();
+    return PARAM_REGISTER_TABLE(balance_params) + lean_register_params();
 }
 
 void balance_reset(void)

@@ -47,12 +47,7 @@ static const param_def_t head_reflex_params[] = {
 
 unsigned head_reflex_register_params(void)
 {
-    unsigned refused = 0;
-    size_t i;
-    for (i = 0; i < sizeof head_reflex_params / sizeof head_reflex_params[0]; i++) {
-        refused += param_register(&head_reflex_params[i]) == PARAM_NO_ID;
-    }
-    return refused;
+    return PARAM_REGISTER_TABLE(head_reflex_params);
 }
 
 void head_reflex_reset(void)

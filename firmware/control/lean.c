@@ -39,12 +39,7 @@ static const param_def_t lean_params[] = {
 
 unsigned lean_register_params(void)
 {
-    unsigned refused = 0;
-    size_t i;
-    for (i = 0; i < sizeof lean_params / sizeof lean_params[0]; i++) {
-        refused += param_register(&lean_params[i]) == PARAM_NO_ID;
-    }
-    return refused;
+    return PARAM_REGISTER_TABLE(lean_params);
 }
 
 void lean_reset(void)

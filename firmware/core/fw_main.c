@@ -86,7 +86,6 @@ static const fw_platform_t *fw_platform_in_use;
 
 int fw_init(const fw_platform_t *platform)
 {
-    unsigned i;
     if (!platform_complete(platform)) {
         return -1;
     }
@@ -108,9 +107,7 @@ int fw_init(const fw_platform_t *platform)
     log_init();
     status_init();
     stream_init(platform);
-    for (i = 0; i < sizeof fw_params / sizeof fw_params[0]; i++) {
-        (void)param_register(&fw_params[i]);
-    }
+    (void)PARAM_REGISTER_TABLE(fw_params);
     (void)sched_add_hook(fw_core_cycle);
     fw_platform_in_use = platform;
     return 0;

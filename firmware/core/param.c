@@ -239,6 +239,16 @@ uint16_t param_register(const param_def_t *def)
     return param_n++;
 }
 
+unsigned param_register_table(const param_def_t *defs, size_t count)
+{
+    unsigned refused = 0;
+    size_t i;
+    for (i = 0; i < count; i++) {
+        refused += param_register(&defs[i]) == PARAM_NO_ID;
+    }
+    return refused;
+}
+
 uint16_t param_count(void)
 {
     return param_n;

@@ -89,12 +89,7 @@ static const param_def_t walk_params[] = {
 
 unsigned walk_register_params(void)
 {
-    unsigned refused = 0;
-    size_t i;
-    for (i = 0; i < WALK_PARAM_COUNT; i++) {
-        refused += param_register(&walk_params[i]) == PARAM_NO_ID;
-    }
-    return refused;
+    return param_register_table(walk_params, WALK_PARAM_COUNT);
 }
 
 float walk_table(const float *table, float u)

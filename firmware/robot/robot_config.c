@@ -80,10 +80,7 @@ static const param_def_t pose_params[] = {
 
 void robot_config_init(void)
 {
-    unsigned i;
-    for (i = 0; i < sizeof joint_params / sizeof joint_params[0]; i++) {
-        (void)param_register(&joint_params[i]);
-    }
+    (void)PARAM_REGISTER_TABLE(joint_params);
     (void)param_register(&pose_params[0]);
     robot_config_update_pose();
 }

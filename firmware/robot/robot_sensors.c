@@ -59,10 +59,7 @@ static const param_def_t sensor_params[] = {
 
 void robot_sensors_register_params(void)
 {
-    unsigned i;
-    for (i = 0; i < sizeof sensor_params / sizeof sensor_params[0]; i++) {
-        (void)param_register(&sensor_params[i]);
-    }
+    (void)PARAM_REGISTER_TABLE(sensor_params);
 }
 
 void robot_sensors_init(const fw_platform_t *platform)

@@ -110,10 +110,7 @@ static int wiring_changed(void)
 
 void robot_servos_register_params(void)
 {
-    unsigned i;
-    for (i = 0; i < sizeof servo_params / sizeof servo_params[0]; i++) {
-        (void)param_register(&servo_params[i]);
-    }
+    (void)PARAM_REGISTER_TABLE(servo_params);
 }
 
 void robot_servos_init(const fw_platform_t *platform)

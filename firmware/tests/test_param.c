@@ -127,6 +127,21 @@ static void test_register_refuses_bad_definitions(void **state)
     assert_int_equal(x, 1234); /* a refused definition does not touch its global */
 }
 
+static void test_a_table_registers_and_counts_its_refusals(void **state)
+{
+    static uint16_t a, b;
+    const param_def_t table[] = {
+        {"t.a", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 3}, &a},
+        {"t.a", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 4}, &b}, /* name taken */
+        {"t.b", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 2}, &b},
+    };
+    (void)state;
+    assert_int_equal(PARAM_REGISTER_TABLE(table), 1u);
+    assert_int_equal(param_count(), 2);
+    assert_int_equal(a, 3);
+    assert_int_equal(b, 2);
+}
+
 static void test_registry_full(void **state)
 {
     static uint8_t vars[FW_PARAM_MAX + 1];
@@ -318,6 +333,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_register_sets_defaults_and_ids, setup),
         cmocka_unit_test_setup(test_register_refuses_bad_definitions, setup),
+        cmocka_unit_test_setup(test_a_table_registers_and_counts_its_refusals, setup),
         cmocka_unit_test_setup(test_registry_full, setup),
         cmocka_unit_test_setup(test_set_checks_range_type_and_flags, setup),
         cmocka_unit_test_setup(test_defaults, setup),
