@@ -70,7 +70,8 @@ uint16_t param_register(const param_def_t *def);
 /* Register a module's table of count definitions; returns how many were refused. */
 unsigned param_register_table(const param_def_t *defs, size_t count);
 /* The same for a table (an array, not a pointer) in scope. */
-#define PARAM_REGISTER_TABLE(table) param_register_table((table), sizeof(table) / sizeof((table)[0]))
+#define PARAM_REGISTER_TABLE(table)                                                             \
+    param_register_table((table), sizeof(table) / sizeof((table)[0]))
 
 uint16_t param_count(void);
 const param_def_t *param_def(uint16_t id);
