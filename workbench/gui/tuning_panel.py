@@ -32,6 +32,7 @@ from PySide6.QtWidgets import (
     QInputDialog,
     QLabel,
     QPushButton,
+    QScrollArea,
     QSlider,
     QSpinBox,
     QSplitter,
@@ -231,8 +232,13 @@ class TuningPanel(QWidget):
         plot_layout.addWidget(self.plot, 1)
         self.table = QTableWidget(0, len(RUN_COLUMNS))
         self.table.setHorizontalHeaderLabels(list(RUN_COLUMNS))
+        # The gain rows scroll: as many as the firmware has controllers, they must not raise
+        # the dock's minimum height (it shares a column with the robot view and the log).
+        gain_scroll = QScrollArea()
+        gain_scroll.setWidgetResizable(True)
+        gain_scroll.setWidget(self.gain_area)
         splitter = QSplitter(Qt.Orientation.Vertical)
-        splitter.addWidget(self.gain_area)
+        splitter.addWidget(gain_scroll)
         splitter.addWidget(plot_box)
         splitter.addWidget(self.table)
         splitter.setStretchFactor(1, 2)  # the overlay gets the room the gain rows leave
