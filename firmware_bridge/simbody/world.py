@@ -270,6 +270,11 @@ class World:
         self._push = Push(force, start, start + duration_s, rise_s)
         self.data.xfrc_applied[self._torso, :3] = 0.0
 
+    @property
+    def active_push(self) -> Push | None:
+        """The push under way or about to start, if any."""
+        return self._push
+
     # -- time ----------------------------------------------------------------------------
 
     @property

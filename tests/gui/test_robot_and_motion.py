@@ -52,6 +52,33 @@ def test_robot_view_runs_at_30_hz_and_shows_a_fall_after_a_push(qtbot, window, s
     qtbot.waitUntil(lambda: view.truth.fallen and view.truth.pitch_deg < -60, timeout=5000)
 
 
+def test_the_bar_pushes_for_as_long_as_asked_building_up_and_refuses_a_bad_build_up(
+        qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    world = window.bridge.info.robot.world
+    bar = window.commands
+    messages: list[str] = []
+    bar.message.connect(messages.append)
+    bar.push_direction.setValue(90)
+    bar.push_strength.setValue(22.5)
+    bar.push_duration.setValue(4.0)
+    bar.push_rise.setValue(5.0)  # longer than the push: refused, nothing pushed
+    bar.buttons["Push"].click()
+    # Refused before anything is sent to the link worker, so nothing can be on its way.
+    assert messages and "build-up" in messages[-1]
+    assert world.active_push is None
+
+    bar.push_rise.setValue(2.0)
+    bar.buttons["Push"].click()
+    qtbot.waitUntil(lambda: world.active_push is not None, timeout=5000)
+    push = world.active_push
+    # 22.5 N s over 4 s of which the first 2 build up: 7.5 N once built up, towards +y.
+    assert push.force == pytest.approx([0.0, 7.5, 0.0], abs=1e-9)
+    assert push.rise_s == 2.0 and push.end_s - push.start_s == pytest.approx(4.0)
+    qtbot.waitUntil(lambda: "7.5 N over 4 s" in messages[-1], timeout=5000)
+
+
 def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
     # What the pad must do: set the velocity, start the walk, lift the feet in turn and move
     # the body forward. How far and how well the walk goes is the walk scenarios' business
@@ -125,3 +152,6 @@ def test_push_spec_refuses_a_negative_or_nan_strength() -> None:
         cmd.PushSpec(0.0, -1.0)
     with pytest.raises(ValueError, match="non-negative"):
         cmd.PushSpec(0.0, float("nan"))
+    with pytest.raises(ValueError, match="duration"):
+        cmd.PushSpec(0.0, 1.0, 0.0)
+    assert cmd.PushSpec(0.0, 3.0, 2.0, 2.0).force_n == pytest.approx(3.0)  # 3 N s over 1 s

@@ -4,8 +4,9 @@ Buttons come from ``workbench.model.commands.COMMANDS`` filtered by the target's
 grouped in boxes; each runs on the link worker and reports in the status bar. With the motion
 capability the bar adds the controls that take values: walking (a direction pad and sliders
 for vx, vy, vyaw), the special actions listed by the firmware itself, head paths; with a
-simulated body, a push (direction, strength). The status-rate box sets how often the firmware
-sends its STATUS record. A memory-only target (gdb://) gets a note instead.
+simulated body, a push (direction, strength, how long it lasts and builds up). The
+status-rate box sets how often the firmware sends its STATUS record. A memory-only target
+(gdb://) gets a note instead.
 """
 
 from __future__ import annotations
@@ -257,7 +258,20 @@ class CommandPanel(QWidget):
         self.push_strength.setRange(0.0, 50.0)
         self.push_strength.setValue(4.0)
         self.push_strength.setSuffix(" N·s")
-        self.push_strength.setToolTip("impulse, delivered over 0.1 s")
+        self.push_strength.setToolTip("impulse, delivered over the push's duration")
+        self.push_duration = QDoubleSpinBox()
+        self.push_duration.setRange(0.02, 10.0)
+        self.push_duration.setSingleStep(0.1)
+        self.push_duration.setValue(0.1)
+        self.push_duration.setSuffix(" s")
+        self.push_duration.setToolTip("how long the push lasts: 0.1 s is a shove, seconds a "
+                                      "hand leaning on the robot")
+        self.push_rise = QDoubleSpinBox()
+        self.push_rise.setRange(0.0, 10.0)
+        self.push_rise.setSingleStep(0.5)
+        self.push_rise.setSuffix(" s")
+        self.push_rise.setToolTip("the force builds up linearly over this time, then holds "
+                                  "(at most the duration)")
         push = QPushButton("Push")
         push.setToolTip("push the torso with this impulse in this direction")
         push.clicked.connect(self.push)
@@ -267,7 +281,11 @@ class CommandPanel(QWidget):
         form.addWidget(self.push_direction, 0, 1)
         form.addWidget(QLabel("strength"), 1, 0)
         form.addWidget(self.push_strength, 1, 1)
-        form.addWidget(push, 2, 0, 1, 2)
+        form.addWidget(QLabel("lasts"), 2, 0)
+        form.addWidget(self.push_duration, 2, 1)
+        form.addWidget(QLabel("builds up"), 3, 0)
+        form.addWidget(self.push_rise, 3, 1)
+        form.addWidget(push, 4, 0, 1, 2)
         layout.addLayout(form, row, 0, 1, 2)
 
     # ----- actions -----
@@ -327,9 +345,15 @@ class CommandPanel(QWidget):
                      f"head path {path.name.lower()}")
 
     def push(self) -> None:
-        spec = PushSpec(float(self.push_direction.value()), self.push_strength.value())
+        try:
+            spec = PushSpec(float(self.push_direction.value()), self.push_strength.value(),
+                            self.push_duration.value(), self.push_rise.value())
+        except ValueError as exc:
+            self.message.emit(f"push: {exc}")
+            return
         self._submit("push", spec.action(),
-                     f"pushed {spec.strength_ns:.1f} N·s towards {spec.direction_deg:.0f}°")
+                     f"pushed {spec.strength_ns:.1f} N·s ({spec.force_n:.1f} N over "
+                     f"{spec.duration_s:g} s) towards {spec.direction_deg:.0f}°")
 
     def _fetch_special_actions(self) -> None:
         box = self.special_box

@@ -151,16 +151,29 @@ def head_path(path: HeadPath, pan_deg: float = 0.0, tilt_deg: float = 0.0,
 class PushSpec:
     """A push of the simulated torso: ``direction_deg`` 0 from behind (towards the robot's
     front after a reset), 90 towards its left; an impulse of ``strength_ns`` newton-seconds
-    delivered over ``duration_s``."""
+    delivered over ``duration_s``, the force building up linearly over the first ``rise_s``
+    (a hand leaning on the robot) and then holding."""
 
     direction_deg: float
     strength_ns: float
     duration_s: float = 0.1
+    rise_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.strength_ns >= 0.0:
             raise ValueError(f"push strength must be non-negative, not {self.strength_ns}")
+        if not self.duration_s > 0.0:
+            raise ValueError(f"push duration must be positive, not {self.duration_s}")
+        if not 0.0 <= self.rise_s <= self.duration_s:
+            raise ValueError(f"push build-up must be between 0 and its duration "
+                             f"({self.duration_s:g} s), not {self.rise_s:g} s")
+
+    @property
+    def force_n(self) -> float:
+        """The force once built up: the impulse over the push's effective length."""
+        return self.strength_ns / (self.duration_s - self.rise_s / 2.0)
 
     def action(self) -> Action:
-        force = self.strength_ns / self.duration_s
-        return lambda info, target: body(info).push(force, self.direction_deg, self.duration_s)
+        force = self.force_n
+        return lambda info, target: body(info).push(force, self.direction_deg, self.duration_s,
+                                                    rise_s=self.rise_s)
