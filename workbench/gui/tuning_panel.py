@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QSize, Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -33,6 +33,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QScrollArea,
+    QSizePolicy,
     QSlider,
     QSpinBox,
     QSplitter,
@@ -101,6 +102,23 @@ class GainRow:
     def _edited(self, value: float) -> None:
         if not self._quiet:
             self._on_edit(self.gain.name, value)
+
+
+class _RowsScroll(QScrollArea):
+    """A scroll area that asks for its rows' full height (and grows no taller), so a layout
+    shows them all where there is room; its minimum stays a scroll area's."""
+
+    def __init__(self, rows: QWidget) -> None:
+        super().__init__()
+        self.setWidgetResizable(True)
+        self.setWidget(rows)
+        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Maximum)
+
+    def sizeHint(self) -> QSize:
+        rows = self.widget().sizeHint()
+        frame = 2 * self.frameWidth()
+        return QSize(rows.width() + frame + self.verticalScrollBar().sizeHint().width(),
+                     rows.height() + frame)
 
 
 class TuningPanel(QWidget):
@@ -232,23 +250,25 @@ class TuningPanel(QWidget):
         plot_layout.addWidget(self.plot, 1)
         self.table = QTableWidget(0, len(RUN_COLUMNS))
         self.table.setHorizontalHeaderLabels(list(RUN_COLUMNS))
-        # The gain rows scroll: as many as the firmware has controllers, they must not raise
-        # the dock's minimum height (it shares a column with the robot view and the log).
-        gain_scroll = QScrollArea()
-        gain_scroll.setWidgetResizable(True)
-        gain_scroll.setWidget(self.gain_area)
+        # The gain rows take the height they need where there is room and scroll where there
+        # is not: as many as the firmware has controllers, they must not raise the dock's
+        # minimum height (it shares a column with the robot view and the log).
+        self.gain_scroll = gain_scroll = _RowsScroll(self.gain_area)
         splitter = QSplitter(Qt.Orientation.Vertical)
-        splitter.addWidget(gain_scroll)
         splitter.addWidget(plot_box)
         splitter.addWidget(self.table)
-        splitter.setStretchFactor(1, 2)  # the overlay gets the room the gain rows leave
+        splitter.setStretchFactor(0, 2)  # the overlay gets most of the room below the rows
+        # What is left below the rows, whatever the overlay's own wish (a plot asks for 480 px).
+        splitter.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Ignored)
+        splitter.setMinimumHeight(splitter.minimumSizeHint().height())
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
         layout.addLayout(experiment)
         layout.addLayout(step)
         layout.addLayout(tune)
-        layout.addWidget(splitter)
+        layout.addWidget(gain_scroll)
+        layout.addWidget(splitter, 1)
 
     # ----- controllers -----
     def refresh(self) -> None:
@@ -292,6 +312,7 @@ class TuningPanel(QWidget):
             box.toggled.connect(lambda on, a=a, b=b: self.set_linked(a, b, on))
             self.gain_grid.addWidget(box, row + col // 3, col % 3 * 3, 1, 3)
             self.link_boxes[(a, b)] = box
+        self.gain_scroll.updateGeometry()  # its size hint follows the rows
 
     def _add_row(self, gain: ctl.Gain, r: int, col: int) -> None:
         row = GainRow(gain, self.edit)
