@@ -25,7 +25,7 @@ from pathlib import Path
 from firmware_bridge.protocol import MotionModule
 from firmware_bridge.qemu import QemuBoard, build_image, connect_when_up
 from firmware_bridge.target import open_target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 
 CYCLE_PERIOD_NS = 10_000_000

@@ -36,7 +36,7 @@ import numpy as np
 from PySide6.QtCore import QCoreApplication, QEvent, QEventLoop, QObject, QTimer
 from PySide6.QtWidgets import QApplication
 
-from workbench.plots.plot_panel import FRAME_HZ, PlotPanel
+from workbench.gui.plots.plot_panel import FRAME_HZ, PlotPanel
 
 CHANNELS = 32
 RATE_HZ = 1000

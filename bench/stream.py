@@ -19,10 +19,10 @@ from firmware_bridge.codec import encode_frame
 from firmware_bridge.protocol import Command, encode_read_mem
 from firmware_bridge.stream import Streamer
 from firmware_bridge.target import open_target
-from workbench.introspect.access import Session
+from workbench.acquire.planner import Want, plan_reads
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 from workbench.introspect.values import Codec
-from workbench.plots.planner import Want, plan_reads
 
 VARIABLES = 32
 

@@ -9,7 +9,7 @@ raw samples, checks the sequence numbers for continuity and hands the block to t
 sink together with each sample's target time (cycle counter × cycle period). Each
 configuration carries a fresh tag, so records still in flight from an old configuration are
 never mistaken for the new one's. Everything stays raw bytes here; turning sample columns into
-typed values is the caller's business (``workbench.plots.channels``).
+typed values is the caller's business (``workbench.acquire.channels``).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ import pytest
 
 from firmware_bridge.qemu import CortexMImage, QemuBoard, build_image, connect_when_up
 from firmware_bridge.target import Target, open_target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 
 

@@ -25,7 +25,7 @@ from firmware_bridge.gdbremote import (
     parse_gdb_url,
 )
 from firmware_bridge.protocol import Capability, Status
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 
 

@@ -19,7 +19,7 @@ from firmware_bridge.errors import LinkError, RemoteError
 from firmware_bridge.protocol import Command, LogLevel, LogMessage, Status
 from firmware_bridge.qemu import QemuBoard, connect_when_up
 from firmware_bridge.target import open_target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 
 RAM_START, RAM_SIZE = 0x2000_0000, 4 * 1024 * 1024
 FLASH_START, FLASH_SIZE = 0x0, 4 * 1024 * 1024

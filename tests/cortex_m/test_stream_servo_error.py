@@ -24,7 +24,7 @@ from firmware_bridge.servo_bridge import ServoBridge
 from firmware_bridge.simbody.joints import JOINTS, UNIT_RAD
 from firmware_bridge.stream import Streamer
 from firmware_bridge.target import open_target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 
 DEADLINE_S = 30.0
 

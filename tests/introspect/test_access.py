@@ -11,9 +11,9 @@ from typing import Any
 import pytest
 from fixture_builds import get_build
 
+from workbench.acquire.session import BuildMismatch, Session, WriteRefused, open_url
 from workbench.cli import cmd_read, cmd_write
 from workbench.cli.common import UserError
-from workbench.introspect.access import BuildMismatch, Session, WriteRefused, open_url
 from workbench.introspect.program import IntrospectError
 
 READ_BUILDS = ["x86_64-dwarf5-O0", "x86_64-dwarf3-O2", "cortex-m3-dwarf4", "sh-be-dwarf5"]

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from fixture_builds import get_build
 
-from workbench.introspect.access import Session, open_url
+from workbench.acquire.session import Session, open_url
 from workbench.introspect.types import ATE_FLOAT, CType
 from workbench.introspect.values import Codec
 

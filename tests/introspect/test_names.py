@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fixture_builds import FIXTURES, SOURCES, get_build
 
-from workbench.introspect.access import Session, open_url
+from workbench.acquire.session import Session, open_url
 from workbench.introspect.dwarf_scan import RawVariable, ScanResult, UnitInfo
 from workbench.introspect.program import Program
 from workbench.introspect.symbols import Section, build_variables

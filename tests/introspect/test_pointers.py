@@ -19,9 +19,9 @@ import pytest
 from fixture_builds import BUILD_NAMES, get_build
 from gdb_query import ask
 
+from workbench.acquire.session import Session, WriteRefused, open_url
 from workbench.cli import cmd_read
 from workbench.cli.common import UserError
-from workbench.introspect.access import Session, WriteRefused, open_url
 from workbench.introspect.program import IntrospectError, Node
 
 POINTER_PATHS = [

@@ -9,8 +9,8 @@ import threading
 import numpy as np
 import pytest
 
+from workbench.acquire.buffers import RingBuffer, SampleStore, peak_downsample
 from workbench.plots.analysis import find_trigger, statistics, value_at, write_csv
-from workbench.plots.buffers import RingBuffer, SampleStore, peak_downsample
 
 
 def test_ring_wraps_and_keeps_the_newest_in_order() -> None:

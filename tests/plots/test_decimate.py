@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.plots.buffers import RingBuffer, SampleStore
-from workbench.plots.decimate import column_size, decimate_run
+from workbench.acquire.buffers import RingBuffer, SampleStore
+from workbench.acquire.decimate import column_size, decimate_run
 from workbench.plots.follow_range import follow_range
 
 

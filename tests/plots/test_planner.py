@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from workbench.plots.planner import Want, plan_reads, plan_stream
+from workbench.acquire.planner import Want, plan_reads, plan_stream
 
 
 class FakeMemory:

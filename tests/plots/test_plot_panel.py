@@ -11,10 +11,10 @@ from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QDragEnterEvent, QDropEvent
 from PySide6.QtWidgets import QApplication, QDialogButtonBox
 
+from workbench.gui.plots.live_curve import LiveCurve
+from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.model import session_file
 from workbench.model.link_worker import LinkSettings, LinkState
-from workbench.plots.live_curve import LiveCurve
-from workbench.plots.plot_panel import PlotPanel
 
 CONNECT_MS = 15_000
 

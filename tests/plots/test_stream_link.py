@@ -20,10 +20,10 @@ from firmware_bridge.native import POSIX_EXECUTABLE
 from firmware_bridge.protocol import Capability, Status
 from firmware_bridge.stream import Streamer, StreamError, wire_efficiency
 from firmware_bridge.target import open_target
-from workbench.introspect.access import Session
+from workbench.acquire.acquisition import Acquisition, ChannelSpec
+from workbench.acquire.buffers import SampleStore
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
-from workbench.plots.acquisition import Acquisition, ChannelSpec
-from workbench.plots.buffers import SampleStore
 
 DEADLINE_S = 10.0
 

@@ -21,10 +21,10 @@ from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from firmware_bridge.protocol import Command
 from firmware_bridge.stream import StreamLimits
 from firmware_bridge.target import Target, open_target
-from workbench.introspect.access import Session
+from workbench.acquire.acquisition import Acquisition, ChannelSpec
+from workbench.acquire.buffers import SampleStore
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
-from workbench.plots.acquisition import Acquisition, ChannelSpec
-from workbench.plots.buffers import SampleStore
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
 from workbench.tuning.experiments import TILT, PushSpec, Run, StepSpec

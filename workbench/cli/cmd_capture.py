@@ -14,11 +14,11 @@ import sys
 import threading
 from typing import Any
 
+from workbench.acquire.acquisition import Acquisition, ChannelSpec
+from workbench.acquire.buffers import SampleStore
+from workbench.acquire.channels import NotPlottable
 from workbench.introspect.program import IntrospectError
-from workbench.plots.acquisition import Acquisition, ChannelSpec
 from workbench.plots.analysis import write_csv
-from workbench.plots.buffers import SampleStore
-from workbench.plots.channels import NotPlottable
 
 from .cmd_read import add_target_arguments, open_session
 from .common import UserError
@@ -41,7 +41,7 @@ def register(subparsers: Any) -> None:
 
 def expand(session: Any, names: list[str]) -> list[str]:
     """Names with structs and arrays replaced by their numeric leaves."""
-    from workbench.model.leaf_values import is_leaf
+    from workbench.introspect.leaf_values import is_leaf
 
     paths: list[str] = []
     for name in names:

@@ -21,7 +21,7 @@ from typing import Any
 from firmware_bridge.links import open_link
 from firmware_bridge.protocol import Capability
 from firmware_bridge.target import Target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live

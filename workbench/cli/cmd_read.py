@@ -12,7 +12,7 @@ import argparse
 import json
 from typing import Any
 
-from workbench.introspect.access import Session, open_url
+from workbench.acquire.session import Session, open_url
 from workbench.introspect.program import IntrospectError
 
 from .cmd_vars import load_program

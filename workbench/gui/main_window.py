@@ -29,11 +29,11 @@ from PySide6.QtWidgets import (
 )
 
 from firmware_bridge.protocol import Capability, LogLevel
+from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.model import session_file
 from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState, LinkWorker
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
 from workbench.model.session_file import SessionError, SessionState
-from workbench.plots.plot_panel import PlotPanel
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
@@ -43,7 +43,7 @@ from .params_dock import ParamsPanel
 from .robot_view import RobotViewPanel
 from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
-from .tuning_panel import TuningPanel
+from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
 
 STATS_INTERVAL_MS = 500

@@ -24,10 +24,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
+from workbench.introspect.leaf_values import format_leaf, read_length
 from workbench.introspect.program import IntrospectError, Program
 from workbench.introspect.values import ValueInputError, decode_string
-from workbench.model.leaf_values import format_leaf, read_length
 
 from .link_bridge import LinkBridge
 from .tree_model import ADDRESS, VALUE, TreeItem, VariableTreeModel

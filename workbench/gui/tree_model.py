@@ -17,10 +17,8 @@ from typing import Any
 from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 
-from workbench.introspect.access import Session
-from workbench.introspect.program import IntrospectError, Node, Program
-from workbench.introspect.symbols import Variable
-from workbench.model.leaf_values import (
+from workbench.acquire.session import Session
+from workbench.introspect.leaf_values import (
     decode_leaf,
     format_leaf,
     is_editable,
@@ -28,6 +26,8 @@ from workbench.model.leaf_values import (
     is_read_only,
     read_length,
 )
+from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.symbols import Variable
 
 from .var_mime import paths_to_mime
 

@@ -27,10 +27,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
+from workbench.introspect.leaf_values import FORMATS
 from workbench.introspect.program import IntrospectError
 from workbench.introspect.values import ValueInputError
-from workbench.model.leaf_values import FORMATS
 from workbench.model.watch import WatchList
 
 from .link_bridge import LinkBridge

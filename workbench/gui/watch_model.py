@@ -20,9 +20,9 @@ from PySide6.QtCore import (
 )
 from PySide6.QtGui import QBrush, QColor
 
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
+from workbench.introspect.leaf_values import FORMATS, is_editable
 from workbench.introspect.program import IntrospectError
-from workbench.model.leaf_values import FORMATS, is_editable
 from workbench.model.watch import ReadPlan, WatchEntry, WatchList
 
 from .var_mime import PATHS_MIME, paths_from_mime

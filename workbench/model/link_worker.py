@@ -33,7 +33,7 @@ from firmware_bridge.gdbremote import open_gdb_target
 from firmware_bridge.links import DEFAULT_BAUDRATE, open_link
 from firmware_bridge.protocol import Capability, Hello, LogLevel, LogMessage, StatusRecord
 from firmware_bridge.target import LinkStats, Target
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError, Program
 
 from .frame_tap import TappedPort, describe_frame

@@ -15,11 +15,17 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Any
 
-from workbench.introspect.access import Session
+from workbench.acquire import planner
+from workbench.acquire.session import Session
+from workbench.introspect.leaf_values import (
+    FORMATS,
+    decode_leaf,
+    format_leaf,
+    is_leaf,
+    numeric,
+    read_length,
+)
 from workbench.introspect.program import IntrospectError, Node, Program
-from workbench.plots import planner
-
-from .leaf_values import FORMATS, decode_leaf, format_leaf, is_leaf, numeric, read_length
 
 MAX_EXPANDED_LEAVES = 512  # a dropped struct adds at most this many rows
 

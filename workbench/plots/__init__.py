@@ -1,6 +1,7 @@
-"""Live plots: acquisition (streams or polling), ring buffers, analysis, and the Plots dock.
+"""Headless plot logic: what the plots show and how they are analysed, without Qt.
 
-Everything but ``plot_panel``, ``curve_dialog`` and ``live_curve`` is free of Qt: ``planner``
-(shared with the watch list), ``channels``, ``buffers``, ``decimate``, ``follow_range``,
-``acquisition``, ``analysis`` and ``plot_model`` run and are tested without a display.
+``plot_model`` holds the plots' state (curves, colours, scales, cursors, the session form),
+``analysis`` the statistics, trigger search and CSV export, ``follow_range`` the scrolling
+window. The widgets that draw them live in ``workbench.gui.plots``; the samples they draw come
+from ``workbench.acquire``.
 """

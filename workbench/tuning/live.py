@@ -35,11 +35,11 @@ import numpy as np
 from firmware_bridge.errors import RemoteError, TargetError
 from firmware_bridge.protocol import Capability, MotionModule, ParamType, Status
 from firmware_bridge.stream import HEADER, Streamer, StreamError, StreamHandle
-from workbench.introspect.access import Session
+from workbench.acquire.channels import ChannelDecoder, NotPlottable
+from workbench.acquire.planner import Want, plan_reads, plan_stream
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError, Node
 from workbench.introspect.values import Codec, ValueInputError
-from workbench.plots.channels import ChannelDecoder, NotPlottable
-from workbench.plots.planner import Want, plan_reads, plan_stream
 
 from .controllers import Controller
 from .experiments import PushSpec, Run, Spec, StepSpec, compute_metrics

@@ -32,10 +32,10 @@ from firmware_bridge.sim.direct import DirectLink
 from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.library import SimLibrary
 from firmware_bridge.sim.robot import SimRobot
-from workbench.introspect.access import load_bias
+from workbench.acquire.channels import ChannelDecoder
+from workbench.acquire.session import load_bias
 from workbench.introspect.program import Program
 from workbench.introspect.values import Codec
-from workbench.plots.channels import ChannelDecoder
 
 from .experiments import Run, Spec, StepSpec, compute_metrics
 

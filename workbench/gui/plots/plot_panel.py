@@ -49,18 +49,18 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from workbench.acquire.acquisition import Acquisition
+from workbench.acquire.buffers import SampleStore
+from workbench.acquire.session import Session
 from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
-from workbench.introspect.access import Session
+from workbench.introspect.leaf_values import is_leaf
 from workbench.introspect.program import IntrospectError
-from workbench.model.leaf_values import is_leaf
+from workbench.plots.analysis import find_trigger, statistics, write_csv
+from workbench.plots.follow_range import follow_range
+from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
-from .acquisition import Acquisition
-from .analysis import find_trigger, statistics, write_csv
-from .buffers import SampleStore
 from .curve_dialog import CurveDialog
-from .follow_range import follow_range
 from .live_curve import LiveCurve
-from .plot_model import CurveState, PlotsState, PlotState
 
 if TYPE_CHECKING:
     from workbench.gui.link_bridge import JobCallback, LinkBridge

@@ -27,7 +27,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from .plot_model import CurveState, is_colour
+from workbench.plots.plot_model import CurveState, is_colour
 
 LIMIT = 1e9  # the spin boxes' range: wide enough for any unit conversion
 

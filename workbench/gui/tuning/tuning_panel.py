@@ -59,7 +59,7 @@ from workbench.tuning.experiments import (
 )
 from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
 
-from .link_bridge import LinkBridge
+from ..link_bridge import LinkBridge
 from .tuning_compare import CompareDialog
 
 SLIDER_STEPS = 1000

@@ -24,7 +24,7 @@ import numpy as np
 from firmware_bridge.errors import TargetError
 from firmware_bridge.protocol import Capability
 from firmware_bridge.stream import HEADER, Streamer, StreamHandle
-from workbench.introspect.access import Session
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError, Node
 
 from .buffers import SampleStore

@@ -14,8 +14,7 @@ from pathlib import Path
 
 from firmware_bridge.api import ByteOrder
 from firmware_bridge.errors import RemoteError
-
-from .program import Program
+from workbench.introspect.program import Program
 
 OUT_OF_RANGE = 4
 READ_ONLY = 5

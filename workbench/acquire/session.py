@@ -20,9 +20,8 @@ from typing import Any
 
 from firmware_bridge.api import MemoryTarget
 from firmware_bridge.errors import RemoteError
-
-from .program import IntrospectError, Node, Program
-from .values import Codec, ValueInputError, decode_string, encode_string
+from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.values import Codec, ValueInputError, decode_string, encode_string
 
 
 class BuildMismatch(IntrospectError):

@@ -14,10 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.introspect.leaf_values import read_length
 from workbench.introspect.program import Node
 from workbench.introspect.values import Codec
-
-from ..model.leaf_values import read_length
 
 
 class NotPlottable(ValueError):
