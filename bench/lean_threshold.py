@@ -23,7 +23,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from firmware_bridge.sim import scenario as sc  # noqa: E402
+from workbench import sim as sc  # noqa: E402
 
 PUSH_AT_S = 3.0
 SETTLE_S = 3.0

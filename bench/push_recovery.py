@@ -28,7 +28,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from firmware_bridge.sim import scenario as sc  # noqa: E402
+from workbench import sim as sc  # noqa: E402
 
 GAIT_CYCLE_S = 0.6  # two steps of walk.x.time_per_step (300 ms): the pushes cover one cycle
 FIRST_PUSH_S = 3.0  # the walk's gentle start is over

@@ -27,9 +27,8 @@ sys.path.insert(0, str(REPO))
 
 from firmware_bridge.sim.library import SimLibrary  # noqa: E402
 from firmware_bridge.sim.robot import SimRobot  # noqa: E402
+from firmware_bridge.sim.runner import CYCLE_US  # noqa: E402
 from firmware_bridge.simbody import World  # noqa: E402
-
-CYCLE_US = 10_000
 
 
 def physics_alone(seconds: float) -> float:

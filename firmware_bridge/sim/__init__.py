@@ -4,7 +4,7 @@
 body (``firmware_bridge.simbody``) in lockstep, bus bytes and ADC samples crossing between
 them; ``runner`` paces either in real time (or as fast as possible) on a background thread
 and moves the UART bytes in and out. The ``sim://`` URL handler puts these behind a pyserial
-port. For scripted runs, ``headless`` gives each run a fresh robot and ``scenario`` plays a
-timeline of actions headless, sending protocol requests at exact simulated times through
-``direct``, and finds firmware globals with ``symbols``.
+port. For scripted runs, ``headless`` gives each run a fresh robot and ``direct`` sends
+protocol requests at exact simulated times; the scenarios that use them live above the bridge,
+in ``workbench.sim``.
 """

@@ -1,5 +1,5 @@
 """What the tests need to know from a firmware ELF: the GNU build-id and symbol values, read
-with pyelftools, and the bit layout of a bitfield member (the simulated robot's own reader)."""
+with pyelftools, and the bit layout of a bitfield member (from the workbench's DWARF reader)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 from elftools.elf.elffile import ELFFile
 from elftools.elf.sections import NoteSection, SymbolTableSection
 
-from firmware_bridge.sim.symbols import bitfield_layout
+from workbench.introspect.program import Program
 
 
 def gnu_build_id(path: Path) -> bytes:
@@ -34,8 +34,11 @@ def symbol(path: Path, name: str) -> tuple[int, int]:
         return matches[0]["st_value"], matches[0]["st_size"]
 
 
-def bitfield(path: Path, member: str, sibling: str) -> tuple[int, int, int]:
-    """``(byte_offset, bit_offset_from_lsb, bit_size)`` of ``member`` in the struct that also
-    has a member named ``sibling`` (little-endian targets only)."""
-    layout = bitfield_layout(path, member, sibling)
-    return layout.byte_offset, layout.bit_offset, layout.bit_size
+def bitfield(path: Path, access_path: str) -> tuple[int, int, int]:
+    """``(byte_offset, bit_offset_from_lsb, bit_size)`` of the bitfield at ``access_path``
+    (e.g. ``fw_flags.mode``): the byte from the start of its variable, the bit within that
+    byte (little-endian targets only)."""
+    node = Program.load(path).resolve(access_path)
+    if not node.is_bitfield or node.address is None or node.variable.address is None:
+        raise LookupError(f"{access_path} in {path} is not a bitfield in memory")
+    return node.address - node.variable.address, node.bit_offset or 0, node.bit_size or 0

@@ -77,15 +77,15 @@ def test_read_and_write_a_variable(link) -> None:
 def test_masked_write_changes_only_the_bitfield(link) -> None:
     with open_target(link.url) as target:
         base = address_of(target, link.elf, "fw_flags")
-        byte, bit, size = bitfield(link.elf, "mode", "estop")
-        t_byte, t_bit, _ = bitfield(link.elf, "torque_on", "estop")
+        byte, bit, size = bitfield(link.elf, "fw_flags.mode")
+        t_byte, t_bit, _ = bitfield(link.elf, "fw_flags.torque_on")
         assert (size, t_byte) == (3, byte)
         address = base + byte
         mask = ((1 << size) - 1) << bit
         # The firmware itself flips neighbours in this byte while it starts (torque on at the
         # first servo output, the gyro calibration flag for its first cycles): wait until it
         # has settled, so that any other change would be the masked write's fault.
-        c_byte, c_bit, _ = bitfield(link.elf, "calibrating", "estop")
+        c_byte, c_bit, _ = bitfield(link.elf, "fw_flags.calibrating")
         assert c_byte == byte
         wait_for(lambda: not target.read_memory(address, 1)[0] & (1 << c_bit)
                  and target.status().cycle_counter > 2, what="the firmware's start-up")

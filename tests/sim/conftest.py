@@ -2,7 +2,8 @@
 
 ``sim_link`` opens ``sim://`` (body on, no parameter file) as a pyserial port and a Target on
 it, so a test can talk the PC protocol to the firmware and reach the MuJoCo body through
-``port.robot``; ``symbols`` gives run-time addresses of the firmware's globals from its ELF.
+``port.robot``; ``session`` reads and writes the firmware's globals by access path, from its ELF
+(``address`` gives the run-time address of one).
 Both are closed when the test ends, whatever happens.
 """
 
@@ -16,15 +17,20 @@ import pytest
 
 from firmware_bridge.links import close_link, open_link
 from firmware_bridge.native import SIM_LIBRARY
-from firmware_bridge.sim.symbols import FirmwareSymbols
 from firmware_bridge.target import Target
+from workbench.acquire.session import Session
+from workbench.introspect.program import Program
 
 
 @dataclass
 class SimLink:
     port: object  # firmware_bridge.urlhandlers.protocol_sim.Serial
     target: Target
-    symbols: FirmwareSymbols
+    session: Session
+
+    def address(self, path: str) -> int:
+        """Where the object at ``path`` lives in the running firmware."""
+        return self.session.runtime_address(self.session.resolve(path))
 
 
 @pytest.fixture
@@ -44,7 +50,7 @@ def sim_link(sim_library: Path) -> Iterator[Callable[..., SimLink]]:
         except BaseException:
             close_link(port)
             raise
-        link = SimLink(port, target, FirmwareSymbols(sim_library, target.hello))
+        link = SimLink(port, target, Session(Program.load(sim_library), target))
         opened.append(link)
         return link
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from firmware_bridge.sim.headless import headless_robot
-from firmware_bridge.sim.symbols import FirmwareSymbols
+from workbench.acquire.session import load_bias
 from workbench.introspect.program import Program
 
 STAND_S = 30.0
@@ -43,7 +43,7 @@ def stand_wander(library_path: Path, seed: int, compensation: bool) -> Wander:
     """How far the tilt estimate and an ankle-roll I term wander in a 30 s stand."""
     program = Program.load(library_path, use_cache=False)
     with headless_robot(library_path, seed=seed) as (robot, link):
-        bias = FirmwareSymbols(library_path, link.hello).load_bias
+        bias = load_bias(program, link.hello)
         roll_at = program.resolve("attitude_state.roll").address + bias
         pitch_at = program.resolve("attitude_state.pitch").address + bias
         integral_at = program.resolve(  # pid[BALANCE_ANKLE_ROLL]

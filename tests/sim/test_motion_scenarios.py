@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from firmware_bridge.sim import scenario
+from workbench import sim as scenario
 from workbench.cli import main
 
 Runner = Callable[[str], dict[str, Any]]

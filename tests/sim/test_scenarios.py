@@ -10,8 +10,8 @@ import json
 import numpy as np
 import pytest
 
-from firmware_bridge.sim import scenario
 from firmware_bridge.simbody import JOINT_NAMES
+from workbench import sim as scenario
 from workbench.cli import main
 
 REQUIRED = {"fell", "fall_time_s", "max_tilt_deg", "distance_m", "heading_change_deg",
@@ -87,6 +87,7 @@ def test_same_seed_same_trajectory(sim_library) -> None:
     assert np.array_equal(a.states, b.states)
     # Not trivially equal: the push and the offset really moved the body.
     assert np.abs(a.states[-1] - a.states[0]).max() > 0.1
+    assert list(a.metrics) == list(scenario.METRICS)  # every metric the files may name
     same = {k: v for k, v in a.metrics.items() if k != "realtime_factor"}
     assert same == {k: v for k, v in b.metrics.items() if k != "realtime_factor"}
 

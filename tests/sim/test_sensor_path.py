@@ -8,14 +8,16 @@ import struct
 import numpy as np
 
 from firmware_bridge.sim.headless import headless_robot
-from firmware_bridge.sim.symbols import FirmwareSymbols
+from workbench.acquire.session import load_bias
+from workbench.introspect.program import Program
 
 
 def test_firmware_gyro_and_accel_follow_the_true_motion(sim_library) -> None:
     with headless_robot(sim_library, seed=3) as (robot, link):
-        symbols = FirmwareSymbols(sim_library, link.hello)
-        gyro_at = symbols.address("robot_gyro_rad_s")
-        accel_at = symbols.address("robot_accel_g")
+        program = Program.load(sim_library)
+        bias = load_bias(program, link.hello)
+        gyro_at = program.resolve("robot_gyro_rad_s").address + bias
+        accel_at = program.resolve("robot_accel_g").address + bias
         robot.advance_us(1_000_000)  # standing still: the bias calibration (0.5 s) is done
         still = struct.unpack("<3f", link.read_memory(accel_at, 12))
         assert abs(still[2] - 1.0) < 0.05 and abs(still[0]) < 0.05

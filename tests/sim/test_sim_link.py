@@ -19,10 +19,8 @@ HEAD_PAN = JOINT_NAMES.index("head_pan")
 
 
 def _set_torque(link, on: bool) -> None:
-    flags = link.symbols.bitfield("torque_on", "estop")
-    width = link.symbols.size("fw_flags")
-    link.target.masked_write(link.symbols.address("fw_flags"), flags.value(int(on), width),
-                             flags.mask(width))
+    # A masked write of the bitfield, read back to verify, as the workbench writes it.
+    link.session.write("fw_flags.torque_on", "1" if on else "0")
 
 
 def test_a_joint_target_written_to_firmware_memory_moves_the_mujoco_joint(sim_link) -> None:
@@ -30,13 +28,13 @@ def test_a_joint_target_written_to_firmware_memory_moves_the_mujoco_joint(sim_li
     robot = link.port.robot
     assert abs(robot.joint_angles()[HEAD_PAN] - 0.0) < 0.02  # standing pose: head straight
     # The workbench's hand on one joint: a manual target and its bit in the override mask.
-    link.target.write_memory(link.symbols.address("robot_manual_target") + 4 * HEAD_PAN,
+    link.target.write_memory(link.address("robot_manual_target") + 4 * HEAD_PAN,
                              struct.pack("<f", 0.6))
-    link.target.write_memory(link.symbols.address("robot_manual_mask"),
+    link.target.write_memory(link.address("robot_manual_mask"),
                              struct.pack("<I", 1 << HEAD_PAN))
     wait_for(lambda: abs(robot.joint_angles()[HEAD_PAN] - 0.6) < 0.01, "the head to turn")
     # And the firmware reads the new angle back from the servo's status replies.
-    present = link.symbols.address("robot_joint_present") + 4 * HEAD_PAN
+    present = link.address("robot_joint_present") + 4 * HEAD_PAN
     wait_for(lambda: abs(struct.unpack("<f", link.target.read_memory(present, 4))[0] - 0.6)
              < 0.01, "the present angle to follow")
 
@@ -82,7 +80,7 @@ def test_pushes_and_ground_truth_are_reachable_through_the_port(sim_link) -> Non
 def test_status_queries_counted_by_firmware_and_servos_agree(sim_link) -> None:
     link = sim_link(realtime="0")
     robot = link.port.robot
-    stats = link.symbols.address("robot_bus_stats")
+    stats = link.address("robot_bus_stats")
 
     def firmware_queries() -> int:
         return struct.unpack("<I", link.target.read_memory(stats, 4))[0]
@@ -114,7 +112,7 @@ def test_joint_model_defaults_match_the_body_wiring(sim_link) -> None:
 def test_without_a_body_the_buses_are_silent_and_the_firmware_stays_healthy(sim_link) -> None:
     link = sim_link(realtime="0", body="0")
     assert link.port.robot is None
-    stats = link.symbols.address("robot_bus_stats")
+    stats = link.address("robot_bus_stats")
     wait_for(lambda: link.target.status().cycle_counter > 100, "100 cycles")
     queries, timeouts, total_timeouts = struct.unpack(
         "<III", link.target.read_memory(stats, 12))

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from firmware_bridge.sim import scenario
 from firmware_bridge.sim.robot import SimRobot
 from firmware_bridge.simbody import GroundTruth
+from workbench import sim as scenario
 
 STANDING_HEIGHT_M = 0.28  # pelvis of the standing pose (tests/sim/test_motion_scenarios.py)
 FALLEN_TILT_DEG = 60.0  # the simulator's own fallen threshold (simbody.world)

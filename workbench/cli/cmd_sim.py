@@ -13,9 +13,10 @@ from __future__ import annotations
 import argparse
 
 from firmware_bridge.native import NativeBuildMissing
-from firmware_bridge.sim import scenario as scenarios
 from firmware_bridge.sim.library import SimLibraryError
 from firmware_bridge.sim.robot import SimRobotError
+from workbench import sim as scenarios
+from workbench.introspect.program import IntrospectError
 
 from .common import UserError, print_json
 
@@ -48,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenario = scenarios.load(args.scenario)
         result = scenarios.run(scenario, seed=args.seed, seconds=args.seconds)
-    except (scenarios.ScenarioError, NativeBuildMissing, SimLibraryError,
-            SimRobotError) as exc:
+    except (scenarios.ScenarioError, NativeBuildMissing, SimLibraryError, SimRobotError,
+            IntrospectError) as exc:
         raise UserError(str(exc)) from exc
     if args.json:
         print_json(result.as_json())
