@@ -28,10 +28,10 @@ for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_H
 from PySide6.QtCore import QEventLoop  # noqa: E402
 from PySide6.QtWidgets import QApplication, QWidget  # noqa: E402
 
-from firmware_bridge.protocol import LogLevel  # noqa: E402
 from workbench.gui.gc_guard import collect_in_gui_thread  # noqa: E402
 from workbench.gui.main_window import MainWindow  # noqa: E402
 from workbench.model.link_worker import LinkSettings  # noqa: E402
+from workbench.model.records import LogLevel  # noqa: E402
 
 WALK_SECONDS = 9.0
 TIME_PLOTS = (
@@ -118,12 +118,12 @@ def capture_tuning(app: QApplication, out: Path, failures: list[str]) -> None:
                 panel.rows["balance.ankle_pitch.kp"].spin.setValue(0.0)
                 spin_for(app, 0.5)
                 panel.save_set("no ankle pitch")
-                window.bridge.run(lambda info, target: info.robot.reset_standing(), None)
+                window.connection.reset_body(None)
                 spin_for(app, 1.5)
             panel.run_push()
             spin_until(app, lambda n=runs: len(panel.runs) == n)
         panel.load_set("default")
-        window.bridge.run(lambda info, target: info.robot.reset_standing(), None)
+        window.connection.reset_body(None)
         spin_for(app, 1.5)
         panel.step_variable.setEditText("robot_joints[3].offset_units")
         panel.step_amplitude.setValue(10)

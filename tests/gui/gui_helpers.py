@@ -1,11 +1,12 @@
-"""Helpers of the window tests: waiting for the link, a job on it, a free port, a restartable
-firmware."""
+"""Helpers of the window tests: waiting for the link, a request on it, a free port, a
+restartable firmware."""
 
 from __future__ import annotations
 
 import socket
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +23,11 @@ def wait_connected(qtbot, win, timeout: int = CONNECT_TIMEOUT_MS) -> None:
                     and win.bridge.info is not None, timeout=timeout)
 
 
-def on_target(qtbot, win, fn, timeout: int = 5000) -> Any:
-    """Run ``fn(info, target)`` on the window's own link thread and return its result."""
+def ask(qtbot, win, method: Callable[..., None], *args: Any, timeout: int = 5000) -> Any:
+    """Call one of the window's ``Connection`` methods (``win.connection.get_param`` ...) with
+    ``args`` and wait for its result, delivered in the GUI thread as the panels get theirs."""
     box: dict[str, Any] = {}
-    win.bridge.run(fn, lambda result, error: box.update(result=result, error=error))
+    method(*args, lambda result, error: box.update(result=result, error=error))
     qtbot.waitUntil(lambda: "result" in box, timeout=timeout)
     assert box["error"] is None, box["error"]
     return box["result"]

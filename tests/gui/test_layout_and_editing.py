@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from gui_helpers import on_target, wait_connected
+from gui_helpers import ask, wait_connected
 from PySide6.QtCore import QModelIndex, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QLineEdit
@@ -22,7 +22,7 @@ RIGHT = Qt.DockWidgetArea.RightDockWidgetArea
 
 def read_on_target(qtbot, win, path: str) -> Any:
     """Read ``path`` through the window's own link, independently of any view."""
-    return on_target(qtbot, win, lambda info, target: info.session.read(path))
+    return ask(qtbot, win, win.connection.read_path, path)
 
 
 def test_default_layout_follows_the_thesis_and_docks_close_and_reopen(window) -> None:
@@ -80,8 +80,8 @@ def test_tree_shows_run_time_addresses_of_the_attached_target(qtbot, window, sim
     wait_connected(qtbot, window)
     model = window.tree.model
     node = model.item(model.index_of_path("fw_led_blink_ms")).node
-    bias, run_time = on_target(qtbot, window, lambda info, target: (
-        info.session.bias, info.session.runtime_address(node)))
+    session = window.bridge.info.session
+    bias, run_time = session.bias, session.runtime_address(node)
     assert bias != 0  # the simulated firmware is a shared library loaded where the OS chose
     index = model.index_of_path("fw_led_blink_ms")
     assert model.data(index.siblingAtColumn(TREE_ADDRESS)) == f"0x{run_time:x}"

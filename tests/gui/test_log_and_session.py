@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from gui_helpers import on_target, wait_connected
+from gui_helpers import ask, wait_connected
 from PySide6.QtCore import Qt
 
 from firmware_bridge.protocol import LogLevel
@@ -36,7 +36,7 @@ def test_level_filters_the_view_and_sets_the_firmware_level(qtbot, window, sim_u
 
     panel.level_box.setCurrentIndex(panel.level_box.findData(LogLevel.DEBUG))
     qtbot.waitUntil(lambda: level_event(window, "debug"), timeout=5000)
-    on_target(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 321))
+    ask(qtbot, window, window.connection.set_param, "core.led_blink_ms", 321)
     qtbot.waitUntil(lambda: any(CHANGED in line for line in panel.shown_lines()), timeout=5000)
 
     # Back to info: the firmware itself stops sending debug messages.
@@ -46,11 +46,10 @@ def test_level_filters_the_view_and_sets_the_firmware_level(qtbot, window, sim_u
         timeout=5000)
     assert not any(CHANGED in line for line in panel.shown_lines())  # hidden in the view
     sent_before = firmware_lines(window).count(CHANGED)
-    on_target(qtbot, window, lambda info, target: target.param_set("core.led_blink_ms", 456))
-    cycle = on_target(qtbot, window, lambda info, target: target.status().cycle_counter)
+    ask(qtbot, window, window.connection.set_param, "core.led_blink_ms", 456)
+    cycle = ask(qtbot, window, window.connection.status).cycle_counter
     # Wait (on a condition) until the firmware has run well past the change.
-    qtbot.waitUntil(lambda: on_target(qtbot, window,
-                                    lambda info, t: t.status().cycle_counter) > cycle + 5,
+    qtbot.waitUntil(lambda: ask(qtbot, window, window.connection.status).cycle_counter > cycle + 5,
                     timeout=5000)
     assert firmware_lines(window).count(CHANGED) == sent_before  # none sent at info
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gui_helpers import on_target, wait_connected
+from gui_helpers import ask, wait_connected
 from PySide6.QtGui import QImage
 
 from firmware_bridge.codec import Frame
@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def target_value(qtbot, win, name: str) -> Any:
-    return on_target(qtbot, win, lambda info, target: target.param_get(name))
+    return ask(qtbot, win, win.connection.get_param, name)
 
 
 def test_parameter_table_groups_sets_and_refuses(qtbot, window, sim_url) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from gui_helpers import on_target, wait_connected
+from gui_helpers import ask, wait_connected
 
 from workbench.gui.robot_view import NO_BODY_NOTE
 from workbench.model import commands as cmd
@@ -92,7 +92,7 @@ def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
     window.commands.buttons["pad ↑"].click()
     expected_vx = window.commands.limits.pad(1, 0, 0)[0]
     assert window.commands.sliders["vx"].value() == round(expected_vx * 1000)
-    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+    qtbot.waitUntil(lambda: ask(qtbot, window, window.connection.motion_state)
                     .walk_velocity[0] > expected_vx * 0.9, timeout=5000)
 
     single_support: set[str] = set()
@@ -104,7 +104,7 @@ def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
         return len(single_support) == 2
 
     qtbot.waitUntil(stepping, timeout=15_000)  # stood on each foot alone: it steps
-    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+    qtbot.waitUntil(lambda: ask(qtbot, window, window.connection.motion_state)
                     .walk_steps >= 2, timeout=10_000)
 
     def walked_forward() -> bool:
@@ -114,7 +114,7 @@ def test_the_direction_pad_makes_the_body_step(qtbot, window, sim_url) -> None:
     qtbot.waitUntil(walked_forward, timeout=20_000)
     assert not view.truth.fallen
     window.commands.buttons["pad stop"].click()
-    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+    qtbot.waitUntil(lambda: ask(qtbot, window, window.connection.motion_state)
                     .walk_velocity == (0.0, 0.0, 0.0), timeout=5000)
     assert all(slider.value() == 0 for slider in window.commands.sliders.values())
 
@@ -125,12 +125,12 @@ def test_special_actions_are_listed_by_the_firmware_and_play(qtbot, window, sim_
     bar = window.commands
     qtbot.waitUntil(lambda: bar.special_box.isEnabled(), timeout=5000)
     shown = [bar.special_box.itemText(i) for i in range(bar.special_box.count())]
-    from_firmware = on_target(qtbot, window, lambda i, t: cmd.special_action_names(t))
+    from_firmware = ask(qtbot, window, window.connection.special_actions)
     assert shown == from_firmware and len(shown) >= 2
     crouch = shown.index("crouch") if "crouch" in shown else len(shown) - 1
     bar.special_box.setCurrentIndex(crouch)
     bar.buttons["Play"].click()
-    qtbot.waitUntil(lambda: on_target(qtbot, window, lambda i, t: t.motion_state())
+    qtbot.waitUntil(lambda: ask(qtbot, window, window.connection.motion_state)
                     .special_playing == crouch, timeout=5000)
 
 

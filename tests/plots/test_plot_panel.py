@@ -65,7 +65,7 @@ def test_drop_from_tree_makes_plots_and_curves_that_fill_live(qtbot, window, sim
         return 0 if x is None else len(x)
 
     qtbot.waitUntil(lambda: drawn_points() > 5, timeout=5000)
-    assert panel.acquisition is not None and panel.acquisition.mode == "stream"
+    assert panel.acquisition_mode == "stream"
     assert "stream" in panel.status.text()
     # Pause: the view stops while the buffer keeps filling.
     panel.set_paused(True)

@@ -19,7 +19,7 @@ for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_H
     os.environ[_name] = str(_PRIVATE / _name.lower())
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "gui"))
 
-from gui_helpers import on_target, wait_connected  # noqa: E402
+from gui_helpers import ask, wait_connected  # noqa: E402
 
 from workbench.gui.main_window import MainWindow  # noqa: E402
 from workbench.model.link_worker import LinkSettings  # noqa: E402
@@ -27,7 +27,7 @@ from workbench.tuning.gainsets import GainSetStore  # noqa: E402
 
 
 def target_value(qtbot, win, name: str) -> Any:
-    return on_target(qtbot, win, lambda info, target: target.param_get(name))
+    return ask(qtbot, win, win.connection.get_param, name)
 
 
 @pytest.fixture
@@ -102,7 +102,7 @@ def test_dock_runs_a_live_step_and_a_live_push_on_the_connected_sim(qtbot, windo
 
 
 def target_value_of(qtbot, win, path: str) -> Any:
-    return on_target(qtbot, win, lambda info, target: info.session.read(path))
+    return ask(qtbot, win, win.connection.read_path, path)
 
 
 def test_compare_view_highlights_what_differs(qtbot, window, tmp_path) -> None:

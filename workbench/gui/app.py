@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 
-from firmware_bridge.protocol import LogLevel
 from workbench.model import session_file
 from workbench.model.link_worker import LinkInfo, LinkSettings
+from workbench.model.records import LogLevel
 
 from .gc_guard import collect_in_gui_thread
 from .main_window import MainWindow

@@ -30,9 +30,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from firmware_bridge.protocol import Capability, HeadPath
 from workbench.model import commands as cmd
 from workbench.model.commands import CommandSpec, PushSpec, WalkLimits, available
+from workbench.model.records import Capability, HeadPath
+
+from .link_bridge import LinkBridge
 
 COLUMNS = 3  # group boxes per row
 # Robot and motion first: they are what a user of the simulated robot reaches for.
@@ -55,9 +57,10 @@ def _grid_buttons(layout: QGridLayout, start: int, buttons: list[QWidget]) -> No
 class CommandPanel(QWidget):
     message = Signal(str)
 
-    def __init__(self, bridge: Any, parent: QWidget | None = None) -> None:
+    def __init__(self, bridge: LinkBridge, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection
         self.limits = WalkLimits()
         self.buttons: dict[str, QPushButton] = {}
         self.special_names: list[str] = []
@@ -289,27 +292,21 @@ class CommandPanel(QWidget):
         layout.addLayout(form, row, 0, 1, 2)
 
     # ----- actions -----
-    def _submit(self, label: str, action: cmd.Action, done: str,
-                key: str | None = None) -> None:
+    def _submit(self, label: str, action: cmd.Action, done: str) -> None:
         def finished(result: Any, error: BaseException | None) -> None:
             if error is not None:
                 self.message.emit(f"{label}: {error}")
             else:
                 self.message.emit(f"{done}: {result}" if isinstance(result, str) else done)
 
-        self.bridge.run(action, finished, key)
+        action(self.connection, finished)
 
     def run(self, spec: CommandSpec) -> None:
         self._submit(spec.label, spec.action, spec.done)
 
     def walk(self, vx: float, vy: float, vyaw: float) -> None:
         vx, vy, vyaw = self.limits.clamp(vx, vy, vyaw)
-
-        def walked(info: Any, target: Any) -> str:
-            got = target.walk(vx, vy, vyaw)
-            return f"vx {got[0]:+.2f} m/s, vy {got[1]:+.2f} m/s, vyaw {got[2]:+.2f} rad/s"
-
-        self._submit("walk", walked, "walking", key="walk")
+        self._submit("walk", cmd.walk(vx, vy, vyaw), "walking")  # queued walks coalesce
 
     def walk_from_sliders(self) -> None:
         if not self.sliders:
@@ -329,7 +326,8 @@ class CommandPanel(QWidget):
     def stop_walking(self) -> None:
         for slider in self.sliders.values():
             slider.setValue(0)
-        self._submit("stop", lambda info, target: target.stop_motion(), "stopping", key="walk")
+        # Coalesces with the walk requests still queued: a stop overtakes them.
+        self._submit("stop", lambda c, done: c.stop_motion(done, key="walk"), "stopping")
 
     def play_special(self) -> None:
         name = self.special_box.currentText()
@@ -370,7 +368,7 @@ class CommandPanel(QWidget):
             box.addItems(self.special_names)
             box.setEnabled(True)
 
-        self.bridge.run(lambda info, target: cmd.special_action_names(target), listed)
+        self.connection.special_actions(listed)
 
     def _set_period(self) -> None:
         period = self.period_box.value()
@@ -382,5 +380,5 @@ class CommandPanel(QWidget):
                 self.period_box.setValue(int(result))
                 self.message.emit(f"status every {result} ms")
 
-        self.bridge.run(lambda info, target: target.set_status_period(period), finished)
+        self.connection.set_status_period(period, finished)
 

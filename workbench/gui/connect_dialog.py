@@ -24,8 +24,8 @@ from PySide6.QtWidgets import (
 )
 from serial.tools import list_ports
 
-from firmware_bridge.links import DEFAULT_BAUDRATE
 from workbench.model.link_worker import LinkSettings
+from workbench.model.records import DEFAULT_BAUDRATE
 
 BAUD_RATES = (9600, 57600, 115200, 230400, 460800, 500000, 921600, 1000000, 2000000)
 RECENT_MAX = 8

@@ -1,21 +1,21 @@
-"""Carries the link worker's events into the GUI thread as Qt signals.
+"""Carries the connection's events and call results into the GUI thread as Qt signals.
 
-``LinkBridge`` is the worker's ``LinkListener``. The worker calls it on its own thread; the
-bridge only emits signals, and because the bridge lives in the GUI thread Qt queues them, so
-every slot runs in the GUI thread. ``run`` submits a job with a GUI-thread callback that gets
-``(result, error)``: the window asks, never waits.
+``LinkBridge`` subscribes to a ``Connection`` and becomes the place its ``done`` callbacks run:
+the connection calls it on the link thread (or an experiment's), the bridge only emits
+signals, and because it lives in the GUI thread Qt queues them, so every slot and every
+callback runs in the GUI thread. The panels call the connection's typed methods
+(``bridge.connection``) and read the last ``info`` and ``state`` here: the window asks, never
+waits, and never sees a target.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import QObject, Qt, Signal
 
-from workbench.model.link_worker import JobFunction, LinkInfo, LinkState, LinkWorker
-
-JobCallback = Callable[[Any, BaseException | None], None]
+from workbench.model.connection import Connection, Done
+from workbench.model.link_worker import LinkInfo, LinkState
 
 
 class LinkBridge(QObject):
@@ -23,34 +23,29 @@ class LinkBridge(QObject):
     connected = Signal(object)  # LinkInfo
     _finished = Signal(object, object, object)  # callback, result, error
 
-    def __init__(self, parent: QObject | None = None) -> None:
+    def __init__(self, connection: Connection, parent: QObject | None = None) -> None:
         super().__init__(parent)
-        self.worker: LinkWorker | None = None
+        self.connection = connection
         self.info: LinkInfo | None = None
         self.state = LinkState.DISCONNECTED
         self._finished.connect(self._deliver, Qt.ConnectionType.QueuedConnection)
         self.connected.connect(self._remember)
         self.stateChanged.connect(self._remember_state)
+        connection.deliver_with(self._queue)
+        connection.subscribe(self)
 
-    # ----- LinkListener (worker thread) -----
+    # ----- ConnectionListener (link thread) -----
     def link_state(self, state: LinkState, message: str) -> None:
         self.stateChanged.emit(state, message)
 
     def link_connected(self, info: LinkInfo) -> None:
         self.connected.emit(info)
 
-    def job_done(self, token: object, result: Any, error: BaseException | None) -> None:
-        if token is not None:
-            self._finished.emit(token, result, error)
+    def _queue(self, callback: Done, result: Any, error: BaseException | None) -> None:
+        self._finished.emit(callback, result, error)
 
     # ----- GUI thread -----
-    def run(self, fn: JobFunction, callback: JobCallback | None = None,
-            key: str | None = None) -> None:
-        if self.worker is None:
-            raise RuntimeError("LinkBridge.run before a worker was attached")
-        self.worker.submit(fn, callback, key)
-
-    def _deliver(self, callback: JobCallback, result: Any, error: BaseException | None) -> None:
+    def _deliver(self, callback: Done, result: Any, error: BaseException | None) -> None:
         callback(result, error)
 
     def _remember(self, info: LinkInfo) -> None:

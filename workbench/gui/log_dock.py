@@ -23,8 +23,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from firmware_bridge.protocol import LogLevel
 from workbench.model.log_buffer import LogBuffer, LogFilter, save_entries
+from workbench.model.records import LogLevel
 
 MAX_LINES = 5000
 PULL_INTERVAL_MS = 100

@@ -4,10 +4,11 @@ The default layout follows the thesis's debugger: command bar top left, variable
 left, watch list bottom left, plots middle right, protocol log bottom right (parameters tabbed
 with the plots); the robot view of the simulated body sits top right. Every dock can be moved,
 tabbed, closed and reopened from the View menu; the layout is part of the session. The window
-owns one ``LinkWorker``; it reacts to its events (connected, lost, reconnected) by rebinding
-the panels, so a link that comes back keeps the watch list, the tree and the layout as they
-were. A memory-only target (gdb://) gets the tree, watch list and plots; the panels that need
-the firmware's protocol say they are not available instead of failing.
+owns one ``Connection`` (bound to Qt by ``LinkBridge``); it reacts to its events (connected,
+lost, reconnected) by rebinding the panels, so a link that comes back keeps the watch list,
+the tree and the layout as they were. A memory-only target (gdb://) gets the tree, watch list
+and plots; the panels that need the firmware's protocol say they are not available instead of
+failing.
 """
 
 from __future__ import annotations
@@ -28,11 +29,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from firmware_bridge.protocol import Capability, LogLevel
 from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.model import session_file
-from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState, LinkWorker
+from workbench.model.connection import Connection
+from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
+from workbench.model.records import Capability, LogLevel
 from workbench.model.session_file import SessionError, SessionState
 
 from .command_dock import CommandPanel
@@ -69,9 +71,8 @@ class MainWindow(QMainWindow):
         self.setDockNestingEnabled(True)
         self.recent = RecentFiles()
         self.log = LogBuffer(log_capacity)
-        self.bridge = LinkBridge(self)
-        self.worker = LinkWorker(self.bridge, self.log, retry_interval=retry_interval)
-        self.bridge.worker = self.worker
+        self.connection = Connection(self.log, retry_interval=retry_interval)
+        self.bridge = LinkBridge(self.connection, self)
         self.link_settings: LinkSettings | None = None
         self.session_path: str | None = None
         self.warnings: list[str] = []
@@ -208,10 +209,10 @@ class MainWindow(QMainWindow):
         self.recent.add("elf", settings.elf)
         self.recent.add("map", settings.map_path)
         self.target_label.setText(f"  {settings.url}")
-        self.worker.connect(settings)
+        self.connection.connect(settings)
 
     def disconnect(self) -> None:
-        self.worker.disconnect()
+        self.connection.disconnect()
 
     def connect_dialog(self) -> None:
         dialog = ConnectDialog(self.recent, self.link_settings, self)
@@ -292,11 +293,10 @@ class MainWindow(QMainWindow):
                 self.log.append(KIND_EVENT, LogLevel.INFO,
                                 f"firmware log level set to {level.name.lower()}")
 
-        self.bridge.run(lambda info, target: target.set_log_level(level), finished,
-                        key="log-level")
+        self.connection.set_log_level(level, finished, key="log-level")
 
     def _update_stats(self) -> None:
-        stats, status = self.worker.stats()
+        stats, status = self.connection.stats()
         self.status_line.update_from(stats, status)
 
     def show_message(self, text: str) -> None:
@@ -392,4 +392,4 @@ class MainWindow(QMainWindow):
         self.watch.timer.stop()
         self.tree.live_timer.stop()
         self.log_panel.timer.stop()
-        self.worker.stop()
+        self.connection.stop()

@@ -25,8 +25,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from firmware_bridge.protocol import ParamInfo, ParamType
-from firmware_bridge.target import Target
+from workbench.model.connection import Connection
+from workbench.model.records import ParamInfo, ParamType
 
 from .link_bridge import LinkBridge
 
@@ -70,6 +70,7 @@ class ParamsPanel(QWidget):
     def __init__(self, bridge: LinkBridge, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection
         self.infos: dict[int, ParamInfo] = {}
         self._filling = False
 
@@ -102,7 +103,7 @@ class ParamsPanel(QWidget):
         self.table.itemChanged.connect(self._edited)
 
     def refresh(self) -> None:
-        self.bridge.run(lambda info, target: target.param_list(), self._listed)
+        self.connection.list_params(self._listed)
 
     def _listed(self, result: Any, error: BaseException | None) -> None:
         if error is not None:
@@ -193,7 +194,7 @@ class ParamsPanel(QWidget):
                 self._filling = False
             self.message.emit(f"{info.name} = {value_text(info.type, result)}")
 
-        self.bridge.run(lambda _info, target: target.param_set(info.id, value), finished)
+        self.connection.set_param(info.id, value, finished)
 
     def _restore(self, item: QTreeWidgetItem, info: ParamInfo, text: str) -> None:
         self._filling = True
@@ -202,10 +203,10 @@ class ParamsPanel(QWidget):
         self.message.emit(text)
 
     def save_target(self) -> None:
-        self._simple(Target.param_save, "parameters saved to the target's storage")
+        self._simple(Connection.save_params, "parameters saved to the target's storage")
 
     def load_target(self) -> None:
-        self._simple(Target.param_load, "parameters loaded from the target's storage",
+        self._simple(Connection.load_params, "parameters loaded from the target's storage",
                      then=self.refresh)
 
     def _simple(self, action: Any, done: str, then: Any = None) -> None:
@@ -214,7 +215,7 @@ class ParamsPanel(QWidget):
             if error is None and then is not None:
                 then()
 
-        self.bridge.run(lambda info, target: action(target), finished)
+        action(self.connection, finished)
 
     # ----- files -----
     def save_file(self, path: str) -> None:

@@ -10,9 +10,8 @@ import time
 
 from PySide6.QtWidgets import QLabel
 
-from firmware_bridge.protocol import StatusRecord
-from firmware_bridge.target import LinkStats
 from workbench.model.link_worker import LinkState
+from workbench.model.records import LinkStats, StatusRecord
 
 STATE_COLOURS = {
     LinkState.CONNECTED: "#1b7f2a",

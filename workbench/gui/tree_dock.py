@@ -52,6 +52,7 @@ class VariablePanel(QWidget):
     def __init__(self, bridge: LinkBridge, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection
         self.model = VariableTreeModel(self)
         self._live_busy = False
 
@@ -169,7 +170,7 @@ class VariablePanel(QWidget):
             if error is None:
                 self.read_items(item.children or [])
 
-        self.bridge.run(lambda info, target: info.session.follow(node), finished)
+        self.connection.follow(node, finished)
 
     def read_items(self, items: list[TreeItem], key: str | None = None,
                    done: Any = None) -> None:
@@ -190,7 +191,7 @@ class VariablePanel(QWidget):
             if done:
                 done()
 
-        self.bridge.run(lambda info, target: target.read_many(ranges), finished, key)
+        self.connection.read_ranges(ranges, finished, key)
 
     def visible_items(self) -> list[TreeItem]:
         """The rows in the view's viewport, top to bottom, at most MAX_LIVE_ROWS."""
@@ -254,7 +255,7 @@ class VariablePanel(QWidget):
             self.message.emit(f"{path} = {shown} (written and read back)")
             self.valueWritten.emit(path, result)
 
-        self.bridge.run(lambda info, target: info.session.write(path, text), finished)
+        self.connection.write_path(path, text, finished)
 
     def _refuse(self, text: str) -> None:
         self.status.setText(text)

@@ -61,6 +61,7 @@ class WatchPanel(QWidget):
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection
         self.model = WatchModel(watch, self)
         self._busy = False
         self.refreshes = 0  # completed refreshes, for the status line and tests
@@ -191,8 +192,7 @@ class WatchPanel(QWidget):
             self.model.apply(plan, result)
             self.refreshes += 1
 
-        self.bridge.run(lambda info, target: target.read_many(plan.ranges), finished,
-                        key="watch-refresh")
+        self.connection.read_ranges(plan.ranges, finished, key="watch-refresh")
 
     def write(self, path: str, text: str) -> None:
         session = self.model.session
@@ -213,7 +213,7 @@ class WatchPanel(QWidget):
             self.message.emit(f"{path} written and read back")
             self.refresh()
 
-        self.bridge.run(lambda info, target: info.session.write(path, text), finished)
+        self.connection.write_path(path, text, finished)
 
     def _show(self, text: str) -> None:
         self.status.setText(text)

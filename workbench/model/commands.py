@@ -1,25 +1,27 @@
 """The command bar's buttons as data: what each does and which firmware capability it needs.
 
 A button is a ``CommandSpec``: a group, a label, a tooltip, the HELLO capability bit the
-firmware must announce, and the action run on the link worker with the live ``LinkInfo`` and
-``Target``. The bar shows the specs whose capability the connected firmware has, so adding a
-command is one entry here, not a new widget. ``SIMULATED_BODY`` commands act on the simulated
-robot's body (``LinkInfo.robot``), not through the protocol: they are what a hand does to a
-real robot. The controls that take values (walk velocity, special action, head path, push)
-are described by ``WalkLimits``, ``PushSpec`` and the functions below, which the GUI calls
-with what the user set.
+firmware must announce, and the action: a call of the ``Connection`` given the callback that
+gets its outcome. The bar shows the specs whose capability the connected firmware has, so
+adding a command is one entry here, not a new widget. ``SIMULATED_BODY`` commands act on the
+simulated robot's body, not through the protocol: they are what a hand does to a real robot.
+The controls that take values (walk velocity, special action, head path, push) are described
+by ``WalkLimits``, ``PushSpec`` and the functions below, which the GUI calls with what the
+user set.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from firmware_bridge.protocol import Capability, HeadPath, MotionModule
-from firmware_bridge.target import Target
+from .records import Capability, HeadPath, MotionModule, StatusRecord
 
-Action = Callable[[Any, Target], Any]  # (LinkInfo, Target) -> result
+if TYPE_CHECKING:
+    from .connection import Connection, Done
+
+Action = Callable[["Connection", "Done | None"], None]  # (connection, done) -> None
 
 
 @dataclass(frozen=True)
@@ -33,71 +35,75 @@ class CommandSpec:
     danger: bool = False  # drawn to stand out (emergency stop)
 
 
-def _on_target(method: Callable[[Target], Any]) -> Action:
-    return lambda info, target: method(target)
+def mapped(done: Done | None, then: Callable[[Any], Any]) -> Done | None:
+    """``done`` with the result turned by ``then`` first (errors pass as they are)."""
+    if done is None:
+        return None
+
+    def finished(result: Any, error: BaseException | None) -> None:
+        done(None if error is not None else then(result), error)
+
+    return finished
 
 
-def _status_now(info: Any, target: Target) -> str:
-    record = target.status()
+def status_text(record: StatusRecord) -> str:
     return (f"cycle {record.cycle_counter}, last cycle {record.last_cycle_ns / 1000:.1f} µs, "
             f"{record.overruns} overruns, up {record.uptime_ms / 1000:.1f} s")
 
 
-def body(info: Any) -> Any:
-    """The simulated robot behind the link; ``ValueError`` when the target has none."""
-    robot = getattr(info, "robot", None)
-    if robot is None:
-        raise ValueError("this target has no simulated body")
-    return robot
+def modules_text(modules: tuple[int, int]) -> str:
+    active, requested = modules
+    return (f"active {MotionModule(active).name.lower()}, "
+            f"requested {MotionModule(requested).name.lower()}")
+
+
+def walk_text(velocity: tuple[float, float, float]) -> str:
+    return (f"vx {velocity[0]:+.2f} m/s, vy {velocity[1]:+.2f} m/s, "
+            f"vyaw {velocity[2]:+.2f} rad/s")
 
 
 def _select(module: MotionModule) -> Action:
-    def run(info: Any, target: Target) -> str:
-        active, requested = target.select_module(module)
-        return (f"active {MotionModule(active).name.lower()}, "
-                f"requested {MotionModule(requested).name.lower()}")
-    return run
-
-
-def _lay(on: str) -> Action:
-    return lambda info, target: body(info).lay(on)
+    return lambda c, done: c.select_module(module, mapped(done, modules_text))
 
 
 COMMANDS: tuple[CommandSpec, ...] = (
     CommandSpec("Firmware", "Status now", "ask the firmware for its status record at once",
-                Capability.STATUS, _status_now, "status"),
+                Capability.STATUS, lambda c, done: c.status(mapped(done, status_text)),
+                "status"),
     CommandSpec("Parameters", "Save to storage", "write every persistent parameter to the "
-                "target's storage", Capability.PARAMETERS, _on_target(Target.param_save),
-                "parameters saved to the target's storage"),
+                "target's storage", Capability.PARAMETERS,
+                lambda c, done: c.save_params(done), "parameters saved to the target's storage"),
     CommandSpec("Parameters", "Load from storage", "restore the parameters saved in the target's "
-                "storage", Capability.PARAMETERS, _on_target(Target.param_load),
+                "storage", Capability.PARAMETERS, lambda c, done: c.load_params(done),
                 "parameters loaded from the target's storage"),
     CommandSpec("Parameters", "Defaults", "reset every parameter to its default",
-                Capability.PARAMETERS, _on_target(Target.param_defaults),
+                Capability.PARAMETERS, lambda c, done: c.default_params(done),
                 "parameters reset to defaults"),
     CommandSpec("Robot", "Emergency stop", "torque off at once; no motion until torque on",
-                Capability.MOTION, _on_target(Target.emergency_stop), "emergency stop",
+                Capability.MOTION, lambda c, done: c.emergency_stop(done), "emergency stop",
                 danger=True),
     CommandSpec("Robot", "Torque on", "servos hold; also ends an emergency stop",
-                Capability.MOTION, lambda info, target: target.set_torque(True), "torque on"),
+                Capability.MOTION, lambda c, done: c.set_torque(True, done), "torque on"),
     CommandSpec("Robot", "Torque off", "servos limp", Capability.MOTION,
-                lambda info, target: target.set_torque(False), "torque off"),
+                lambda c, done: c.set_torque(False, done), "torque off"),
     CommandSpec("Robot", "Calibrate gyro", "average the gyro's zero rate over 100 cycles "
                 "(keep the robot still)", Capability.MOTION,
-                lambda info, target: target.calibrate_gyro(100), "gyro calibration started"),
+                lambda c, done: c.calibrate_gyro(done, 100), "gyro calibration started"),
     CommandSpec("Motion", "Stand", "request the stand module", Capability.MOTION,
                 _select(MotionModule.STAND), "stand"),
     CommandSpec("Motion", "Walk module", "request the walk module (at the set velocity)",
                 Capability.MOTION, _select(MotionModule.WALK), "walk"),
     CommandSpec("Motion", "Stop", "velocity to zero and back to standing after the last steps",
-                Capability.MOTION, _on_target(Target.stop_motion), "stopping"),
+                Capability.MOTION, lambda c, done: c.stop_motion(done), "stopping"),
     CommandSpec("Simulated body", "Reset standing", "put the body back on its feet, standing",
-                Capability.SIMULATED_BODY, lambda info, target: body(info).reset_standing(),
+                Capability.SIMULATED_BODY, lambda c, done: c.reset_body(done),
                 "body reset to standing"),
     CommandSpec("Simulated body", "Lay on front", "put the body lying on its front",
-                Capability.SIMULATED_BODY, _lay("front"), "body laid on its front"),
+                Capability.SIMULATED_BODY, lambda c, done: c.lay_body("front", done),
+                "body laid on its front"),
     CommandSpec("Simulated body", "Lay on back", "put the body lying on its back",
-                Capability.SIMULATED_BODY, _lay("back"), "body laid on its back"),
+                Capability.SIMULATED_BODY, lambda c, done: c.lay_body("back", done),
+                "body laid on its back"),
 )
 
 
@@ -127,24 +133,16 @@ class WalkLimits:
 
 
 def walk(vx: float, vy: float, vyaw: float) -> Action:
-    return lambda info, target: target.walk(vx, vy, vyaw)
-
-
-def special_action_names(target: Target) -> list[str]:
-    """The names of the firmware's built-in actions, in ID order, asked from the firmware."""
-    first = target.special_action_info(0)
-    names = [first.name]
-    names.extend(target.special_action_info(i).name for i in range(1, first.count))
-    return names
+    return lambda c, done: c.walk(vx, vy, vyaw, mapped(done, walk_text))
 
 
 def play_special(name: str) -> Action:
-    return lambda info, target: target.special_action(name)
+    return lambda c, done: c.play_special(name, done)
 
 
 def head_path(path: HeadPath, pan_deg: float = 0.0, tilt_deg: float = 0.0,
               time_ms: int = 500) -> Action:
-    return lambda info, target: target.head_path(path, pan_deg, tilt_deg, time_ms)
+    return lambda c, done: c.head_path(path, done, pan_deg, tilt_deg, time_ms)
 
 
 @dataclass(frozen=True)
@@ -174,6 +172,4 @@ class PushSpec:
         return self.strength_ns / (self.duration_s - self.rise_s / 2.0)
 
     def action(self) -> Action:
-        force = self.force_n
-        return lambda info, target: body(info).push(force, self.direction_deg, self.duration_s,
-                                                    rise_s=self.rise_s)
+        return lambda c, done: c.push(self, done)

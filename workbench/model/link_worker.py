@@ -1,23 +1,23 @@
-"""The window's one link to a target, run on its own thread, with automatic reconnect.
+"""The link thread under the ``Connection``: one target, run on its own thread, reconnecting.
 
-``LinkWorker`` owns the ``Target`` and the introspection ``Session`` and runs every request on
-its worker thread, so the GUI thread never waits on the link: callers ``submit`` a job (a
-function of the live ``LinkInfo`` and ``Target``) and get the result or the error later through
-the ``LinkListener``. Jobs with the same key coalesce (a periodic refresh never piles up behind
-a slow target). The state machine is disconnected → connecting → connected, and from connected,
-when the link dies (a job raises ``LinkError`` or the reader thread reports the port gone), to
-reconnecting, where it reopens the same URL every ``retry_interval`` seconds until it succeeds
-or ``disconnect`` is called. The ELF and map are loaded once per path and kept across
-reconnects; a missing ELF, an unreadable map or a build-id mismatch becomes a warning, never an
-exception. Frames, firmware messages and the worker's own events go into a ``LogBuffer``.
-A ``gdb://`` URL opens a memory-only target through a GDB server (it needs the ELF): its
-``LinkInfo`` has no HELLO, and its capabilities say that parameters, logs, status and streams
-are not there. Behind ``sim://`` the info also carries the simulated body (``robot``).
+``LinkWorker`` holds the target and the introspection ``Session`` and runs every request on
+its worker thread, so no caller ever waits on the link: the ``Connection`` ``submit``s a job
+(a function of the live ``LinkInfo`` and the target, built from ``target_calls``) and gets
+the result or the error later through its ``LinkListener`` methods. Jobs with the same key
+coalesce (a periodic refresh never piles up behind a slow target). The state machine is
+disconnected → connecting → connected, and from connected, when the link dies (a job raises
+``LinkError`` or the reader thread reports the port gone), to reconnecting, where it reopens
+the same URL every ``retry_interval`` seconds until it succeeds or ``disconnect`` is called.
+The ELF and map are loaded once per path and kept across reconnects; a missing ELF, an
+unreadable map or a build-id mismatch becomes a warning, never an exception. Frames, firmware
+messages and the worker's own events go into a ``LogBuffer``. A ``gdb://`` URL opens a
+memory-only target through a GDB server (it needs the ELF): its ``LinkInfo`` has no HELLO,
+and its capabilities say that parameters, logs, status and streams are not there. Behind
+``sim://`` the info also carries the simulated body (``robot``).
 """
 
 from __future__ import annotations
 
-import contextlib
 import enum
 import threading
 import time
@@ -29,14 +29,14 @@ from typing import Any, Protocol
 
 from firmware_bridge.codec import Frame
 from firmware_bridge.errors import LinkError, TargetError
-from firmware_bridge.gdbremote import open_gdb_target
-from firmware_bridge.links import DEFAULT_BAUDRATE, open_link
+from firmware_bridge.links import DEFAULT_BAUDRATE
 from firmware_bridge.protocol import Capability, Hello, LogLevel, LogMessage, StatusRecord
-from firmware_bridge.target import LinkStats, Target
+from firmware_bridge.target import LinkStats
 from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError, Program
 
-from .frame_tap import TappedPort, describe_frame
+from . import target_calls as calls
+from .frame_tap import describe_frame
 from .log_buffer import KIND_EVENT, KIND_FIRMWARE, KIND_FRAME, LogBuffer
 
 HEARTBEAT_S = 0.2  # how often the worker checks that the link is still alive
@@ -92,7 +92,7 @@ class LinkListener(Protocol):
     def job_done(self, token: object, result: Any, error: BaseException | None) -> None: ...
 
 
-JobFunction = Callable[[LinkInfo, Target], Any]
+JobFunction = Callable[[LinkInfo, Any], Any]  # (info, the live target) -> result
 
 
 @dataclass
@@ -175,8 +175,7 @@ class LinkWorker:
         target = self._target
         if target is None:
             return None, None
-        # A memory-only target keeps no frame counters and gets no STATUS.
-        return getattr(target, "stats", None), getattr(target, "last_status", None)
+        return calls.link_stats(target)
 
     def stop(self, timeout: float = 5.0) -> None:
         with self._cond:
@@ -241,7 +240,7 @@ class LinkWorker:
 
     def _heartbeat(self) -> None:
         if self._state is LinkState.CONNECTED and self._target is not None:
-            if not self._target.alive:
+            if not calls.is_alive(self._target):
                 self._lost("the link went down")
         elif self._state is LinkState.RECONNECTING and time.monotonic() >= self._next_retry:
             self._open(first=False)
@@ -260,7 +259,7 @@ class LinkWorker:
             LinkState.CONNECTING if first else LinkState.RECONNECTING, f"opening {settings.url}"
         )
         try:
-            target, robot = self._open_target(settings)
+            target, robot = calls.open_target(settings, self._on_frame, self._on_message)
         except TargetError as exc:
             if first:
                 self.log.append(KIND_EVENT, LogLevel.ERROR, str(exc))
@@ -275,7 +274,7 @@ class LinkWorker:
         if robot is not None:  # the body is there whether or not the firmware announces it
             info.capabilities |= Capability.SIMULATED_BODY
         self._target, self._info = target, info
-        hello = target.hello
+        hello = info.hello
         if hello is None:
             self.log.append(KIND_EVENT, LogLevel.INFO,
                             f"connected to {settings.url}: memory access only (no parameters, "
@@ -292,35 +291,11 @@ class LinkWorker:
         self.listener.link_connected(info)
         self._set_state(LinkState.CONNECTED, settings.url)
 
-    def _open_target(self, settings: LinkSettings) -> tuple[Any, Any]:
-        """The target and the simulated body behind it (``None`` unless sim://)."""
-        if settings.url.startswith("gdb://"):
-            if settings.elf is None:
-                raise TargetError(f"{settings.url}: a gdb:// target needs an ELF (--elf): a GDB "
-                                  "server cannot tell which firmware it runs")
-            try:
-                return open_gdb_target(settings.url, timeout=max(settings.timeout, 2.0),
-                                       elf=settings.elf), None
-            except OSError as exc:
-                raise LinkError(f"cannot open {settings.url}: {exc}") from exc
-        port = open_link(settings.url, baudrate=settings.baudrate)
-        wrapped: Any = TappedPort(port, self._on_frame)
-        try:
-            target = Target(
-                wrapped, url=settings.url, timeout=settings.timeout, on_message=self._on_message
-            )
-        except BaseException:
-            with contextlib.suppress(Exception):  # already broken: closing is best effort
-                port.close()
-            raise
-        return target, getattr(port, "robot", None)
-
     def _describe(self, settings: LinkSettings, target: Any) -> LinkInfo:
         warnings: list[str] = []
-        elf = settings.elf or (str(target.elf_path) if target.elf_path else None)
-        map_path = settings.map_path or (
-            str(target.map_path) if target.map_path and not settings.elf else None
-        )
+        own_elf, own_map = calls.image_paths(target)
+        elf = settings.elf or own_elf
+        map_path = settings.map_path or (own_map if not settings.elf else None)
         program = None
         if elf is None:
             warnings.append("no ELF given: variables cannot be browsed (File → Open ELF)")
@@ -328,8 +303,9 @@ class LinkWorker:
             program = self._program(elf, map_path, warnings)
         session = None
         mismatch = False
+        hello = calls.hello_of(target)
         if program is not None:
-            running = target.hello.build_id if target.hello is not None else b""
+            running = hello.build_id if hello is not None else b""
             if running and program.build_id and running != program.build_id:
                 mismatch = True
                 warnings.append(
@@ -337,13 +313,11 @@ class LinkWorker:
                     f"{program.build_id.hex()}; values shown may be wrong"
                 )
             try:
-                session = Session(program, target, force=True)
+                session = calls.new_session(program, target)
             except IntrospectError as exc:
                 warnings.append(f"cannot use {elf} with this target: {exc}")
-        capabilities = Capability(target.hello.capabilities if target.hello is not None
-                                  else getattr(target, "capabilities", Capability.MEMORY))
-        return LinkInfo(settings.url, target.hello, program, session, elf, map_path, warnings,
-                        mismatch, capabilities)
+        return LinkInfo(settings.url, hello, program, session, elf, map_path, warnings,
+                        mismatch, calls.capabilities_of(target))
 
     def _program(self, elf: str, map_path: str | None, warnings: list[str]) -> Program | None:
         key = (elf, map_path)
@@ -364,7 +338,7 @@ class LinkWorker:
     def _close_target(self) -> None:
         target, self._target, self._info = self._target, None, None
         if target is not None:
-            target.close()
+            calls.close(target)
 
     def _set_state(self, state: LinkState, message: str) -> None:
         self._state = state

@@ -17,23 +17,13 @@ session file keeps it.
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPoint, Qt, QTimer, Signal
-from PySide6.QtGui import (
-    QAction,
-    QDragEnterEvent,
-    QDragMoveEvent,
-    QDropEvent,
-    QMouseEvent,
-    QPainter,
-)
-from PySide6.QtSvg import QSvgGenerator
+from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -49,183 +39,36 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.acquire.acquisition import Acquisition
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.session import Session
-from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
 from workbench.introspect.leaf_values import is_leaf
 from workbench.introspect.program import IntrospectError
-from workbench.plots.analysis import find_trigger, statistics, write_csv
-from workbench.plots.follow_range import follow_range
+from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
-from .live_curve import LiveCurve
+from .plot_export import save_png, save_svg
+from .plot_view import DropZone, PlotView
 
 if TYPE_CHECKING:
-    from workbench.gui.link_bridge import JobCallback, LinkBridge
-    from workbench.model.link_worker import JobFunction, LinkInfo
+    from workbench.gui.link_bridge import LinkBridge
+    from workbench.model.link_worker import LinkInfo
 
 FRAME_HZ = 40
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 MAX_LEAVES = 64
-LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
-
-pg.setConfigOptions(antialias=False, background="w", foreground="k")
-
-
-class PlotView(pg.PlotWidget):
-    """One plot; accepts dropped variables."""
-
-    dropped = Signal(object, list)  # PlotView, paths
-    interacted = Signal(object)
-    legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
-
-    def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
-        self.state = state
-        self.setAcceptDrops(True)
-        self.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
-                                     brush=(255, 255, 255, 200))
-        self.items: dict[str, LiveCurve] = {}
-        self.follow_y = True  # the value axis follows the data until the user zooms or pans
-        self.refit_y = False  # fit the value axis to the data next frame, however it fits now
-        self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
-                                        label=name, labelOpts={"position": 0.95, "color": c,
-                                                               "fill": (255, 255, 255, 220)})
-                        for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
-        if not state.xy:
-            self.setLabel("bottom", "target time", units="s")
-        # Values as they are: an automatic SI prefix rewrites the axis labels on every range
-        # change (a cost per frame) and turns an XY plot's label into "x (x0.001)".
-        for side in ("bottom", "left", "top", "right"):  # hidden ones follow the range too
-            self.getAxis(side).enableAutoSIPrefix(False)
-        self.getViewBox().sigRangeChangedManually.connect(self._changed_by_hand)
-        if not state.xy:
-            self.getViewBox().disableAutoRange(axis="y")  # follow_range does it, more cheaply
-        self.rebuild()
-
-    def _changed_by_hand(self, *_: object) -> None:
-        self.follow_y = False
-        self.interacted.emit(self)
-
-    def shown(self) -> bool:
-        """On screen: not in a hidden tab, not collapsed to nothing by the splitter."""
-        # Not visibleRegion(): it stays empty on platforms that do not expose windows (offscreen).
-        return self.isVisible() and self.width() > 0 and self.height() > 0
-
-    def rebuild(self) -> None:
-        for item in self.items.values():
-            self.removeItem(item)
-        self.legend.clear()
-        self.items = {}
-        for curve in self.state.curves:
-            pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
-            # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
-            # frame, what the ring buffer's decimation already did.
-            item = LiveCurve(pen=pen, name=self._label(curve))
-            self.addItem(item)
-            item.setVisible(curve.visible)
-            self.items[curve.path] = item
-        if self.state.xy:
-            self.setLabel("bottom", self.state.x_path or "drop the X variable first")
-        self.fit_legend()
-
-    def fit_legend(self) -> None:
-        """As many legend columns as it takes for every row to fit the plot's height: in a
-        short plot of a stack, a one-column legend runs past the bottom edge and hides the
-        entries there."""
-        legend = self.__dict__.get("legend")  # None while the base class is being built
-        if legend is None or not legend.items:
-            return
-        items = legend.items
-        row_px = max(max(label.boundingRect().height(), sample.boundingRect().height())
-                     for sample, label in items)
-        left, top, right, bottom = legend.layout.getContentsMargins()
-        room_px = (self.getViewBox().sceneBoundingRect().height() - LEGEND_OFFSET_PX - top
-                   - bottom)
-        rows = max(1, int(room_px // max(row_px, 1.0)))
-        # No more columns than the width takes, though: then the bottom rows overflow instead.
-        column_px = max(sample.boundingRect().width() + label.boundingRect().width()
-                        for sample, label in items) + max(legend.layout.horizontalSpacing(), 0)
-        width_px = self.getViewBox().sceneBoundingRect().width() - LEGEND_OFFSET_PX - left - right
-        fit = max(1, int(width_px // max(column_px, 1.0)))
-        legend.setColumnCount(max(1, min(math.ceil(len(items) / rows), fit)))
-
-    def resizeEvent(self, event: Any) -> None:
-        super().resizeEvent(event)
-        self.fit_legend()
-
-    @staticmethod
-    def _label(curve: CurveState) -> str:
-        extra = f" ×{curve.scale:g}" if curve.scale != 1.0 else ""
-        if curve.offset != 0.0:
-            extra += f" {curve.offset:+g}"
-        return curve.path + extra
-
-    def legend_row_at(self, scene_pos: Any) -> str | None:
-        """The path of the curve whose legend row (sample or label) is at ``scene_pos``."""
-        for sample, label in self.legend.items:
-            if label.sceneBoundingRect().contains(scene_pos) or \
-                    sample.sceneBoundingRect().contains(scene_pos):
-                return next((p for p, item in self.items.items() if item is sample.item), None)
-        return None
-
-    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
-        # Taken here, before the scene: there the legend grabs the double-click (it is
-        # draggable) and pyqtgraph's click signal never reports it.
-        path = self.legend_row_at(self.mapToScene(event.position().toPoint()))
-        if path is None:
-            super().mouseDoubleClickEvent(event)
-            return
-        event.accept()
-        self.legend_double_clicked.emit(self, path)
-
-    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
-        accept_paths_drag(event)
-
-    def dragMoveEvent(self, event: QDragMoveEvent) -> None:
-        accept_paths_drag(event)
-
-    def dropEvent(self, event: QDropEvent) -> None:
-        paths = take_dropped_paths(event)
-        if paths:
-            self.dropped.emit(self, paths)
-
-
-class DropZone(QLabel):
-    """The empty area below the plots: a drop here makes a new plot."""
-
-    dropped = Signal(list)
-
-    def __init__(self) -> None:
-        super().__init__("Drop variables here for a new plot")
-        self.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self.setMinimumHeight(34)
-        self.setStyleSheet("color: #777; border: 2px dashed #bbb; border-radius: 6px;")
-        self.setAcceptDrops(True)
-
-    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
-        accept_paths_drag(event)
-
-    def dropEvent(self, event: QDropEvent) -> None:
-        paths = take_dropped_paths(event)
-        if paths:
-            self.dropped.emit(paths)
-
-
 class PlotPanel(QWidget):
     message = Signal(str)
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection if bridge is not None else None
         self.state = PlotsState()
-        self.store = SampleStore()
-        self.acquisition: Acquisition | None = None
+        self.store = SampleStore()  # the connection's acquisition fills it
+        self.acquiring = False  # a session to acquire from (the link may be down meanwhile)
         self.session = None
         self.program = None
         self.views: list[PlotView] = []
@@ -320,45 +163,35 @@ class PlotPanel(QWidget):
         self.set_session(info.session)
 
     def set_session(self, session: Session | None) -> None:
-        if self.acquisition is not None:
-            acquisition = self.acquisition
-            self._run(lambda info, target: acquisition.stop(), None, key="plots-stop")
-        self.acquisition = None
         self.session = session
         self.program = session.program if session is not None else None
+        self.acquiring = session is not None and self.connection is not None
         if session is None:
+            if self.connection is not None:
+                self.connection.stop_plots()
             self.status.setText("no program: plots wait for a connection with an ELF")
             return
-        self.acquisition = Acquisition(session, self.store, history_s=self.state.history_s)
         self.reacquire()
 
-    def _run(self, fn: JobFunction, callback: JobCallback | None, key: str = "plots") -> None:
-        if self.bridge is not None and self.bridge.worker is not None:
-            self.bridge.run(fn, callback, key=key)
-        else:  # no link worker (tests, scripts): run here
-            try:
-                result, error = fn(None, None), None
-            except Exception as exc:  # reported like a worker error
-                result, error = None, exc
-            if callback is not None:
-                callback(result, error)
+    @property
+    def acquisition_mode(self) -> str | None:
+        """How the plots acquire: ``"stream"``, ``"poll"``, or ``None`` (not yet)."""
+        return self.connection.plot_mode if self.connection is not None else None
 
     def reacquire(self) -> None:
-        """Tell the acquisition what the plots now show (on the link worker)."""
-        acquisition = self.acquisition
-        if acquisition is None:
+        """Tell the connection's acquisition what the plots now show."""
+        if not self.acquiring or self.connection is None:
             return
-        acquisition.history_s = self.state.history_s
         specs = self.state.channel_specs()
 
-        def done(result: object, error: BaseException | None) -> None:
+        def done(mode: object, error: BaseException | None) -> None:
             if error is not None:
                 self.status.setText(f"acquisition: {error}")
                 self.message.emit(f"plots: {error}")
             else:
-                self.status.setText(f"{acquisition.mode}: {len(specs)} variable(s)")
+                self.status.setText(f"{mode}: {len(specs)} variable(s)")
 
-        self._run(lambda info, target: acquisition.reconfigure(specs), done)
+        self.connection.configure_plots(self.store, specs, self.state.history_s, done)
 
     # ----- plots -----
     def expand(self, paths: list[str]) -> list[str]:
@@ -490,11 +323,12 @@ class PlotPanel(QWidget):
         for view in self.views:
             if view.state.xy:
                 continue
-            for line, fraction in zip(view.cursors, self.cursor_fractions, strict=True):
+            times = readout.cursor_times(self.cursor_fractions, t0, t1)
+            for line, at in zip(view.cursors, times, strict=True):
                 if on:
                     if line.scene() is None:
                         view.addItem(line)
-                    line.setValue(t0 + fraction * (t1 - t0))
+                    line.setValue(at)
                 elif line.scene() is not None:
                     view.removeItem(line)
         self._update_readout()
@@ -513,8 +347,7 @@ class PlotPanel(QWidget):
         positions = self.cursor_positions()
         t0, t1 = self._window_or_latest()
         if positions is not None and t1 > t0:
-            self.cursor_fractions = [min(1.0, max(0.0, (p - t0) / (t1 - t0)))
-                                     for p in positions]
+            self.cursor_fractions = readout.cursor_fractions(positions, t0, t1)
 
     def _ride_cursors(self, t0: float, t1: float) -> None:
         # While the plots run the cursors keep their place on screen, as an oscilloscope's
@@ -524,9 +357,10 @@ class PlotPanel(QWidget):
         for view in self.views:
             if view.state.xy:
                 continue
-            for line, fraction in zip(view.cursors, self.cursor_fractions, strict=True):
+            times = readout.cursor_times(self.cursor_fractions, t0, t1)
+            for line, at in zip(view.cursors, times, strict=True):
                 line.blockSignals(True)  # one read-out update per frame at most, not per line
-                line.setValue(t0 + fraction * (t1 - t0))
+                line.setValue(at)
                 line.blockSignals(False)
 
     def _cursor_dragged(self, _line: pg.InfiniteLine) -> None:
@@ -590,9 +424,9 @@ class PlotPanel(QWidget):
     # ----- trigger -----
     def _refresh_trigger_channels(self) -> None:
         current = self.trigger_channel.currentText()
-        paths = [p for plot in self.state.plots for p in plot.paths()]
+        paths = readout.plotted_paths(self.state)
         self.trigger_channel.clear()
-        self.trigger_channel.addItems(list(dict.fromkeys(paths)))
+        self.trigger_channel.addItems(paths)
         if current in paths:
             self.trigger_channel.setCurrentText(current)
 
@@ -605,22 +439,20 @@ class PlotPanel(QWidget):
         if self.trigger_armed_at is None:
             return
         path = self.trigger_channel.currentText()
-        t, v = self.store.view(path, self.trigger_armed_at - self.span_s, t_end)
-        hit = find_trigger(t, v, self.trigger_level.value(), self.trigger_edge.currentText(),
-                           after=self.trigger_armed_at)
-        if hit is None:
+        capture = readout.trigger_capture(
+            self.store, path, self.trigger_armed_at, t_end, span_s=self.span_s,
+            level=self.trigger_level.value(), edge=self.trigger_edge.currentText(),
+            pre=self.trigger_pre.value())
+        if capture is None:
             return
-        pre = self.trigger_pre.value() * self.span_s
-        if t_end < hit + self.span_s - pre:
-            return  # wait until the post-trigger part of the window is in
         self.trigger_button.setChecked(False)
         self.set_paused(True)
-        self._draw(hit - pre, hit - pre + self.span_s)
+        self._draw(capture.t0, capture.t1)
         for view in self.views:
             if not view.state.xy:
-                view.setXRange(hit - pre, hit - pre + self.span_s, padding=0)
-        self._update_readout(hit - pre, hit - pre + self.span_s)
-        self.message.emit(f"triggered at t = {hit:.3f} s on {path}")
+                view.setXRange(capture.t0, capture.t1, padding=0)
+        self._update_readout(capture.t0, capture.t1)
+        self.message.emit(f"triggered at t = {capture.hit:.3f} s on {path}")
 
     # ----- drawing -----
     def visible_window(self) -> tuple[float, float] | None:
@@ -631,7 +463,7 @@ class PlotPanel(QWidget):
         return None
 
     def refresh(self) -> None:
-        if self.acquisition is not None:
+        if self.acquiring:
             self._update_status()
         if self.paused or not self.views:
             return
@@ -661,33 +493,8 @@ class PlotPanel(QWidget):
     def _draw(self, t0: float, t1: float) -> None:
         """Give every curve on screen its data for [t0, t1]; plots off screen are skipped."""
         for view in self.views:
-            if not view.shown():
-                continue
-            if view.state.xy:
-                self._draw_xy(view, t0, t1)
-                continue
-            box = view.getViewBox()
-            if box.autoRangeEnabled()[1]:  # pyqtgraph's own "A" button or menu: ours instead
-                box.disableAutoRange(axis="y")
-                view.follow_y = view.refit_y = True
-            columns = max(100, int(box.width()))
-            lo, hi = np.inf, -np.inf
-            for curve in view.state.curves:
-                item = view.items.get(curve.path)
-                if item is None or not curve.visible:
-                    continue
-                t, v = self.store.decimated(curve.path, t0, t1, columns)
-                if curve.scale != 1.0 or curve.offset != 0.0:
-                    v = v * curve.scale + curve.offset
-                finite = item.show_data(t, v)
-                if finite.size:
-                    lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
-            if view.follow_y and lo <= hi:
-                current = None if view.refit_y else view.getViewBox().viewRange()[1]
-                view.refit_y = False
-                fitted = follow_range(current, lo, hi)
-                if fitted is not None:
-                    view.setYRange(*fitted, padding=0)
+            if view.shown():
+                view.draw(self.store, t0, t1)
 
     def _settle_transforms(self) -> None:
         # pyqtgraph applies a range change to the view's transform when it paints, and that
@@ -696,24 +503,10 @@ class PlotPanel(QWidget):
             if view.shown():
                 view.getViewBox().updateMatrix()
 
-    def _draw_xy(self, view: PlotView, t0: float, t1: float) -> None:
-        if view.state.x_path is None:
-            return
-        xt, xv = self.store.view(view.state.x_path, t0, t1)
-        for curve in view.state.curves:
-            item = view.items.get(curve.path)
-            if item is None or not curve.visible or len(xt) == 0:
-                continue
-            yt, yv = self.store.view(curve.path, t0, t1)
-            idx = np.searchsorted(xt, yt, "right") - 1
-            keep = idx >= 0
-            item.show_data(xv[idx[keep]], yv[keep] * curve.scale + curve.offset, sorted_x=False)
-
     def _update_status(self) -> None:
-        acquisition = self.acquisition
-        if acquisition is None or not acquisition.channels:
+        stats = self.connection.plot_stats() if self.connection is not None else None
+        if stats is None:
             return
-        stats = acquisition.stats()
         rate = f"{stats.achieved_hz:.1f}" if stats.achieved_hz else "–"
         expected = f" of {stats.expected_hz:.0f}" if stats.expected_hz else ""
         self.status.setText(f"{stats.mode}: {stats.channels} variable(s), {rate}{expected} Hz, "
@@ -721,38 +514,8 @@ class PlotPanel(QWidget):
 
     def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
         """Statistics of every curve: between the cursors when shown, else over [t0, t1]."""
-        rows = []
         cursors = self.cursor_positions() if self.cursors_on else None
-        if cursors is not None:
-            a, b = cursors
-            rows.append(f"A = {a:.4f} s   B = {b:.4f} s   Δt = {b - a:.4f} s"
-                        f"   (1/Δt = {1 / (b - a):.3f} Hz)" if b != a else
-                        f"A = {a:.4f} s   B = {b:.4f} s   Δt = 0")
-            t0, t1 = min(a, b), max(a, b)
-        rows.append(f"{'curve':32} {'min':>10} {'max':>10} {'mean':>10} {'std':>10} "
-                    f"{'rms':>10}" + (f" {'Δy':>10}" if cursors else ""))
-        shown: set[tuple[str, float, float]] = set()
-        for plot in self.state.plots:
-            for curve in plot.curves:
-                key = (curve.path, curve.scale, curve.offset)
-                if key in shown:
-                    continue  # the same variable in two plots: the same figures, once
-                shown.add(key)
-                # Only the window is copied: statistics never scan a long history.
-                t, v = self.store.view(curve.path, t0, t1)
-                v = v * curve.scale + curve.offset
-                s = statistics(t, v)
-                if s is None:
-                    continue
-                row = (f"{curve.path[-32:]:32} {s.minimum:10.4g} {s.maximum:10.4g} "
-                       f"{s.mean:10.4g} {s.std:10.4g} {s.rms:10.4g}")
-                if cursors is not None:
-                    # Looked up in the store: the sample held at A may be before the window.
-                    ya, yb = (self.store.value_at(curve.path, c) for c in cursors)
-                    if ya is not None and yb is not None:
-                        row += f" {(yb - ya) * curve.scale:10.4g}"
-                rows.append(row)
-        return rows
+        return readout.readout_rows(self.store, self.state, cursors, t0, t1)
 
     def _update_readout(self, t0: float | None = None, t1: float | None = None) -> None:
         if t0 is None:
@@ -764,27 +527,16 @@ class PlotPanel(QWidget):
     # ----- export -----
     def export_csv(self, path: str | Path, *, visible_only: bool = True) -> int:
         window = self.visible_window() if visible_only else None
-        paths = list(dict.fromkeys(p for plot in self.state.plots for p in plot.paths()))
-        columns = {p: self.store.view(p, *(window or (None, None))) for p in paths}
-        return write_csv(path, columns)
+        return readout.export_csv(path, self.store, self.state, window)
+
+    def _shown_plots(self) -> QWidget:
+        return self.tabs if self.state.arrangement == "tabbed" else self.splitter
 
     def export_png(self, path: str | Path) -> bool:
-        target = self.tabs if self.state.arrangement == "tabbed" else self.splitter
-        return target.grab().save(str(path))
+        return save_png(self._shown_plots(), path)
 
     def export_svg(self, path: str | Path) -> None:
-        # Qt's own SVG painter: pyqtgraph's SVGExporter cannot parse what Qt 6.12 writes.
-        target = self.tabs if self.state.arrangement == "tabbed" else self.splitter
-        generator = QSvgGenerator()
-        generator.setFileName(str(path))
-        generator.setSize(target.size())
-        generator.setViewBox(target.rect())
-        generator.setTitle("Firmware Workbench plots")
-        painter = QPainter(generator)
-        try:
-            target.render(painter, QPoint(0, 0))
-        finally:
-            painter.end()
+        save_svg(self._shown_plots(), path, "Firmware Workbench plots")
 
     def _export_csv_dialog(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Export CSV", "plot.csv", "CSV (*.csv)")
@@ -824,6 +576,6 @@ class PlotPanel(QWidget):
 
     def shutdown(self) -> None:
         self.timer.stop()
-        if self.acquisition is not None:
-            self.acquisition.stop()
+        if self.connection is not None:
+            self.connection.stop_plots(now=True)
 

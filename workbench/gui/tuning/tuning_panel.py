@@ -16,7 +16,6 @@ metrics and gain set; runs export as CSV.
 
 from __future__ import annotations
 
-import threading
 from typing import Any
 
 import numpy as np
@@ -124,12 +123,12 @@ class _RowsScroll(QScrollArea):
 class TuningPanel(QWidget):
     message = Signal(str)
     _job_event = Signal(str, object)  # kind, payload: from the job's reader thread
-    _live_event = Signal(object, object)  # run, error: from a live experiment's thread
 
     def __init__(self, bridge: LinkBridge, parent: QWidget | None = None,
                  store: GainSetStore | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
+        self.connection = bridge.connection
         self.store = store or GainSetStore()
         self.editor: GainEditor | None = None
         self.controllers: list[ctl.Controller] = []
@@ -142,7 +141,6 @@ class TuningPanel(QWidget):
         self.current_set: str | None = None  # the gain set loaded or saved, until an edit
         self.compare_dialog: CompareDialog | None = None
         self._job_event.connect(self._on_job_event, Qt.ConnectionType.QueuedConnection)
-        self._live_event.connect(self._live_done, Qt.ConnectionType.QueuedConnection)
 
         buttons = QHBoxLayout()
         self.action_buttons: dict[str, QPushButton] = {}
@@ -272,7 +270,7 @@ class TuningPanel(QWidget):
 
     # ----- controllers -----
     def refresh(self) -> None:
-        self.bridge.run(lambda info, target: target.param_list(), self._listed)
+        self.connection.list_params(self._listed)
 
     def _listed(self, infos: Any, error: BaseException | None) -> None:
         if error is not None:
@@ -354,13 +352,8 @@ class TuningPanel(QWidget):
         for name, value in writes.items():
             if name in self.rows:
                 self.rows[name].show(value)
-        if not writes:
-            return
-
-        def job(info: Any, target: Any) -> dict[str, float]:
-            return {n: float(target.param_set(n, v)) for n, v in writes.items()}
-
-        self.bridge.run(job, self._sent)
+        if writes:
+            self.connection.set_params(writes, self._sent)
 
     def _sent(self, stored: Any, error: BaseException | None) -> None:
         if error is not None:
@@ -374,9 +367,8 @@ class TuningPanel(QWidget):
                 self.rows[name].show(value)
 
     def store_target(self) -> None:
-        self.bridge.run(lambda info, target: target.param_save(),
-                        lambda _r, e: self.message.emit(
-                            f"gains not stored: {e}" if e else "gains stored on the target"))
+        self.connection.save_params(lambda _r, e: self.message.emit(
+            f"gains not stored: {e}" if e else "gains stored on the target"))
 
     # ----- gain sets -----
     def save_set(self, name: str) -> None:
@@ -462,39 +454,25 @@ class TuningPanel(QWidget):
         if self.live_token is not None:
             self.message.emit("an experiment is already running on the target")
             return
-        if self.bridge.worker is None or self.bridge.info is None:
+        if self.bridge.info is None:
             self.message.emit("experiments need a connected target")
             return
         token = live.CancelToken()
         self.live_token = token
-        controllers = list(self.controllers)
-        gains = self.editor.snapshot() if self.editor is not None else None
         gain_set = self.current_set
 
-        def experiment(info: Any, target: Any) -> None:
-            try:
-                run = live.run_live(spec, target, info.session, controllers=controllers,
-                                    robot=info.robot, gains=gains, cancel=token)
+        def finished(run: Any, error: BaseException | None) -> None:
+            if run is not None:
                 run.summary["gain_set"] = gain_set
-            except Exception as exc:  # reported in the panel, as any failed job is
-                self._live_event.emit(None, exc)
-            else:
-                self._live_event.emit(run, None)
-
-        def start(info: Any, target: Any) -> None:
-            # The run lasts seconds: on a thread of its own, so that the link worker goes on
-            # serving the watch list, the tree and gain edits meanwhile (the target takes
-            # requests from several threads; the stream records reach every listener).
-            threading.Thread(target=experiment, args=(info, target), daemon=True,
-                             name="tuning-experiment").start()
+            self._live_done(run, error)
 
         self.run_status.setText(f"running: {spec.label}…")
         self.cancel_button.setEnabled(True)
-        self.bridge.run(start, self._live_started)
-
-    def _live_started(self, _result: Any, error: BaseException | None) -> None:
-        if error is not None:
-            self._live_done(None, error)
+        # On a thread of its own: the link goes on serving the watch list, the tree and gain
+        # edits while the run lasts.
+        self.connection.start_experiment(
+            spec, finished, controllers=list(self.controllers),
+            gains=self.editor.snapshot() if self.editor is not None else None, cancel=token)
 
     def _live_done(self, run: Any, error: BaseException | None) -> None:
         self.live_token = None

@@ -1,0 +1,213 @@
+"""One plot of the Plots dock and the drop area below the plots.
+
+``PlotView`` is a pyqtgraph plot of one ``PlotState``: one ``LiveCurve`` per curve, A/B cursor
+lines, a legend spread over as many columns as it takes to fit the plot's height (a
+double-click on a row asks the dock to edit that curve), and variables dropped on it become
+its curves. Zooming or panning it by hand stops its value axis from following the data and
+tells the dock (which pauses). ``DropZone`` is the empty area below: a drop there makes a
+new plot.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QDragEnterEvent, QDragMoveEvent, QDropEvent, QMouseEvent
+from PySide6.QtWidgets import QLabel, QWidget
+
+from workbench.acquire.buffers import SampleStore
+from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
+from workbench.plots.follow_range import follow_range
+from workbench.plots.plot_model import CurveState, PlotState
+from workbench.plots.readout import xy_points
+
+from .live_curve import LiveCurve
+
+LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
+
+pg.setConfigOptions(antialias=False, background="w", foreground="k")
+
+
+class PlotView(pg.PlotWidget):
+    """One plot; accepts dropped variables."""
+
+    dropped = Signal(object, list)  # PlotView, paths
+    interacted = Signal(object)
+    legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
+
+    def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.state = state
+        self.setAcceptDrops(True)
+        self.showGrid(x=True, y=True, alpha=0.25)
+        self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
+                                     brush=(255, 255, 255, 200))
+        self.items: dict[str, LiveCurve] = {}
+        self.follow_y = True  # the value axis follows the data until the user zooms or pans
+        self.refit_y = False  # fit the value axis to the data next frame, however it fits now
+        self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
+                                        label=name, labelOpts={"position": 0.95, "color": c,
+                                                               "fill": (255, 255, 255, 220)})
+                        for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
+        if not state.xy:
+            self.setLabel("bottom", "target time", units="s")
+        # Values as they are: an automatic SI prefix rewrites the axis labels on every range
+        # change (a cost per frame) and turns an XY plot's label into "x (x0.001)".
+        for side in ("bottom", "left", "top", "right"):  # hidden ones follow the range too
+            self.getAxis(side).enableAutoSIPrefix(False)
+        self.getViewBox().sigRangeChangedManually.connect(self._changed_by_hand)
+        if not state.xy:
+            self.getViewBox().disableAutoRange(axis="y")  # follow_range does it, more cheaply
+        self.rebuild()
+
+    def draw(self, store: SampleStore, t0: float, t1: float) -> None:
+        """Show the samples of [t0, t1]: reduced to the plot's pixel columns, the value axis
+        following them (an XY plot: each curve against the X variable)."""
+        if self.state.xy:
+            self._draw_xy(store, t0, t1)
+            return
+        box = self.getViewBox()
+        if box.autoRangeEnabled()[1]:  # pyqtgraph's own "A" button or menu: ours instead
+            box.disableAutoRange(axis="y")
+            self.follow_y = self.refit_y = True
+        columns = max(100, int(box.width()))
+        lo, hi = np.inf, -np.inf
+        for curve in self.state.curves:
+            item = self.items.get(curve.path)
+            if item is None or not curve.visible:
+                continue
+            t, v = store.decimated(curve.path, t0, t1, columns)
+            if curve.scale != 1.0 or curve.offset != 0.0:
+                v = v * curve.scale + curve.offset
+            finite = item.show_data(t, v)
+            if finite.size:
+                lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
+        if self.follow_y and lo <= hi:
+            current = None if self.refit_y else box.viewRange()[1]
+            self.refit_y = False
+            fitted = follow_range(current, lo, hi)
+            if fitted is not None:
+                self.setYRange(*fitted, padding=0)
+
+    def _draw_xy(self, store: SampleStore, t0: float, t1: float) -> None:
+        if self.state.x_path is None:
+            return
+        for curve in self.state.curves:
+            item = self.items.get(curve.path)
+            if item is None or not curve.visible:
+                continue
+            points = xy_points(store, self.state.x_path, curve, t0, t1)
+            if points is not None:
+                item.show_data(*points, sorted_x=False)
+
+    def _changed_by_hand(self, *_: object) -> None:
+        self.follow_y = False
+        self.interacted.emit(self)
+
+    def shown(self) -> bool:
+        """On screen: not in a hidden tab, not collapsed to nothing by the splitter."""
+        # Not visibleRegion(): it stays empty on platforms that do not expose windows (offscreen).
+        return self.isVisible() and self.width() > 0 and self.height() > 0
+
+    def rebuild(self) -> None:
+        for item in self.items.values():
+            self.removeItem(item)
+        self.legend.clear()
+        self.items = {}
+        for curve in self.state.curves:
+            pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
+            # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
+            # frame, what the ring buffer's decimation already did.
+            item = LiveCurve(pen=pen, name=self._label(curve))
+            self.addItem(item)
+            item.setVisible(curve.visible)
+            self.items[curve.path] = item
+        if self.state.xy:
+            self.setLabel("bottom", self.state.x_path or "drop the X variable first")
+        self.fit_legend()
+
+    def fit_legend(self) -> None:
+        """As many legend columns as it takes for every row to fit the plot's height: in a
+        short plot of a stack, a one-column legend runs past the bottom edge and hides the
+        entries there."""
+        legend = self.__dict__.get("legend")  # None while the base class is being built
+        if legend is None or not legend.items:
+            return
+        items = legend.items
+        row_px = max(max(label.boundingRect().height(), sample.boundingRect().height())
+                     for sample, label in items)
+        left, top, right, bottom = legend.layout.getContentsMargins()
+        room_px = (self.getViewBox().sceneBoundingRect().height() - LEGEND_OFFSET_PX - top
+                   - bottom)
+        rows = max(1, int(room_px // max(row_px, 1.0)))
+        # No more columns than the width takes, though: then the bottom rows overflow instead.
+        column_px = max(sample.boundingRect().width() + label.boundingRect().width()
+                        for sample, label in items) + max(legend.layout.horizontalSpacing(), 0)
+        width_px = self.getViewBox().sceneBoundingRect().width() - LEGEND_OFFSET_PX - left - right
+        fit = max(1, int(width_px // max(column_px, 1.0)))
+        legend.setColumnCount(max(1, min(math.ceil(len(items) / rows), fit)))
+
+    def resizeEvent(self, event: Any) -> None:
+        super().resizeEvent(event)
+        self.fit_legend()
+
+    @staticmethod
+    def _label(curve: CurveState) -> str:
+        extra = f" ×{curve.scale:g}" if curve.scale != 1.0 else ""
+        if curve.offset != 0.0:
+            extra += f" {curve.offset:+g}"
+        return curve.path + extra
+
+    def legend_row_at(self, scene_pos: Any) -> str | None:
+        """The path of the curve whose legend row (sample or label) is at ``scene_pos``."""
+        for sample, label in self.legend.items:
+            if label.sceneBoundingRect().contains(scene_pos) or \
+                    sample.sceneBoundingRect().contains(scene_pos):
+                return next((p for p, item in self.items.items() if item is sample.item), None)
+        return None
+
+    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
+        # Taken here, before the scene: there the legend grabs the double-click (it is
+        # draggable) and pyqtgraph's click signal never reports it.
+        path = self.legend_row_at(self.mapToScene(event.position().toPoint()))
+        if path is None:
+            super().mouseDoubleClickEvent(event)
+            return
+        event.accept()
+        self.legend_double_clicked.emit(self, path)
+
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        accept_paths_drag(event)
+
+    def dragMoveEvent(self, event: QDragMoveEvent) -> None:
+        accept_paths_drag(event)
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        paths = take_dropped_paths(event)
+        if paths:
+            self.dropped.emit(self, paths)
+
+
+class DropZone(QLabel):
+    """The empty area below the plots: a drop here makes a new plot."""
+
+    dropped = Signal(list)
+
+    def __init__(self) -> None:
+        super().__init__("Drop variables here for a new plot")
+        self.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.setMinimumHeight(34)
+        self.setStyleSheet("color: #777; border: 2px dashed #bbb; border-radius: 6px;")
+        self.setAcceptDrops(True)
+
+    def dragEnterEvent(self, event: QDragEnterEvent) -> None:
+        accept_paths_drag(event)
+
+    def dropEvent(self, event: QDropEvent) -> None:
+        paths = take_dropped_paths(event)
+        if paths:
+            self.dropped.emit(paths)

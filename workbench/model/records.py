@@ -1,0 +1,34 @@
+"""The bridge's enums and records the rest of the workbench shows, through the model.
+
+The GUI names log levels, capabilities, parameter descriptions, STATUS records, link counters
+and head paths, but it does not talk to the bridge: it takes these names from here, so the
+model stays the one layer between the windows and ``firmware_bridge``.
+"""
+
+from __future__ import annotations
+
+from firmware_bridge.links import DEFAULT_BAUDRATE
+from firmware_bridge.protocol import (
+    Capability,
+    HeadPath,
+    LogLevel,
+    MotionModule,
+    MotionState,
+    ParamInfo,
+    ParamType,
+    StatusRecord,
+)
+from firmware_bridge.target import LinkStats
+
+__all__ = [
+    "DEFAULT_BAUDRATE",
+    "Capability",
+    "HeadPath",
+    "LinkStats",
+    "LogLevel",
+    "MotionModule",
+    "MotionState",
+    "ParamInfo",
+    "ParamType",
+    "StatusRecord",
+]
