@@ -1,6 +1,7 @@
 """What the Plots dock measures on the sample store, without a widget: the statistics read-out
 (between the A/B cursors or over a window), where cursors ride in a moving window, the
-trigger's capture window, XY pairs and the CSV export of the plotted channels.
+trigger's capture window, XY pairs, the CSV export of the plotted channels, the status line,
+and the numeric leaves a dropped struct or array becomes.
 
 Each function takes the ``SampleStore`` and the ``PlotsState`` (or plain numbers) and returns
 text, numbers or arrays, so the dock only draws what they give and they are tested on known
@@ -14,12 +15,41 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.acquire.acquisition import AcquisitionStats
 from workbench.acquire.buffers import SampleStore
+from workbench.introspect.leaf_values import is_leaf
+from workbench.introspect.program import IntrospectError, Program
 
 from .analysis import find_trigger, statistics, write_csv
 from .plot_model import CurveState, PlotsState
 
 CURVE_WIDTH = 32  # characters of a curve's path in the read-out (its end: the leaf)
+MAX_LEAVES = 64  # of one dropped struct or array
+
+
+def leaf_paths(program: Program, paths: list[str], limit: int = MAX_LEAVES
+               ) -> tuple[list[str], list[str]]:
+    """``paths`` with structs and arrays replaced by their numeric leaves (at most ``limit``
+    of each), each once; and the errors of the paths that do not resolve."""
+    result: list[str] = []
+    errors: list[str] = []
+    for path in paths:
+        try:
+            node = program.resolve(path)
+        except IntrospectError as exc:
+            errors.append(str(exc))
+            continue
+        leaves = [node] if is_leaf(node) else list(program.leaves(node))[:limit]
+        result.extend(n.path for n in leaves if n.path not in result)
+    return result, errors
+
+
+def status_text(stats: AcquisitionStats, paused: bool) -> str:
+    """The dock's status line: how, how many, how fast, how many lost."""
+    rate = f"{stats.achieved_hz:.1f}" if stats.achieved_hz else "–"
+    expected = f" of {stats.expected_hz:.0f}" if stats.expected_hz else ""
+    return (f"{stats.mode}: {stats.channels} variable(s), {rate}{expected} Hz, "
+            f"{stats.lost} lost{'  (paused)' if paused else ''}")
 
 
 def readout_rows(store: SampleStore, state: PlotsState, cursors: tuple[float, float] | None,

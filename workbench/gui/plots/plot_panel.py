@@ -23,31 +23,22 @@ from typing import TYPE_CHECKING, Any
 
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
-    QCheckBox,
-    QComboBox,
-    QDoubleSpinBox,
-    QFileDialog,
-    QHBoxLayout,
-    QInputDialog,
     QLabel,
     QSplitter,
     QTabWidget,
-    QToolBar,
     QVBoxLayout,
     QWidget,
 )
 
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.session import Session
-from workbench.introspect.leaf_values import is_leaf
-from workbench.introspect.program import IntrospectError
 from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
-from .plot_export import save_png, save_svg
+from .plot_controls import PlotToolBar, TriggerBar
+from .plot_export import ask_csv_export, ask_image_export, save_png, save_svg
 from .plot_view import DropZone, PlotView
 
 if TYPE_CHECKING:
@@ -58,7 +49,6 @@ FRAME_HZ = 40
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
-MAX_LEAVES = 64
 class PlotPanel(QWidget):
     message = Signal(str)
 
@@ -92,53 +82,27 @@ class PlotPanel(QWidget):
     def _build(self) -> None:
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
-        bar = QToolBar()
-        self.pause_action = QAction("Pause", self, checkable=True)
-        self.pause_action.toggled.connect(self.set_paused)
-        self.auto_action = QAction("Autoscale", self)
-        self.auto_action.triggered.connect(self.autoscale)
-        self.tabbed_action = QAction("Tabbed", self, checkable=True)
-        self.tabbed_action.toggled.connect(
+        bar = PlotToolBar(self, self.state.history_s)
+        self.pause_action, self.cursor_action = bar.pause_action, bar.cursor_action
+        self.tabbed_action, self.history = bar.tabbed_action, bar.history
+        bar.pause_action.toggled.connect(self.set_paused)
+        bar.auto_action.triggered.connect(self.autoscale)
+        bar.tabbed_action.toggled.connect(
             lambda on: self.set_arrangement("tabbed" if on else "stacked"))
-        self.cursor_action = QAction("A/B cursors", self, checkable=True)
-        self.cursor_action.toggled.connect(self.set_cursors)
-        self.xy_action = QAction("New XY plot", self)
-        self.xy_action.triggered.connect(lambda: self.add_plot([], xy=True))
-        self.csv_action = QAction("CSV…", self)
-        self.csv_action.triggered.connect(self._export_csv_dialog)
-        self.image_action = QAction("PNG/SVG…", self)
-        self.image_action.triggered.connect(self._export_image_dialog)
-        self.clear_action = QAction("Clear plots", self)
-        self.clear_action.triggered.connect(self.clear_plots)
-        for action in (self.pause_action, self.auto_action, self.tabbed_action,
-                       self.cursor_action, self.xy_action, self.csv_action, self.image_action,
-                       self.clear_action):
-            bar.addAction(action)
-        self.history = QDoubleSpinBox(minimum=1, maximum=3600, value=self.state.history_s,
-                                      suffix=" s history", decimals=0)
+        bar.cursor_action.toggled.connect(self.set_cursors)
+        bar.xy_action.triggered.connect(lambda: self.add_plot([], xy=True))
+        bar.csv_action.triggered.connect(self._export_csv_dialog)
+        bar.image_action.triggered.connect(self._export_image_dialog)
+        bar.clear_action.triggered.connect(self.clear_plots)
         self.history.editingFinished.connect(lambda: self.set_history(self.history.value()))
-        bar.addWidget(self.history)
         layout.addWidget(bar)
 
-        trig = QHBoxLayout()
-        self.trigger_channel = QComboBox()
-        self.trigger_channel.setMinimumContentsLength(24)  # long C paths stay readable
-        self.trigger_channel.setSizeAdjustPolicy(
-            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
-        self.trigger_level = QDoubleSpinBox(minimum=-1e9, maximum=1e9, decimals=3)
-        self.trigger_edge = QComboBox()
-        self.trigger_edge.addItems(["rising", "falling", "either"])
-        self.trigger_pre = QDoubleSpinBox(minimum=0, maximum=1, value=0.25, singleStep=0.05)
-        self.trigger_button = QCheckBox("Arm trigger")
+        self.trigger = TriggerBar()
+        self.trigger_channel, self.trigger_level = self.trigger.channel, self.trigger.level
+        self.trigger_edge, self.trigger_pre = self.trigger.edge, self.trigger.pre
+        self.trigger_button = self.trigger.arm_box
         self.trigger_button.toggled.connect(self.arm_trigger)
-        for label, widget in (("Trigger", self.trigger_channel), ("level", self.trigger_level),
-                              ("", self.trigger_edge), ("pre", self.trigger_pre)):
-            if label:
-                trig.addWidget(QLabel(label))
-            trig.addWidget(widget)
-        trig.addWidget(self.trigger_button)
-        trig.addStretch(1)
-        layout.addLayout(trig)
+        layout.addLayout(self.trigger)
 
         self.splitter = QSplitter(Qt.Orientation.Vertical)
         self.tabs = QTabWidget()
@@ -198,15 +162,9 @@ class PlotPanel(QWidget):
         """Paths with structs and arrays replaced by their numeric leaves."""
         if self.program is None:
             return paths
-        result: list[str] = []
-        for path in paths:
-            try:
-                node = self.program.resolve(path)
-            except IntrospectError as exc:
-                self.message.emit(str(exc))
-                continue
-            leaves = [node] if is_leaf(node) else list(self.program.leaves(node))[:MAX_LEAVES]
-            result.extend(n.path for n in leaves if n.path not in result)
+        result, errors = readout.leaf_paths(self.program, paths)
+        for error in errors:
+            self.message.emit(error)
         return result
 
     def add_plot(self, paths: list[str], *, xy: bool = False) -> PlotView:
@@ -319,26 +277,17 @@ class PlotPanel(QWidget):
         self.cursors_on = self.state.cursors = on
         if self.cursor_action.isChecked() != on:
             self.cursor_action.setChecked(on)
-        t0, t1 = self._window_or_latest()
+        times = readout.cursor_times(self.cursor_fractions, *self._window_or_latest())
         for view in self.views:
-            if view.state.xy:
-                continue
-            times = readout.cursor_times(self.cursor_fractions, t0, t1)
-            for line, at in zip(view.cursors, times, strict=True):
-                if on:
-                    if line.scene() is None:
-                        view.addItem(line)
-                    line.setValue(at)
-                elif line.scene() is not None:
-                    view.removeItem(line)
+            if not view.state.xy:
+                view.show_cursors(times if on else None)
         self._update_readout()
 
     def set_cursor_positions(self, a: float, b: float) -> None:
         if not self.cursors_on:
             self.set_cursors(True)
         for view in self.views:
-            view.cursors[0].setValue(a)
-            view.cursors[1].setValue(b)
+            view.place_cursors([a, b])
         self._keep_cursor_fractions()
         self._update_readout()
 
@@ -354,14 +303,10 @@ class PlotPanel(QWidget):
         # do; paused (or dragged, which pauses) they stay at their time for measuring.
         if not self.cursors_on:
             return
+        times = readout.cursor_times(self.cursor_fractions, t0, t1)
         for view in self.views:
-            if view.state.xy:
-                continue
-            times = readout.cursor_times(self.cursor_fractions, t0, t1)
-            for line, at in zip(view.cursors, times, strict=True):
-                line.blockSignals(True)  # one read-out update per frame at most, not per line
-                line.setValue(at)
-                line.blockSignals(False)
+            if not view.state.xy:
+                view.place_cursors(times, quiet=True)  # one read-out update per frame at most
 
     def _cursor_dragged(self, _line: pg.InfiniteLine) -> None:
         self.pause_action.setChecked(True)
@@ -369,12 +314,7 @@ class PlotPanel(QWidget):
     def _cursor_moved(self, line: pg.InfiniteLine) -> None:
         # Every plot's cursor follows the one that moved: the time axis is shared.
         for view in self.views:
-            for own in view.cursors:
-                if own is not line and own.label.format == line.label.format \
-                        and own.value() != line.value():
-                    own.blockSignals(True)
-                    own.setValue(line.value())
-                    own.blockSignals(False)
+            view.follow_cursor(line)
         self._update_readout()
 
     def cursor_positions(self) -> tuple[float, float] | None:
@@ -423,12 +363,7 @@ class PlotPanel(QWidget):
 
     # ----- trigger -----
     def _refresh_trigger_channels(self) -> None:
-        current = self.trigger_channel.currentText()
-        paths = readout.plotted_paths(self.state)
-        self.trigger_channel.clear()
-        self.trigger_channel.addItems(paths)
-        if current in paths:
-            self.trigger_channel.setCurrentText(current)
+        self.trigger.set_channels(readout.plotted_paths(self.state))
 
     def arm_trigger(self, on: bool) -> None:
         self.trigger_armed_at = (self.store.last_time() or 0.0) if on else None
@@ -438,11 +373,7 @@ class PlotPanel(QWidget):
     def _check_trigger(self, t_end: float) -> None:
         if self.trigger_armed_at is None:
             return
-        path = self.trigger_channel.currentText()
-        capture = readout.trigger_capture(
-            self.store, path, self.trigger_armed_at, t_end, span_s=self.span_s,
-            level=self.trigger_level.value(), edge=self.trigger_edge.currentText(),
-            pre=self.trigger_pre.value())
+        capture = self.trigger.capture(self.store, self.trigger_armed_at, t_end, self.span_s)
         if capture is None:
             return
         self.trigger_button.setChecked(False)
@@ -452,7 +383,8 @@ class PlotPanel(QWidget):
             if not view.state.xy:
                 view.setXRange(capture.t0, capture.t1, padding=0)
         self._update_readout(capture.t0, capture.t1)
-        self.message.emit(f"triggered at t = {capture.hit:.3f} s on {path}")
+        self.message.emit(f"triggered at t = {capture.hit:.3f} s on "
+                          f"{self.trigger_channel.currentText()}")
 
     # ----- drawing -----
     def visible_window(self) -> tuple[float, float] | None:
@@ -507,10 +439,7 @@ class PlotPanel(QWidget):
         stats = self.connection.plot_stats() if self.connection is not None else None
         if stats is None:
             return
-        rate = f"{stats.achieved_hz:.1f}" if stats.achieved_hz else "–"
-        expected = f" of {stats.expected_hz:.0f}" if stats.expected_hz else ""
-        self.status.setText(f"{stats.mode}: {stats.channels} variable(s), {rate}{expected} Hz, "
-                            f"{stats.lost} lost{'  (paused)' if self.paused else ''}")
+        self.status.setText(readout.status_text(stats, self.paused))
 
     def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
         """Statistics of every curve: between the cursors when shown, else over [t0, t1]."""
@@ -539,17 +468,14 @@ class PlotPanel(QWidget):
         save_svg(self._shown_plots(), path, "Firmware Workbench plots")
 
     def _export_csv_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Export CSV", "plot.csv", "CSV (*.csv)")
-        if path:
-            whole, ok = QInputDialog.getItem(self, "Export CSV", "Data", [
-                "visible window", "whole history"], 0, False)
-            if ok:
-                rows = self.export_csv(path, visible_only=whole == "visible window")
-                self.message.emit(f"{rows} rows written to {path}")
+        chosen = ask_csv_export(self)
+        if chosen is not None:
+            path, visible_only = chosen
+            rows = self.export_csv(path, visible_only=visible_only)
+            self.message.emit(f"{rows} rows written to {path}")
 
     def _export_image_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Export plot", "plot.png",
-                                              "PNG (*.png);;SVG (*.svg)")
+        path = ask_image_export(self)
         if not path or not self.views:
             return
         if path.lower().endswith(".svg"):

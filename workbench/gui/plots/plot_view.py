@@ -104,6 +104,34 @@ class PlotView(pg.PlotWidget):
             if points is not None:
                 item.show_data(*points, sorted_x=False)
 
+    # ----- A/B cursors -----
+    def show_cursors(self, times: list[float] | None) -> None:
+        """Show the cursor lines at ``times`` (A, B), or take them away (``None``)."""
+        for k, line in enumerate(self.cursors):
+            if times is None:
+                if line.scene() is not None:
+                    self.removeItem(line)
+                continue
+            if line.scene() is None:
+                self.addItem(line)
+            line.setValue(times[k])
+
+    def place_cursors(self, times: list[float], *, quiet: bool = False) -> None:
+        """Move A and B to ``times``; ``quiet``: without reporting the move."""
+        for line, at in zip(self.cursors, times, strict=True):
+            line.blockSignals(quiet)
+            line.setValue(at)
+            line.blockSignals(False)
+
+    def follow_cursor(self, moved: pg.InfiniteLine) -> None:
+        """Put this plot's cursor of the same name (A or B) where ``moved`` now is."""
+        for own in self.cursors:
+            if own is not moved and own.label.format == moved.label.format \
+                    and own.value() != moved.value():
+                own.blockSignals(True)
+                own.setValue(moved.value())
+                own.blockSignals(False)
+
     def _changed_by_hand(self, *_: object) -> None:
         self.follow_y = False
         self.interacted.emit(self)
