@@ -18,106 +18,35 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-import pyqtgraph as pg
-from PySide6.QtCore import QSize, Qt, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
     QDoubleSpinBox,
     QFileDialog,
-    QGridLayout,
     QHBoxLayout,
     QInputDialog,
     QLabel,
     QPushButton,
-    QScrollArea,
-    QSizePolicy,
-    QSlider,
     QSpinBox,
-    QSplitter,
-    QTableWidget,
-    QTableWidgetItem,
     QVBoxLayout,
     QWidget,
 )
 
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
+from workbench.tuning import runs as run_text
 from workbench.tuning.background import BackgroundJob
 from workbench.tuning.editor import GainEditor
-from workbench.tuning.experiments import (
-    TILT,
-    PushSpec,
-    Run,
-    Spec,
-    StepSpec,
-    compute_metrics,
-    gains_label,
-    write_csv,
-)
+from workbench.tuning.experiments import PushSpec, Run, Spec, StepSpec, write_csv
 from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
 
 from ..link_bridge import LinkBridge
+from .gain_rows import GainGrid, GainRow, RowsScroll
+from .runs_view import RunsView
 from .tuning_compare import CompareDialog
 
-SLIDER_STEPS = 1000
-RUN_COLUMNS = ("run", "gains", "fell", "peak tilt °", "recovery s", "channel", "peak",
-               "overshoot %", "settling s", "RMS")
 STEP_SUGGESTIONS = ("balance.output_limit", "robot_joints[3].offset_units")
-
-
-class GainRow:
-    """Spin box and slider of one gain, kept in step without echoing edits back."""
-
-    def __init__(self, gain: ctl.Gain, on_edit: Any) -> None:
-        self.gain = gain
-        self.spin = QDoubleSpinBox()
-        self.spin.setDecimals(4)
-        self.spin.setRange(gain.minimum, gain.maximum)
-        self.spin.setSingleStep((gain.maximum - gain.minimum) / 200.0)
-        self.spin.setKeyboardTracking(False)
-        self.slider = QSlider(Qt.Orientation.Horizontal)
-        self.slider.setRange(0, SLIDER_STEPS)
-        self._on_edit = on_edit
-        self._quiet = False
-        self.spin.valueChanged.connect(lambda v: self._edited(float(v)))
-        self.slider.valueChanged.connect(lambda s: self._edited(self._from_slider(s)))
-
-    def _from_slider(self, s: int) -> float:
-        g = self.gain
-        return g.minimum + (g.maximum - g.minimum) * s / SLIDER_STEPS
-
-    def show(self, value: float) -> None:
-        self._quiet = True
-        try:
-            self.spin.setValue(value)
-            g = self.gain
-            span = g.maximum - g.minimum
-            self.slider.setValue(round((value - g.minimum) / span * SLIDER_STEPS) if span else 0)
-        finally:
-            self._quiet = False
-
-    def _edited(self, value: float) -> None:
-        if not self._quiet:
-            self._on_edit(self.gain.name, value)
-
-
-class _RowsScroll(QScrollArea):
-    """A scroll area that asks for its rows' full height (and grows no taller), so a layout
-    shows them all where there is room; its minimum stays a scroll area's."""
-
-    def __init__(self, rows: QWidget) -> None:
-        super().__init__()
-        self.setWidgetResizable(True)
-        self.setWidget(rows)
-        self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Maximum)
-
-    def sizeHint(self) -> QSize:
-        rows = self.widget().sizeHint()
-        frame = 2 * self.frameWidth()
-        return QSize(rows.width() + frame + self.verticalScrollBar().sizeHint().width(),
-                     rows.height() + frame)
 
 
 class TuningPanel(QWidget):
@@ -155,7 +84,7 @@ class TuningPanel(QWidget):
             self.action_buttons[label] = button
         buttons.addStretch(1)
         self.gain_area = QWidget()
-        self.gain_grid = QGridLayout(self.gain_area)
+        self.gain_grid = GainGrid(self.gain_area, self.edit, self.set_linked)
 
         experiment = QHBoxLayout()
         self.push_force = QDoubleSpinBox()
@@ -229,36 +158,14 @@ class TuningPanel(QWidget):
             tune.addWidget(w)
         tune.addStretch(1)
 
-        self.plot = pg.PlotWidget()
-        self.plot.setLabel("left", TILT)
-        self.plot.setLabel("bottom", "time after the event", "s")
-        self.plot.addLegend()
-        self.plot_channel = QComboBox()
-        self.plot_channel.setToolTip("the channel overlaid and measured in the table")
+        self.runs_view = RunsView()
+        self.plot, self.plot_channel = self.runs_view.plot, self.runs_view.channel
+        self.table, self.run_status = self.runs_view.table, self.runs_view.status
         self.plot_channel.currentTextChanged.connect(lambda _t: self._redraw())
-        self.run_status = QLabel("")
-        plot_row = QHBoxLayout()
-        plot_row.addWidget(QLabel("Channel"))
-        plot_row.addWidget(self.plot_channel, 1)
-        plot_row.addWidget(self.run_status, 1)
-        plot_box = QWidget()
-        plot_layout = QVBoxLayout(plot_box)
-        plot_layout.setContentsMargins(0, 0, 0, 0)
-        plot_layout.addLayout(plot_row)
-        plot_layout.addWidget(self.plot, 1)
-        self.table = QTableWidget(0, len(RUN_COLUMNS))
-        self.table.setHorizontalHeaderLabels(list(RUN_COLUMNS))
         # The gain rows take the height they need where there is room and scroll where there
         # is not: as many as the firmware has controllers, they must not raise the dock's
         # minimum height (it shares a column with the robot view and the log).
-        self.gain_scroll = gain_scroll = _RowsScroll(self.gain_area)
-        splitter = QSplitter(Qt.Orientation.Vertical)
-        splitter.addWidget(plot_box)
-        splitter.addWidget(self.table)
-        splitter.setStretchFactor(0, 2)  # the overlay gets most of the room below the rows
-        # What is left below the rows, whatever the overlay's own wish (a plot asks for 480 px).
-        splitter.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Ignored)
-        splitter.setMinimumHeight(splitter.minimumSizeHint().height())
+        self.gain_scroll = gain_scroll = RowsScroll(self.gain_area)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
@@ -266,7 +173,7 @@ class TuningPanel(QWidget):
         layout.addLayout(step)
         layout.addLayout(tune)
         layout.addWidget(gain_scroll)
-        layout.addWidget(splitter, 1)
+        layout.addWidget(self.runs_view, 1)
 
     # ----- controllers -----
     def refresh(self) -> None:
@@ -284,41 +191,11 @@ class TuningPanel(QWidget):
         self.step_variable.setEditText(typed)
 
     def show_controllers(self, found: list[ctl.Controller], values: dict[str, float]) -> None:
-        while self.gain_grid.count():
-            item = self.gain_grid.takeAt(0)
-            if item.widget() is not None:
-                item.widget().deleteLater()
         self.controllers = found
         self.editor = GainEditor(found, values) if found else None
-        self.rows = {}
-        self.link_boxes = {}
-        if not found:
-            self.gain_grid.addWidget(QLabel("no controllers (no parameter named *.kp)"), 0, 0)
-            return
-        for col, head in enumerate(("controller", "Kp", "", "Ki", "", "Kd", "", "limit", "")):
-            self.gain_grid.addWidget(QLabel(f"<b>{head}</b>"), 0, col)
-        for r, c in enumerate(found, start=1):
-            self.gain_grid.addWidget(QLabel(c.name), r, 0)
-            for k, term in enumerate(("kp", "ki", "kd")):
-                if term in c.gains:
-                    self._add_row(c.gains[term], r, 1 + 2 * k)
-            if c.output_limit is not None and c.output_limit.name not in self.rows:
-                self._add_row(c.output_limit, r, 7)
-        row = len(found) + 1
-        for col, (a, b) in enumerate(ctl.partners(found)):
-            box = QCheckBox(f"link {a.rsplit('.', 1)[-1]} ↔ {b.rsplit('.', 1)[-1]}")
-            box.toggled.connect(lambda on, a=a, b=b: self.set_linked(a, b, on))
-            self.gain_grid.addWidget(box, row + col // 3, col % 3 * 3, 1, 3)
-            self.link_boxes[(a, b)] = box
+        self.gain_grid.show_controllers(found, self.editor.values if self.editor else {})
+        self.rows, self.link_boxes = self.gain_grid.rows, self.gain_grid.link_boxes
         self.gain_scroll.updateGeometry()  # its size hint follows the rows
-
-    def _add_row(self, gain: ctl.Gain, r: int, col: int) -> None:
-        row = GainRow(gain, self.edit)
-        assert self.editor is not None
-        row.show(self.editor.values[gain.name])
-        self.gain_grid.addWidget(row.spin, r, col)
-        self.gain_grid.addWidget(row.slider, r, col + 1)
-        self.rows[gain.name] = row
 
     def set_linked(self, a: str, b: str, on: bool) -> None:
         if self.editor is not None:
@@ -349,9 +226,7 @@ class TuningPanel(QWidget):
         self._send(self.editor.set_many(known, label))
 
     def _send(self, writes: dict[str, float]) -> None:
-        for name, value in writes.items():
-            if name in self.rows:
-                self.rows[name].show(value)
+        self.gain_grid.show_values(writes)
         if writes:
             self.connection.set_params(writes, self._sent)
 
@@ -363,8 +238,7 @@ class TuningPanel(QWidget):
         assert self.editor is not None
         for name, value in stored.items():
             self.editor.confirm(name, value)
-            if name in self.rows:
-                self.rows[name].show(value)
+        self.gain_grid.show_values(stored)
 
     def store_target(self) -> None:
         self.connection.save_params(lambda _r, e: self.message.emit(
@@ -505,8 +379,7 @@ class TuningPanel(QWidget):
         if kind == "progress":
             self.best_gains = payload["best_gains"]
             self.apply_best_button.setEnabled(True)
-            self.tune_status.setText(f"{payload['evaluations']}/{payload['budget']}: best cost "
-                                     f"{payload['best_cost']:.3f}")
+            self.tune_status.setText(run_text.progress_text(payload))
             return
         self.cancel_button.setEnabled(False)
         if kind == "error":
@@ -515,49 +388,18 @@ class TuningPanel(QWidget):
         elif kind == "tune":
             self.best_gains = payload["gains"]
             self.apply_best_button.setEnabled(True)
-            self.tune_status.setText(
-                f"cost {payload['default_cost']:.2f} → {payload['tuned_cost']:.2f}; held-out "
-                f"{_num(payload['default_holdout_cost'])} → {_num(payload['tuned_holdout_cost'])}")
+            self.tune_status.setText(run_text.tuned_text(payload))
         elif kind == "experiment":
-            self.add_run(_run_from_json(payload))
+            self.add_run(run_text.run_from_json(payload))
 
     def add_run(self, run: Run) -> None:
         run.summary.setdefault("gain_set", self.current_set)
         self.runs.append(run)
-        known = {self.plot_channel.itemText(i) for i in range(self.plot_channel.count())}
-        keep = self.plot_channel.currentText() if known else ""
-        self.plot_channel.blockSignals(True)  # one redraw below, not one per new channel
-        try:
-            self.plot_channel.addItems([n for n in run.channels if n not in known])
-            self.plot_channel.setCurrentText(keep if keep in run.channels else _primary(run))
-        finally:
-            self.plot_channel.blockSignals(False)
+        self.runs_view.offer_channels(run)
         self._redraw()
 
     def _redraw(self) -> None:
-        channel = self.plot_channel.currentText()
-        self.plot.clear()
-        self.plot.setLabel("left", channel)
-        for k, run in enumerate(self.runs):
-            if channel in run.channels:
-                gains = run.summary.get("gain_set") or gains_label(run.gains)
-                self.plot.plot(run.t - run.event_s, run.channels[channel],
-                               pen=pg.intColor(k, hues=9),
-                               name=f"{k + 1}: {run.label} [{gains}]")
-        self.table.setRowCount(0)
-        for k, run in enumerate(self.runs):
-            self.table.insertRow(k)
-            m = run.metrics.get(channel)
-            s = run.summary
-            fell = s.get("fell")
-            cells = (f"{k + 1}: {run.label}", s.get("gain_set") or gains_label(run.gains),
-                     "–" if fell is None else "yes" if fell else "no",
-                     _num(s.get("peak_tilt_deg")), _num(s.get("recovery_time_s")),
-                     channel if m is not None else "–",
-                     _num(m.peak if m else None), _num(m.overshoot_pct if m else None),
-                     _num(m.settling_time_s if m else None), _num(m.rms if m else None))
-            for col, text in enumerate(cells):
-                self.table.setItem(k, col, QTableWidgetItem(text))
+        self.runs_view.show_runs(self.runs)
 
     def _export_dialog(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Export runs", "runs.csv", "CSV (*.csv)")
@@ -572,26 +414,3 @@ class TuningPanel(QWidget):
             self.live_token.cancel()
         if self.job is not None:
             self.job.cancel()
-
-
-def _primary(run: Run) -> str:
-    """The channel a run is about: tilt when there is ground truth, else what was stepped."""
-    if TILT in run.channels:
-        return TILT
-    if isinstance(run.spec, StepSpec) and run.spec.variable in run.channels:
-        return run.spec.variable
-    return next(iter(run.channels), "")
-
-
-def _num(value: Any) -> str:
-    return "–" if value is None else f"{float(value):.3g}"
-
-
-def _run_from_json(data: dict[str, Any]) -> Run:
-    spec_data = {k: v for k, v in data["spec"].items() if k != "kind"}
-    channels = {k: np.array([np.nan if v is None else v for v in a], dtype=np.float64)
-                for k, a in data["channels"].items()}
-    run = Run(data["label"], PushSpec(**spec_data), data["gains"], np.array(data["t"]),
-              channels, float(data["event_s"]), bool(data["fell"]), data["fall_time_s"])
-    compute_metrics(run)
-    return run
