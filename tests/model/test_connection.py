@@ -268,3 +268,21 @@ def test_an_experiment_that_cannot_start_reports_once(connection) -> None:
                           lambda run, error: (calls.append(error), finished.set()))
     assert finished.wait(10)
     assert len(calls) == 1 and isinstance(calls[0], LinkError)
+
+
+def test_the_watch_list_refreshes_through_one_read(connection, sim_url) -> None:
+    from workbench.model.watch import WatchList
+
+    link, events = connection
+    info = connect(link, events, LinkSettings(sim_url))
+    result_of(link.write_path, "fw_led_blink_ms", "321")
+    watch = WatchList()
+    watch.bind(info.program)
+    watch.add_paths(["fw_led_blink_ms", "sched_stats"])
+    plan = watch.plan(info.session)
+    assert plan is not None and len(plan.ranges) < len(watch.entries)  # neighbours merged
+    watch.apply(info.session, plan, result_of(link.read_ranges, plan.ranges))
+    blink = next(e for e in watch.entries if e.path == "fw_led_blink_ms")
+    assert blink.value == 321 and blink.error is None
+    counter = next(e for e in watch.entries if e.path == "sched_stats.cycle_counter")
+    assert counter.value > 0

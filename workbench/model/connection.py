@@ -121,14 +121,7 @@ class Connection:
         self.stop_plots(now=True)
         self.worker.stop(timeout)
 
-    def _submit(self, fn: JobFunction, done: Done | None, key: str | None = None,
-                then: Callable[[Any], Any] | None = None) -> None:
-        if then is not None:
-            inner = fn
-
-            def fn(info: LinkInfo, target: Any) -> Any:
-                return then(inner(info, target))
-
+    def _submit(self, fn: JobFunction, done: Done | None, key: str | None = None) -> None:
         self.worker.submit(fn, done, key)
 
     # ----- memory and variables -----

@@ -27,6 +27,8 @@ from workbench.introspect.leaf_values import (
 )
 from workbench.introspect.program import IntrospectError, Node, Program
 
+from . import target_calls
+
 MAX_EXPANDED_LEAVES = 512  # a dropped struct adds at most this many rows
 
 _ids = itertools.count(1)
@@ -187,8 +189,8 @@ class WatchList:
             wants.append(planner.Want(entry.id, entry.node.address + session.bias, length))
         if not ids:
             return None
-        target = session.target
-        layout = planner.plan_reads(wants, target.max_payload, target.address_size)
+        max_payload, address_size = target_calls.read_limits(session.target)
+        layout = planner.plan_reads(wants, max_payload, address_size)
         return ReadPlan(ids, layout.ranges, layout)
 
     def apply(self, session: Session, plan: ReadPlan, data: list[bytes]) -> list[int]:
