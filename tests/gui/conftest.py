@@ -7,31 +7,6 @@ again on the same port.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from pathlib import Path
+from gui_helpers import posix_files, posix_on_port
 
-import pytest
-from gui_helpers import PosixProcess, free_port
-
-from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
-
-
-@pytest.fixture
-def posix_on_port(tmp_path: Path, native_file) -> Iterator[Callable[[], PosixProcess]]:
-    started: list[PosixProcess] = []
-
-    def make() -> PosixProcess:
-        proc = PosixProcess(native_file(POSIX_EXECUTABLE), free_port(),
-                            tmp_path / "posix-params.bin", tmp_path)
-        started.append(proc)
-        proc.start()
-        return proc
-
-    yield make
-    for proc in started:
-        proc.kill()
-
-
-@pytest.fixture
-def posix_files(native_file) -> tuple[str, str]:
-    return str(native_file(POSIX_EXECUTABLE)), str(native_file(POSIX_MAP))
+__all__ = ["posix_files", "posix_on_port"]  # the fixtures live with the helpers they use

@@ -1,17 +1,18 @@
 """Helpers of the window tests: waiting for the link, a request on it, a free port, a
-restartable firmware."""
+restartable firmware, and the fixtures that start it (also used by tests/model)."""
 
 from __future__ import annotations
 
 import socket
 import subprocess
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from workbench.model.link_worker import LinkState
 
 START_DEADLINE_S = 10.0
@@ -70,3 +71,27 @@ class PosixProcess:
         if self.process is not None and self.process.poll() is None:
             self.process.kill()
             self.process.wait(timeout=5)
+
+
+@pytest.fixture
+def posix_on_port(tmp_path: Path, native_file) -> Iterator[Callable[[], PosixProcess]]:
+    """Factory of ``humanoid_posix`` processes, each on a port of its own that a restart
+    keeps (so a test can kill one and start it again); all are killed after the test."""
+    started: list[PosixProcess] = []
+
+    def make() -> PosixProcess:
+        proc = PosixProcess(native_file(POSIX_EXECUTABLE), free_port(),
+                            tmp_path / "posix-params.bin", tmp_path)
+        started.append(proc)
+        proc.start()
+        return proc
+
+    yield make
+    for proc in started:
+        proc.kill()
+
+
+@pytest.fixture
+def posix_files(native_file) -> tuple[str, str]:
+    """The POSIX firmware's ELF and map file."""
+    return str(native_file(POSIX_EXECUTABLE)), str(native_file(POSIX_MAP))

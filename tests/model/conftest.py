@@ -7,7 +7,7 @@ No Qt here: these tests run the headless connection exactly as a script would.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -15,10 +15,11 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "gui"))
 
 from connection_support import Recorder
-from gui_helpers import PosixProcess, free_port
+from gui_helpers import posix_files, posix_on_port
 
-from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from workbench.model.connection import Connection
+
+__all__ = ["posix_files", "posix_on_port"]  # the window tests' fixtures, shared
 
 
 @pytest.fixture
@@ -28,24 +29,3 @@ def connection() -> Iterator[tuple[Connection, Recorder]]:
     link.subscribe(events)
     yield link, events
     link.stop()
-
-
-@pytest.fixture
-def posix_process(tmp_path: Path, native_file) -> Iterator[Callable[[], PosixProcess]]:
-    started: list[PosixProcess] = []
-
-    def make() -> PosixProcess:
-        proc = PosixProcess(native_file(POSIX_EXECUTABLE), free_port(),
-                            tmp_path / "posix-params.bin", tmp_path)
-        started.append(proc)
-        proc.start()
-        return proc
-
-    yield make
-    for proc in started:
-        proc.kill()
-
-
-@pytest.fixture
-def posix_images(native_file) -> tuple[str, str]:
-    return str(native_file(POSIX_EXECUTABLE)), str(native_file(POSIX_MAP))

@@ -135,11 +135,11 @@ def test_motion_commands_on_the_simulated_robot(connection, sim_url) -> None:
     assert {s.label for s in available(info.capabilities)} == {s.label for s in COMMANDS}
 
 
-def test_a_refused_push_and_a_body_missing_are_errors_not_crashes(connection, posix_process,
-                                                                  posix_images) -> None:
+def test_a_refused_push_and_a_body_missing_are_errors_not_crashes(connection, posix_on_port,
+                                                                  posix_files) -> None:
     link, events = connection
-    proc = posix_process()
-    elf, map_path = posix_images
+    proc = posix_on_port()
+    elf, map_path = posix_files
     info = connect(link, events, LinkSettings(proc.url, elf, map_path))
     assert info.robot is None and not info.capabilities & Capability.SIMULATED_BODY
     _result, error = call(link.push, PushSpec(0.0, 1.0))
@@ -148,10 +148,10 @@ def test_a_refused_push_and_a_body_missing_are_errors_not_crashes(connection, po
 
 
 def test_posix_firmware_over_a_socket_and_reconnect_after_a_restart(
-        connection, posix_process, posix_images) -> None:
+        connection, posix_on_port, posix_files) -> None:
     link, events = connection
-    proc = posix_process()
-    elf, map_path = posix_images
+    proc = posix_on_port()
+    elf, map_path = posix_files
     info = connect(link, events, LinkSettings(proc.url, elf, map_path))
     assert info.hello is not None and info.session is not None and not info.build_mismatch
     assert result_of(link.set_param, "core.led_blink_ms", 640) == 640
