@@ -64,9 +64,9 @@ class Connection:
         self._deliver: Deliver = deliver or _call
         self._plots_lock = threading.Lock()
         self._plots: Acquisition | None = None
-        self.worker = LinkWorker(self, log, retry_interval=retry_interval,
+        self._worker = LinkWorker(self, log, retry_interval=retry_interval,
                                  load_program=load_program, log_frames=log_frames)
-        self.log = self.worker.log
+        self.log = self._worker.log  # frames, firmware messages, its own events
 
     # ----- events and delivery -----
     def subscribe(self, listener: ConnectionListener) -> None:
@@ -96,33 +96,33 @@ class Connection:
     # ----- the link -----
     @property
     def state(self) -> LinkState:
-        return self.worker.state
+        return self._worker.state
 
     @property
     def info(self) -> LinkInfo | None:
-        return self.worker.info
+        return self._worker.info
 
     @property
     def settings(self) -> LinkSettings | None:
-        return self.worker.settings
+        return self._worker.settings
 
     def connect(self, settings: LinkSettings) -> None:
-        self.worker.connect(settings)
+        self._worker.connect(settings)
 
     def disconnect(self) -> None:
-        self.worker.disconnect()
+        self._worker.disconnect()
 
     def stats(self) -> tuple[LinkStats | None, StatusRecord | None]:
         """The live link's counters and the firmware's last STATUS (or ``None``s)."""
-        return self.worker.stats()
+        return self._worker.stats()
 
     def stop(self, timeout: float = 5.0) -> None:
         """Stop the plots' acquisition and the link thread (closing the target)."""
         self.stop_plots(now=True)
-        self.worker.stop(timeout)
+        self._worker.stop(timeout)
 
     def _submit(self, fn: JobFunction, done: Done | None, key: str | None = None) -> None:
-        self.worker.submit(fn, done, key)
+        self._worker.submit(fn, done, key)
 
     # ----- memory and variables -----
     def read_ranges(self, ranges: Sequence[tuple[int, int]], done: Done | None,
