@@ -49,6 +49,8 @@ FRAME_HZ = 40
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
+
+
 class PlotPanel(QWidget):
     message = Signal(str)
 
