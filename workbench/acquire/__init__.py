@@ -4,7 +4,8 @@
 writes by C access path; ``planner`` packs wanted byte ranges into as few READ_MANY requests or
 stream layouts as the target allows; ``channels`` decodes a sample's bytes into numbers;
 ``buffers`` and ``decimate`` keep fixed-memory ring buffers and draw them at screen
-resolution; ``acquisition`` is the one stream-or-poll engine, stamping samples with the
-target's own cycle counter. The plots, the watch list, live experiments and ``workbench
-capture`` all acquire through here.
+resolution; ``timebase`` is the target's clock (its cycle counter); ``engine`` is the one
+stream-or-poll engine, on which ``acquisition`` feeds ring buffers continuously (the plots,
+``workbench capture``) and ``recording`` keeps a bounded recording for an experiment. The
+plots, the watch list, live experiments and ``workbench capture`` all acquire through here.
 """

@@ -5,18 +5,24 @@ variable's bytes; ``ChannelDecoder`` turns the bytes of one variable (integer, b
 float, pointer or bitfield, in the target's byte order) into ``float64`` values for a whole
 block at once, with numpy views instead of a Python loop per sample. Bitfields are read as
 their containing bytes and shifted and masked on the host, with sign extension for signed
-fields, exactly as the introspection codec decodes a single value.
+fields, exactly as the introspection codec decodes a single value. ``resolve_channels`` turns
+the C paths asked for (``ChannelSpec``) into ``Channel``s: node, decoder and run-time address.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from workbench.introspect.leaf_values import read_length
-from workbench.introspect.program import Node
+from workbench.introspect.program import IntrospectError, Node
 from workbench.introspect.values import Codec
+
+if TYPE_CHECKING:
+    from .session import Session
 
 
 class NotPlottable(ValueError):
@@ -75,3 +81,33 @@ class ChannelDecoder:
     def decode_bytes(self, data: bytes, order: str = "little") -> float:
         """One value from its bytes (a poll's result)."""
         return float(self.decode(np.frombuffer(data, dtype=np.uint8).reshape(1, -1), order)[0])
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """A variable to acquire: its C path and the divider of the control rate to stream it at."""
+
+    path: str
+    divider: int = 1
+
+
+@dataclass
+class Channel:
+    path: str
+    divider: int
+    node: Node
+    decoder: ChannelDecoder
+    address: int  # run-time address
+
+
+def resolve_channels(session: Session, specs: Sequence[ChannelSpec]) -> list[Channel]:
+    """Channels for the specs; ``IntrospectError``/``NotPlottable`` name the first bad one."""
+    channels = []
+    for spec in specs:
+        node = session.program.resolve(spec.path)
+        if node.address is None:
+            raise IntrospectError(f"{spec.path} has no fixed address")
+        decoder = ChannelDecoder.for_node(node, session.codec)
+        channels.append(Channel(spec.path, max(1, int(spec.divider)), node, decoder,
+                                node.address + session.bias))
+    return channels
