@@ -86,15 +86,17 @@ class PosixFirmware:
 def posix_firmware(
     tmp_path: Path, native_file: Callable[[str], Path]
 ) -> Iterator[Callable[..., PosixFirmware]]:
-    """Factory: ``posix_firmware("tcp" | "pty", storage=PATH)`` starts one firmware process."""
+    """Factory: ``posix_firmware("tcp" | "pty", storage=PATH, listen=HOST:PORT)`` starts one
+    firmware process (``listen``: a given port, e.g. to start it again where it was)."""
     started: list[PosixFirmware] = []
 
-    def start(mode: str = "tcp", storage: Path | None = None) -> PosixFirmware:
+    def start(mode: str = "tcp", storage: Path | None = None,
+              listen: str = "127.0.0.1:0") -> PosixFirmware:
         executable = native_file(POSIX_EXECUTABLE)
         storage = storage or tmp_path / "posix-params.bin"
         log_dir = tmp_path / f"posix-{len(started)}"
         log_dir.mkdir()
-        where = ["--listen", "127.0.0.1:0"] if mode == "tcp" else ["--pty"]
+        where = ["--listen", listen] if mode == "tcp" else ["--pty"]
         out_path = log_dir / "stdout"
         with open(out_path, "wb") as out, open(log_dir / "stderr", "wb") as err:
             process = subprocess.Popen(

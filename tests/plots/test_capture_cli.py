@@ -8,6 +8,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from firmware_bridge.native import POSIX_EXECUTABLE
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -43,3 +47,72 @@ def test_poll_capture_and_bad_names(sim_url: str, tmp_path: Path) -> None:
     bad = run("capture", sim_url, "no_such_variable", "--seconds", "0.2")
     assert bad.returncode == 1 and "no_such_variable" in bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def start_capture(url: str, elf: str, out: Path, seconds: float, *mode: str
+                  ) -> subprocess.Popen[str]:
+    """A capture of the cycle counter, returned once it says it is recording."""
+    capture = subprocess.Popen(
+        [sys.executable, "-m", "workbench.cli", "capture", url, "sched_stats.cycle_counter",
+         "--elf", elf, "--seconds", str(seconds), *mode, "-o", str(out)],
+        cwd=REPO, stderr=subprocess.PIPE, text=True)
+    assert capture.stderr is not None
+    line = capture.stderr.readline()
+    assert line.startswith("capture: recording 1 variable(s)"), line + capture.stderr.read()
+    return capture
+
+
+def read_segments(out: Path) -> list[list[tuple[float, float]]]:
+    """The CSV's (time, counter) rows, split at each empty gap row; checks each is consistent."""
+    with open(out, newline="") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0] == ["target_time_s", "sched_stats.cycle_counter"]
+    segments: list[list[tuple[float, float]]] = [[]]
+    for row in rows[1:]:
+        if row == ["", ""]:
+            segments.append([])
+        else:
+            segments[-1].append((float(row[0]), float(row[1])))
+    for segment in segments:
+        assert all(abs(t - c * 0.01) < 1e-6 for t, c in segment)  # target time, throughout
+    return segments
+
+
+@pytest.mark.parametrize("mode", [("--stream",), ("--poll", "15")])
+def test_a_capture_whose_firmware_is_killed_says_so_and_fails(
+        posix_firmware, native_file, tmp_path: Path, mode: tuple[str, ...]) -> None:
+    firmware = posix_firmware("tcp")
+    out = tmp_path / "cut.csv"
+    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 2.0, *mode)
+    firmware.kill()
+    _, stderr = capture.communicate(timeout=120)
+    assert capture.returncode == 1, stderr
+    assert "link lost at" in stderr and "INCOMPLETE" in stderr
+    assert "Traceback" not in stderr
+    segments = read_segments(out)
+    assert len(segments) == 2 and segments[1] == []  # the rows, then the gap up to the end
+
+
+def test_a_capture_reconnects_when_the_firmware_comes_back(
+        posix_firmware, native_file, tmp_path: Path) -> None:
+    firmware = posix_firmware("tcp")
+    out = tmp_path / "resumed.csv"
+    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 10.0,
+                            "--stream")
+    assert capture.stderr is not None
+    firmware.kill()
+    lost = capture.stderr.readline()
+    # Noticed at once: said while the capture is still running, to go on recording.
+    assert lost.startswith("capture: link lost at") and "reconnecting" in lost, lost
+    assert capture.poll() is None
+    posix_firmware("tcp", listen=firmware.url.removeprefix("socket://"))
+    assert capture.stderr.readline().startswith("capture: reconnected at")
+    assert capture.stderr.readline().startswith("capture: recording 1 variable(s) by stream")
+    _, stderr = capture.communicate(timeout=120)
+    assert capture.returncode == 1, stderr
+    assert "INCOMPLETE: the link was lost 1 time(s)" in stderr
+    before, after = read_segments(out)
+    assert len(after) >= 10  # it recorded on for the rest of the 10 s
+    # Whatever was recorded before the gap, the restarted firmware's samples come every cycle.
+    assert all(abs(b[0] - a[0] - 0.01) < 1e-6 for a, b in itertools.pairwise(before))
+    assert all(abs(b[0] - a[0] - 0.01) < 1e-6 for a, b in itertools.pairwise(after))

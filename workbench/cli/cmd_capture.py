@@ -4,24 +4,39 @@ Records variables for a while and writes one CSV row per sample time: the target
 (control-cycle counter × cycle period) and one column per variable. With ``--stream`` (the
 default when the firmware can) the firmware samples every ``--divider``-th control cycle and
 pushes records; with ``--poll HZ`` the host reads all variables in one read-many per period.
-Prints the achieved rate and the samples lost, so a capture that dropped data says so.
+Prints the achieved rate and the samples lost, so a capture that dropped data says so. A link
+lost during the capture is noticed at once and said; the capture keeps trying to reopen the
+URL until its time is up and, when the target comes back, records on. A row with every cell
+empty marks each gap (after it, a restarted firmware's time starts afresh), and a capture with
+a gap exits with status 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import sys
 import threading
-from typing import Any
+import time
+from dataclasses import dataclass
+from typing import Any, TextIO
 
-from workbench.acquire.acquisition import Acquisition, ChannelSpec
+import numpy as np
+
+from firmware_bridge.errors import TargetError
+from workbench.acquire.acquisition import Acquisition, AcquisitionStats, ChannelSpec
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.channels import NotPlottable
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 from workbench.plots.analysis import write_csv
 
 from .cmd_read import add_target_arguments, open_session
 from .common import UserError
+
+RETRY_S = 0.5  # between attempts to reopen a lost link
+WATCH_S = 0.05  # how often the link is looked at while recording
 
 
 def register(subparsers: Any) -> None:
@@ -51,34 +66,125 @@ def expand(session: Any, names: list[str]) -> list[str]:
     return paths
 
 
+@dataclass
+class _Segment:
+    """What one connection recorded: each path's (times, values), its figures, how it ended."""
+
+    columns: dict[str, tuple[np.ndarray, np.ndarray]]
+    stats: AcquisitionStats
+    lost: str | None  # why the link went, if it did before the end
+
+
 def run(args: argparse.Namespace) -> int:
     if args.seconds <= 0:
         raise UserError("--seconds must be positive")
     if args.poll is not None and not 0 < args.poll <= 1000:
         raise UserError("--poll must be in (0, 1000] Hz")
     target, session = open_session(args)
-    with target:
+    try:
+        paths = expand(session, args.names)
+    except IntrospectError as exc:
+        target.close()
+        raise UserError(str(exc)) from None
+    started = time.monotonic()
+    end = started + args.seconds
+    segments: list[_Segment] = []
+    connection: tuple[Any, Session] | None = (target, session)
+    while connection is not None:
+        target, session = connection
+        with target:
+            segment = _record(args, session, paths, end)
+        segments.append(segment)
+        if segment.lost is None:
+            break
+        print(f"capture: link lost at {time.monotonic() - started:.2f} s of {args.seconds:g} s"
+              f" ({segment.lost}); reconnecting", file=sys.stderr)
+        connection = _reopen(args, end)
+        if connection is not None:
+            print(f"capture: reconnected at {time.monotonic() - started:.2f} s; recording on",
+                  file=sys.stderr)
+    rows = _write(args.output, segments, paths)
+    return _report(segments, len(paths), rows)
+
+
+def _record(args: argparse.Namespace, session: Session, paths: list[str], end: float
+            ) -> _Segment:
+    """Record until ``end`` or until the link is lost, whichever comes first."""
+    store = SampleStore()
+    mode = "poll" if args.poll is not None else "stream" if args.stream else "auto"
+    acquisition = Acquisition(session, store, history_s=args.seconds + 5, mode=mode,
+                              poll_hz=args.poll or 50.0)
+    try:
+        acquisition.reconfigure([ChannelSpec(p, args.divider) for p in paths])
+    except (IntrospectError, NotPlottable) as exc:
+        raise UserError(str(exc)) from None
+    print(f"capture: recording {len(paths)} variable(s) by {acquisition.mode}", file=sys.stderr)
+    lost: str | None = None
+    try:
+        wait = threading.Event()
+        while (left := end - time.monotonic()) > 0:
+            if acquisition.link_lost:
+                lost = _why_lost(session)
+                break
+            wait.wait(min(WATCH_S, left))
+    finally:
+        stats = acquisition.stats()
+        acquisition.stop()
+    return _Segment({p: store.view(p) for p in paths}, stats, lost)
+
+
+def _why_lost(session: Session) -> str:
+    try:  # a request on a dead link raises the error that ended it
+        session.target.read_memory(0, 1)
+    except TargetError as exc:
+        return str(exc)
+    return "the link closed"
+
+
+def _reopen(args: argparse.Namespace, end: float) -> tuple[Any, Session] | None:
+    """The same URL and ELF opened again, or None if they did not come back in time."""
+    wait = threading.Event()
+    while time.monotonic() < end:
         try:
-            paths = expand(session, args.names)
-        except IntrospectError as exc:
-            raise UserError(str(exc)) from None
-        store = SampleStore()
-        mode = "poll" if args.poll is not None else "stream" if args.stream else "auto"
-        acquisition = Acquisition(session, store, history_s=args.seconds + 5, mode=mode,
-                                  poll_hz=args.poll or 50.0)
-        try:
-            acquisition.reconfigure([ChannelSpec(p, args.divider) for p in paths])
-        except (IntrospectError, NotPlottable) as exc:
-            raise UserError(str(exc)) from None
-        try:
-            threading.Event().wait(args.seconds)
-        finally:
-            stats = acquisition.stats()
-            acquisition.stop()
-        columns = {p: store.view(p) for p in paths}
-        rows = write_csv(args.output or sys.stdout, columns)
+            return open_session(args)
+        except (TargetError, OSError):
+            wait.wait(min(RETRY_S, max(0.0, end - time.monotonic())))
+        except UserError as exc:  # another build came back, say: not this recording's
+            print(f"capture: {exc}; not reconnecting", file=sys.stderr)
+            return None
+    return None
+
+
+def _write(output: str | None, segments: list[_Segment], paths: list[str]) -> int:
+    if output is None:
+        return _write_rows(sys.stdout, segments, paths)
+    with open(output, "w", newline="", encoding="utf-8") as handle:
+        return _write_rows(handle, segments, paths)
+
+
+def _write_rows(out: TextIO, segments: list[_Segment], paths: list[str]) -> int:
+    rows = 0
+    gap = csv.writer(out)
+    for k, segment in enumerate(segments):
+        text = io.StringIO(newline="")
+        rows += write_csv(text, segment.columns)
+        table = text.getvalue()
+        out.write(table if k == 0 else table.split("\n", 1)[1])  # one header for all
+        if segment.lost is not None:
+            gap.writerow([""] * (1 + len(paths)))
+    return rows
+
+
+def _report(segments: list[_Segment], variables: int, rows: int) -> int:
+    stats = segments[-1].stats
     rate = f"{stats.achieved_hz:.1f} Hz" if stats.achieved_hz else "n/a"
     expected = f" of {stats.expected_hz:.1f} Hz" if stats.expected_hz else ""
-    print(f"capture: {stats.mode}, {len(paths)} variable(s), {rows} rows, rate {rate}{expected}, "
-          f"{stats.lost} sample(s) lost", file=sys.stderr)
+    lost = sum(s.stats.lost for s in segments)
+    gaps = sum(1 for s in segments if s.lost is not None)
+    print(f"capture: {stats.mode}, {variables} variable(s), {rows} rows, rate {rate}{expected}, "
+          f"{lost} sample(s) lost", file=sys.stderr)
+    if gaps:
+        print(f"capture: INCOMPLETE: the link was lost {gaps} time(s); an empty row marks "
+              "each gap", file=sys.stderr)
+        return 1
     return 0
