@@ -1,9 +1,15 @@
-"""``workbench capture``: CSV with target timestamps, rate and loss figures, clear errors."""
+"""``workbench capture``: CSV with target timestamps, rate and loss figures, clear errors.
+
+And a capture that is not complete says so: a POSIX firmware killed (by stream or by poll),
+killed and started again (the capture reconnects and records on), or stopped with SIGSTOP
+while its socket stays open; each gap is an empty row and the exit status is 1.
+"""
 
 from __future__ import annotations
 
 import csv
 import itertools
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -116,3 +122,25 @@ def test_a_capture_reconnects_when_the_firmware_comes_back(
     # Whatever was recorded before the gap, the restarted firmware's samples come every cycle.
     assert all(abs(b[0] - a[0] - 0.01) < 1e-6 for a, b in itertools.pairwise(before))
     assert all(abs(b[0] - a[0] - 0.01) < 1e-6 for a, b in itertools.pairwise(after))
+
+
+def test_a_capture_says_when_a_firmware_stops_sending_though_the_link_is_up(
+        posix_firmware, native_file, tmp_path: Path) -> None:
+    firmware = posix_firmware("tcp")
+    out = tmp_path / "paused.csv"
+    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 12.0,
+                            "--stream")
+    assert capture.stderr is not None
+    firmware.process.send_signal(signal.SIGSTOP)  # hung: its socket stays open
+    try:
+        stalled = capture.stderr.readline()
+    finally:
+        firmware.process.send_signal(signal.SIGCONT)
+    assert stalled.startswith("capture: no samples for") and "link is up" in stalled, stalled
+    assert capture.stderr.readline() == "capture: samples again\n"
+    _, stderr = capture.communicate(timeout=120)
+    assert capture.returncode == 1, stderr
+    assert "INCOMPLETE: samples stopped 1 time(s)" in stderr
+    before, after = read_segments(out)
+    assert after, "it recorded on once the firmware went on"
+    assert not before or after[0][0] > before[-1][0]  # one time base on both sides

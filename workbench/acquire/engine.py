@@ -12,7 +12,8 @@ asked) a polling thread reads every channel of every group with one ``plan_reads
 period, the firmware's cycle counter in the same READ_MANY (``TargetClock``), and drops a poll
 that saw the same cycle as the one before. ``start`` replaces whatever runs; a configuration
 that cannot fit raises before anything running is stopped. A failed poll is counted and kept in
-``error`` and the loop goes on until the link is gone, which ``link_lost`` tells at once.
+``error`` and the loop goes on until the link is gone, which ``link_lost`` tells at once;
+``idle_s`` tells how long no sample has come, for a target that is there but stopped sending.
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ class Engine:
         self.poll_errors = 0
         self.poll_started = time.monotonic()
         self.error: TargetError | None = None  # the latest failed poll
+        self.last_sample_wall = time.monotonic()  # when a sample last came (or we started)
 
     # ----- state -----
     @property
@@ -100,6 +102,10 @@ class Engine:
         """True once the link is gone (the target's reader saw the port fail or close)."""
         return not getattr(self.target, "alive", True)
 
+    def idle_s(self) -> float:
+        """Wall-clock seconds since the last sample arrived (or since ``start``)."""
+        return time.monotonic() - self.last_sample_wall
+
     def use_polling(self) -> None:
         """Poll from now on (after the firmware refused a stream); stops what runs."""
         self.close()
@@ -110,6 +116,7 @@ class Engine:
         """Acquire exactly ``groups`` from now on (none: stop). With streams, returns the
         target time at which they started; with polls, None (the first poll is the start)."""
         groups = [g for g in groups if g.channels]
+        self.last_sample_wall = time.monotonic()
         if self.mode == "stream":
             return self._start_streams(groups)
         self._start_poll(groups)
@@ -194,6 +201,7 @@ class Engine:
         for k, (channel, offset) in enumerate(zip(channels, layout.offsets, strict=True)):
             length = channel.decoder.length
             values[:, k] = channel.decoder.decode(samples[:, offset:offset + length], order)
+        self.last_sample_wall = time.monotonic()
         self.sink(layout.group, times, values)
 
     # ----- polls -----
@@ -237,6 +245,7 @@ class Engine:
                 if stamp != last:  # polled twice within one cycle: the same sample again
                     last = stamp
                     times = np.array([stamp])
+                    self.last_sample_wall = time.monotonic()
                     for group in groups:
                         row = [c.decoder.decode_bytes(data[c.path], order)
                                for c in group.channels]

@@ -6,9 +6,10 @@ default when the firmware can) the firmware samples every ``--divider``-th contr
 pushes records; with ``--poll HZ`` the host reads all variables in one read-many per period.
 Prints the achieved rate and the samples lost, so a capture that dropped data says so. A link
 lost during the capture is noticed at once and said; the capture keeps trying to reopen the
-URL until its time is up and, when the target comes back, records on. A row with every cell
-empty marks each gap (after it, a restarted firmware's time starts afresh), and a capture with
-a gap exits with status 1.
+URL until its time is up and, when the target comes back, records on; samples that stop while
+the link stays up (a firmware that hangs) are said too. A row with every cell empty marks each
+gap (after a reconnect, a restarted firmware's time starts afresh), and a capture with a gap
+exits with status 1.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import io
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, TextIO
 
 import numpy as np
@@ -28,6 +29,7 @@ from firmware_bridge.errors import TargetError
 from workbench.acquire.acquisition import Acquisition, AcquisitionStats, ChannelSpec
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.channels import NotPlottable
+from workbench.acquire.recording import STALL_S
 from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 from workbench.plots.analysis import write_csv
@@ -73,6 +75,7 @@ class _Segment:
     columns: dict[str, tuple[np.ndarray, np.ndarray]]
     stats: AcquisitionStats
     lost: str | None  # why the link went, if it did before the end
+    stalls: list[float] = field(default_factory=list)  # last sample time before each stall
 
 
 def run(args: argparse.Namespace) -> int:
@@ -120,17 +123,31 @@ def _record(args: argparse.Namespace, session: Session, paths: list[str], end: f
         raise UserError(str(exc)) from None
     print(f"capture: recording {len(paths)} variable(s) by {acquisition.mode}", file=sys.stderr)
     lost: str | None = None
+    stalls: list[float] = []
+    stalled = False
+    rate = acquisition.stats().expected_hz
+    stall_s = max(STALL_S, 3.0 / rate) if rate else STALL_S
     try:
         wait = threading.Event()
         while (left := end - time.monotonic()) > 0:
             if acquisition.link_lost:
                 lost = _why_lost(session)
                 break
+            idle = acquisition.engine.idle_s()
+            if idle > stall_s and not stalled:
+                stalled = True
+                last = store.last_time()
+                stalls.append(float("-inf") if last is None else last)
+                print(f"capture: no samples for {idle:.1f} s although the link is up",
+                      file=sys.stderr)
+            elif idle < stall_s and stalled:
+                stalled = False
+                print("capture: samples again", file=sys.stderr)
             wait.wait(min(WATCH_S, left))
     finally:
         stats = acquisition.stats()
         acquisition.stop()
-    return _Segment({p: store.view(p) for p in paths}, stats, lost)
+    return _Segment({p: store.view(p) for p in paths}, stats, lost, stalls)
 
 
 def _why_lost(session: Session) -> str:
@@ -163,13 +180,26 @@ def _write(output: str | None, segments: list[_Segment], paths: list[str]) -> in
 
 
 def _write_rows(out: TextIO, segments: list[_Segment], paths: list[str]) -> int:
+    """Every segment's rows, an empty row after each stall and each lost link, one header."""
     rows = 0
     gap = csv.writer(out)
-    for k, segment in enumerate(segments):
-        text = io.StringIO(newline="")
-        rows += write_csv(text, segment.columns)
-        table = text.getvalue()
-        out.write(table if k == 0 else table.split("\n", 1)[1])  # one header for all
+    first = True
+    for segment in segments:
+        cuts = [*segment.stalls, float("inf")]
+        lower = float("-inf")
+        for k, upper in enumerate(cuts):
+            part = {}
+            for path, (t, v) in segment.columns.items():
+                keep = (t > lower) & (t <= upper)
+                part[path] = (t[keep], v[keep])
+            text = io.StringIO(newline="")
+            rows += write_csv(text, part)
+            table = text.getvalue()
+            out.write(table if first else table.split("\n", 1)[1])
+            first = False
+            if k < len(cuts) - 1:
+                gap.writerow([""] * (1 + len(paths)))
+            lower = upper
         if segment.lost is not None:
             gap.writerow([""] * (1 + len(paths)))
     return rows
@@ -180,11 +210,14 @@ def _report(segments: list[_Segment], variables: int, rows: int) -> int:
     rate = f"{stats.achieved_hz:.1f} Hz" if stats.achieved_hz else "n/a"
     expected = f" of {stats.expected_hz:.1f} Hz" if stats.expected_hz else ""
     lost = sum(s.stats.lost for s in segments)
-    gaps = sum(1 for s in segments if s.lost is not None)
+    links = sum(1 for s in segments if s.lost is not None)
+    stalls = sum(len(s.stalls) for s in segments)
     print(f"capture: {stats.mode}, {variables} variable(s), {rows} rows, rate {rate}{expected}, "
           f"{lost} sample(s) lost", file=sys.stderr)
-    if gaps:
-        print(f"capture: INCOMPLETE: the link was lost {gaps} time(s); an empty row marks "
-              "each gap", file=sys.stderr)
+    if links or stalls:
+        what = [f"the link was lost {links} time(s)"] if links else []
+        what += [f"samples stopped {stalls} time(s)"] if stalls else []
+        print(f"capture: INCOMPLETE: {', '.join(what)}; an empty row marks each gap",
+              file=sys.stderr)
         return 1
     return 0
