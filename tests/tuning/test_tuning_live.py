@@ -3,7 +3,8 @@
 On the in-process ``sim://`` (one target for the module: a process has one) and on the POSIX
 firmware over a real TCP socket, so "any target" is shown on a non-simulated one too. Every
 metric is recomputed here from the recorded arrays with plain loops, independently of
-``metrics.response``'s vectorised code.
+``metrics.response``'s vectorised code. A firmware killed during a run ends it at once: the
+recording notices the lost link, and the user hears that the step was not taken back.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 import pytest
 from wait_support import wait_for
 
+from firmware_bridge.errors import LinkError, TargetError
 from firmware_bridge.links import open_link
 from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from firmware_bridge.protocol import Command
@@ -279,3 +281,32 @@ def test_refused_experiments_change_nothing(posix) -> None:
     assert target.param_get(LIMIT) == limit_before
     assert session.read(OFFSET) == 0
     assert streams_in_use(target) == 0  # not even a stream was configured
+
+
+def test_a_firmware_killed_during_an_experiment_ends_it_at_once(posix_firmware,
+                                                                native_file) -> None:
+    firmware = posix_firmware("tcp")
+    program = Program.load(native_file(POSIX_EXECUTABLE), native_file(POSIX_MAP))
+    box: dict[str, BaseException] = {}
+    with open_target(firmware.url) as target:
+        session = Session(program, target)
+
+        def go() -> None:
+            try:
+                live.run_live(StepSpec(OFFSET, 5.0, None, 0.1, 30.0), target, session,
+                              record=[PRESENT])
+            except BaseException as exc:  # handed to the test thread
+                box["error"] = exc
+
+        worker = threading.Thread(target=go)
+        worker.start()
+        wait_for(lambda: session.read(OFFSET) == 5, "the step written")
+        firmware.kill()
+        worker.join(timeout=30)
+        assert not worker.is_alive()
+    error = box.get("error")
+    # The change could not be taken back, and the user hears it ...
+    assert isinstance(error, TargetError) and "was NOT restored to 0" in str(error)
+    # ... after the recording noticed the lost link itself, not a stall seconds later.
+    first = error.__cause__.__context__ if error.__cause__ is not None else None
+    assert isinstance(first, LinkError) and "lost during the recording" in str(first), first
