@@ -122,13 +122,6 @@ class Engine:
         self._start_poll(groups)
         return None
 
-    def stop(self) -> None:
-        """Stop acquiring (the streamer stays, for the next ``start``)."""
-        self._stop_poll()
-        if self._handles and self._streamer is not None:
-            handles, self._handles = self._handles, []
-            self._streamer.stop(handles)  # the last partial records come first
-
     def close(self) -> None:
         """Stop acquiring and stop listening; a link already gone has nothing to stop."""
         self._stop_poll()
