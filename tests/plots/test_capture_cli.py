@@ -12,7 +12,9 @@ import itertools
 import signal
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -55,16 +57,32 @@ def test_poll_capture_and_bad_names(sim_url: str, tmp_path: Path) -> None:
     assert "Traceback" not in bad.stderr
 
 
-def start_capture(url: str, elf: str, out: Path, seconds: float, *mode: str
-                  ) -> subprocess.Popen[str]:
-    """A capture of the cycle counter, returned once it says it is recording."""
-    capture = subprocess.Popen(
-        [sys.executable, "-m", "workbench.cli", "capture", url, "sched_stats.cycle_counter",
-         "--elf", elf, "--seconds", str(seconds), *mode, "-o", str(out)],
+@dataclass
+class Capture:
+    firmware: Any  # conftest's PosixFirmware
+    process: subprocess.Popen[str]
+    out: Path
+
+    def line(self) -> str:
+        assert self.process.stderr is not None
+        return self.process.stderr.readline()
+
+
+def start_capture(posix_firmware, native_file, tmp_path: Path, seconds: float, *mode: str
+                  ) -> Capture:
+    """A POSIX firmware and a capture of its cycle counter, once the capture says it records."""
+    firmware = posix_firmware("tcp")
+    out = tmp_path / "capture.csv"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "workbench.cli", "capture", firmware.url,
+         "sched_stats.cycle_counter", "--elf", str(native_file(POSIX_EXECUTABLE)),
+         "--seconds", str(seconds), *mode, "-o", str(out)],
         cwd=REPO, stderr=subprocess.PIPE, text=True)
-    assert capture.stderr is not None
-    line = capture.stderr.readline()
-    assert line.startswith("capture: recording 1 variable(s)"), line + capture.stderr.read()
+    capture = Capture(firmware, process, out)
+    line = capture.line()
+    if not line.startswith("capture: recording 1 variable(s)"):
+        _, rest = process.communicate(timeout=120)
+        pytest.fail(f"the capture did not start: {line}{rest}")
     return capture
 
 
@@ -87,37 +105,31 @@ def read_segments(out: Path) -> list[list[tuple[float, float]]]:
 @pytest.mark.parametrize("mode", [("--stream",), ("--poll", "15")])
 def test_a_capture_whose_firmware_is_killed_says_so_and_fails(
         posix_firmware, native_file, tmp_path: Path, mode: tuple[str, ...]) -> None:
-    firmware = posix_firmware("tcp")
-    out = tmp_path / "cut.csv"
-    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 2.0, *mode)
-    firmware.kill()
-    _, stderr = capture.communicate(timeout=120)
-    assert capture.returncode == 1, stderr
+    capture = start_capture(posix_firmware, native_file, tmp_path, 2.0, *mode)
+    capture.firmware.kill()
+    _, stderr = capture.process.communicate(timeout=120)
+    assert capture.process.returncode == 1, stderr
     assert "link lost at" in stderr and "INCOMPLETE" in stderr
     assert "Traceback" not in stderr
-    segments = read_segments(out)
+    segments = read_segments(capture.out)
     assert len(segments) == 2 and segments[1] == []  # the rows, then the gap up to the end
 
 
 def test_a_capture_reconnects_when_the_firmware_comes_back(
         posix_firmware, native_file, tmp_path: Path) -> None:
-    firmware = posix_firmware("tcp")
-    out = tmp_path / "resumed.csv"
-    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 10.0,
-                            "--stream")
-    assert capture.stderr is not None
-    firmware.kill()
-    lost = capture.stderr.readline()
+    capture = start_capture(posix_firmware, native_file, tmp_path, 10.0, "--stream")
+    capture.firmware.kill()
+    lost = capture.line()
     # Noticed at once: said while the capture is still running, to go on recording.
     assert lost.startswith("capture: link lost at") and "reconnecting" in lost, lost
-    assert capture.poll() is None
-    posix_firmware("tcp", listen=firmware.url.removeprefix("socket://"))
-    assert capture.stderr.readline().startswith("capture: reconnected at")
-    assert capture.stderr.readline().startswith("capture: recording 1 variable(s) by stream")
-    _, stderr = capture.communicate(timeout=120)
-    assert capture.returncode == 1, stderr
+    assert capture.process.poll() is None
+    posix_firmware("tcp", listen=capture.firmware.url.removeprefix("socket://"))
+    assert capture.line().startswith("capture: reconnected at")
+    assert capture.line().startswith("capture: recording 1 variable(s) by stream")
+    _, stderr = capture.process.communicate(timeout=120)
+    assert capture.process.returncode == 1, stderr
     assert "INCOMPLETE: the link was lost 1 time(s)" in stderr
-    before, after = read_segments(out)
+    before, after = read_segments(capture.out)
     assert len(after) >= 10  # it recorded on for the rest of the 10 s
     # Whatever was recorded before the gap, the restarted firmware's samples come every cycle.
     assert all(abs(b[0] - a[0] - 0.01) < 1e-6 for a, b in itertools.pairwise(before))
@@ -126,21 +138,18 @@ def test_a_capture_reconnects_when_the_firmware_comes_back(
 
 def test_a_capture_says_when_a_firmware_stops_sending_though_the_link_is_up(
         posix_firmware, native_file, tmp_path: Path) -> None:
-    firmware = posix_firmware("tcp")
-    out = tmp_path / "paused.csv"
-    capture = start_capture(firmware.url, str(native_file(POSIX_EXECUTABLE)), out, 12.0,
-                            "--stream")
-    assert capture.stderr is not None
-    firmware.process.send_signal(signal.SIGSTOP)  # hung: its socket stays open
+    capture = start_capture(posix_firmware, native_file, tmp_path, 12.0, "--stream")
+    firmware = capture.firmware.process
+    firmware.send_signal(signal.SIGSTOP)  # hung: its socket stays open
     try:
-        stalled = capture.stderr.readline()
+        stalled = capture.line()
     finally:
-        firmware.process.send_signal(signal.SIGCONT)
+        firmware.send_signal(signal.SIGCONT)
     assert stalled.startswith("capture: no samples for") and "link is up" in stalled, stalled
-    assert capture.stderr.readline() == "capture: samples again\n"
-    _, stderr = capture.communicate(timeout=120)
-    assert capture.returncode == 1, stderr
+    assert capture.line() == "capture: samples again\n"
+    _, stderr = capture.process.communicate(timeout=120)
+    assert capture.process.returncode == 1, stderr
     assert "INCOMPLETE: samples stopped 1 time(s)" in stderr
-    before, after = read_segments(out)
+    before, after = read_segments(capture.out)
     assert after, "it recorded on once the firmware went on"
     assert not before or after[0][0] > before[-1][0]  # one time base on both sides
