@@ -22,9 +22,9 @@ import sys
 import time
 from pathlib import Path
 
-from firmware_bridge.protocol import MotionModule
+from firmware_bridge.humanoid import HumanoidMotion, MotionModule
 from firmware_bridge.qemu import QemuBoard, build_image, connect_when_up
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 
@@ -103,23 +103,24 @@ def main(argv: list[str] | None = None) -> int:
     with QemuBoard.start(image_elf, icount="shift=0,align=off,sleep=off") as board, \
             connect_when_up(board.url, open_target, timeout=5.0) as target:
         session = Session(program, target)
+        motion = HumanoidMotion(target)
         start = time.monotonic()
         while session.read("sched_stats.cycle_counter") < 5:
             if time.monotonic() - start > args.timeout:
                 raise SystemExit("cycle_cost: the firmware runs no control cycles")
             time.sleep(0.02)
-        target.set_torque(False)
+        motion.set_torque(False)
         settle(session)
         report("idle (torque off)", sample(session, args.samples, args.timeout))
-        target.set_torque(True)
-        target.select_module(MotionModule.STAND)
+        motion.set_torque(True)
+        motion.select(MotionModule.STAND)
         settle(session)
         report("standing with balance", sample(session, args.samples, args.timeout))
-        target.walk(0.1)
+        motion.walk(0.1)
         settle(session)
         report("walking with IK and balance (0.1 m/s)",
                sample(session, args.samples, args.timeout))
-        target.stop_motion()
+        motion.stop()
         start_real, start_virtual = time.monotonic(), session.read("sched_stats.uptime_ms")
         time.sleep(1.0)
         ratio = (session.read("sched_stats.uptime_ms") - start_virtual) / 1000 / (

@@ -26,7 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from firmware_bridge.native import POSIX_EXECUTABLE, native_path  # noqa: E402
-from firmware_bridge.target import Target, open_target  # noqa: E402
+from firmware_bridge.schemes import open_target  # noqa: E402
+from firmware_bridge.target import Target  # noqa: E402
 
 VARIABLES = 32
 
@@ -50,8 +51,8 @@ def wire_bytes(target: Target, action) -> int:
 
 def measure(name: str, url: str, count: int) -> dict[str, float]:
     with open_target(url) as target:
-        target.set_status_period(0)
-        target.status()  # one round trip, so nothing unsolicited is still on its way
+        target.status.set_period(0)
+        target.status.get()  # one round trip, so nothing unsolicited is still on its way
         data = next(r for r in target.mem_regions() if r.writable)
         ranges = [(data.start + 4 * i, 4) for i in range(VARIABLES)]
         round_trips(target, 20)  # warm up

@@ -17,8 +17,8 @@ import time
 
 from firmware_bridge.codec import encode_frame
 from firmware_bridge.protocol import Command, encode_read_mem
+from firmware_bridge.schemes import open_target
 from firmware_bridge.stream import Streamer
-from firmware_bridge.target import open_target
 from workbench.acquire.planner import Want, plan_reads
 from workbench.acquire.session import Session
 from workbench.introspect.program import Program

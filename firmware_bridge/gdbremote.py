@@ -4,7 +4,8 @@ It lets the workbench inspect any firmware, with no driver of ours on the target
 GDB server: QEMU's gdbstub, OpenOCD, pyOCD or a J-Link GDB server. Only memory is offered
 (``m``/``M`` packets, with checksums and ``+``/``-`` acknowledgements, the packet size from
 ``qSupported``): the variable tree, the watch list and polled plots work; streaming,
-parameters and logs do not, and ``capabilities`` says so.
+parameters and logs do not: ``capabilities`` says so, and those parts of ``api.LinkTarget``
+are ``None``.
 
 Halting: QEMU's gdbstub halts the guest while it serves a packet and swallows one sent while
 the guest runs. So by default (``halt=1``) every access interrupts the target (``\\x03``, then
@@ -204,6 +205,13 @@ class GdbRemoteTarget:
 
     capabilities = Capability.MEMORY | Capability.READ_MANY | Capability.MASKED_WRITE
     hello = None  # no handshake, no build-id: the caller vouches for the ELF
+    # The parts of api.LinkTarget a GDB server does not offer.
+    params = None
+    log = None
+    status = None
+    streams = None
+    body = None
+    stats = None
 
     def __init__(
         self,
@@ -271,6 +279,10 @@ class GdbRemoteTarget:
     @property
     def alive(self) -> bool:
         return not self._closed and not self._conn.closed
+
+    def mem_regions(self) -> None:
+        """A GDB server does not say which memory exists; accesses outside it fail."""
+        return None
 
     def read_memory(self, address: int, length: int) -> bytes:
         if length < 0:

@@ -523,141 +523,18 @@ def encode_param_set(pid: int, ptype: ParamType, value: bool | int | float) -> b
     return encode_param_id(pid) + ptype.encode(value)
 
 
-# --- motion and robot commands (0x40-0x49, docs/protocol.md "Motion commands") ---------------
+# The humanoid's codecs moved to ``humanoid``; these names stay importable from here until the
+# callers are updated (PEP 562 module __getattr__: no import cycle, no eager import).
+_MOVED_TO_HUMANOID = frozenset({
+    "MotionCommand", "MotionModule", "HeadPath", "SupportFoot", "SPECIAL_BY_NAME",
+    "encode_select", "encode_walk", "decode_walk", "encode_special_action",
+    "SpecialActionInfo", "encode_head_path", "encode_calibrate_gyro", "MotionState",
+})
 
 
-class MotionCommand(enum.IntEnum):
-    SELECT = 0x40
-    WALK = 0x41
-    STOP = 0x42
-    SPECIAL_ACTION = 0x43
-    SPECIAL_INFO = 0x44
-    HEAD_PATH = 0x45
-    TORQUE = 0x46
-    CALIBRATE_GYRO = 0x47
-    EMERGENCY_STOP = 0x48
-    STATE = 0x49
+def __getattr__(name: str) -> object:
+    if name in _MOVED_TO_HUMANOID:
+        from . import humanoid
 
-
-class MotionModule(enum.IntEnum):
-    NONE = 0
-    STAND = 1
-    WALK = 2
-    SPECIAL = 3
-
-
-class HeadPath(enum.IntEnum):
-    NONE = 0
-    LOOK_AT = 1
-    SCAN = 2
-
-
-class SupportFoot(enum.IntEnum):
-    NONE = 0
-    LEFT = 1
-    RIGHT = 2
-    BOTH = 3
-
-
-SPECIAL_BY_NAME = 0xFF
-_I16 = struct.Struct("<h")
-
-
-def _i16(value: float, what: str) -> bytes:
-    number = round(value)
-    if not -32768 <= number <= 32767:
-        raise ValueError(f"{what} {value} outside -32768..32767")
-    return _I16.pack(number)
-
-
-def encode_select(module: MotionModule | int) -> bytes:
-    return bytes([int(MotionModule(module))])
-
-
-def encode_walk(vx_m_s: float, vy_m_s: float, vyaw_rad_s: float) -> bytes:
-    """Walk velocity in mm/s, mm/s and mrad/s on the wire."""
-    for name, value in (("vx", vx_m_s), ("vy", vy_m_s), ("vyaw", vyaw_rad_s)):
-        if not math.isfinite(value):
-            raise ValueError(f"walk {name} must be finite, not {value}")
-    return (_i16(vx_m_s * 1000.0, "vx (mm/s)") + _i16(vy_m_s * 1000.0, "vy (mm/s)")
-            + _i16(vyaw_rad_s * 1000.0, "vyaw (mrad/s)"))
-
-
-def decode_walk(payload: bytes) -> tuple[float, float, float]:
-    if len(payload) != 6:
-        raise ProtocolError(f"WALK reply of {len(payload)} bytes, expected 6")
-    vx, vy, vyaw = struct.unpack("<hhh", payload)
-    return vx / 1000.0, vy / 1000.0, vyaw / 1000.0
-
-
-def encode_special_action(action: int | str) -> bytes:
-    """By ID (0-254) or by name (ASCII, 1-32 characters)."""
-    if isinstance(action, str):
-        name = action.encode("ascii")
-        if not 1 <= len(name) <= 32:
-            raise ValueError(f"special action name {action!r} must have 1-32 characters")
-        return bytes([SPECIAL_BY_NAME]) + name
-    if not 0 <= action < SPECIAL_BY_NAME:
-        raise ValueError(f"special action ID {action} outside 0..254")
-    return bytes([action])
-
-
-@dataclass(frozen=True)
-class SpecialActionInfo:
-    count: int
-    action_id: int
-    states: int
-    name: str
-
-    @classmethod
-    def decode(cls, payload: bytes) -> SpecialActionInfo:
-        r = PayloadReader(payload, "SPECIAL_INFO")
-        count, action_id, states = r.u8(), r.u8(), r.u8()
-        return cls(count, action_id, states, r.text8())
-
-
-def encode_head_path(path: HeadPath | int, pan_deg: float = 0.0, tilt_deg: float = 0.0,
-                     time_ms: int = 0) -> bytes:
-    if not 0 <= time_ms <= 0xFFFF:
-        raise ValueError(f"head path time {time_ms} ms outside 0..65535")
-    return (bytes([int(HeadPath(path))]) + _i16(pan_deg * 10.0, "pan (0.1 deg)")
-            + _i16(tilt_deg * 10.0, "tilt (0.1 deg)") + struct.pack("<H", time_ms))
-
-
-def encode_calibrate_gyro(cycles: int) -> bytes:
-    if not 1 <= cycles <= 3000:
-        raise ValueError(f"gyro calibration over {cycles} cycles outside 1..3000")
-    return struct.pack("<H", cycles)
-
-
-@dataclass(frozen=True)
-class MotionState:
-    """The MOTION_STATE reply: modules, support foot, flags, walk command, counters."""
-
-    active: int
-    requested: int
-    phase: int
-    support: int
-    estop: bool
-    torque_on: bool
-    reflex_active: bool
-    calibrating: bool
-    head_path: int
-    special_playing: int  # 255 = none
-    walk_velocity: tuple[float, float, float]  # m/s, m/s, rad/s as commanded
-    reflex_triggers: int
-    walk_steps: int
-    gyro_bias: tuple[float, float, float]  # rad/s
-
-    SIZE = 34
-
-    @classmethod
-    def decode(cls, payload: bytes) -> MotionState:
-        if len(payload) < cls.SIZE:
-            raise ProtocolError(f"MOTION_STATE reply of {len(payload)} bytes, expected {cls.SIZE}")
-        (active, requested, phase, support, flags, head, special, _reserved, vx, vy, vyaw,
-         triggers, steps, bx, by, bz) = struct.unpack_from("<8BhhhII3i", payload)
-        return cls(active, requested, phase, support, bool(flags & 1), bool(flags & 2),
-                   bool(flags & 4), bool(flags & 8), head, special,
-                   (vx / 1000.0, vy / 1000.0, vyaw / 1000.0), triggers, steps,
-                   (bx * 1e-6, by * 1e-6, bz * 1e-6))
+        return getattr(humanoid, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -2,14 +2,17 @@
 
 The firmware samples up to ``stream_max`` lists of address ranges at the end of every N-th
 control cycle and pushes STREAM_DATA records (docs/protocol.md, "Streaming"). ``Streamer``
-speaks that part of the protocol for one ``Target``: ``configure`` sends a stream's ranges,
-divider and batch (chosen here so a record leaves about every ``latency_s``), ``start`` and
-``stop`` switch streams on and off, and the reader thread decodes each record into a block of
+speaks that part of the protocol for one target's request engine: ``configure`` sends a
+stream's ranges, divider and batch (chosen here so a record leaves about every
+``latency_s``), ``start`` and ``stop`` switch streams on and off, and the reader thread decodes
+each record into a block of
 raw samples, checks the sequence numbers for continuity and hands the block to the stream's
 sink together with each sample's target time (cycle counter × cycle period). Each
 configuration carries a fresh tag, so records still in flight from an old configuration are
 never mistaken for the new one's. Everything stays raw bytes here; turning sample columns into
-typed values is the caller's business (``workbench.acquire.channels``).
+typed values is the caller's business (``workbench.acquire.channels``). A target's
+``streams`` part (``StreamService``) reports the limits and opens streamers; several streamers
+of one target coexist, each hearing only the records of the streams it configured.
 """
 
 from __future__ import annotations
@@ -23,9 +26,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .engine import RequestEngine
 from .errors import ProtocolError, RemoteError
 from .protocol import Capability, Command, Message, PayloadReader, Status, encode_address
-from .target import Target
 
 HEADER = struct.Struct("<BBBII")  # stream, tag, count, seq, cycle
 FRAME_OVERHEAD = 9  # SOF, LEN, CMD, SEQ, DLEN, CRC around a record's DATA (before stuffing)
@@ -171,9 +174,9 @@ _REFUSALS = {
 
 
 class Streamer:
-    """Streams of one ``Target``; see the module docstring. Thread-safe."""
+    """Streams of one target (its request engine); see the module docstring. Thread-safe."""
 
-    def __init__(self, target: Target) -> None:
+    def __init__(self, target: RequestEngine) -> None:
         if not target.hello.capabilities & Capability.STREAMING:
             raise ProtocolError(f"{target.url}: the firmware does not support streaming")
         self.target = target
@@ -299,6 +302,20 @@ class Streamer:
         stats.last_wall = time.monotonic()
         if handle.sink is not None:
             handle.sink(handle, times, samples)
+
+
+class StreamService:
+    """A target's ``streams`` part: the firmware's streaming limits and new streamers."""
+
+    def __init__(self, engine: RequestEngine) -> None:
+        self._engine = engine
+
+    def info(self) -> StreamLimits:
+        return StreamLimits.decode(self._engine.request(Command.STREAM_INFO))
+
+    def open(self) -> Streamer:
+        """A streamer of one's own (close it to stop its streams and stop listening)."""
+        return Streamer(self._engine)
 
 
 def wire_efficiency(sample_size: int, batch: int) -> float:

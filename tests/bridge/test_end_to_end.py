@@ -20,7 +20,8 @@ from firmware_bridge.api import MemoryTarget
 from firmware_bridge.codec import encode_frame
 from firmware_bridge.errors import LinkError, RemoteError, RequestTimeout
 from firmware_bridge.protocol import Command, LogLevel, LogMessage, Status
-from firmware_bridge.target import Target, open_target
+from firmware_bridge.schemes import open_target
+from firmware_bridge.target import Target
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -69,9 +70,9 @@ def test_read_and_write_a_variable(link) -> None:
         value = 0x1234ABCD
         target.write_memory(address, value.to_bytes(4, target.byte_order))
         assert target.read_memory(address, 4) == value.to_bytes(4, target.byte_order)
-        assert target.status().active_module == value  # the firmware sees our write
+        assert target.status.get().active_module == value  # the firmware sees our write
         target.write_memory(address, bytes(4))
-        assert target.status().active_module == 0
+        assert target.status.get().active_module == 0
 
 
 def test_masked_write_changes_only_the_bitfield(link) -> None:
@@ -88,7 +89,7 @@ def test_masked_write_changes_only_the_bitfield(link) -> None:
         c_byte, c_bit, _ = bitfield(link.elf, "calibrating", "estop")
         assert c_byte == byte
         wait_for(lambda: not target.read_memory(address, 1)[0] & (1 << c_bit)
-                 and target.status().cycle_counter > 2, what="the firmware's start-up")
+                 and target.status.get().cycle_counter > 2, what="the firmware's start-up")
         (before,) = target.read_memory(address, 1)
         after = target.masked_write(address, bytes([(5 << bit) & mask]), bytes([mask]))
         assert after[0] == (before & ~mask) | (5 << bit)
@@ -146,49 +147,49 @@ def test_unknown_commands_get_an_error_reply(link, cmd: int) -> None:
         with pytest.raises(RemoteError) as info:
             target.request(cmd)
         assert info.value.status == Status.UNKNOWN_COMMAND
-        assert target.status().rx_frames >= 2  # and the link carries on
+        assert target.status.get().rx_frames >= 2  # and the link carries on
 
 
 def test_parameters_set_save_and_survive_a_restart(link) -> None:
     name = "core.led_blink_ms"
     with open_target(link.url) as target:
-        info = target.param_info(name)
+        info = target.params.info(name)
         assert info.persistent and info.default == 500
-        assert target.param_set(name, 1234) == 1234
-        assert target.param_get(name) == 1234
+        assert target.params.set(name, 1234) == 1234
+        assert target.params.get(name) == 1234
         # the parameter is the firmware's variable
         address = address_of(target, link.elf, "fw_led_blink_ms")
         assert target.read_memory(address, 2) == (1234).to_bytes(2, target.byte_order)
         with pytest.raises(RemoteError) as refused:
-            target.param_set(name, info.minimum - 1)
+            target.params.set(name, info.minimum - 1)
         assert refused.value.status == Status.BAD_VALUE
         with pytest.raises(RemoteError) as refused:
-            target.param_set("core.cycle_period_us", 10_000)
+            target.params.set("core.cycle_period_us", 10_000)
         assert refused.value.status == Status.READ_ONLY
         with pytest.raises(RemoteError) as refused:
-            target.param_get(target.param_count())
+            target.params.get(target.params.count())
         assert refused.value.status == Status.UNKNOWN_PARAM
-        assert target.param_get(name) == 1234  # the refusals changed nothing
-        target.param_save()
+        assert target.params.get(name) == 1234  # the refusals changed nothing
+        target.params.save()
     url = link.restart()
     with open_target(url) as target:
-        assert target.param_get(name) == 1234
-        target.param_defaults()
-        assert target.param_get(name) == 500
-        target.param_load()
-        assert target.param_get(name) == 1234
+        assert target.params.get(name) == 1234
+        target.params.defaults()
+        assert target.params.get(name) == 500
+        target.params.load()
+        assert target.params.get(name) == 1234
 
 
 def test_log_level_filter(link) -> None:
     with open_target(link.url) as target, target.subscribe(status=False) as sub:
         name = "core.led_blink_ms"
-        target.set_log_level(LogLevel.DEBUG)
-        target.param_set(name, 600)
-        target.set_log_level(LogLevel.INFO)
-        target.param_set(name, 700)  # a debug message now: filtered out by the firmware
-        target.set_log_level("debug")
-        target.param_set(name, 800)
-        target.status()  # one more round trip: every earlier message has arrived
+        target.log.set_level(LogLevel.DEBUG)
+        target.params.set(name, 600)
+        target.log.set_level(LogLevel.INFO)
+        target.params.set(name, 700)  # a debug message now: filtered out by the firmware
+        target.log.set_level("debug")
+        target.params.set(name, 800)
+        target.status.get()  # one more round trip: every earlier message has arrived
         messages = []
         while (item := sub.get(timeout=0)) is not None:
             messages.append(item)
@@ -203,7 +204,7 @@ def test_log_level_filter(link) -> None:
 
 def test_status_messages_follow_the_period(link) -> None:
     with open_target(link.url) as target, target.subscribe(logs=False) as sub:
-        assert target.set_status_period(45) == 50  # rounded up to whole 10 ms cycles
+        assert target.status.set_period(45) == 50  # rounded up to whole 10 ms cycles
         records = []
         deadline = time.monotonic() + 5
         while len(records) < 6 and time.monotonic() < deadline:
@@ -214,8 +215,8 @@ def test_status_messages_follow_the_period(link) -> None:
         # the first record may still be due to the old period
         steps = [b.cycle_counter - a.cycle_counter for a, b in itertools.pairwise(records[1:])]
         assert all(step == 5 for step in steps), steps
-        assert target.set_status_period(0) == 0
-        target.status()
+        assert target.status.set_period(0) == 0
+        target.status.get()
         while sub.get(timeout=0) is not None:
             pass
         assert sub.get(timeout=0.3) is None  # stopped: nothing in 30 cycles
@@ -227,17 +228,17 @@ def test_warning_log_on_timer_overruns(posix_firmware) -> None:
     with open_target(firmware.url) as target, target.subscribe(status=False) as sub:
 
         def stall() -> int:
-            before = target.status().overruns
+            before = target.status.get().overruns
             firmware.process.send_signal(signal.SIGSTOP)
             time.sleep(0.05)  # the stall itself, not a wait for a result
             firmware.process.send_signal(signal.SIGCONT)
-            return wait_for(lambda: target.status().overruns > before, what="overruns")
+            return wait_for(lambda: target.status.get().overruns > before, what="overruns")
 
-        target.set_log_level(LogLevel.ERROR)
+        target.log.set_level(LogLevel.ERROR)
         stall()
-        target.status()
+        target.status.get()
         assert not [m for m in iter(lambda: sub.get(timeout=0), None) if isinstance(m, LogMessage)]
-        target.set_log_level(LogLevel.WARNING)
+        target.log.set_level(LogLevel.WARNING)
         stall()
         message = wait_for(lambda: sub.get(timeout=0.05), what="the overrun warning")
         assert message.level == LogLevel.WARNING and "overrun" in message.text
@@ -249,9 +250,9 @@ def test_a_new_session_on_a_pty_is_not_counted_as_lost_frames(posix_firmware) ->
     with open_target(firmware.url) as target:
         # Past SEQ 128: a restart at 0 would look like a gap of fewer than 128 frames.
         for _ in range(200):
-            target.status()
+            target.status.get()
     with open_target(firmware.url) as target:  # SEQ starts at 0 again
-        assert target.status().rx_lost_frames == 0
+        assert target.status.get().rx_lost_frames == 0
 
 
 def test_error_log_and_reply_when_storage_fails(posix_firmware, tmp_path) -> None:
@@ -261,14 +262,14 @@ def test_error_log_and_reply_when_storage_fails(posix_firmware, tmp_path) -> Non
     firmware = posix_firmware("tcp", storage=blocker / "params.bin")
     with open_target(firmware.url) as target, target.subscribe(status=False) as sub:
         with pytest.raises(RemoteError) as info:
-            target.param_save()
+            target.params.save()
         assert info.value.status == Status.STORAGE_ERROR
         message = wait_for(lambda: sub.get(timeout=0.05), what="the error message")
         assert message.level == LogLevel.ERROR and "save failed" in message.text
-        target.set_log_level(LogLevel.OFF)  # nothing at all now, not even errors
+        target.log.set_level(LogLevel.OFF)  # nothing at all now, not even errors
         with pytest.raises(RemoteError):
-            target.param_save()
-        target.status()
+            target.params.save()
+        target.status.get()
         assert sub.get(timeout=0.2) is None
 
 
@@ -278,11 +279,11 @@ def test_info_log_at_start_of_the_simulated_robot(tmp_path) -> None:
     seen: list[LogMessage] = []
     url = sim_url(tmp_path / "params.bin")
     with open_target(url, on_message=seen.append) as target:
-        target.status()
+        target.status.get()
         wait_for(lambda: any(isinstance(m, LogMessage) for m in seen), what="start message")
         start = next(m for m in seen if isinstance(m, LogMessage))
         assert start.level == LogLevel.INFO and "default parameters" in start.text
-        target.param_save()
+        target.params.save()
     seen.clear()
     with open_target(url, on_message=seen.append):
         wait_for(lambda: any(isinstance(m, LogMessage) for m in seen), what="start message")
@@ -300,10 +301,10 @@ def _corrupted_frames(target: Target) -> bytes:
 
 def test_corrupted_frames_are_counted_and_sync_is_kept(link) -> None:
     with open_target(link.url, timeout=2.0) as target:
-        before = target.status()
+        before = target.status.get()
         target.write_raw(_corrupted_frames(target))
         assert target.read_memory(target.hello.anchor_address, 4) == b"huma"
-        after = target.status()
+        after = target.status.get()
         assert after.rx_crc_errors == before.rx_crc_errors + 1
         assert after.rx_bad_frames == before.rx_bad_frames + 2
         assert after.rx_lost_frames == before.rx_lost_frames
@@ -337,12 +338,12 @@ def test_many_requests_in_flight_from_several_threads(link) -> None:
 def test_killed_firmware_is_a_link_error_not_a_hang(posix_firmware, mode: str) -> None:
     firmware = posix_firmware(mode)
     with open_target(firmware.url, timeout=5.0) as target:
-        target.status()
+        target.status.get()
         firmware.kill()
         started = time.monotonic()
         with pytest.raises(LinkError) as info:
             for _ in range(100):
-                target.status()
+                target.status.get()
         assert not isinstance(info.value, RequestTimeout)
         assert time.monotonic() - started < 3.0
         assert not target.alive
@@ -352,18 +353,18 @@ def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
     from bridge_support import sim_url
 
     with open_target(sim_url(tmp_path / "p.bin")) as target:
-        first, t0 = target.status().cycle_counter, time.monotonic()
+        first, t0 = target.status.get().cycle_counter, time.monotonic()
         time.sleep(1.0)  # the measurement interval
-        second, t1 = target.status().cycle_counter, time.monotonic()
+        second, t1 = target.status.get().cycle_counter, time.monotonic()
         rate = (second - first) / (t1 - t0)
         assert 85 <= rate <= 115, rate
     # As fast as possible: with the MuJoCo body several times real time, without it (the
     # firmware alone) more than ten times.
     for options, least in (({"realtime": "0"}, 300), ({"realtime": "0", "body": "0"}, 1000)):
         with open_target(sim_url(tmp_path / "p.bin", **options)) as target:
-            first, t0 = target.status().cycle_counter, time.monotonic()
+            first, t0 = target.status.get().cycle_counter, time.monotonic()
             time.sleep(0.5)
-            second, t1 = target.status().cycle_counter, time.monotonic()
+            second, t1 = target.status.get().cycle_counter, time.monotonic()
             assert (second - first) / (t1 - t0) > least, options
 
 
@@ -373,7 +374,7 @@ def test_only_one_sim_link_per_process(tmp_path) -> None:
     with open_target(sim_url(tmp_path / "p.bin")), pytest.raises(LinkError, match="already open"):
         open_target(sim_url(tmp_path / "q.bin"))
     with open_target(sim_url(tmp_path / "p.bin")) as target:  # free again after close
-        assert target.status().cycle_counter >= 0
+        assert target.status.get().cycle_counter >= 0
 
 
 def test_sim_url_options_are_checked(tmp_path) -> None:

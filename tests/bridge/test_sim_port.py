@@ -12,7 +12,7 @@ import firmware_bridge  # noqa: F401  (registers sim://)
 from firmware_bridge.codec import FrameDecoder, encode_frame
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.protocol import Command, Status
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 
 pytestmark = pytest.mark.timeout(30)
 
@@ -49,24 +49,24 @@ def test_blocking_read_honours_the_timeout_and_in_waiting(tmp_path) -> None:
 def test_storage_none_refuses_to_save() -> None:
     with open_target("sim://?storage=none") as target:
         with pytest.raises(RemoteError) as info:
-            target.param_save()
+            target.params.save()
         assert info.value.status == Status.STORAGE_ERROR
 
 
 def test_default_storage_is_a_per_user_state_file(tmp_path, monkeypatch) -> None:
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
     with open_target("sim://") as target:
-        target.param_set("core.led_blink_ms", 321)
-        target.param_save()
+        target.params.set("core.led_blink_ms", 321)
+        target.params.save()
     assert (tmp_path / "state" / "firmware-workbench" / "sim-params.bin").is_file()
     with open_target("sim://") as target:
-        assert target.param_get("core.led_blink_ms") == 321
+        assert target.params.get("core.led_blink_ms") == 321
 
 
 def test_speed_option_scales_virtual_time(tmp_path) -> None:
     with open_target(sim_url(tmp_path / "p.bin", speed="3")) as target:
-        first, t0 = target.status().cycle_counter, time.monotonic()
+        first, t0 = target.status.get().cycle_counter, time.monotonic()
         time.sleep(0.5)  # the measurement interval
-        second, t1 = target.status().cycle_counter, time.monotonic()
+        second, t1 = target.status.get().cycle_counter, time.monotonic()
     rate = (second - first) / (t1 - t0)
     assert 250 <= rate <= 350, rate

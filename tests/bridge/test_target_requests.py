@@ -12,7 +12,7 @@ from scripted_peer import ScriptedPeer
 
 from firmware_bridge.errors import LinkError, RemoteError, RequestTimeout
 from firmware_bridge.protocol import Command, Status
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 
 pytestmark = pytest.mark.timeout(30)
 

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from firmware_bridge.qemu import CortexMImage, QemuBoard, build_image, connect_when_up
-from firmware_bridge.target import Target, open_target
+from firmware_bridge.schemes import open_target
+from firmware_bridge.target import Target
 from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 

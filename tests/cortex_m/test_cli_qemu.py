@@ -16,7 +16,7 @@ import pytest
 
 from firmware_bridge.errors import LinkError
 from firmware_bridge.qemu import connect_when_up
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 
 REPO = Path(__file__).resolve().parents[2]
 

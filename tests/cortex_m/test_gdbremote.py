@@ -180,7 +180,7 @@ def test_firmware_keeps_running_between_gdb_polls(gdb_target, target, program) -
         assert time.monotonic() < deadline, "the firmware did not run on between polls"
         time.sleep(0.05)
     # The protocol link still answers while the gdb link is attached (the guest is running).
-    assert target.status().cycle_counter >= first + 3
+    assert target.status.get().cycle_counter >= first + 3
 
 
 def test_gdb_refuses_unmapped_memory_clearly(gdb_target) -> None:

@@ -18,7 +18,7 @@ from firmware_bridge.codec import encode_frame
 from firmware_bridge.errors import LinkError, RemoteError
 from firmware_bridge.protocol import Command, LogLevel, LogMessage, Status
 from firmware_bridge.qemu import QemuBoard, connect_when_up
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 from workbench.acquire.session import Session
 
 RAM_START, RAM_SIZE = 0x2000_0000, 4 * 1024 * 1024
@@ -134,25 +134,25 @@ def test_bitfield_masked_write_leaves_its_neighbours(target, program) -> None:
 
 
 def test_parameters(target) -> None:
-    names = {p.name for p in target.param_list()}
+    names = {p.name for p in target.params.list()}
     assert {"core.log_level", "core.led_blink_ms", "core.cycle_warn_fraction"} <= names
-    assert target.param_set("core.led_blink_ms", 250) == 250
-    assert target.param_set("core.cycle_warn_fraction", 0.5) == pytest.approx(0.5)
+    assert target.params.set("core.led_blink_ms", 250) == 250
+    assert target.params.set("core.cycle_warn_fraction", 0.5) == pytest.approx(0.5)
     with pytest.raises(RemoteError) as bad:
-        target.param_set("core.led_blink_ms", 1)  # below its minimum of 20
+        target.params.set("core.led_blink_ms", 1)  # below its minimum of 20
     assert bad.value.status == Status.BAD_VALUE
     with pytest.raises(RemoteError) as read_only:
-        target.param_set("core.cycle_period_us", 5000)
+        target.params.set("core.cycle_period_us", 5000)
     assert read_only.value.status == Status.READ_ONLY
     # The board has no EEPROM: storage is RAM, valid after a save within this run.
     with pytest.raises(RemoteError) as empty:
-        target.param_load()
+        target.params.load()
     assert empty.value.status == Status.STORAGE_ERROR
-    target.param_save()
-    target.param_defaults()
-    assert target.param_get("core.led_blink_ms") == 500
-    target.param_load()
-    assert target.param_get("core.led_blink_ms") == 250
+    target.params.save()
+    target.params.defaults()
+    assert target.params.get("core.led_blink_ms") == 500
+    target.params.load()
+    assert target.params.get("core.led_blink_ms") == 250
 
 
 def _logs(received: list, level: LogLevel) -> list[LogMessage]:
@@ -165,25 +165,25 @@ def test_logs_at_info_debug_and_warning_and_the_level_filter(messages, program) 
     wait_for(lambda: _logs(received, LogLevel.INFO), "the start-up INFO log", 10)
     assert _logs(received, LogLevel.INFO)[0].text == "firmware started, default parameters"
     # DEBUG: a parameter change is logged once the level allows it.
-    target.param_set("core.led_blink_ms", 300)
-    target.set_log_level("debug")
-    target.param_set("core.led_blink_ms", 400)
+    target.params.set("core.led_blink_ms", 300)
+    target.log.set_level("debug")
+    target.params.set("core.led_blink_ms", 400)
     debug = wait_for(lambda: _logs(received, LogLevel.DEBUG), "a DEBUG log", 10)
     assert debug[0].text == "param core.led_blink_ms changed"
     # WARNING: the core warns in the cycle after the overrun counter moves.
     session = Session(program, target)
-    target.set_log_level("warning")
+    target.log.set_level("warning")
     session.write("sched_stats.overruns", "3")
     warning = wait_for(lambda: _logs(received, LogLevel.WARNING), "a WARNING log", 20)
     assert warning[0].text == "3 timer overrun(s), 3 in total"
-    target.param_set("core.led_blink_ms", 450)  # filtered out at level warning
-    target.status()
+    target.params.set("core.led_blink_ms", 450)  # filtered out at level warning
+    target.status.get()
     assert len(_logs(received, LogLevel.DEBUG)) == 1
 
 
 def test_status_messages_count_cycles_without_gaps(messages) -> None:
     target, received = messages
-    assert target.set_status_period(20) == 20  # every second control cycle
+    assert target.status.set_period(20) == 20  # every second control cycle
     records = wait_for(lambda: [m for m in received if hasattr(m, "cycle_counter")][-6:]
                        if sum(hasattr(m, "cycle_counter") for m in received) >= 8 else None,
                        "eight STATUS messages", 60)
@@ -199,7 +199,7 @@ def test_status_messages_count_cycles_without_gaps(messages) -> None:
 
 def test_a_burst_larger_than_the_rx_ring_loses_nothing(target, program) -> None:
     session = Session(program, target)
-    before = target.status()
+    before = target.status.get()
     sent_before = target.stats.tx_frames
     count = 2000  # about 18 KB of requests against a 4 KB receive ring
     burst = b"".join(encode_frame(Command.PARAM_COUNT, (200 + i) & 0xFF, b"")
@@ -210,7 +210,7 @@ def test_a_burst_larger_than_the_rx_ring_loses_nothing(target, program) -> None:
     # a retry may still be on its way when the first attempt's late reply comes back, so the
     # count is awaited rather than taken once).
     def all_arrived():  # type: ignore[no-untyped-def]
-        status = target.status()
+        status = target.status.get()
         sent = count + target.stats.tx_frames - sent_before
         return status.rx_frames - before.rx_frames == sent and status
 
@@ -225,12 +225,12 @@ def test_qemu_killed_mid_session_is_a_link_error_and_a_new_board_connects(image)
     board = QemuBoard.start(image.elf)
     try:
         target = connect_when_up(board.url, open_target, timeout=2.0)
-        assert target.status().rx_frames >= 1
+        assert target.status.get().rx_frames >= 1
         board.kill()
         with pytest.raises(LinkError, match=r"socket://127\.0\.0\.1"):
             deadline = time.monotonic() + 10
             while time.monotonic() < deadline:
-                target.status()
+                target.status.get()
         assert not target.alive
         target.close()
     finally:
@@ -243,7 +243,7 @@ def test_qemu_killed_mid_session_is_a_link_error_and_a_new_board_connects(image)
 def test_a_client_can_leave_and_reconnect_to_the_running_board(board, program) -> None:
     with connect_when_up(board.url, open_target, timeout=2.0) as first:
         Session(program, first).write("cm_adc_stub[0]", "1234")
-        cycles = first.status().cycle_counter
+        cycles = first.status.get().cycle_counter
     with connect_when_up(board.url, open_target, timeout=5.0) as second:
         assert Session(program, second).read("cm_adc_stub[0]") == 1234
-        assert second.status().cycle_counter >= cycles
+        assert second.status.get().cycle_counter >= cycles

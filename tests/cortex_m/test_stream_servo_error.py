@@ -20,10 +20,10 @@ from wait_support import wait_for
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.protocol import LogLevel, LogMessage, Status
 from firmware_bridge.qemu import QemuBoard, connect_when_up
+from firmware_bridge.schemes import open_target
 from firmware_bridge.servo_bridge import ServoBridge
 from firmware_bridge.simbody.joints import JOINTS, UNIT_RAD
 from firmware_bridge.stream import Streamer
-from firmware_bridge.target import open_target
 from workbench.acquire.session import Session
 
 DEADLINE_S = 30.0
@@ -56,7 +56,7 @@ def test_servo_buses_on_uart1_and_uart2_answer_through_the_bus_master(image, pro
         session = Session(program, target)
         # QEMU's TCP path adds host latency to each reply that a wire does not have: allow for
         # it on top of the servos' 500 us return delay, or most replies come in late.
-        target.param_set("robot.servo_reply_timeout_us", 5000)
+        target.params.set("robot.servo_reply_timeout_us", 5000)
         valid = wait_for(lambda: all(v := session.read("robot_present_valid")) and v,
                          "every servo's present position", DEADLINE_S)
         assert len(valid) == len(JOINTS)
@@ -93,7 +93,7 @@ def test_a_write_protected_store_fails_param_save_with_an_error_log(messages, pr
     session = Session(program, target)
     session.write("cm_storage_write_protect", "1")
     with pytest.raises(RemoteError) as failed:
-        target.param_save()
+        target.params.save()
     assert failed.value.status == Status.STORAGE_ERROR
     errors = wait_for(lambda: [m for m in received
                                if isinstance(m, LogMessage) and m.level == LogLevel.ERROR],
@@ -102,8 +102,8 @@ def test_a_write_protected_store_fails_param_save_with_an_error_log(messages, pr
     assert errors[0].text.endswith("refused, EEPROM write-protected")
     # Lifting the protection makes the same save work; nothing was lost meanwhile.
     session.write("cm_storage_write_protect", "0")
-    target.param_set("core.led_blink_ms", 260)
-    target.param_save()
-    target.param_defaults()
-    target.param_load()
-    assert target.param_get("core.led_blink_ms") == 260
+    target.params.set("core.led_blink_ms", 260)
+    target.params.save()
+    target.params.defaults()
+    target.params.load()
+    assert target.params.get("core.led_blink_ms") == 260

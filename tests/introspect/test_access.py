@@ -11,10 +11,11 @@ from typing import Any
 import pytest
 from fixture_builds import get_build
 
-from workbench.acquire.session import BuildMismatch, Session, WriteRefused, open_url
+from firmware_bridge.schemes import open_target
+from workbench.acquire.session import BuildMismatch, Session, WriteRefused
 from workbench.cli import cmd_read, cmd_write
 from workbench.cli.common import UserError
-from workbench.introspect.program import IntrospectError
+from workbench.introspect.program import IntrospectError, Program
 
 READ_BUILDS = ["x86_64-dwarf5-O0", "x86_64-dwarf3-O2", "cortex-m3-dwarf4", "sh-be-dwarf5"]
 
@@ -22,9 +23,9 @@ READ_BUILDS = ["x86_64-dwarf5-O0", "x86_64-dwarf3-O2", "cortex-m3-dwarf4", "sh-b
 @pytest.fixture(params=READ_BUILDS)
 def session(request: pytest.FixtureRequest, build_dir: Path) -> Any:
     build = get_build(request.param, build_dir)
-    target = open_url(f"elf://{build.elf}", map_path=build.map)
+    target = open_target(f"elf://{build.elf}", map_path=build.map)
     with target:
-        yield Session(target.program, target)
+        yield Session(Program.load(target.elf_path, map_path=target.map_path), target)
 
 
 def test_reads_every_kind_of_value(session: Session) -> None:
@@ -87,8 +88,8 @@ def test_bad_values_are_refused_and_nothing_changes(session: Session, path, text
 
 def test_read_only_variables_are_refused_before_sending(build_dir: Path) -> None:
     build = get_build("x86_64-dwarf5-O0", build_dir)  # at -O0 the const table keeps storage
-    with open_url(f"elf://{build.elf}") as target:
-        session = Session(target.program, target)
+    with open_target(f"elf://{build.elf}") as target:
+        session = Session(Program.load(target.elf_path), target)
         assert session.read("g_const_table[3]") == 40
         with pytest.raises(WriteRefused, match="read-only"):
             session.write("g_const_table[3]", "1")
@@ -107,12 +108,13 @@ def test_unknown_names_and_bad_paths_are_clear_errors(session: Session) -> None:
 
 def test_build_id_mismatch_is_refused_unless_forced(build_dir: Path) -> None:
     build = get_build("x86_64-dwarf5-O0", build_dir)
-    with open_url(f"elf://{build.elf}") as target:
+    with open_target(f"elf://{build.elf}") as target:
+        program = Program.load(target.elf_path)
         target.hello = argparse.Namespace(build_id=b"\x01\x02", anchor_symbol="g_i32",
-                                          anchor_address=target.program.symbols["g_i32"] + 0x1000)
+                                          anchor_address=program.symbols["g_i32"] + 0x1000)
         with pytest.raises(BuildMismatch, match="--force"):
-            Session(target.program, target)
-        forced = Session(target.program, target, force=True)
+            Session(program, target)
+        forced = Session(program, target, force=True)
         assert forced.bias == 0x1000
 
 
@@ -146,7 +148,7 @@ def sim_session() -> Any:
         native_path(SIM_LIBRARY)
     except NativeBuildMissing as exc:
         pytest.fail(str(exc))  # the bundled robot is part of the product: missing is a failure
-    target = open_url("sim://", timeout=2.0)
+    target = open_target("sim://", timeout=2.0)
     with target:
         from workbench.introspect.program import Program
 

@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 from fixture_builds import get_build
 
-from workbench.acquire.session import Session, open_url
+from firmware_bridge.schemes import open_target
+from workbench.acquire.session import Session
+from workbench.introspect.program import Program
 from workbench.introspect.types import ATE_FLOAT, CType
 from workbench.introspect.values import Codec
 
@@ -19,8 +21,8 @@ from workbench.introspect.values import Codec
 @pytest.mark.parametrize("name", ["x86_64-dwarf5-O0", "x86_64-dwarf3-O2"])
 def test_float128_matches_gcc_and_round_trips(name: str, build_dir: Path) -> None:
     build = get_build(name, build_dir)
-    with open_url(f"elf://{build.elf}") as target:
-        session = Session(target.program, target)
+    with open_target(f"elf://{build.elf}") as target:
+        session = Session(Program.load(target.elf_path), target)
         node = session.resolve("g_quad")
         assert node.size == 16 and "128" in node.type.spell()
         image = target.read_memory(node.address, 16)  # as gcc encoded -1234.5Q

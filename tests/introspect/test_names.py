@@ -9,7 +9,8 @@ from pathlib import Path
 
 from fixture_builds import FIXTURES, SOURCES, get_build
 
-from workbench.acquire.session import Session, open_url
+from firmware_bridge.schemes import open_target
+from workbench.acquire.session import Session
 from workbench.introspect.dwarf_scan import RawVariable, ScanResult, UnitInfo
 from workbench.introspect.program import Program
 from workbench.introspect.symbols import Section, build_variables
@@ -17,8 +18,8 @@ from workbench.introspect.symbols import Section, build_variables
 
 def test_global_keeps_its_name_and_the_static_is_qualified(build_dir: Path) -> None:
     build = get_build("x86_64-dwarf3-O0", build_dir)  # at -O0 both statics keep storage
-    with open_url(f"elf://{build.elf}") as target:
-        program = target.program
+    with open_target(f"elf://{build.elf}") as target:
+        program = Program.load(target.elf_path)
         names = set(program.by_name)
         assert {"shared_name", "other.c::shared_name"} <= names
         assert "kitchen.c::shared_name" not in names

@@ -19,10 +19,11 @@ import pytest
 from fixture_builds import BUILD_NAMES, get_build
 from gdb_query import ask
 
-from workbench.acquire.session import Session, WriteRefused, open_url
+from firmware_bridge.schemes import open_target
+from workbench.acquire.session import Session, WriteRefused
 from workbench.cli import cmd_read
 from workbench.cli.common import UserError
-from workbench.introspect.program import IntrospectError, Node
+from workbench.introspect.program import IntrospectError, Node, Program
 
 POINTER_PATHS = [
     "*g_int_ptr",
@@ -49,8 +50,8 @@ EXPANDED = ["g_robot_ptr", "g_opaque_ptr", "g_flags_ptr"]  # every leaf of *p ag
 @pytest.fixture
 def elf_session(request: pytest.FixtureRequest, build_dir: Path) -> Any:
     build = get_build(getattr(request, "param", "x86_64-dwarf5-O0"), build_dir)
-    with open_url(f"elf://{build.elf}") as target:
-        yield build, Session(target.program, target)
+    with open_target(f"elf://{build.elf}") as target:
+        yield build, Session(Program.load(target.elf_path), target)
 
 
 def _record(node: Node) -> dict:
@@ -178,8 +179,8 @@ def test_follow_api_for_a_tree(elf_session: Any) -> None:
 
 def test_incomplete_struct_is_completed_lazily(build_dir: Path) -> None:
     build = get_build("cortex-m3-dwarf4", build_dir)
-    with open_url(f"elf://{build.elf}") as target:
-        program = target.program
+    with open_target(f"elf://{build.elf}") as target:
+        program = Program.load(target.elf_path)
         pointer = program.node(program.by_name["g_opaque_ptr"])
         declared = pointer.type.strip().target
         assert declared is not None and declared.incomplete  # nothing looked it up yet
@@ -242,7 +243,7 @@ def sim_session() -> Any:
         native_path(SIM_LIBRARY)
     except NativeBuildMissing as exc:
         pytest.fail(str(exc))  # the bundled robot is part of the product: missing is a failure
-    with open_url("sim://", timeout=2.0) as target:
+    with open_target("sim://", timeout=2.0) as target:
         from workbench.introspect.program import Program
 
         yield Session(Program.load(target.elf_path, map_path=target.map_path), target)

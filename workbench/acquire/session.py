@@ -1,9 +1,9 @@
 """Typed reads and writes by C access path on a live or offline target.
 
-``open_url`` opens ``elf://PATH`` itself and hands every other URL to
-``firmware_bridge.target.open_target``. ``Session`` joins a ``Program`` to a ``MemoryTarget``:
-it adds the load bias (``hello.anchor_address`` minus the anchor symbol's ELF value), refuses a
-target whose build-id differs from the ELF's unless forced, reads any node (a struct or array
+``Session`` joins a ``Program`` to a ``MemoryTarget`` (opened by URL with
+``firmware_bridge.schemes.open_target``): it adds the load bias (``hello.anchor_address``
+minus the anchor symbol's ELF value), refuses a target whose build-id differs from the ELF's
+unless forced, reads any node (a struct or array
 comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
 first, read-only variables are refused before anything is sent, bitfields go out as a masked
 write, and every write is verified by reading it back. Paths may follow pointers
@@ -15,7 +15,6 @@ addresses only). ``follow`` does one such step for a tree that opens a pointer n
 from __future__ import annotations
 
 from contextlib import AbstractContextManager
-from pathlib import Path
 from typing import Any
 
 from firmware_bridge.api import MemoryTarget
@@ -34,33 +33,6 @@ class WriteRefused(IntrospectError):
 
 class WriteNotVerified(IntrospectError):
     """The value read back after a write differs from the value written."""
-
-
-def open_url(
-    url: str,
-    *,
-    timeout: float = 1.0,
-    map_path: str | Path | None = None,
-    elf: str | Path | None = None,
-) -> Any:
-    """A target (context manager) for ``elf://PATH``, ``gdb://HOST:PORT`` or any bridge URL.
-
-    ``elf`` tells a ``gdb://`` target the byte order and address size (a GDB server does not).
-    """
-    if url.startswith("gdb://"):
-        from firmware_bridge.gdbremote import open_gdb_target
-
-        return open_gdb_target(url, timeout=max(timeout, 2.0), elf=elf)
-    if url.startswith("elf://"):
-        from .elf_target import ElfTarget
-
-        path = url[len("elf://") :]
-        if not path:
-            raise IntrospectError("elf:// needs a path, e.g. elf:///path/to/firmware.elf")
-        return ElfTarget.open(path, map_path=map_path)
-    from firmware_bridge.target import open_target  # imported late: the bridge is optional here
-
-    return open_target(url, timeout=timeout)
 
 
 def load_bias(program: Program, hello: Any) -> int:

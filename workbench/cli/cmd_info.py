@@ -13,10 +13,11 @@ import argparse
 import time
 from typing import Any
 
+from firmware_bridge.api import LinkTarget, StatusControl
 from firmware_bridge.protocol import Capability
-from firmware_bridge.target import Target, open_target
+from firmware_bridge.schemes import open_target
 
-from .common import print_json
+from .common import print_json, require_part
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -38,23 +39,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def _cycle_rate(target: Target, seconds: float) -> tuple[Any, float | None]:
+def _cycle_rate(status: StatusControl, seconds: float) -> tuple[Any, float | None]:
     """Two STATUS records ``seconds`` apart: the later one and the cycles per second between."""
-    first = target.status()
+    first = status.get()
     if seconds <= 0:
         return first, None
     started = time.monotonic()
     time.sleep(seconds)
-    second = target.status()
+    second = status.get()
     elapsed = time.monotonic() - started
     return second, (second.cycle_counter - first.cycle_counter) / elapsed
 
 
-def describe(target: Target, sample_seconds: float = 0.0) -> dict[str, Any]:
+def describe(target: LinkTarget, sample_seconds: float = 0.0) -> dict[str, Any]:
     """The facts ``info`` reports, as plain JSON-ready values."""
-    hello = target.hello
-    status, cycle_rate = _cycle_rate(target, sample_seconds)
-    stats = target.stats
+    hello = require_part(target, target.hello, "handshake")
+    status, cycle_rate = _cycle_rate(require_part(target, target.status, "status"),
+                                     sample_seconds)
+    stats = require_part(target, target.stats, "link statistics")
     return {
         "url": target.url,
         "protocol_version": hello.protocol_version,

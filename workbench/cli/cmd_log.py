@@ -13,9 +13,9 @@ import time
 from datetime import datetime
 
 from firmware_bridge.protocol import LogLevel, LogMessage
-from firmware_bridge.target import open_target
+from firmware_bridge.schemes import open_target
 
-from .common import UserError
+from .common import UserError, require_part
 
 _LEVEL_NAMES = [level.name.lower() for level in LogLevel]
 
@@ -50,12 +50,14 @@ def run(args: argparse.Namespace) -> int:
     if args.seconds is not None and args.seconds < 0:
         raise UserError("--seconds must not be negative")
     with open_target(args.url, timeout=args.timeout) as target:
-        period = target.hello.cycle_period_us
-        with target.subscribe(logs=True, status=False) as messages:
-            target.set_log_level(level)
+        firmware_log = require_part(target, target.log, "firmware log")
+        hello = require_part(target, target.hello, "handshake")
+        period = hello.cycle_period_us
+        with firmware_log.subscribe() as messages:
+            firmware_log.set_level(level)
             until = "Ctrl-C" if args.seconds is None else f"{args.seconds:g} s"
             print(
-                f"following the log of {target.hello.firmware_name} at {args.url}, level "
+                f"following the log of {hello.firmware_name} at {args.url}, level "
                 f"{level.name.lower()} and above, until {until}",
                 file=sys.stderr,
                 flush=True,
@@ -68,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
                     if isinstance(item, LogMessage):
                         print(format_message(item, period, time.time()), flush=True)
                     elif not target.alive:
-                        target.status()  # raises the LinkError that ended the link
+                        firmware_log.set_level(level)  # raises the LinkError that ended the link
             except KeyboardInterrupt:
                 pass
         sys.stdout.flush()

@@ -13,10 +13,11 @@ import difflib
 import math
 from typing import Any
 
+from firmware_bridge.api import Parameters
 from firmware_bridge.protocol import ParamInfo, ParamType
-from firmware_bridge.target import Target, open_target
+from firmware_bridge.schemes import open_target
 
-from .common import UserError, print_json
+from .common import UserError, print_json, require_part
 
 _TRUE = ("1", "true", "yes", "on")
 _FALSE = ("0", "false", "no", "off")
@@ -118,7 +119,7 @@ def _print_table(infos: list[ParamInfo]) -> None:
         print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
 
 
-def _apply(target: Target, by_name: dict[str, ParamInfo], items: list[str]) -> dict[str, Any]:
+def _apply(params: Parameters, by_name: dict[str, ParamInfo], items: list[str]) -> dict[str, Any]:
     # Check every item before sending anything, so one typo does not leave half the set done.
     plan: list[tuple[ParamInfo, bool | int | float | None]] = []
     for item in items:
@@ -133,27 +134,28 @@ def _apply(target: Target, by_name: dict[str, ParamInfo], items: list[str]) -> d
     results: dict[str, Any] = {}
     for info, value in plan:
         if value is None:
-            results[info.name] = target.param_get(info.id)
+            results[info.name] = params.get(info.id)
         else:
-            results[info.name] = target.param_set(info.id, value)
+            results[info.name] = params.set(info.id, value)
     return results
 
 
 def run(args: argparse.Namespace) -> int:
     with open_target(args.url, timeout=args.timeout) as target:
-        infos = target.param_list()
+        params = require_part(target, target.params, "parameters")
+        infos = params.list()
         by_name = {info.name: info for info in infos}
         if not args.items:
             if args.save:
-                target.param_save()
+                params.save()
             if args.json:
                 print_json([_as_json(info) for info in infos])
             else:
                 _print_table(infos)
             return 0
-        results = _apply(target, by_name, args.items)
+        results = _apply(params, by_name, args.items)
         if args.save:
-            target.param_save()
+            params.save()
     if args.json:
         print_json(results)
     else:

@@ -12,7 +12,9 @@ import argparse
 import json
 from typing import Any
 
-from workbench.acquire.session import Session, open_url
+from firmware_bridge.api import LinkTarget
+from firmware_bridge.schemes import open_target
+from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 
 from .cmd_vars import load_program
@@ -40,22 +42,15 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def open_session(args: argparse.Namespace) -> tuple[Any, Session]:
-    try:
-        target = open_url(
-            args.url, timeout=args.timeout, map_path=args.map_path, elf=args.elf
-        )
-    except IntrospectError as exc:
-        raise UserError(str(exc)) from None
-    elf = args.elf or getattr(target, "elf_path", None)
-    map_path = args.map_path or getattr(target, "map_path", None)
+def open_session(args: argparse.Namespace) -> tuple[LinkTarget, Session]:
+    target = open_target(args.url, timeout=args.timeout, map_path=args.map_path, elf=args.elf)
+    elf = args.elf or target.elf_path
+    map_path = args.map_path or target.map_path
     if elf is None:
         target.close()
         raise UserError(f"{args.url}: give the firmware's ELF with --elf")
     try:
-        program = getattr(target, "program", None) or load_program(
-            str(elf), str(map_path) if map_path else None
-        )
+        program = load_program(str(elf), str(map_path) if map_path else None)
         return target, Session(program, target, force=args.force)
     except (IntrospectError, UserError) as exc:
         target.close()

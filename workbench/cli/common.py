@@ -1,10 +1,14 @@
-"""Helpers shared by the subcommands: the user-error type and JSON output."""
+"""Helpers shared by the subcommands: the user-error type, JSON output, a target's parts."""
 
 from __future__ import annotations
 
 import json
 import sys
-from typing import Any
+from typing import Any, TypeVar
+
+from firmware_bridge.api import LinkTarget
+
+Part = TypeVar("Part")
 
 
 class UserError(Exception):
@@ -14,3 +18,11 @@ class UserError(Exception):
 def print_json(value: Any) -> None:
     json.dump(value, sys.stdout, indent=2, sort_keys=False)
     sys.stdout.write("\n")
+
+
+def require_part(target: LinkTarget, part: Part | None, what: str) -> Part:
+    """``part`` of ``target``, or a ``UserError`` saying the link does not offer ``what``."""
+    if part is None:
+        raise UserError(f"{target.url} offers no {what} (a memory-only link: use read, write "
+                        "or vars with it)")
+    return part
