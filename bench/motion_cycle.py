@@ -34,7 +34,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from firmware_bridge.protocol import MotionCommand, encode_walk  # noqa: E402
+from firmware_bridge.humanoid import MotionCommand, encode_walk  # noqa: E402
 from firmware_bridge.sim.direct import DirectLink  # noqa: E402
 from firmware_bridge.sim.library import SimLibrary  # noqa: E402
 from firmware_bridge.sim.robot import SimRobot  # noqa: E402

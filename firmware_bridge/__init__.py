@@ -1,8 +1,9 @@
 """Qt-free bridge between the workbench and a firmware: frames, links by URL, targets, simulation.
 
-Importing the package registers the ``sim://`` URL scheme with pyserial, so that
-``serial.serial_for_url("sim://")`` returns the in-process simulated robot as if it were a
-serial port.
+Targets are opened by URL through one registry, ``firmware_bridge.schemes.open_target``, and
+offer the typed interface of ``firmware_bridge.api``. Importing the package also registers
+the ``sim://`` URL scheme with pyserial, so that ``serial.serial_for_url("sim://")`` returns
+the in-process simulated robot as if it were a serial port.
 """
 
 from __future__ import annotations

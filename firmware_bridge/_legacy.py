@@ -13,12 +13,12 @@ from typing import TYPE_CHECKING
 
 from .api import ParamKey, ParamScalar
 from .messages import StatusClient
-from .protocol import LogLevel, ParamInfo, StatusRecord
+from .protocol import LogLevel, StatusRecord
 
 if TYPE_CHECKING:
     from .engine import RequestEngine
     from .humanoid import HeadPath, HumanoidMotion, MotionModule, MotionState, SpecialActionInfo
-    from .params import ParamClient
+    from .params import ParamClient, ParamInfo
 
 
 class LegacyStatusClient(StatusClient):

@@ -1,8 +1,10 @@
-"""Open a link to a firmware by URL: ``sim://``, ``socket://HOST:PORT`` or a serial port.
+"""The pyserial port under a port-based scheme: ``sim://``, ``socket://HOST:PORT``, a device.
 
-All of them come back as pyserial ports (``serial.serial_for_url``), so everything above
-sees one interface. Whatever goes wrong while opening (unknown scheme, refused connection,
-missing device, simulated robot busy) is turned into one ``LinkError`` that names the URL.
+All of them come back as pyserial ports (``serial.serial_for_url``), so the request engine
+sees one interface. Whatever goes wrong while opening (refused connection, missing device,
+simulated robot busy) is turned into one ``LinkError`` that names the URL. Targets are opened
+through the URL registry (``firmware_bridge.schemes.open_target``), which uses this; a caller
+needs the bare port only to run something other than the request engine over it.
 """
 
 from __future__ import annotations

@@ -1,16 +1,18 @@
-"""Command numbers, status codes and typed payloads of the PC protocol, version 1.
+"""Command numbers, status codes and typed payloads of the PC protocol, version 1: the generic part.
 
-Everything here is a pure translation between bytes and dataclasses, following
-docs/protocol.md: request encoders take the target's ``address_size`` (learnt from HELLO),
-reply decoders raise ``ProtocolError`` on a payload that is too short or ill-formed instead of
-returning half-parsed values. Multi-byte protocol fields are little-endian; memory contents
-and parameter values pass through as the protocol defines them.
+Vendor-neutral: HELLO, memory, STATUS, LOG and FRAME_ERROR; the parameter codecs are in
+``params``, stream records in ``stream``, a firmware's own commands in its extension module
+(the bundled humanoid's in ``humanoid``). Everything here is a pure translation between bytes
+and dataclasses, following docs/protocol.md: request encoders take the target's
+``address_size`` (learnt from HELLO), reply decoders raise ``ProtocolError`` on a payload that
+is too short or ill-formed instead of returning half-parsed values. Multi-byte protocol fields
+are little-endian; memory contents and parameter values pass through as the protocol defines
+them.
 """
 
 from __future__ import annotations
 
 import enum
-import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -112,66 +114,6 @@ class LogLevel(enum.IntEnum):
                 names = ", ".join(level.name.lower() for level in cls)
                 raise ValueError(f"unknown log level {value!r} (one of {names})") from None
         return cls(value)
-
-
-class ParamType(enum.IntEnum):
-    BOOL = 0
-    U8 = 1
-    I8 = 2
-    U16 = 3
-    I16 = 4
-    U32 = 5
-    I32 = 6
-    F32 = 7
-
-    @property
-    def struct(self) -> struct.Struct:
-        return _PARAM_STRUCTS[self]
-
-    @property
-    def size(self) -> int:
-        return _PARAM_STRUCTS[self].size
-
-    @property
-    def is_float(self) -> bool:
-        return self is ParamType.F32
-
-    def decode(self, raw: bytes) -> bool | int | float:
-        (value,) = self.struct.unpack(raw)
-        return bool(value) if self is ParamType.BOOL else value
-
-    def encode(self, value: bool | int | float) -> bytes:
-        """The value's wire bytes; ``ValueError`` if it does not fit the type."""
-        if self is ParamType.F32:
-            number = float(value)
-            if math.isnan(number):
-                raise ValueError("NaN is not a valid parameter value")
-            try:
-                return self.struct.pack(number)
-            except (struct.error, OverflowError) as exc:
-                raise ValueError(f"{value!r} does not fit a 32-bit float") from exc
-        if isinstance(value, float):
-            if not value.is_integer():
-                raise ValueError(f"{value!r} is not an integer ({self.name.lower()} parameter)")
-            value = int(value)
-        if self is ParamType.BOOL and value not in (0, 1):
-            raise ValueError(f"{value!r} is not a boolean (0 or 1)")
-        try:
-            return self.struct.pack(int(value))
-        except struct.error as exc:
-            raise ValueError(f"{value!r} does not fit type {self.name.lower()}") from exc
-
-
-_PARAM_STRUCTS = {
-    ParamType.BOOL: struct.Struct("<B"),
-    ParamType.U8: struct.Struct("<B"),
-    ParamType.I8: struct.Struct("<b"),
-    ParamType.U16: struct.Struct("<H"),
-    ParamType.I16: struct.Struct("<h"),
-    ParamType.U32: struct.Struct("<I"),
-    ParamType.I32: struct.Struct("<i"),
-    ParamType.F32: struct.Struct("<f"),
-}
 
 
 class PayloadReader:
@@ -453,78 +395,12 @@ def decode_mem_regions(payload: bytes, address_size: int) -> list[MemRegion]:
     return regions
 
 
-# --- parameters -----------------------------------------------------------------------
-
-
-@dataclass(frozen=True, slots=True)
-class ParamInfo:
-    id: int
-    type: ParamType
-    read_only: bool
-    persistent: bool
-    value: bool | int | float
-    minimum: bool | int | float
-    maximum: bool | int | float
-    default: bool | int | float
-    name: str
-    unit: str
-    description: str
-
-    @classmethod
-    def decode(cls, payload: bytes) -> ParamInfo:
-        r = PayloadReader(payload, "PARAM_INFO")
-        pid = r.u16()
-        ptype = _param_type(r.u8())
-        flags = r.u8()
-        value, minimum, maximum, default = (ptype.decode(r.take(ptype.size)) for _ in range(4))
-        return cls(
-            id=pid,
-            type=ptype,
-            read_only=bool(flags & 1),
-            persistent=bool(flags & 2),
-            value=value,
-            minimum=minimum,
-            maximum=maximum,
-            default=default,
-            name=r.text8(),
-            unit=r.text8(),
-            description=r.text8(),
-        )
-
-
-@dataclass(frozen=True, slots=True)
-class ParamValue:
-    id: int
-    type: ParamType
-    value: bool | int | float
-
-    @classmethod
-    def decode(cls, payload: bytes) -> ParamValue:
-        r = PayloadReader(payload, "PARAM value")
-        pid = r.u16()
-        ptype = _param_type(r.u8())
-        return cls(pid, ptype, ptype.decode(r.take(ptype.size)))
-
-
-def _param_type(code: int) -> ParamType:
-    try:
-        return ParamType(code)
-    except ValueError:
-        raise ProtocolError(f"unknown parameter type {code}") from None
-
-
-def encode_param_id(pid: int) -> bytes:
-    if not 0 <= pid <= 0xFFFF:
-        raise ValueError(f"parameter id {pid} out of range")
-    return struct.pack("<H", pid)
-
-
-def encode_param_set(pid: int, ptype: ParamType, value: bool | int | float) -> bytes:
-    return encode_param_id(pid) + ptype.encode(value)
-
-
-# The humanoid's codecs moved to ``humanoid``; these names stay importable from here until the
-# callers are updated (PEP 562 module __getattr__: no import cycle, no eager import).
+# The parameter codecs moved to ``params``, the humanoid's to ``humanoid``; these names stay
+# importable from here until the callers are updated (PEP 562 module __getattr__: no import
+# cycle, no eager import).
+_MOVED_TO_PARAMS = frozenset({
+    "ParamType", "ParamInfo", "ParamValue", "encode_param_id", "encode_param_set",
+})
 _MOVED_TO_HUMANOID = frozenset({
     "MotionCommand", "MotionModule", "HeadPath", "SupportFoot", "SPECIAL_BY_NAME",
     "encode_select", "encode_walk", "decode_walk", "encode_special_action",
@@ -533,6 +409,10 @@ _MOVED_TO_HUMANOID = frozenset({
 
 
 def __getattr__(name: str) -> object:
+    if name in _MOVED_TO_PARAMS:
+        from . import params
+
+        return getattr(params, name)
     if name in _MOVED_TO_HUMANOID:
         from . import humanoid
 

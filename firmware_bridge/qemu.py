@@ -5,7 +5,7 @@
 client, so no early output is lost) and ``-icount`` for deterministic timing, optionally with
 the gdbstub on another port and the two servo UARTs on sockets of their own (see
 ``firmware_bridge.servo_bridge``). It returns once QEMU says it is waiting for the connection;
-``url`` is then the ``socket://`` URL to open with ``firmware_bridge.target.open_target``, and
+``url`` is then the ``socket://`` URL to open with ``firmware_bridge.schemes.open_target``, and
 ``gdb_url`` the ``gdb://`` URL of the stub. A board
 is a context manager and ``stop()`` ends QEMU (terminate, then kill). ``build_image`` runs the
 CMake cross build (toolchain file ``firmware/platform/cortex_m/arm-none-eabi.cmake``).

@@ -14,4 +14,7 @@ MIN_TIMEOUT_S = 2.0
 
 
 def open(url: str, options: OpenOptions) -> GdbRemoteTarget:
-    return open_gdb_target(url, timeout=max(options.timeout, MIN_TIMEOUT_S), elf=options.elf)
+    target = open_gdb_target(url, timeout=max(options.timeout, MIN_TIMEOUT_S), elf=options.elf)
+    if options.map_path is not None:  # else the map next to the ELF, if there is one
+        target.map_path = options.map_path
+    return target

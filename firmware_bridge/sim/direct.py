@@ -12,15 +12,12 @@ from __future__ import annotations
 
 from ..codec import FrameDecoder, encode_frame
 from ..errors import ProtocolError, RemoteError
+from ..params import ParamInfo, ParamValue, encode_param_id, encode_param_set
 from ..protocol import (
     Command,
     Hello,
-    ParamInfo,
-    ParamValue,
     StatusRecord,
     encode_masked_write,
-    encode_param_id,
-    encode_param_set,
     encode_read_mem,
     is_reply,
     parse_reply,

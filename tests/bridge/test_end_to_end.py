@@ -19,7 +19,7 @@ from elf_facts import bitfield, gnu_build_id, symbol
 from firmware_bridge.api import MemoryTarget
 from firmware_bridge.codec import encode_frame
 from firmware_bridge.errors import LinkError, RemoteError, RequestTimeout
-from firmware_bridge.protocol import Command, LogLevel, LogMessage, Status
+from firmware_bridge.protocol import Command, LogLevel, LogMessage, Status, StatusRecord
 from firmware_bridge.schemes import open_target
 from firmware_bridge.target import Target
 
@@ -181,7 +181,7 @@ def test_parameters_set_save_and_survive_a_restart(link) -> None:
 
 
 def test_log_level_filter(link) -> None:
-    with open_target(link.url) as target, target.subscribe(status=False) as sub:
+    with open_target(link.url) as target, target.log.subscribe() as sub:
         name = "core.led_blink_ms"
         target.log.set_level(LogLevel.DEBUG)
         target.params.set(name, 600)
@@ -193,7 +193,8 @@ def test_log_level_filter(link) -> None:
         messages = []
         while (item := sub.get(timeout=0)) is not None:
             messages.append(item)
-        changed = [m for m in messages if isinstance(m, LogMessage) and name in m.text]
+        assert messages and all(isinstance(m, LogMessage) for m in messages)  # no STATUS
+        changed = [m for m in messages if name in m.text]
         assert len(changed) == 2
         assert all(m.level == LogLevel.DEBUG for m in changed)
         assert changed[0].cycle <= changed[1].cycle
@@ -203,7 +204,7 @@ def test_log_level_filter(link) -> None:
 
 
 def test_status_messages_follow_the_period(link) -> None:
-    with open_target(link.url) as target, target.subscribe(logs=False) as sub:
+    with open_target(link.url) as target, target.status.subscribe() as sub:
         assert target.status.set_period(45) == 50  # rounded up to whole 10 ms cycles
         records = []
         deadline = time.monotonic() + 5
@@ -211,7 +212,9 @@ def test_status_messages_follow_the_period(link) -> None:
             item = sub.get(timeout=0.5)
             if item is not None:
                 records.append(item)
-        assert len(records) == 6
+        assert len(records) == 6 and all(isinstance(r, StatusRecord) for r in records)
+        last = target.status.last  # the engine keeps the last record it saw
+        assert last is not None and last.cycle_counter >= records[-1].cycle_counter
         # the first record may still be due to the old period
         steps = [b.cycle_counter - a.cycle_counter for a, b in itertools.pairwise(records[1:])]
         assert all(step == 5 for step in steps), steps

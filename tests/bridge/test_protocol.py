@@ -8,14 +8,12 @@ import struct
 import pytest
 
 from firmware_bridge.errors import ProtocolError
+from firmware_bridge.params import ParamInfo, ParamType, ParamValue
 from firmware_bridge.protocol import (
     Capability,
     Hello,
     LogLevel,
     LogMessage,
-    ParamInfo,
-    ParamType,
-    ParamValue,
     StatusRecord,
     decode_mem_regions,
     encode_masked_write,

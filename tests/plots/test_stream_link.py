@@ -18,8 +18,8 @@ from wait_support import wait_for
 from firmware_bridge.errors import RemoteError, TargetError
 from firmware_bridge.native import POSIX_EXECUTABLE
 from firmware_bridge.protocol import Capability, Status
+from firmware_bridge.schemes import open_target
 from firmware_bridge.stream import Streamer, StreamError, wire_efficiency
-from firmware_bridge.target import open_target
 from workbench.acquire.acquisition import Acquisition, ChannelSpec
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.session import Session

@@ -14,7 +14,7 @@ import math
 from typing import Any
 
 from firmware_bridge.api import Parameters
-from firmware_bridge.protocol import ParamInfo, ParamType
+from firmware_bridge.params import ParamInfo, ParamType
 from firmware_bridge.schemes import open_target
 
 from .common import UserError, print_json, require_part
