@@ -19,9 +19,9 @@ from pathlib import Path
 from elftools.common.exceptions import ELFError
 from elftools.elf.elffile import ELFFile
 
-from .api import ByteOrder
 from .errors import LinkError, RemoteError
-from .protocol import Capability, MemRegion, Status
+from .memory_only import MemoryOnlyTarget
+from .protocol import MemRegion, Status
 
 SHF_WRITE = 0x1
 SHF_ALLOC = 0x2
@@ -43,17 +43,8 @@ class ImageSection:
         return self.address <= address and address + length <= self.address + self.size
 
 
-class ElfTarget:
-    """A ``MemoryTarget`` (and memory-only ``LinkTarget``) over one ELF file's sections."""
-
-    capabilities = Capability.MEMORY | Capability.READ_MANY | Capability.MASKED_WRITE
-    hello = None  # an image on disk shakes no hands
-    params = None
-    log = None
-    status = None
-    streams = None
-    body = None
-    stats = None
+class ElfTarget(MemoryOnlyTarget):
+    """A memory-only target over one ELF file's allocated sections."""
 
     def __init__(self, path: str | Path, map_path: str | Path | None = None) -> None:
         self.elf_path = Path(path)
@@ -62,8 +53,8 @@ class ElfTarget:
         try:
             with open(self.elf_path, "rb") as stream:
                 elf = ELFFile(stream)
-                self._byte_order: ByteOrder = "little" if elf.little_endian else "big"
-                self._address_size = 8 if elf.elfclass == 64 else 4
+                super().__init__("little" if elf.little_endian else "big",
+                                 8 if elf.elfclass == 64 else 4)
                 self.sections = [
                     ImageSection(
                         section.name,
@@ -85,12 +76,6 @@ class ElfTarget:
     def open(cls, path: str | Path, map_path: str | Path | None = None) -> ElfTarget:
         return cls(path, map_path)
 
-    def __enter__(self) -> ElfTarget:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     def close(self) -> None:
         self._images.clear()
         self._closed = True
@@ -100,18 +85,10 @@ class ElfTarget:
         return not self._closed
 
     @property
-    def byte_order(self) -> ByteOrder:
-        return self._byte_order
-
-    @property
-    def address_size(self) -> int:
-        return self._address_size
-
-    @property
     def max_payload(self) -> int:
         return MAX_PAYLOAD
 
-    def mem_regions(self) -> list[MemRegion]:
+    def mem_regions(self) -> list[MemRegion] | None:
         """The allocated sections, as the regions a firmware would report."""
         return [MemRegion(s.address, s.size, True, s.writable, s.name) for s in self.sections]
 

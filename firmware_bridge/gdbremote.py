@@ -29,7 +29,8 @@ from urllib.parse import parse_qs, urlsplit
 
 from .api import ByteOrder
 from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout
-from .protocol import Capability, Status
+from .memory_only import MemoryOnlyTarget
+from .protocol import Status
 
 DEFAULT_PACKET_SIZE = 400  # what a stub that announces nothing must still accept
 MAX_READ_CHUNK = 4096
@@ -200,18 +201,8 @@ class RspConnection:
             self._sock.close()
 
 
-class GdbRemoteTarget:
-    """A ``MemoryTarget`` over a GDB server; see the module docstring. Thread-safe."""
-
-    capabilities = Capability.MEMORY | Capability.READ_MANY | Capability.MASKED_WRITE
-    hello = None  # no handshake, no build-id: the caller vouches for the ELF
-    # The parts of api.LinkTarget a GDB server does not offer.
-    params = None
-    log = None
-    status = None
-    streams = None
-    body = None
-    stats = None
+class GdbRemoteTarget(MemoryOnlyTarget):
+    """A memory-only target over a GDB server; see the module docstring. Thread-safe."""
 
     def __init__(
         self,
@@ -222,13 +213,8 @@ class GdbRemoteTarget:
         halt: bool = True,
         url: str = "",
     ) -> None:
-        if byte_order not in ("little", "big"):
-            raise ValueError(f"byte order {byte_order!r}")
-        if address_size not in (2, 4, 8):
-            raise ValueError(f"address size {address_size}")
+        super().__init__(byte_order, address_size)
         self._conn = connection
-        self._byte_order: ByteOrder = byte_order
-        self._address_size = address_size
         self.halt = halt
         self.url = url or connection.name
         self._lock = threading.RLock()
@@ -264,14 +250,6 @@ class GdbRemoteTarget:
     # --- MemoryTarget --------------------------------------------------------------------
 
     @property
-    def byte_order(self) -> ByteOrder:
-        return self._byte_order
-
-    @property
-    def address_size(self) -> int:
-        return self._address_size
-
-    @property
     def max_payload(self) -> int:
         # An ``m`` reply carries two hex digits per byte plus "$", "#" and the checksum.
         return max(16, min(MAX_READ_CHUNK, (self.packet_size - 4) // 2))
@@ -279,10 +257,6 @@ class GdbRemoteTarget:
     @property
     def alive(self) -> bool:
         return not self._closed and not self._conn.closed
-
-    def mem_regions(self) -> None:
-        """A GDB server does not say which memory exists; accesses outside it fail."""
-        return None
 
     def read_memory(self, address: int, length: int) -> bytes:
         if length < 0:
@@ -439,12 +413,6 @@ class GdbRemoteTarget:
                     self._conn.send_packet(b"D")
                     self._conn.read_packet()
             self._conn.close()
-
-    def __enter__(self) -> GdbRemoteTarget:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def parse_gdb_url(url: str) -> tuple[str, int, bool]:

@@ -1,22 +1,19 @@
-"""Small peers for the URL registry's tests: a firmware on a pseudo-terminal, a GDB stub.
+"""A firmware on a pseudo-terminal, for the URL registry's serial scheme.
 
 ``PtyPeer`` opens a pseudo-terminal and answers HELLO and READ_MEM on its master side, so the
-registry's serial scheme opens a real device path (the slave). ``GdbStub`` is a GDB server on
-127.0.0.1 whose memory is a byte store (``m`` and ``M`` packets, nothing else).
+registry's serial scheme opens a real device path (the slave).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import socket
 import struct
 import threading
 
 from scripted_peer import HELLO_PAYLOAD
 
 from firmware_bridge.codec import FrameDecoder, encode_frame
-from firmware_bridge.gdbremote import frame_packet
 from firmware_bridge.protocol import Command, Status
 
 MEMORY_BASE = 0x1000
@@ -63,56 +60,3 @@ class PtyPeer:
         for fd in (self._master, self._slave):
             with contextlib.suppress(OSError):
                 os.close(fd)
-
-
-class GdbStub:
-    """A GDB server over a byte store; unset bytes read as 0."""
-
-    def __init__(self) -> None:
-        self.memory: dict[int, int] = {}
-        self._server = socket.create_server(("127.0.0.1", 0))
-        self.url = f"gdb://127.0.0.1:{self._server.getsockname()[1]}?halt=0"
-        self._thread = threading.Thread(target=self._serve, daemon=True)
-        self._thread.start()
-
-    def _answer(self, packet: bytes) -> bytes:
-        if packet.startswith(b"qSupported"):
-            return b"PacketSize=400"
-        if packet == b"?":
-            return b"S05"
-        if packet.startswith(b"m"):
-            address, length = (int(part, 16) for part in packet[1:].split(b","))
-            return bytes(self.memory.get(address + i, 0) for i in range(length)).hex().encode()
-        if packet.startswith(b"M"):
-            head, data = packet[1:].split(b":", 1)
-            address = int(head.split(b",")[0], 16)
-            for i, byte in enumerate(bytes.fromhex(data.decode())):
-                self.memory[address + i] = byte
-            return b"OK"
-        return b"OK" if packet == b"D" else b""
-
-    def _serve(self) -> None:
-        try:
-            conn, _ = self._server.accept()
-        except OSError:
-            return
-        buffer = b""
-        with conn:
-            while True:
-                try:
-                    data = conn.recv(65536)
-                except OSError:
-                    return
-                if not data:
-                    return
-                buffer += data
-                while True:
-                    buffer = buffer.lstrip(b"+-")
-                    end = buffer.find(b"#")
-                    if not buffer.startswith(b"$") or end < 0 or len(buffer) < end + 3:
-                        break
-                    packet, buffer = buffer[1:end], buffer[end + 3 :]
-                    conn.sendall(b"+" + frame_packet(self._answer(packet)))
-
-    def close(self) -> None:
-        self._server.close()

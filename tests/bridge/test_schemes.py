@@ -18,7 +18,8 @@ from typing import Any
 import pytest
 from bridge_support import sim_url
 from elftools.elf.elffile import ELFFile
-from fake_peers import MEMORY_BASE, GdbStub, PtyPeer
+from fake_peers import MEMORY_BASE, PtyPeer
+from gdb_stub import MemoryStub
 from scripted_peer import ScriptedPeer
 
 from firmware_bridge import humanoid, protocol, schemes
@@ -139,7 +140,7 @@ def test_serial_device_path_opens_a_firmware_on_a_uart() -> None:
 
 
 def test_gdb_is_memory_only() -> None:
-    stub = GdbStub()
+    stub = MemoryStub()
     try:
         with open_target(stub.url) as target:
             assert isinstance(target, GdbRemoteTarget)
