@@ -131,6 +131,18 @@ def test_link_and_argument_errors(capsys, argv: list[str], message: str) -> None
     assert len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize(("command", "missing"), [
+    ("info", "no handshake"), ("params", "no parameters"), ("log", "no firmware log"),
+])
+def test_protocol_commands_on_a_memory_only_link_say_what_is_missing(
+        capsys, native_file, command: str, missing: str) -> None:
+    url = f"elf://{native_file(SIM_LIBRARY)}"
+    code, out, err = run_cli(capsys, command, url)
+    assert code == 1 and out == ""
+    assert err.strip() == (f"workbench: error: {url}: {missing} over this link "
+                           "(memory access only: read and write work)")
+
+
 def _cli_env() -> dict[str, str]:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")

@@ -23,6 +23,6 @@ def print_json(value: Any) -> None:
 def require_part(target: LinkTarget, part: Part | None, what: str) -> Part:
     """``part`` of ``target``, or a ``UserError`` saying the link does not offer ``what``."""
     if part is None:
-        raise UserError(f"{target.url} offers no {what} (a memory-only link: use read, write "
-                        "or vars with it)")
+        raise UserError(f"{target.url}: no {what} over this link (memory access only: read "
+                        "and write work)")
     return part
