@@ -14,13 +14,10 @@ import enum
 import math
 import struct
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from .engine import RequestEngine
 from .errors import ProtocolError
 from .protocol import Capability, PayloadReader
-
-if TYPE_CHECKING:
-    from .engine import RequestEngine
 
 
 class MotionCommand(enum.IntEnum):
@@ -213,8 +210,6 @@ class HumanoidMotion:
 
 def motion_for(target: object) -> HumanoidMotion | None:
     """The motion client of a protocol target that announces ``Capability.MOTION``, else None."""
-    from .engine import RequestEngine
-
     if not isinstance(target, RequestEngine):
         return None
     if not target.hello.capabilities & Capability.MOTION:
