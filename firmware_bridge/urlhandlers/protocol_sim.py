@@ -8,8 +8,9 @@ is a per-user state file, so tuned parameters survive a restart of the workbench
 simulated MuJoCo body (the default); ``seed=N`` fixes the body's random sensor noise. The port
 also tells where the ELF and the linker map of the running firmware are (``elf_path``,
 ``map_path``) and offers the body as ``robot`` (a :class:`~firmware_bridge.sim.robot.SimRobot`:
-push, reset_standing, lay, ground_truth; ``None`` without a body). One ``sim://`` port can be
-open per process.
+push, reset_standing, lay, ground_truth; ``None`` without a body), which a target opened through
+the registry (``firmware_bridge.schemes``) offers as ``target.body``. One ``sim://`` port can
+be open per process.
 """
 
 from __future__ import annotations
