@@ -4,7 +4,8 @@ It lets the workbench inspect any firmware, with no driver of ours on the target
 GDB server: QEMU's gdbstub, OpenOCD, pyOCD or a J-Link GDB server. Only memory is offered
 (``m``/``M`` packets, with checksums and ``+``/``-`` acknowledgements, the packet size from
 ``qSupported``): the variable tree, the watch list and polled plots work; streaming,
-parameters and logs do not, and ``capabilities`` says so.
+parameters and logs do not: ``capabilities`` says so, and those parts of ``api.LinkTarget``
+are ``None``.
 
 Halting: QEMU's gdbstub halts the guest while it serves a packet and swallows one sent while
 the guest runs. So by default (``halt=1``) every access interrupts the target (``\\x03``, then
@@ -28,7 +29,8 @@ from urllib.parse import parse_qs, urlsplit
 
 from .api import ByteOrder
 from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout
-from .protocol import Capability, Status
+from .memory_only import MemoryOnlyTarget
+from .protocol import Status
 
 DEFAULT_PACKET_SIZE = 400  # what a stub that announces nothing must still accept
 MAX_READ_CHUNK = 4096
@@ -199,11 +201,8 @@ class RspConnection:
             self._sock.close()
 
 
-class GdbRemoteTarget:
-    """A ``MemoryTarget`` over a GDB server; see the module docstring. Thread-safe."""
-
-    capabilities = Capability.MEMORY | Capability.READ_MANY | Capability.MASKED_WRITE
-    hello = None  # no handshake, no build-id: the caller vouches for the ELF
+class GdbRemoteTarget(MemoryOnlyTarget):
+    """A memory-only target over a GDB server; see the module docstring. Thread-safe."""
 
     def __init__(
         self,
@@ -214,13 +213,8 @@ class GdbRemoteTarget:
         halt: bool = True,
         url: str = "",
     ) -> None:
-        if byte_order not in ("little", "big"):
-            raise ValueError(f"byte order {byte_order!r}")
-        if address_size not in (2, 4, 8):
-            raise ValueError(f"address size {address_size}")
+        super().__init__(byte_order, address_size)
         self._conn = connection
-        self._byte_order: ByteOrder = byte_order
-        self._address_size = address_size
         self.halt = halt
         self.url = url or connection.name
         self._lock = threading.RLock()
@@ -254,14 +248,6 @@ class GdbRemoteTarget:
             self._resume()
 
     # --- MemoryTarget --------------------------------------------------------------------
-
-    @property
-    def byte_order(self) -> ByteOrder:
-        return self._byte_order
-
-    @property
-    def address_size(self) -> int:
-        return self._address_size
 
     @property
     def max_payload(self) -> int:
@@ -427,12 +413,6 @@ class GdbRemoteTarget:
                     self._conn.send_packet(b"D")
                     self._conn.read_packet()
             self._conn.close()
-
-    def __enter__(self) -> GdbRemoteTarget:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def parse_gdb_url(url: str) -> tuple[str, int, bool]:
