@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 if TYPE_CHECKING:  # only for annotations: these modules import this one
     from .engine import LinkStats
     from .messages import Subscription
+    from .params import ParamInfo
     from .protocol import (
         Capability,
         Hello,
         LogLevel,
         LogMessage,
         MemRegion,
-        ParamInfo,
         StatusRecord,
     )
     from .sim.robot import SimRobot

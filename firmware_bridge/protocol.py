@@ -393,28 +393,3 @@ def decode_mem_regions(payload: bytes, address_size: int) -> list[MemRegion]:
         name = r.text8()
         regions.append(MemRegion(start, length, bool(flags & 1), bool(flags & 2), name))
     return regions
-
-
-# The parameter codecs moved to ``params``, the humanoid's to ``humanoid``; these names stay
-# importable from here until the callers are updated (PEP 562 module __getattr__: no import
-# cycle, no eager import).
-_MOVED_TO_PARAMS = frozenset({
-    "ParamType", "ParamInfo", "ParamValue", "encode_param_id", "encode_param_set",
-})
-_MOVED_TO_HUMANOID = frozenset({
-    "MotionCommand", "MotionModule", "HeadPath", "SupportFoot", "SPECIAL_BY_NAME",
-    "encode_select", "encode_walk", "decode_walk", "encode_special_action",
-    "SpecialActionInfo", "encode_head_path", "encode_calibrate_gyro", "MotionState",
-})
-
-
-def __getattr__(name: str) -> object:
-    if name in _MOVED_TO_PARAMS:
-        from . import params
-
-        return getattr(params, name)
-    if name in _MOVED_TO_HUMANOID:
-        from . import humanoid
-
-        return getattr(humanoid, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

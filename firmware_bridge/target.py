@@ -18,11 +18,10 @@ from typing import TYPE_CHECKING, Any
 
 import serial
 
-from ._legacy import LegacyStatusClient, LegacyTargetMethods
 from .api import ByteOrder
 from .engine import PIPELINE_WINDOW, READER_POLL_S, LinkStats, RequestEngine
 from .errors import ProtocolError, RemoteError
-from .messages import LogClient, Notification, Subscription
+from .messages import LogClient, Notification, StatusClient, Subscription
 from .params import ParamClient
 from .protocol import (
     Capability,
@@ -47,7 +46,7 @@ __all__ = [
 _FROM_PORT: Any = object()  # "not given": take it from the port, which may name it (sim://)
 
 
-class Target(LegacyTargetMethods, RequestEngine):
+class Target(RequestEngine):
     """A firmware over one open port; see the module docstring. Thread-safe."""
 
     def __init__(
@@ -72,8 +71,8 @@ class Target(LegacyTargetMethods, RequestEngine):
         self.params: ParamClient | None = (
             ParamClient(self) if announced & Capability.PARAMETERS else None)
         self.log: LogClient | None = LogClient(self) if announced & Capability.LOG else None
-        self.status: LegacyStatusClient | None = (
-            LegacyStatusClient(self) if announced & Capability.STATUS else None)
+        self.status: StatusClient | None = (
+            StatusClient(self) if announced & Capability.STATUS else None)
         self.streams: StreamService | None = (
             StreamService(self) if announced & Capability.STREAMING else None)
 
@@ -201,12 +200,3 @@ class Target(LegacyTargetMethods, RequestEngine):
     def mem_regions(self) -> list[MemRegion]:
         """The memory regions the firmware lets us read or write (MEM_REGIONS)."""
         return decode_mem_regions(self.request(Command.MEM_REGIONS), self.address_size)
-
-
-def __getattr__(name: str) -> object:
-    # ``open_target`` moved to the URL registry; importable from here until callers move.
-    if name == "open_target":
-        from .schemes import open_target
-
-        return open_target
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -18,8 +18,8 @@ from wait_support import wait_for
 
 from firmware_bridge.errors import LinkError, TargetError
 from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
+from firmware_bridge.schemes import open_target
 from firmware_bridge.stream import Streamer, StreamError
-from firmware_bridge.target import open_target
 from workbench.acquire.acquisition import Acquisition
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.channels import ChannelSpec, resolve_channels

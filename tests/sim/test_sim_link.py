@@ -44,7 +44,7 @@ def test_a_joint_offset_parameter_moves_the_servo(sim_link) -> None:
     robot = link.port.robot
     # An assembly offset of +100 units says the joint's zero is 100 units further on: the
     # firmware sends 100 units more for the same target, so the real joint turns 29 degrees.
-    link.target.param_set("joint.head_pan.offset", 100)
+    link.target.params.set("joint.head_pan.offset", 100)
     expected = 100 * math.radians(300.0) / 1024.0
     wait_for(lambda: abs(robot.joint_angles()[HEAD_PAN] - expected) < 0.01, "the offset move")
 
@@ -85,12 +85,12 @@ def test_status_queries_counted_by_firmware_and_servos_agree(sim_link) -> None:
     def firmware_queries() -> int:
         return struct.unpack("<I", link.target.read_memory(stats, 4))[0]
 
-    wait_for(lambda: link.target.status().cycle_counter > 50, "50 cycles")
+    wait_for(lambda: link.target.status.get().cycle_counter > 50, "50 cycles")
     per_cycle = firmware_queries()
     # The servo side: replies per cycle on both buses (only READs are answered at level 1).
-    c0, r0 = link.target.status().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
-    wait_for(lambda: link.target.status().cycle_counter > c0 + 100, "100 more cycles")
-    c1, r1 = link.target.status().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
+    c0, r0 = link.target.status.get().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
+    wait_for(lambda: link.target.status.get().cycle_counter > c0 + 100, "100 more cycles")
+    c1, r1 = link.target.status.get().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
     servo_rate = (r1 - r0) / (c1 - c0)
     assert 20 <= per_cycle <= 32
     assert abs(servo_rate - per_cycle) <= 2.0
@@ -98,7 +98,7 @@ def test_status_queries_counted_by_firmware_and_servos_agree(sim_link) -> None:
 
 def test_joint_model_defaults_match_the_body_wiring(sim_link) -> None:
     link = sim_link(realtime="0")
-    values = {info.name: info.value for info in link.target.param_list()}
+    values = {info.name: info.value for info in link.target.params.list()}
     for j in JOINTS:
         prefix = f"joint.{j.name}."
         assert values[prefix + "id"] == j.servo_id, j.name
@@ -113,11 +113,11 @@ def test_without_a_body_the_buses_are_silent_and_the_firmware_stays_healthy(sim_
     link = sim_link(realtime="0", body="0")
     assert link.port.robot is None
     stats = link.address("robot_bus_stats")
-    wait_for(lambda: link.target.status().cycle_counter > 100, "100 cycles")
+    wait_for(lambda: link.target.status.get().cycle_counter > 100, "100 cycles")
     queries, timeouts, total_timeouts = struct.unpack(
         "<III", link.target.read_memory(stats, 12))
     assert queries == 0 and timeouts > 0 and total_timeouts > 100
-    assert link.target.status().overruns == 0
+    assert link.target.status.get().overruns == 0
 
 
 def test_workbench_info_still_works_on_the_simulated_robot(sim_library, capsys) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from firmware_bridge.protocol import MotionCommand, MotionModule, encode_select
+from firmware_bridge.humanoid import MotionCommand, MotionModule, encode_select
 from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.simbody import JOINT_NAMES
 

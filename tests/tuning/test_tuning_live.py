@@ -21,8 +21,9 @@ from firmware_bridge.errors import LinkError, TargetError
 from firmware_bridge.links import open_link
 from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from firmware_bridge.protocol import Command
+from firmware_bridge.schemes import open_target
 from firmware_bridge.stream import StreamLimits
-from firmware_bridge.target import Target, open_target
+from firmware_bridge.target import Target
 from workbench.acquire.acquisition import Acquisition, ChannelSpec
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.session import Session
@@ -95,7 +96,7 @@ def sim(native_file) -> Iterator[tuple[Target, Session, object]]:
 
 def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
     target, session, robot = sim
-    found = ctl.discover(target.param_list())
+    found = ctl.discover(target.params.list())
     # A plot already streams a variable on the same target: it must keep every sample.
     store = SampleStore()
     plots = Acquisition(session, store, mode="stream")
@@ -139,7 +140,7 @@ def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
     out = pulse.channels["balance_state.pid[0].output"]
     inside = np.abs(total) < base - 0.05 - 1e-3
     assert np.allclose(out[inside], total[inside], atol=1e-6)
-    assert target.param_get(LIMIT) == pytest.approx(base)
+    assert target.params.get(LIMIT) == pytest.approx(base)
     assert streams_in_use(target) == 0  # the run's stream is gone, the plot's stopped
 
 
@@ -165,7 +166,7 @@ def test_plots_rebuilt_during_an_experiment_leave_its_stream_alone(sim) -> None:
     worker.start()
     try:
         run = live.run_live(StepSpec(OFFSET, 10.0, None, 0.3, 1.2), target, session,
-                            controllers=ctl.discover(target.param_list()), robot=robot)
+                            controllers=ctl.discover(target.params.list()), robot=robot)
     finally:
         worker.join()
         plots[-1].stop()
@@ -229,7 +230,7 @@ def posix(posix_firmware, native_file) -> Iterator[tuple[Target, Session]]:
 def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
     target, session = posix
     assert target.url.startswith("socket://")
-    found = ctl.discover(target.param_list())
+    found = ctl.discover(target.params.list())
     pulse = live.run_live(StepSpec(OFFSET, 10.0, 0.2, 0.2, 0.8), target, session,
                           controllers=found)
     assert_streamed_on_cycles(pulse)
@@ -251,7 +252,7 @@ def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
     first = step.t[np.flatnonzero(np.abs(streamed - base) > 1e-6)[0]]
     assert step.event_s < first <= step.event_s + 0.01 * (step.summary["write_window_cycles"]
                                                             + 1) + 1e-9
-    assert target.param_get(LIMIT) == pytest.approx(base)
+    assert target.params.get(LIMIT) == pytest.approx(base)
     assert session.read(OFFSET) == 0
 
     polled = live.run_live(StepSpec(OFFSET, -3.0, None, 0.2, 0.8), target, session,
@@ -264,7 +265,7 @@ def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
 
 def test_refused_experiments_change_nothing(posix) -> None:
     target, session = posix
-    limit_before = target.param_get(LIMIT)
+    limit_before = target.params.get(LIMIT)
     cases = [
         (StepSpec("no_such_thing", 1.0), "no parameter or variable named 'no_such_thing'"),
         (StepSpec(LIMIT, 5.0), r"outside its registered range 0\.\.0\.5"),
@@ -278,7 +279,7 @@ def test_refused_experiments_change_nothing(posix) -> None:
             live.run_live(spec, target, session, record=[OFFSET])
     with pytest.raises(live.LiveError, match="needs the simulated body"):
         live.run_live(PushSpec(5.0), target, session)
-    assert target.param_get(LIMIT) == limit_before
+    assert target.params.get(LIMIT) == limit_before
     assert session.read(OFFSET) == 0
     assert streams_in_use(target) == 0  # not even a stream was configured
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from firmware_bridge.protocol import ParamInfo, ParamType
+from firmware_bridge.params import ParamInfo, ParamType
 from workbench.tuning import controllers, gainsets
 from workbench.tuning.editor import GainEditor
 from workbench.tuning.metrics import response

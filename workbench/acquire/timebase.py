@@ -84,7 +84,7 @@ class TargetClock:
             raw = self.target.read_memory(self.address, self.decoder.length)
             return int(self.decoder.decode_bytes(raw, self.order))
         if self.status:
-            return int(self.target.status().cycle_counter)
+            return int(self.target.status.get().cycle_counter)
         return None
 
     def now_s(self) -> float:

@@ -18,17 +18,14 @@ import argparse
 import sys
 from typing import Any
 
-from firmware_bridge.links import open_link
-from firmware_bridge.protocol import Capability
-from firmware_bridge.target import Target
+from firmware_bridge.api import LinkTarget
+from firmware_bridge.sim.robot import SimRobot
 from workbench.acquire.session import Session
-from workbench.introspect.program import IntrospectError
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
 from workbench.tuning.experiments import TILT, PushSpec, Run, StepSpec, write_csv
 
 from .cmd_read import add_target_arguments, open_session
-from .cmd_vars import load_program
 from .common import UserError, print_json
 
 
@@ -71,30 +68,19 @@ def _spec(args: argparse.Namespace) -> PushSpec | StepSpec:
         raise UserError(str(exc)) from None
 
 
-def _open(args: argparse.Namespace) -> tuple[Any, Session, Any]:
+def _open(args: argparse.Namespace) -> tuple[LinkTarget, Session, SimRobot | None]:
     """Target, session and, behind sim://, the simulated body (for pushes and ground truth)."""
-    if not args.url.startswith("sim://"):
-        target, session = open_session(args)
-        return target, session, None
-    port = open_link(args.url)
-    target = Target(port, url=args.url, timeout=args.timeout)
-    try:
-        map_path = str(target.map_path) if target.map_path else None
-        program = load_program(str(target.elf_path), map_path)
-        return target, Session(program, target, force=args.force), getattr(port, "robot", None)
-    except (IntrospectError, UserError) as exc:
-        target.close()
-        raise UserError(str(exc)) from None
+    target, session = open_session(args)
+    return target, session, target.body
 
 
 def run(args: argparse.Namespace) -> int:
     spec = _spec(args)
     target, session, robot = _open(args)
     with target:
-        hello = getattr(target, "hello", None)
         found: list[ctl.Controller] = []
-        if hello is not None and hello.capabilities & Capability.PARAMETERS:
-            found = ctl.discover(target.param_list())
+        if target.params is not None:
+            found = ctl.discover(target.params.list())
         try:
             result = live.run_live(spec, target, session, record=args.record,
                                    controllers=found, robot=robot,

@@ -28,10 +28,10 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from firmware_bridge.codec import Frame
+from firmware_bridge.engine import LinkStats
 from firmware_bridge.errors import LinkError, TargetError
 from firmware_bridge.links import DEFAULT_BAUDRATE
 from firmware_bridge.protocol import Capability, Hello, LogLevel, LogMessage, StatusRecord
-from firmware_bridge.target import LinkStats
 from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError, Program
 

@@ -7,18 +7,11 @@ model stays the one layer between the windows and ``firmware_bridge``.
 
 from __future__ import annotations
 
+from firmware_bridge.engine import LinkStats
+from firmware_bridge.humanoid import HeadPath, MotionModule, MotionState
 from firmware_bridge.links import DEFAULT_BAUDRATE
-from firmware_bridge.protocol import (
-    Capability,
-    HeadPath,
-    LogLevel,
-    MotionModule,
-    MotionState,
-    ParamInfo,
-    ParamType,
-    StatusRecord,
-)
-from firmware_bridge.target import LinkStats
+from firmware_bridge.params import ParamInfo, ParamType
+from firmware_bridge.protocol import Capability, LogLevel, StatusRecord
 
 __all__ = [
     "DEFAULT_BAUDRATE",

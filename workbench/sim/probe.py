@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from firmware_bridge.protocol import MotionCommand, MotionState
+from firmware_bridge.humanoid import MotionCommand, MotionState
 from firmware_bridge.sim.direct import DirectLink
 from firmware_bridge.simbody import JOINT_NAMES
 from workbench.acquire.session import Session

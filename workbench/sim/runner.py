@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from firmware_bridge.errors import RemoteError
-from firmware_bridge.protocol import MotionCommand, encode_special_action, encode_walk
+from firmware_bridge.humanoid import MotionCommand, encode_special_action, encode_walk
 from firmware_bridge.sim.direct import DirectLink
 from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.robot import SimRobot

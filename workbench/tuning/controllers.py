@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from firmware_bridge.protocol import ParamInfo
+from firmware_bridge.params import ParamInfo
 
 GAIN_TERMS = ("kp", "ki", "kd")
 #: Words whose swap makes two controllers partners (edited together when linked).

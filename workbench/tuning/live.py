@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 
 from firmware_bridge.errors import TargetError
-from firmware_bridge.protocol import Capability, MotionModule
+from firmware_bridge.humanoid import HumanoidMotion, MotionModule, motion_for
+from firmware_bridge.protocol import Capability
 from workbench.acquire.channels import Channel, ChannelSpec, NotPlottable, resolve_channels
 from workbench.acquire.recording import STALL_S, Recording
 from workbench.acquire.session import Session
@@ -124,13 +125,15 @@ def run_live(spec: Spec, target: Any, session: Session | None, *,
     clock = recorder.clock
     truth = TruthSampler(robot, round(period_s * 1e6)) if robot is not None else None
     walking = isinstance(spec, PushSpec) and spec.walking
+    motion = _motion(target) if walking else None
     events: list[tuple[float, float]] = []  # (time, value) of each write, for a parameter
     brackets: list[int] = []
     try:
         if walking:
             assert isinstance(spec, PushSpec)
-            target.select_module(MotionModule.WALK)
-            target.walk(spec.walk_vx, 0.0, 0.0)
+            assert motion is not None
+            motion.select(MotionModule.WALK)
+            motion.walk(spec.walk_vx, 0.0, 0.0)
         if truth is not None:
             truth.install()
         start_s = recorder.start()
@@ -163,9 +166,9 @@ def run_live(spec: Spec, target: Any, session: Session | None, *,
             finally:
                 if truth is not None:
                     truth.remove()
-                if walking:
+                if motion is not None:
                     with contextlib.suppress(TargetError):
-                        target.stop_motion()
+                        motion.stop()
     return _assemble(spec, label, dict(gains), recorder, truth, stepper, events, brackets,
                      start_s, start_s + spec.seconds, event_s, period_s, clock)
 
@@ -188,7 +191,7 @@ def _read_gains(target: Any, controllers: Sequence[Controller]) -> dict[str, flo
     hello = getattr(target, "hello", None)
     if hello is None or not hello.capabilities & Capability.PARAMETERS:
         return {}
-    return {n: float(target.param_get(n)) for c in controllers for n in c.gain_names()}
+    return {n: float(target.params.get(n)) for c in controllers for n in c.gain_names()}
 
 
 def _assemble(spec: Spec, label: str, gains: dict[str, float], recorder: Recording,
@@ -241,3 +244,10 @@ def _assemble(spec: Spec, label: str, gains: dict[str, float], recorder: Recordi
     if not math.isfinite(run.event_s):
         raise TargetError("the event time was not measured")
     return run
+
+
+def _motion(target: Any) -> HumanoidMotion:
+    motion = motion_for(target)
+    if motion is None:
+        raise LiveError("a walking push needs a firmware that takes motion commands")
+    return motion

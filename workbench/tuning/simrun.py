@@ -18,16 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
+from firmware_bridge.humanoid import MotionCommand, MotionModule, encode_select, encode_walk
 from firmware_bridge.native import SIM_LIBRARY, native_path
-from firmware_bridge.protocol import (
-    Command,
-    MotionCommand,
-    MotionModule,
-    ParamInfo,
-    encode_param_id,
-    encode_select,
-    encode_walk,
-)
+from firmware_bridge.params import ParamInfo, encode_param_id
+from firmware_bridge.protocol import Command
 from firmware_bridge.sim.direct import DirectLink
 from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.library import SimLibrary

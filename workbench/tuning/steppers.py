@@ -13,7 +13,8 @@ from __future__ import annotations
 from typing import Any
 
 from firmware_bridge.errors import RemoteError
-from firmware_bridge.protocol import Capability, ParamType, Status
+from firmware_bridge.params import ParamType
+from firmware_bridge.protocol import Capability, Status
 from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 from workbench.introspect.values import Codec, ValueInputError
@@ -49,7 +50,7 @@ class ParamStepper(Stepper):
     def __init__(self, target: Any, name: str, amplitude: float) -> None:
         self.target = target
         self.name = name
-        info = target.param_info(name)
+        info = target.params.info(name)
         if info.read_only:
             raise LiveError(f"parameter {name} is read-only")
         if info.type is ParamType.BOOL:
@@ -66,7 +67,7 @@ class ParamStepper(Stepper):
 
     def set(self, value: float) -> float:
         self.changed = True
-        stored = float(self.target.param_set(self.name, round(value) if self.is_int else value))
+        stored = float(self.target.params.set(self.name, round(value) if self.is_int else value))
         return stored
 
 
