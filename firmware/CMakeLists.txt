@@ -63,6 +63,7 @@ add_library(fw_core STATIC
   core/crc16.c
   core/frame.c
   core/fw_main.c
+  core/fw_platform.c
   core/log.c
   core/mem.c
   core/param.c

@@ -11,29 +11,26 @@
 
 attitude_state_t attitude_state;
 
+#define P PARAM_FLAG_PERSISTENT
+
 static const param_def_t attitude_params[] = {
-    {"attitude.drift_compensation", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
-     "Estimate the gyro bias from the accelerometers (complementary filter)", {.u = 0}, {.u = 1},
-     {.u = 1}, &attitude_state.enabled},
-    {"attitude.kp", PARAM_F32, PARAM_FLAG_PERSISTENT, "1/s",
-     "Complementary filter: pull of the tilt estimate toward the accelerometers", {.f = 0.0f},
-     {.f = 20.0f}, {.f = 1.0f}, &attitude_state.kp},
-    {"attitude.ki", PARAM_F32, PARAM_FLAG_PERSISTENT, "1/s^2",
-     "Complementary filter: gyro bias learning rate", {.f = 0.0f}, {.f = 5.0f}, {.f = 0.2f},
-     &attitude_state.ki},
-    {"attitude.accel_gate", PARAM_F32, PARAM_FLAG_PERSISTENT, "g",
-     "Use the accelerometers only while their magnitude is within 1 g +- this", {.f = 0.01f},
-     {.f = 1.0f}, {.f = 0.15f}, &attitude_state.accel_gate_g},
-    {"attitude.bias_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad/s",
-     "Largest learned gyro bias, beyond the calibrated one", {.f = 0.0f}, {.f = 1.0f},
-     {.f = 0.1f}, &attitude_state.bias_limit},
-    {"attitude.realign_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
-     "Jump to the accelerometers' tilt when it differs by more than this while still (0 off)",
-     {.f = 0.0f}, {.f = 90.0f}, {.f = 25.0f}, &attitude_state.realign_deg},
-    {"attitude.realign_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "How long the difference must last before the jump", {.f = 10.0f}, {.f = 5000.0f},
-     {.f = 300.0f}, &attitude_state.realign_ms},
+    PARAM_BOOL("attitude.drift_compensation", attitude_state.enabled, 1, P,
+               "Estimate the gyro bias from the accelerometers (complementary filter)"),
+    PARAM_F32("attitude.kp", attitude_state.kp, 0.0f, 20.0f, 1.0f, P, "1/s",
+              "Complementary filter: pull of the tilt estimate toward the accelerometers"),
+    PARAM_F32("attitude.ki", attitude_state.ki, 0.0f, 5.0f, 0.2f, P, "1/s^2",
+              "Complementary filter: gyro bias learning rate"),
+    PARAM_F32("attitude.accel_gate", attitude_state.accel_gate_g, 0.01f, 1.0f, 0.15f, P, "g",
+              "Use the accelerometers only while their magnitude is within 1 g +- this"),
+    PARAM_F32("attitude.bias_limit", attitude_state.bias_limit, 0.0f, 1.0f, 0.1f, P, "rad/s",
+              "Largest learned gyro bias, beyond the calibrated one"),
+    PARAM_F32("attitude.realign_deg", attitude_state.realign_deg, 0.0f, 90.0f, 25.0f, P, "deg",
+              "Jump to the accelerometers' tilt when it differs by more than this while still "
+              "(0 off)"),
+    PARAM_F32("attitude.realign_ms", attitude_state.realign_ms, 10.0f, 5000.0f, 300.0f, P, "ms",
+              "How long the difference must last before the jump"),
 };
+#undef P
 
 unsigned attitude_register_params(void)
 {

@@ -17,30 +17,23 @@
 
 balance_state_t balance_state;
 
-#define B_F(v) {.f = (v)}
+#define P PARAM_FLAG_PERSISTENT
 #define GAINS(grp, name, kp_def, ki_def, kd_def)                                               \
-    {"balance." name ".kp", PARAM_F32, PARAM_FLAG_PERSISTENT, "s",                             \
-     "Proportional gain: rad of correction per rad/s", B_F(-2), B_F(2), B_F(kp_def),              \
-     &balance_state.pid[grp].kp},                                                              \
-    {"balance." name ".ki", PARAM_F32, PARAM_FLAG_PERSISTENT, "",                              \
-     "Integral gain: rad of correction per rad of accumulated tilt", B_F(-10), B_F(10),        \
-     B_F(ki_def),                                                                              \
-     &balance_state.pid[grp].ki},                                                              \
-    {"balance." name ".kd", PARAM_F32, PARAM_FLAG_PERSISTENT, "s^2",                           \
-     "Derivative gain: rad of correction per rad/s^2", B_F(-0.2f), B_F(0.2f), B_F(kd_def),         \
-     &balance_state.pid[grp].kd}
+    PARAM_F32("balance." name ".kp", balance_state.pid[grp].kp, -2.0f, 2.0f, kp_def, P, "s",   \
+              "Proportional gain: rad of correction per rad/s"),                               \
+    PARAM_F32("balance." name ".ki", balance_state.pid[grp].ki, -10.0f, 10.0f, ki_def, P, "",  \
+              "Integral gain: rad of correction per rad of accumulated tilt"),                 \
+    PARAM_F32("balance." name ".kd", balance_state.pid[grp].kd, -0.2f, 0.2f, kd_def, P, "s^2", \
+              "Derivative gain: rad of correction per rad/s^2")
 
 static const param_def_t balance_params[] = {
-    {"balance.enable", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "", "Balance control on", {.u = 0},
-     {.u = 1}, {.u = 1}, &balance_state.enabled},
-    {"balance.output_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad",
-     "Largest correction of any joint", B_F(0), B_F(0.5f), B_F(0.5f), &balance_state.output_limit},
-    {"balance.fade_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "Time a leg's correction takes to fade in or out when the support foot changes",
-     B_F(10), B_F(1000), B_F(120), &balance_state.fade_ms},
-    {"balance.i_limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad",
-     "Largest integral term of any controller (anti-windup)", B_F(0), B_F(0.5f), B_F(0.1f),
-     &balance_state.i_limit},
+    PARAM_BOOL("balance.enable", balance_state.enabled, 1, P, "Balance control on"),
+    PARAM_F32("balance.output_limit", balance_state.output_limit, 0.0f, 0.5f, 0.5f, P, "rad",
+              "Largest correction of any joint"),
+    PARAM_F32("balance.fade_ms", balance_state.fade_ms, 10.0f, 1000.0f, 120.0f, P, "ms",
+              "Time a leg's correction takes to fade in or out when the support foot changes"),
+    PARAM_F32("balance.i_limit", balance_state.i_limit, 0.0f, 0.5f, 0.1f, P, "rad",
+              "Largest integral term of any controller (anti-windup)"),
     /* Tuned on the simulated robot (tests/sim/test_motion_scenarios.py): the ankles' roll
      * damps the sway of walking and kicking (the zigzag falls without it); the ankles' pitch
      * halves the tuner's held-out cost (cost.py: 2.68 -> 1.64 at 0.03) and cuts the standing
@@ -58,6 +51,7 @@ static const param_def_t balance_params[] = {
     GAINS(BALANCE_SHOULDER_PITCH, "shoulder_pitch", 0.0f, 0.0f, 0.0f),
     GAINS(BALANCE_SHOULDER_ROLL, "shoulder_roll", 0.0f, 0.0f, 0.0f),
 };
+#undef P
 
 unsigned balance_register_params(void)
 {

@@ -13,37 +13,31 @@
 
 head_reflex_state_t head_reflex_state;
 
+#define P PARAM_FLAG_PERSISTENT
+
 static const param_def_t head_reflex_params[] = {
-    {"reflex.enable", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "", "Head reflex on", {.u = 0},
-     {.u = 1}, {.u = 1}, &head_reflex_state.enabled},
-    {"reflex.on_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
-     "Fire when the tilt exceeds this", {.f = 5.0f}, {.f = 90.0f}, {.f = 40.0f},
-     &head_reflex_state.on_deg},
-    {"reflex.off_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
-     "Release when the tilt has stayed below this for release_ms", {.f = 0.0f}, {.f = 90.0f},
-     {.f = 20.0f}, &head_reflex_state.off_deg},
-    {"reflex.freefall_g", PARAM_F32, PARAM_FLAG_PERSISTENT, "g",
-     "Fire when the acceleration magnitude drops below this", {.f = 0.0f}, {.f = 1.0f},
-     {.f = 0.35f}, &head_reflex_state.freefall_g},
-    {"reflex.release_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
-     "Calm time before the reflex releases", {.u = 0}, {.u = 10000}, {.u = 500},
-     &head_reflex_state.release_ms},
-    {"reflex.filter", PARAM_F32, PARAM_FLAG_PERSISTENT, "",
-     "Low-pass factor p of the accelerations (out = in (1 - p) + out p)", {.f = 0.0f},
-     {.f = 0.95f}, {.f = 0.6f}, &head_reflex_state.filter},
-    {"reflex.use_attitude", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
-     "Judge the tilt of the attitude filter (gyros and accelerometers), not of the "
-     "accelerometers alone", {.u = 0}, {.u = 1}, {.u = 1}, &head_reflex_state.use_attitude},
-    {"reflex.lead_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "Look-ahead: fire when tilt + tilt rate x lead exceeds on_deg", {.f = 0.0f},
-     {.f = 1000.0f}, {.f = 150.0f}, &head_reflex_state.lead_ms},
-    {"reflex.freefall_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "How long the acceleration must stay below freefall_g", {.f = 0.0f}, {.f = 1000.0f},
-     {.f = 60.0f}, &head_reflex_state.freefall_ms},
-    {"reflex.safe_tilt_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
-     "Head tilt of the safe pose (chin to the chest)", {.f = -40.0f}, {.f = 60.0f}, {.f = 50.0f},
-     &head_reflex_state.safe_tilt_deg},
+    PARAM_BOOL("reflex.enable", head_reflex_state.enabled, 1, P, "Head reflex on"),
+    PARAM_F32("reflex.on_deg", head_reflex_state.on_deg, 5.0f, 90.0f, 40.0f, P, "deg",
+              "Fire when the tilt exceeds this"),
+    PARAM_F32("reflex.off_deg", head_reflex_state.off_deg, 0.0f, 90.0f, 20.0f, P, "deg",
+              "Release when the tilt has stayed below this for release_ms"),
+    PARAM_F32("reflex.freefall_g", head_reflex_state.freefall_g, 0.0f, 1.0f, 0.35f, P, "g",
+              "Fire when the acceleration magnitude drops below this"),
+    PARAM_U16("reflex.release_ms", head_reflex_state.release_ms, 0, 10000, 500, P, "ms",
+              "Calm time before the reflex releases"),
+    PARAM_F32("reflex.filter", head_reflex_state.filter, 0.0f, 0.95f, 0.6f, P, "",
+              "Low-pass factor p of the accelerations (out = in (1 - p) + out p)"),
+    PARAM_BOOL("reflex.use_attitude", head_reflex_state.use_attitude, 1, P,
+               "Judge the tilt of the attitude filter (gyros and accelerometers), not of the "
+               "accelerometers alone"),
+    PARAM_F32("reflex.lead_ms", head_reflex_state.lead_ms, 0.0f, 1000.0f, 150.0f, P, "ms",
+              "Look-ahead: fire when tilt + tilt rate x lead exceeds on_deg"),
+    PARAM_F32("reflex.freefall_ms", head_reflex_state.freefall_ms, 0.0f, 1000.0f, 60.0f, P, "ms",
+              "How long the acceleration must stay below freefall_g"),
+    PARAM_F32("reflex.safe_tilt_deg", head_reflex_state.safe_tilt_deg, -40.0f, 60.0f, 50.0f, P,
+              "deg", "Head tilt of the safe pose (chin to the chest)"),
 };
+#undef P
 
 unsigned head_reflex_register_params(void)
 {

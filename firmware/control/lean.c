@@ -18,24 +18,20 @@
 
 lean_state_t lean_state;
 
-#define L_F(v) {.f = (v)}
+#define P PARAM_FLAG_PERSISTENT
 static const param_def_t lean_params[] = {
-    {"balance.lean.gain", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad/s",
-     "Lean rate per unit of summed ankle-roll load (0: no lean)", L_F(-20), L_F(20), L_F(2),
-     &lean_state.gain},
-    {"balance.lean.filter_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "Time constant of the ankle-roll load's low-pass", L_F(10), L_F(5000), L_F(300),
-     &lean_state.filter_ms},
-    {"balance.lean.limit", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad",
-     "Largest lean (hip and ankle roll of the parallelogram sway)", L_F(0), L_F(0.5f),
-     L_F(0.3f), &lean_state.limit},
-    {"balance.lean.leak_ms", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",
-     "Time constant of the lean's return to upright while standing", L_F(100), L_F(60000),
-     L_F(5000), &lean_state.leak_ms},
-    {"balance.lean.rate_gate", PARAM_F32, PARAM_FLAG_PERSISTENT, "rad/s",
-     "Roll rate above which the lean integrates nothing", L_F(0), L_F(10), L_F(0.2f),
-     &lean_state.rate_gate},
+    PARAM_F32("balance.lean.gain", lean_state.gain, -20.0f, 20.0f, 2.0f, P, "rad/s",
+              "Lean rate per unit of summed ankle-roll load (0: no lean)"),
+    PARAM_F32("balance.lean.filter_ms", lean_state.filter_ms, 10.0f, 5000.0f, 300.0f, P, "ms",
+              "Time constant of the ankle-roll load's low-pass"),
+    PARAM_F32("balance.lean.limit", lean_state.limit, 0.0f, 0.5f, 0.3f, P, "rad",
+              "Largest lean (hip and ankle roll of the parallelogram sway)"),
+    PARAM_F32("balance.lean.leak_ms", lean_state.leak_ms, 100.0f, 60000.0f, 5000.0f, P, "ms",
+              "Time constant of the lean's return to upright while standing"),
+    PARAM_F32("balance.lean.rate_gate", lean_state.rate_gate, 0.0f, 10.0f, 0.2f, P, "rad/s",
+              "Roll rate above which the lean integrates nothing"),
 };
+#undef P
 
 unsigned lean_register_params(void)
 {

@@ -27,17 +27,16 @@ static float fw_cycle_warn_fraction;
 static uint32_t fw_cycle_period_us;
 
 static const param_def_t fw_params[] = {
-    {"core.led_blink_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
-     "Half period of the heartbeat LED", {.u = 20}, {.u = 5000}, {.u = 500}, &fw_led_blink_ms},
-    {"core.warn_overruns", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
-     "Log a warning in the cycle after a timer overrun", {.u = 0}, {.u = 1}, {.u = 1},
-     &fw_warn_overruns},
-    {"core.cycle_warn_fraction", PARAM_F32, PARAM_FLAG_PERSISTENT, "",
-     "Log a warning when a cycle's compute time sets a new maximum above this share of the period",
-     {.f = 0.05f}, {.f = 1.0f}, {.f = 0.8f}, &fw_cycle_warn_fraction},
-    {"core.cycle_period_us", PARAM_U32, PARAM_FLAG_READ_ONLY, "us",
-     "Control-cycle period of this build", {.u = FW_CYCLE_PERIOD_US},
-     {.u = FW_CYCLE_PERIOD_US}, {.u = FW_CYCLE_PERIOD_US}, &fw_cycle_period_us},
+    PARAM_U16("core.led_blink_ms", fw_led_blink_ms, 20, 5000, 500, PARAM_FLAG_PERSISTENT, "ms",
+              "Half period of the heartbeat LED"),
+    PARAM_BOOL("core.warn_overruns", fw_warn_overruns, 1, PARAM_FLAG_PERSISTENT,
+               "Log a warning in the cycle after a timer overrun"),
+    PARAM_F32("core.cycle_warn_fraction", fw_cycle_warn_fraction, 0.05f, 1.0f, 0.8f,
+              PARAM_FLAG_PERSISTENT, "",
+              "Log a warning when a cycle's compute time sets a new maximum above this share of "
+              "the period"),
+    PARAM_U32("core.cycle_period_us", fw_cycle_period_us, FW_CYCLE_PERIOD_US, FW_CYCLE_PERIOD_US,
+              FW_CYCLE_PERIOD_US, PARAM_FLAG_READ_ONLY, "us", "Control-cycle period of this build"),
 };
 
 static uint32_t fw_led_elapsed_us;
@@ -82,8 +81,6 @@ static void fw_check_cycle_time(void)
     }
 }
 
-static const fw_platform_t *fw_platform_in_use;
-
 int fw_init(const fw_platform_t *platform)
 {
     if (!platform_complete(platform)) {
@@ -100,16 +97,16 @@ int fw_init(const fw_platform_t *platform)
     fw_overruns_seen = 0;
     fw_max_warned_ns = 0;
 
-    sched_init(platform);
-    (void)mem_init(platform);
-    param_init(platform);
-    proto_init(platform);
+    fw_platform_install(platform);
+    sched_init();
+    (void)mem_init();
+    param_init();
+    proto_init();
     log_init();
     status_init();
-    stream_init(platform);
+    stream_init();
     (void)PARAM_REGISTER_TABLE(fw_params);
     (void)sched_add_hook(fw_core_cycle);
-    fw_platform_in_use = platform;
     return 0;
 }
 
@@ -122,11 +119,6 @@ void fw_start(void)
     } else {
         log_printf(LOG_LEVEL_INFO, "firmware started, default parameters");
     }
-}
-
-const fw_platform_t *fw_platform(void)
-{
-    return fw_platform_in_use;
 }
 
 void fw_poll(void)

@@ -58,9 +58,6 @@ int fw_init(const fw_platform_t *platform);
  */
 void fw_start(void);
 
-/* The platform given to fw_init(), for modules above the core that drive devices; NULL before. */
-const fw_platform_t *fw_platform(void);
-
 /* One main-loop iteration: handle all PC bytes present, run the control cycle if it is due. */
 void fw_poll(void);
 

@@ -63,4 +63,12 @@ typedef struct {
     size_t (*mem_regions)(fw_mem_region_t *out, size_t max);
 } fw_platform_t;
 
+/*
+ * The platform in use, held here once for every module: fw_init() installs it (a unit test
+ * that starts single modules installs its fake), and modules call fw_platform() whenever they
+ * need a hook rather than keeping a copy. NULL before anything was installed.
+ */
+void fw_platform_install(const fw_platform_t *platform);
+const fw_platform_t *fw_platform(void);
+
 #endif /* FW_PLATFORM_H */

@@ -16,10 +16,9 @@
 
 uint8_t log_level;
 
-static const param_def_t log_level_param = {
-    "core.log_level", PARAM_U8, 0, "",
-    "Lowest priority of log messages sent to the PC: 0 debug, 1 info, 2 warning, 3 error, 4 off",
-    {LOG_LEVEL_DEBUG}, {LOG_LEVEL_OFF}, {LOG_LEVEL_INFO}, &log_level};
+static const param_def_t log_level_param = PARAM_U8(
+    "core.log_level", log_level, LOG_LEVEL_DEBUG, LOG_LEVEL_OFF, LOG_LEVEL_INFO, 0, "",
+    "Lowest priority of log messages sent to the PC: 0 debug, 1 info, 2 warning, 3 error, 4 off");
 
 /* +1 for the NUL vsnprintf always writes; it is not sent. */
 static char log_buf[LOG_HEADER_SIZE + FW_LOG_TEXT_MAX + 1u];

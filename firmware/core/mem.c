@@ -8,15 +8,13 @@
 
 #include "fw_config.h"
 
-static const fw_platform_t *mem_platform;
 static fw_mem_region_t mem_regions[FW_MEM_REGIONS_MAX];
 static size_t mem_count;
 
-size_t mem_init(const fw_platform_t *platform)
+size_t mem_init(void)
 {
     size_t i;
-    mem_platform = platform;
-    mem_count = platform->mem_regions(mem_regions, FW_MEM_REGIONS_MAX);
+    mem_count = fw_platform()->mem_regions(mem_regions, FW_MEM_REGIONS_MAX);
     if (mem_count > FW_MEM_REGIONS_MAX) {
         mem_count = FW_MEM_REGIONS_MAX;
     }
@@ -120,7 +118,7 @@ fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)
         return write_refusal(addr, len);
     }
     dst = target_ptr(addr);
-    mem_platform->irq_lock();
+    fw_platform()->irq_lock();
     /* The source may be the RX buffer itself if the PC writes there; copy forwards or back. */
     if ((uintptr_t)data < (uintptr_t)addr) {
         for (i = len; i > 0; i--) {
@@ -131,7 +129,7 @@ fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)
             dst[i] = data[i];
         }
     }
-    mem_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     return FW_OK;
 }
 
@@ -144,11 +142,11 @@ fw_status_t mem_masked_write(uint64_t addr, const uint8_t *value, const uint8_t 
         return write_refusal(addr, width);
     }
     dst = target_ptr(addr);
-    mem_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (i = 0; i < width; i++) {
         dst[i] = (uint8_t)((dst[i] & (uint8_t)~mask[i]) | (value[i] & mask[i]));
         out[i] = dst[i];
     }
-    mem_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     return FW_OK;
 }

@@ -16,7 +16,7 @@
 #include "fw_platform.h"
 
 /* Fetch the region table from the platform; returns the number of regions. */
-size_t mem_init(const fw_platform_t *platform);
+size_t mem_init(void);
 
 size_t mem_region_count(void);
 const fw_mem_region_t *mem_region(size_t index);

@@ -17,15 +17,13 @@ typedef char param_float_is_32_bits[(sizeof(float) == 4u) ? 1 : -1];
 #define IMAGE_HEADER_SIZE 12u
 #define IMAGE_MAX (IMAGE_HEADER_SIZE + FW_PARAM_MAX * 4u + 2u)
 
-static const fw_platform_t *param_platform;
 static const param_def_t *param_table[FW_PARAM_MAX];
 static uint16_t param_n;
 static uint8_t param_image[IMAGE_MAX];
 
-void param_init(const fw_platform_t *platform)
+void param_init(void)
 {
     uint16_t i;
-    param_platform = platform;
     for (i = 0; i < FW_PARAM_MAX; i++) {
         param_table[i] = 0;
     }
@@ -283,20 +281,20 @@ fw_status_t param_set(uint16_t id, const uint8_t *in)
     if (!acceptable(def, v)) {
         return FW_E_BAD_VALUE;
     }
-    param_platform->irq_lock();
+    fw_platform()->irq_lock();
     store(def, v);
-    param_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     return FW_OK;
 }
 
 void param_defaults(void)
 {
     uint16_t i;
-    param_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (i = 0; i < param_n; i++) {
         store(param_table[i], param_table[i]->def);
     }
-    param_platform->irq_unlock();
+    fw_platform()->irq_unlock();
 }
 
 /* FNV-1a over the persistent parameters' names and types: the layout of an image. */
@@ -344,7 +342,7 @@ fw_status_t param_save(void)
     }
     wire_put_u16(&param_image[pos], crc16_compute(param_image, pos));
     pos += 2u;
-    return param_platform->storage_write(0, param_image, pos) == 0 ? FW_OK : FW_E_STORAGE_ERROR;
+    return fw_platform()->storage_write(0, param_image, pos) == 0 ? FW_OK : FW_E_STORAGE_ERROR;
 }
 
 fw_status_t param_load(void)
@@ -356,13 +354,13 @@ fw_status_t param_load(void)
     size_t pos = IMAGE_HEADER_SIZE;
     uint16_t i;
 
-    if (param_platform->storage_read(0, param_image, IMAGE_HEADER_SIZE) != 0 ||
+    if (fw_platform()->storage_read(0, param_image, IMAGE_HEADER_SIZE) != 0 ||
         wire_get_u32(&param_image[0]) != PARAM_IMAGE_MAGIC ||
         wire_get_u16(&param_image[4]) != PARAM_IMAGE_VERSION ||
         wire_get_u16(&param_image[6]) != count || wire_get_u32(&param_image[8]) != hash) {
         return FW_E_STORAGE_ERROR;
     }
-    if (param_platform->storage_read(IMAGE_HEADER_SIZE, &param_image[IMAGE_HEADER_SIZE],
+    if (fw_platform()->storage_read(IMAGE_HEADER_SIZE, &param_image[IMAGE_HEADER_SIZE],
                                      total - IMAGE_HEADER_SIZE) != 0 ||
         crc16_compute(param_image, total - 2u) != wire_get_u16(&param_image[total - 2u])) {
         return FW_E_STORAGE_ERROR;
@@ -379,7 +377,7 @@ fw_status_t param_load(void)
         }
     }
     pos = IMAGE_HEADER_SIZE;
-    param_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (i = 0; i < param_n; i++) {
         const param_def_t *def = param_table[i];
         if (def->flags & PARAM_FLAG_PERSISTENT) {
@@ -387,6 +385,6 @@ fw_status_t param_load(void)
             pos += param_type_size(def->type);
         }
     }
-    param_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     return FW_OK;
 }

@@ -52,6 +52,35 @@ typedef struct {
     void *ptr;               /* the global that holds the value, of the C type matching type */
 } param_def_t;
 
+/*
+ * One definition per line: PARAM_F32(name, var, min, max, def, flags, unit, help) and its
+ * siblings fill every field by name and take the address of var, which must have the C type
+ * of the parameter (uint8_t for a bool): a float parameter over a uint16_t is a compile error
+ * ("pointer type mismatch"), not a silent misread. PARAM_BOOL has no range and no unit. The
+ * macros share their names with the type constants; only a following "(" makes one a macro.
+ */
+#define PARAM_TYPED_PTR_(ctype, var) ((void *)(1 ? &(var) : (ctype *)0))
+#define PARAM_DEF_(ptype, ctype, field, nm, var, lo, hi, dflt, flg, un, help)                  \
+    {.name = (nm), .type = (ptype), .flags = (flg), .unit = (un), .description = (help),      \
+     .min = {.field = (lo)}, .max = {.field = (hi)}, .def = {.field = (dflt)},                 \
+     .ptr = PARAM_TYPED_PTR_(ctype, var)}
+#define PARAM_BOOL(nm, var, dflt, flg, help)                                                     \
+    PARAM_DEF_(PARAM_BOOL, uint8_t, u, nm, var, 0u, 1u, dflt, flg, "", help)
+#define PARAM_U8(nm, var, lo, hi, dflt, flg, un, help)                                          \
+    PARAM_DEF_(PARAM_U8, uint8_t, u, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_I8(nm, var, lo, hi, dflt, flg, un, help)                                          \
+    PARAM_DEF_(PARAM_I8, int8_t, i, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_U16(nm, var, lo, hi, dflt, flg, un, help)                                         \
+    PARAM_DEF_(PARAM_U16, uint16_t, u, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_I16(nm, var, lo, hi, dflt, flg, un, help)                                         \
+    PARAM_DEF_(PARAM_I16, int16_t, i, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_U32(nm, var, lo, hi, dflt, flg, un, help)                                         \
+    PARAM_DEF_(PARAM_U32, uint32_t, u, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_I32(nm, var, lo, hi, dflt, flg, un, help)                                         \
+    PARAM_DEF_(PARAM_I32, int32_t, i, nm, var, lo, hi, dflt, flg, un, help)
+#define PARAM_F32(nm, var, lo, hi, dflt, flg, un, help)                                         \
+    PARAM_DEF_(PARAM_F32, float, f, nm, var, lo, hi, dflt, flg, un, help)
+
 #define PARAM_NO_ID 0xFFFFu
 
 /* Image format version, bumped when the layout of the image (not the parameter set) changes. */
@@ -59,7 +88,7 @@ typedef struct {
 #define PARAM_IMAGE_MAGIC 0x4D525048u /* "HPRM" little-endian */
 
 /* Empty the registry; modules register again afterwards. */
-void param_init(const fw_platform_t *platform);
+void param_init(void);
 
 /*
  * Register one parameter and set its global to the default. Returns its ID, or PARAM_NO_ID if

@@ -27,7 +27,6 @@
 
 proto_link_t proto_link;
 
-static const fw_platform_t *proto_platform;
 static proto_ext_handler_t proto_ext_handler;
 static uint8_t proto_reply[FW_MAX_PAYLOAD];
 static uint8_t proto_wire[FRAME_WIRE_MAX];
@@ -41,9 +40,8 @@ typedef struct {
     const char *error_log;  /* NULL, or a failure worth an ERROR message after the reply */
 } reply_t;
 
-void proto_init(const fw_platform_t *platform)
+void proto_init(void)
 {
-    proto_platform = platform;
     memset(&proto_link, 0, sizeof proto_link);
     frame_decoder_init(&proto_link.decoder);
     proto_ext_handler = 0;
@@ -64,11 +62,11 @@ int proto_send(uint8_t cmd, const uint8_t *data, size_t len)
 {
     uint8_t seq = proto_link.tx_seq++;
     size_t n = frame_encode(cmd, seq, data, len, proto_wire, sizeof proto_wire);
-    if (n == 0 || proto_platform->pc_tx_space() < n) {
+    if (n == 0 || fw_platform()->pc_tx_space() < n) {
         proto_link.tx_dropped++;
         return -1;
     }
-    if (proto_platform->pc_write(proto_wire, n) != n) {
+    if (fw_platform()->pc_write(proto_wire, n) != n) {
         /* The platform promised the space; a short write means a broken link, not a retry. */
         proto_link.tx_dropped++;
         return -1;
@@ -107,7 +105,7 @@ static void h_hello(const frame_t *req, reply_t *r)
         r->status = FW_E_BAD_LENGTH;
         return;
     }
-    id_len = proto_platform->build_id(build_id, sizeof build_id);
+    id_len = fw_platform()->build_id(build_id, sizeof build_id);
     if (id_len > sizeof build_id) {
         id_len = 0; /* a platform bug; better no build-id than a wrong one */
     }
@@ -197,14 +195,14 @@ static void h_read_many(const frame_t *req, reply_t *r)
         return;
     }
     /* One locked pass, so the ranges form a consistent snapshot of one moment. */
-    proto_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (i = 0; i < count; i++) {
         const uint8_t *e = &req->data[1u + i * entry];
         uint16_t len = wire_get_u16(&e[ADDR_SIZE]);
         (void)mem_read(wire_get_uint(e, ADDR_SIZE), &r->payload[pos], len);
         pos += len;
     }
-    proto_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     r->len = pos;
 }
 
@@ -514,7 +512,7 @@ void proto_poll(void)
     size_t n;
     size_t i;
     frame_t frame;
-    while ((n = proto_platform->pc_read(chunk, sizeof chunk)) > 0) {
+    while ((n = fw_platform()->pc_read(chunk, sizeof chunk)) > 0) {
         for (i = 0; i < n; i++) {
             switch (frame_decode_byte(&proto_link.decoder, chunk[i], &frame)) {
             case FRAME_OK:

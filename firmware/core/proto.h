@@ -80,7 +80,7 @@ typedef struct {
 
 extern proto_link_t proto_link;
 
-void proto_init(const fw_platform_t *platform);
+void proto_init(void);
 
 /*
  * Handler of the requests 0x40-0x5F, registered by the layer above the core (motion). It gets

@@ -8,16 +8,14 @@
 volatile sched_stats_t sched_stats;
 volatile uint8_t sched_timer_flag;
 
-static const fw_platform_t *sched_platform;
 static sched_hook_t sched_hooks[FW_CYCLE_HOOKS_MAX];
 static unsigned sched_hook_count;
 static uint32_t sched_last_time_us;
 static uint32_t sched_uptime_rem_us; /* microseconds not yet counted in uptime_ms */
 
-void sched_init(const fw_platform_t *platform)
+void sched_init(void)
 {
     unsigned i;
-    sched_platform = platform;
     sched_stats.cycle_counter = 0;
     sched_stats.last_cycle_ns = 0;
     sched_stats.max_cycle_ns = 0;
@@ -28,7 +26,7 @@ void sched_init(const fw_platform_t *platform)
         sched_hooks[i] = 0;
     }
     sched_hook_count = 0;
-    sched_last_time_us = platform->time_us();
+    sched_last_time_us = fw_platform()->time_us();
     sched_uptime_rem_us = 0;
 }
 
@@ -65,7 +63,7 @@ int sched_add_hook(sched_hook_t hook)
 
 void sched_run_cycle(void)
 {
-    uint32_t start = sched_platform->clock_ns();
+    uint32_t start = fw_platform()->clock_ns();
     uint32_t elapsed;
     unsigned i;
 
@@ -74,7 +72,7 @@ void sched_run_cycle(void)
         sched_hooks[i]();
     }
     /* Unsigned subtraction stays right across one wrap of the clock. */
-    elapsed = sched_platform->clock_ns() - start;
+    elapsed = fw_platform()->clock_ns() - start;
     sched_stats.last_cycle_ns = elapsed;
     if (elapsed > sched_stats.max_cycle_ns) {
         sched_stats.max_cycle_ns = elapsed;
@@ -83,7 +81,7 @@ void sched_run_cycle(void)
 
 void sched_update_uptime(void)
 {
-    uint32_t now = sched_platform->time_us();
+    uint32_t now = fw_platform()->time_us();
     uint32_t delta = now - sched_last_time_us;
     sched_last_time_us = now;
     /* Carry the sub-millisecond remainder so uptime does not drift when polled often. */

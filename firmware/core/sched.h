@@ -28,7 +28,7 @@ typedef void (*sched_hook_t)(void);
 extern volatile sched_stats_t sched_stats;
 extern volatile uint8_t sched_timer_flag;
 
-void sched_init(const fw_platform_t *platform);
+void sched_init(void);
 
 /* Called by the platform's timer interrupt once per FW_CYCLE_PERIOD_US. */
 void sched_timer_tick(void);

@@ -12,10 +12,10 @@
 
 uint16_t status_period_ms;
 
-static const param_def_t status_period_param = {
-    "core.status_period_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
-    "Period of the unsolicited STATUS message, rounded up to whole control cycles; 0 = off",
-    {0}, {FW_STATUS_PERIOD_MAX_MS}, {FW_STATUS_PERIOD_DEFAULT_MS}, &status_period_ms};
+static const param_def_t status_period_param = PARAM_U16(
+    "core.status_period_ms", status_period_ms, 0, FW_STATUS_PERIOD_MAX_MS,
+    FW_STATUS_PERIOD_DEFAULT_MS, PARAM_FLAG_PERSISTENT, "ms",
+    "Period of the unsolicited STATUS message, rounded up to whole control cycles; 0 = off");
 
 static uint32_t status_cycles_since_sent;
 static uint8_t status_record[STATUS_RECORD_SIZE];

@@ -23,11 +23,9 @@
 
 stream_t stream_table[FW_STREAM_MAX];
 
-static const fw_platform_t *stream_platform;
 
-void stream_init(const fw_platform_t *platform)
+void stream_init(void)
 {
-    stream_platform = platform;
     memset(stream_table, 0, sizeof stream_table);
 }
 
@@ -277,7 +275,7 @@ static void stream_sample(stream_t *s)
     if (s->filled == 0) {
         s->first_cycle = sched_stats.cycle_counter;
     }
-    stream_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (r = 0; r < s->range_count; r++) {
         /* Checked at configuration; mem_read checks again, as regions are the platform's. */
         if (mem_read(s->ranges[r].addr, dst, s->ranges[r].len) != FW_OK) {
@@ -285,7 +283,7 @@ static void stream_sample(stream_t *s)
         }
         dst += s->ranges[r].len;
     }
-    stream_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     s->filled++;
     s->next_seq++;
 }

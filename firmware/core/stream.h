@@ -58,7 +58,7 @@ typedef struct {
 /* A global, like the other core state, so the workbench can also inspect it from memory. */
 extern stream_t stream_table[FW_STREAM_MAX];
 
-void stream_init(const fw_platform_t *platform);
+void stream_init(void);
 
 /* Stop and forget every stream (a new PC must not receive the old one's records). */
 void stream_reset(void);

@@ -10,10 +10,9 @@
 stand_state_t stand_state;
 static uint16_t stand_time_ms = 1000u;
 
-static const param_def_t stand_time_param = {
-    "motion.stand_time_ms", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms",
-    "Time the Stand module takes to reach the standing pose", {.u = 100}, {.u = 5000},
-    {.u = 1000}, &stand_time_ms};
+static const param_def_t stand_time_param =
+    PARAM_U16("motion.stand_time_ms", stand_time_ms, 100, 5000, 1000, PARAM_FLAG_PERSISTENT, "ms",
+              "Time the Stand module takes to reach the standing pose");
 
 unsigned stand_register_params(void)
 {

@@ -35,56 +35,55 @@ static float walk_blend_steps;
 static float walk_speed_steps;
 static float walk_leg_segment_mm;
 
-#define F(v) {.f = (v)}
+#define P PARAM_FLAG_PERSISTENT
+/* The eleven parameters of one set; F makes a float of every integer literal. */
+#define F(v) ((float)(v))
 #define SET_PARAMS(set, pre, tps, len, wid, yaw)                                               \
-    {"walk." pre ".time_per_step", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",                    \
-     "timePerStep: duration of one step", F(150), F(1000), F(tps), &set.time_per_step},         \
-    {"walk." pre ".time_foot_has_been_down", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",          \
-     "timeFootHasBeenDown: double support at the start of a step", F(0), F(200), F(25),         \
-     &set.time_foot_has_been_down},                                                             \
-    {"walk." pre ".time_foot_stays_down", PARAM_F32, PARAM_FLAG_PERSISTENT, "ms",             \
-     "timeFootStaysDown: double support at the end of a step", F(0), F(200), F(25),             \
-     &set.time_foot_stays_down},                                                                \
-    {"walk." pre ".step_length", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",                      \
-     "stepLength: largest forward step of the body", F(0), F(80), F(len), &set.step_length},    \
-    {"walk." pre ".step_width", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",                       \
-     "stepWidth: largest sideways step of the body", F(0), F(50), F(wid), &set.step_width},     \
-    {"walk." pre ".step_height", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",                      \
-     "stepHeight: lift of the swing foot", F(0), F(60), F(25), &set.step_height},               \
-    {"walk." pre ".step_yaw", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",                        \
-     "stepYaw: largest turn per step", F(0), F(30), F(yaw), &set.step_yaw},                     \
-    {"walk." pre ".hip_side_amplitude", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",               \
-     "hipSideAmplitude: lateral ZMP offset of the sway", F(0), F(100), F(55),                   \
-     &set.hip_side_amplitude},                                                                  \
-    {"walk." pre ".foot_side_amplitude", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",              \
-     "footSideAmplitude: outward excursion of the swing foot", F(0), F(30), F(5),               \
-     &set.foot_side_amplitude},                                                                 \
-    {"walk." pre ".foot_side_offset", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",                 \
-     "footSideOffset: feet this much further out than the hips", F(-20), F(40), F(8),           \
-     &set.foot_side_offset},                                                                    \
-    {"walk." pre ".forward_backward_discrepancy", PARAM_F32, PARAM_FLAG_PERSISTENT, "",       \
-     "forwardBackwardDiscrepancy: largest backward step as a share of stepLength", F(0), F(1),  \
-     F(0.7f), &set.forward_backward_discrepancy}
+    PARAM_F32("walk." pre ".time_per_step", set.time_per_step, 150.0f, 1000.0f, F(tps), P,    \
+              "ms", "timePerStep: duration of one step"),                                      \
+    PARAM_F32("walk." pre ".time_foot_has_been_down", set.time_foot_has_been_down, 0.0f,      \
+              200.0f, 25.0f, P, "ms",                                                          \
+              "timeFootHasBeenDown: double support at the start of a step"),                   \
+    PARAM_F32("walk." pre ".time_foot_stays_down", set.time_foot_stays_down, 0.0f, 200.0f,    \
+              25.0f, P, "ms", "timeFootStaysDown: double support at the end of a step"),       \
+    PARAM_F32("walk." pre ".step_length", set.step_length, 0.0f, 80.0f, F(len), P, "mm",      \
+              "stepLength: largest forward step of the body"),                                 \
+    PARAM_F32("walk." pre ".step_width", set.step_width, 0.0f, 50.0f, F(wid), P, "mm",        \
+              "stepWidth: largest sideways step of the body"),                                 \
+    PARAM_F32("walk." pre ".step_height", set.step_height, 0.0f, 60.0f, 25.0f, P, "mm",       \
+              "stepHeight: lift of the swing foot"),                                           \
+    PARAM_F32("walk." pre ".step_yaw", set.step_yaw, 0.0f, 30.0f, F(yaw), P, "deg",           \
+              "stepYaw: largest turn per step"),                                               \
+    PARAM_F32("walk." pre ".hip_side_amplitude", set.hip_side_amplitude, 0.0f, 100.0f, 55.0f, \
+              P, "mm", "hipSideAmplitude: lateral ZMP offset of the sway"),                    \
+    PARAM_F32("walk." pre ".foot_side_amplitude", set.foot_side_amplitude, 0.0f, 30.0f, 5.0f, \
+              P, "mm", "footSideAmplitude: outward excursion of the swing foot"),              \
+    PARAM_F32("walk." pre ".foot_side_offset", set.foot_side_offset, -20.0f, 40.0f, 8.0f, P,  \
+              "mm", "footSideOffset: feet this much further out than the hips"),               \
+    PARAM_F32("walk." pre ".forward_backward_discrepancy", set.forward_backward_discrepancy,  \
+              0.0f, 1.0f, 0.7f, P, "",                                                         \
+              "forwardBackwardDiscrepancy: largest backward step as a share of stepLength")
 
 static const param_def_t walk_params[] = {
     SET_PARAMS(walk_set_x, "x", 300, 45, 20, 12),
     SET_PARAMS(walk_set_y, "y", 300, 20, 30, 10),
-    {"walk.hip_height", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",
-     "Hip joint to ankle joint height while walking", F(150), F(219), F(205), &walk_hip_height_mm},
-    {"walk.com_height", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",
-     "Centre of mass height h of the ZMP model", F(100), F(400), F(250), &walk_com_height_mm},
-    {"walk.hip_width", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",
-     "Lateral distance of each hip joint from the centre", F(20), F(80), F(45), &walk_hip_width_mm},
-    {"walk.x_offset", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",
-     "Feet this far ahead of the hips (leans the body back)", F(-40), F(40), F(0),
-     &walk_x_offset_mm},
-    {"walk.blend_steps", PARAM_F32, PARAM_FLAG_PERSISTENT, "steps",
-     "Steps over which a new parameter blend takes effect", F(1), F(20), F(3), &walk_blend_steps},
-    {"walk.speed_steps", PARAM_F32, PARAM_FLAG_PERSISTENT, "steps",
-     "Steps from standstill to full speed", F(1), F(20), F(4), &walk_speed_steps},
-    {"walk.leg_segment", PARAM_F32, PARAM_FLAG_PERSISTENT, "mm",
-     "Thigh and shank length of the leg IK", F(50), F(300), F(110), &walk_leg_segment_mm},
+    PARAM_F32("walk.hip_height", walk_hip_height_mm, 150.0f, 219.0f, 205.0f, P, "mm",
+              "Hip joint to ankle joint height while walking"),
+    PARAM_F32("walk.com_height", walk_com_height_mm, 100.0f, 400.0f, 250.0f, P, "mm",
+              "Centre of mass height h of the ZMP model"),
+    PARAM_F32("walk.hip_width", walk_hip_width_mm, 20.0f, 80.0f, 45.0f, P, "mm",
+              "Lateral distance of each hip joint from the centre"),
+    PARAM_F32("walk.x_offset", walk_x_offset_mm, -40.0f, 40.0f, 0.0f, P, "mm",
+              "Feet this far ahead of the hips (leans the body back)"),
+    PARAM_F32("walk.blend_steps", walk_blend_steps, 1.0f, 20.0f, 3.0f, P, "steps",
+              "Steps over which a new parameter blend takes effect"),
+    PARAM_F32("walk.speed_steps", walk_speed_steps, 1.0f, 20.0f, 4.0f, P, "steps",
+              "Steps from standstill to full speed"),
+    PARAM_F32("walk.leg_segment", walk_leg_segment_mm, 50.0f, 300.0f, 110.0f, P, "mm",
+              "Thigh and shank length of the leg IK"),
 };
+#undef P
+#undef F
 #define WALK_PARAM_COUNT (sizeof walk_params / sizeof walk_params[0])
 
 unsigned walk_register_params(void)

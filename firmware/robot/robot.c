@@ -29,8 +29,8 @@ void robot_init(void)
         robot_joint_load[j] = 0.0f;
         robot_manual_target[j] = 0.0f;
     }
-    robot_servos_init(fw_platform());
-    robot_sensors_init(fw_platform());
+    robot_servos_init();
+    robot_sensors_init();
 }
 
 void robot_hold(void)

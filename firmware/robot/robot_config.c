@@ -25,20 +25,18 @@ float robot_hold_pose[JOINT_COUNT];
 /* The six parameters of one joint: its index, name, servo ID, bus, mirrored mounting and limits
  * in degrees. */
 #define JOINT_PARAMS(IDX, NAME, SID, SBUS, REV, LO, HI)                                        \
-    {"joint." NAME ".id", PARAM_U8, P_FLAGS, "", "Dynamixel ID of the joint's servo",          \
-     {.u = 0}, {.u = 253}, {.u = SID}, &robot_joints[IDX].servo_id},                           \
-    {"joint." NAME ".bus", PARAM_U8, P_FLAGS, "", "Servo bus the joint's servo is on",         \
-     {.u = 0}, {.u = ROBOT_BUS_COUNT - 1u}, {.u = SBUS}, &robot_joints[IDX].bus},              \
-    {"joint." NAME ".reversed", PARAM_BOOL, P_FLAGS, "",                                       \
-     "Servo mounted mirrored: its units fall as the angle grows", {.u = 0}, {.u = 1},          \
-     {.u = REV}, &robot_joints[IDX].reversed},                                                 \
-    {"joint." NAME ".offset", PARAM_I16, P_FLAGS, "units",                                     \
-     "Servo position of the joint's zero minus 512 (assembly offset)", {.i = -512},            \
-     {.i = 511}, {.i = 0}, &robot_joints[IDX].offset_units},                                   \
-    {"joint." NAME ".min_deg", PARAM_F32, P_FLAGS, "deg", "Lowest angle a target may command", \
-     {.f = -150.0f}, {.f = 150.0f}, {.f = LO}, &robot_joints[IDX].min_deg},                    \
-    {"joint." NAME ".max_deg", PARAM_F32, P_FLAGS, "deg", "Highest angle a target may command",\
-     {.f = -150.0f}, {.f = 150.0f}, {.f = HI}, &robot_joints[IDX].max_deg}
+    PARAM_U8("joint." NAME ".id", robot_joints[IDX].servo_id, 0, 253, SID, P_FLAGS, "",         \
+             "Dynamixel ID of the joint's servo"),                                              \
+    PARAM_U8("joint." NAME ".bus", robot_joints[IDX].bus, 0, ROBOT_BUS_COUNT - 1u, SBUS,        \
+             P_FLAGS, "", "Servo bus the joint's servo is on"),                                 \
+    PARAM_BOOL("joint." NAME ".reversed", robot_joints[IDX].reversed, REV, P_FLAGS,             \
+               "Servo mounted mirrored: its units fall as the angle grows"),                    \
+    PARAM_I16("joint." NAME ".offset", robot_joints[IDX].offset_units, -512, 511, 0, P_FLAGS,   \
+              "units", "Servo position of the joint's zero minus 512 (assembly offset)"),       \
+    PARAM_F32("joint." NAME ".min_deg", robot_joints[IDX].min_deg, -150.0f, 150.0f, LO,         \
+              P_FLAGS, "deg", "Lowest angle a target may command"),                             \
+    PARAM_F32("joint." NAME ".max_deg", robot_joints[IDX].max_deg, -150.0f, 150.0f, HI,         \
+              P_FLAGS, "deg", "Highest angle a target may command")
 
 static const param_def_t joint_params[] = {
     JOINT_PARAMS(JOINT_LEFT_HIP_YAW, "left_hip_yaw", 1, 0, 0, -45.0f, 45.0f),
@@ -73,9 +71,8 @@ typedef char joint_params_cover_every_joint[
 static float knee_bend_deg;
 
 static const param_def_t pose_params[] = {
-    {"robot.stand_knee_bend_deg", PARAM_F32, PARAM_FLAG_PERSISTENT, "deg",
-     "Knee bend of the standing (hold) pose", {.f = 0.0f}, {.f = 90.0f}, {.f = 30.0f},
-     &knee_bend_deg},
+    PARAM_F32("robot.stand_knee_bend_deg", knee_bend_deg, 0.0f, 90.0f, 30.0f,
+              PARAM_FLAG_PERSISTENT, "deg", "Knee bend of the standing (hold) pose"),
 };
 
 void robot_config_init(void)

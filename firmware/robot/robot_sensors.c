@@ -26,7 +26,6 @@ uint16_t robot_adc_filtered[ROBOT_ADC_CHANNELS];
 float robot_gyro_bias_counts[3];
 uint32_t robot_adc_samples;
 
-static const fw_platform_t *sensor_platform;
 static lpf_t filters[ROBOT_ADC_CHANNELS];
 static uint8_t lpf_p_q6;
 static float gyro_counts_per_rad_s;
@@ -39,22 +38,19 @@ static uint32_t calib_sum[3];
 static uint8_t calibrating;
 
 static const param_def_t sensor_params[] = {
-    {"robot.adc_lpf_p", PARAM_U8, PARAM_FLAG_PERSISTENT, "1/64",
-     "Low-pass smoothing p of every ADC channel at the ADC rate (out = in(1-p) + out p)",
-     {.u = 0}, {.u = 63}, {.u = 56}, &lpf_p_q6},
-    {"robot.gyro_counts_per_rad_s", PARAM_F32, PARAM_FLAG_PERSISTENT, "counts/(rad/s)",
-     "Gyro scale factor", {.f = 1.0f}, {.f = 1000.0f}, {.f = 88.92f}, &gyro_counts_per_rad_s},
-    {"robot.gyro_zero_counts", PARAM_F32, PARAM_FLAG_PERSISTENT, "counts",
-     "Nominal zero-rate level, used until a calibration has run", {.f = 0.0f},
-     {.f = 1023.0f}, {.f = 512.0f}, &gyro_zero_counts},
-    {"robot.accel_counts_per_g", PARAM_F32, PARAM_FLAG_PERSISTENT, "counts/g",
-     "Accelerometer scale factor", {.f = 1.0f}, {.f = 1000.0f}, {.f = 93.09f},
-     &accel_counts_per_g},
-    {"robot.accel_zero_counts", PARAM_F32, PARAM_FLAG_PERSISTENT, "counts",
-     "Accelerometer zero-g level", {.f = 0.0f}, {.f = 1023.0f}, {.f = 512.0f},
-     &accel_zero_counts},
-    {"robot.gyro_calib_cycles", PARAM_U16, PARAM_FLAG_PERSISTENT, "cycles",
-     "Length of a gyro bias calibration", {.u = 1}, {.u = 3000}, {.u = 50}, &calib_cycles},
+    PARAM_U8("robot.adc_lpf_p", lpf_p_q6, 0, 63, 56, PARAM_FLAG_PERSISTENT, "1/64",
+             "Low-pass smoothing p of every ADC channel at the ADC rate (out = in(1-p) + out p)"),
+    PARAM_F32("robot.gyro_counts_per_rad_s", gyro_counts_per_rad_s, 1.0f, 1000.0f, 88.92f,
+              PARAM_FLAG_PERSISTENT, "counts/(rad/s)", "Gyro scale factor"),
+    PARAM_F32("robot.gyro_zero_counts", gyro_zero_counts, 0.0f, 1023.0f, 512.0f,
+              PARAM_FLAG_PERSISTENT, "counts",
+              "Nominal zero-rate level, used until a calibration has run"),
+    PARAM_F32("robot.accel_counts_per_g", accel_counts_per_g, 1.0f, 1000.0f, 93.09f,
+              PARAM_FLAG_PERSISTENT, "counts/g", "Accelerometer scale factor"),
+    PARAM_F32("robot.accel_zero_counts", accel_zero_counts, 0.0f, 1023.0f, 512.0f,
+              PARAM_FLAG_PERSISTENT, "counts", "Accelerometer zero-g level"),
+    PARAM_U16("robot.gyro_calib_cycles", calib_cycles, 1, 3000, 50, PARAM_FLAG_PERSISTENT,
+              "cycles", "Length of a gyro bias calibration"),
 };
 
 void robot_sensors_register_params(void)
@@ -62,10 +58,9 @@ void robot_sensors_register_params(void)
     (void)PARAM_REGISTER_TABLE(sensor_params);
 }
 
-void robot_sensors_init(const fw_platform_t *platform)
+void robot_sensors_init(void)
 {
     unsigned i;
-    sensor_platform = platform;
     robot_adc_samples = 0;
     for (i = 0; i < ROBOT_ADC_CHANNELS; i++) {
         /* Start at mid-scale, where a still, upright IMU reads (except accel z). */
@@ -95,11 +90,11 @@ void robot_sensors_start_calibration(void)
 void robot_sensors_sample(void)
 {
     unsigned i;
-    if (sensor_platform == NULL) {
+    if (fw_platform() == NULL) {
         return;
     }
     for (i = 0; i < ROBOT_ADC_CHANNELS; i++) {
-        uint16_t raw = sensor_platform->adc_read(i);
+        uint16_t raw = fw_platform()->adc_read(i);
         robot_adc_raw[i] = raw;
         robot_adc_filtered[i] = lpf_step(&filters[i], raw);
     }
@@ -132,15 +127,15 @@ void robot_sensors_update(void)
 {
     uint16_t counts[ROBOT_ADC_CHANNELS];
     unsigned i;
-    if (sensor_platform == NULL) {
+    if (fw_platform() == NULL) {
         return;
     }
-    sensor_platform->irq_lock(); /* a consistent set: the ADC interrupt writes these */
+    fw_platform()->irq_lock(); /* a consistent set: the ADC interrupt writes these */
     for (i = 0; i < ROBOT_ADC_CHANNELS; i++) {
         lpf_set_p(&filters[i], lpf_p_q6);
         counts[i] = robot_adc_filtered[i];
     }
-    sensor_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     calibration_step(counts);
     for (i = 0; i < 3u; i++) {
         robot_gyro_rad_s[i] =

@@ -8,7 +8,7 @@
 #include "fw_platform.h"
 
 void robot_sensors_register_params(void);
-void robot_sensors_init(const fw_platform_t *platform);
+void robot_sensors_init(void);
 void robot_sensors_sample(void);
 void robot_sensors_update(void);
 void robot_sensors_start_calibration(void);

@@ -22,7 +22,6 @@ robot_bus_stats_t robot_bus_stats;
 uint8_t robot_torque_enabled;
 uint8_t robot_present_valid[JOINT_COUNT];
 
-static const fw_platform_t *servo_platform;
 static uint8_t wired_id[JOINT_COUNT];
 static uint8_t wired_bus[JOINT_COUNT];
 static uint8_t torque_sent_once;
@@ -33,39 +32,37 @@ static uint8_t torque_at_start;
 static uint8_t started;
 
 static const param_def_t servo_params[] = {
-    {"robot.servo_status_return_level", PARAM_U8, PARAM_FLAG_PERSISTENT, "",
-     "Status return level the servos are configured with (0 PING only, 1 READ, 2 all)",
-     {.u = 0}, {.u = 2}, {.u = 1}, &return_level},
-    {"robot.servo_reply_timeout_us", PARAM_U16, PARAM_FLAG_PERSISTENT, "us",
-     "Time allowed for a servo's return delay on top of its reply bytes", {.u = 50},
-     {.u = 5000}, {.u = 600}, &reply_timeout_us},
-    {"robot.torque_at_start", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "",
-     "Switch servo torque on at start-up, so the robot holds its standing pose", {.u = 0},
-     {.u = 1}, {.u = 1}, &torque_at_start},
+    PARAM_U8("robot.servo_status_return_level", return_level, 0, 2, 1, PARAM_FLAG_PERSISTENT, "",
+             "Status return level the servos are configured with (0 PING only, 1 READ, 2 all)"),
+    PARAM_U16("robot.servo_reply_timeout_us", reply_timeout_us, 50, 5000, 600,
+              PARAM_FLAG_PERSISTENT, "us",
+              "Time allowed for a servo's return delay on top of its reply bytes"),
+    PARAM_BOOL("robot.torque_at_start", torque_at_start, 1, PARAM_FLAG_PERSISTENT,
+               "Switch servo torque on at start-up, so the robot holds its standing pose"),
 };
 
 static uint16_t port_write(void *ctx, const uint8_t *data, uint16_t len)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return (uint16_t)servo_platform->bus_write(bus, data, len);
+    return (uint16_t)fw_platform()->bus_write(bus, data, len);
 }
 
 static uint16_t port_read(void *ctx, uint8_t *buf, uint16_t cap)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return (uint16_t)servo_platform->bus_read(bus, buf, cap);
+    return (uint16_t)fw_platform()->bus_read(bus, buf, cap);
 }
 
 static bool port_tx_complete(void *ctx)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return servo_platform->bus_busy(bus) == 0;
+    return fw_platform()->bus_busy(bus) == 0;
 }
 
 static uint32_t port_now_us(void *ctx)
 {
     (void)ctx;
-    return servo_platform->time_us();
+    return fw_platform()->time_us();
 }
 
 static void wire_buses(void)
@@ -113,11 +110,10 @@ void robot_servos_register_params(void)
     (void)PARAM_REGISTER_TABLE(servo_params);
 }
 
-void robot_servos_init(const fw_platform_t *platform)
+void robot_servos_init(void)
 {
     robot_bus_stats_t zero = {0};
     unsigned j;
-    servo_platform = platform;
     robot_bus_stats = zero;
     robot_torque_enabled = 0;
     torque_age_cycles = 0;
@@ -125,7 +121,7 @@ void robot_servos_init(const fw_platform_t *platform)
     for (j = 0; j < JOINT_COUNT; j++) {
         robot_present_valid[j] = 0;
     }
-    if (servo_platform != NULL) {
+    if (fw_platform() != NULL) {
         wire_buses();
     }
 }
@@ -133,7 +129,7 @@ void robot_servos_init(const fw_platform_t *platform)
 void robot_servos_poll(void)
 {
     unsigned b;
-    if (servo_platform == NULL) {
+    if (fw_platform() == NULL) {
         return;
     }
     for (b = 0; b < ROBOT_BUS_COUNT; b++) {
@@ -145,10 +141,10 @@ void robot_servos_cycle_begin(void)
 {
     unsigned b, j;
     robot_bus_stats_t s = {0};
-    if (servo_platform == NULL) {
+    if (fw_platform() == NULL) {
         return;
     }
-    servo_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (b = 0; b < ROBOT_BUS_COUNT; b++) {
         dxl_cycle_begin(&robot_buses[b]);
         s.status_queries += robot_buses[b].last_cycle.queries_answered;
@@ -169,7 +165,7 @@ void robot_servos_cycle_begin(void)
             robot_present_valid[j] = 1;
         }
     }
-    servo_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     robot_bus_stats = s;
 }
 
@@ -208,19 +204,19 @@ void robot_servos_output(void)
         }
     }
     want = (uint8_t)(fw_flags.torque_on && !fw_flags.estop);
-    if (servo_platform == NULL) {
+    if (fw_platform() == NULL) {
         robot_torque_enabled = want;
         return;
     }
     if (wiring_changed()) {
-        servo_platform->irq_lock();
+        fw_platform()->irq_lock();
         wire_buses();
-        servo_platform->irq_unlock();
+        fw_platform()->irq_unlock();
     }
     torque_age_cycles++;
     send_torque = !torque_sent_once || want != robot_torque_enabled ||
                   torque_age_cycles >= TORQUE_REFRESH_CYCLES;
-    servo_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (b = 0; b < ROBOT_BUS_COUNT; b++) {
         /* Goals before torque: a servo switched on moves to the new target, not an old one. */
         send_goals(b);
@@ -229,7 +225,7 @@ void robot_servos_output(void)
                                     &want, 1u);
         }
     }
-    servo_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     if (send_torque) {
         robot_torque_enabled = want;
         torque_sent_once = 1;

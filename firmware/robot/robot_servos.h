@@ -7,7 +7,7 @@
 
 #include "fw_platform.h"
 
-void robot_servos_init(const fw_platform_t *platform);
+void robot_servos_init(void);
 void robot_servos_register_params(void);
 /* Start of a cycle: roll the bus counters over and read present angles. */
 void robot_servos_cycle_begin(void);

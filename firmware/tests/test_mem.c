@@ -20,7 +20,8 @@ static int setup(void **state)
 {
     (void)state;
     tp_reset();
-    assert_int_equal(mem_init(tp_platform()), 2);
+    fw_platform_install(tp_platform());
+    assert_int_equal(mem_init(), 2);
     ram = (uint64_t)(uintptr_t)tp_ram;
     rom = (uint64_t)(uintptr_t)tp_rom;
     return 0;
@@ -58,7 +59,8 @@ static void test_region_at_top_of_address_space(void **state)
     tp_regions[2].length = 16;
     tp_regions[2].flags = FW_MEM_READABLE;
     tp_region_count = 3;
-    assert_int_equal(mem_init(tp_platform()), 3);
+    fw_platform_install(tp_platform());
+    assert_int_equal(mem_init(), 3);
     assert_true(mem_range_ok((uint64_t)UINTPTR_MAX - 15u, 16, FW_MEM_READABLE));
     assert_true(mem_range_ok((uint64_t)UINTPTR_MAX, 1, FW_MEM_READABLE));
     assert_false(mem_range_ok((uint64_t)UINTPTR_MAX, 2, FW_MEM_READABLE));
@@ -134,7 +136,8 @@ static void test_overlapping_regions_any_may_grant(void **state)
     tp_regions[2] = tp_regions[0];
     tp_regions[0].flags = FW_MEM_READABLE;
     tp_region_count = 3;
-    mem_init(tp_platform());
+    fw_platform_install(tp_platform());
+    mem_init();
     assert_int_equal(mem_write(ram, (const uint8_t *)"k", 1), FW_OK);
     assert_int_equal(tp_ram[0], 'k');
 }

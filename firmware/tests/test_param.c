@@ -24,26 +24,26 @@ static float kp;
 static uint32_t build_u32;
 static int32_t big_i32;
 
-static const param_def_t p_gain = {"test.gain", PARAM_U16, PARAM_FLAG_PERSISTENT, "ms", "gain",
-                                   {.u = 10}, {.u = 1000}, {.u = 100}, &gain_u16};
-static const param_def_t p_offset = {"test.offset", PARAM_I16, PARAM_FLAG_PERSISTENT, "mm", "o",
-                                     {.i = -300}, {.i = 300}, {.i = -5}, &offset_i16};
-static const param_def_t p_trim = {"test.trim", PARAM_I8, 0, "", "not persistent",
-                                   {.i = -128}, {.i = 127}, {.i = 0}, &trim_i8};
-static const param_def_t p_enabled = {"test.enabled", PARAM_BOOL, PARAM_FLAG_PERSISTENT, "", "",
-                                      {.u = 0}, {.u = 1}, {.u = 1}, &enabled};
-static const param_def_t p_kp = {"test.kp", PARAM_F32, PARAM_FLAG_PERSISTENT, "", "",
-                                 {.f = -2.0f}, {.f = 8.5f}, {.f = 1.25f}, &kp};
-static const param_def_t p_build = {"test.build", PARAM_U32, PARAM_FLAG_READ_ONLY, "", "",
-                                    {.u = 0}, {.u = 0xFFFFFFFFu}, {.u = 77}, &build_u32};
-static const param_def_t p_big = {"test.big", PARAM_I32, PARAM_FLAG_PERSISTENT, "", "",
-                                  {.i = INT32_MIN}, {.i = INT32_MAX}, {.i = -2000000000}, &big_i32};
+#define PERSIST PARAM_FLAG_PERSISTENT
+static const param_def_t p_gain =
+    PARAM_U16("test.gain", gain_u16, 10, 1000, 100, PERSIST, "ms", "gain");
+static const param_def_t p_offset =
+    PARAM_I16("test.offset", offset_i16, -300, 300, -5, PERSIST, "mm", "o");
+static const param_def_t p_trim =
+    PARAM_I8("test.trim", trim_i8, -128, 127, 0, 0, "", "not persistent");
+static const param_def_t p_enabled = PARAM_BOOL("test.enabled", enabled, 1, PERSIST, "");
+static const param_def_t p_kp = PARAM_F32("test.kp", kp, -2.0f, 8.5f, 1.25f, PERSIST, "", "");
+static const param_def_t p_build =
+    PARAM_U32("test.build", build_u32, 0, 0xFFFFFFFFu, 77, PARAM_FLAG_READ_ONLY, "", "");
+static const param_def_t p_big =
+    PARAM_I32("test.big", big_i32, INT32_MIN, INT32_MAX, -2000000000, PERSIST, "", "");
 
 static int setup(void **state)
 {
     (void)state;
     tp_reset();
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     gain_u16 = 0;
     offset_i16 = 0;
     trim_i8 = 0;
@@ -102,15 +102,52 @@ static void test_register_sets_defaults_and_ids(void **state)
     assert_int_equal(param_get(7, out), FW_E_UNKNOWN_PARAM);
 }
 
+/* The one-line macros fill every field by name, with the value member of the type. */
+static void test_macros_fill_every_field(void **state)
+{
+    static uint8_t flag;
+    static int16_t level;
+    static float gain;
+    static const param_def_t defs[] = {
+        PARAM_BOOL("m.flag", flag, 1, PARAM_FLAG_PERSISTENT, "a flag"),
+        PARAM_I16("m.level", level, -40, 60, -7, PARAM_FLAG_READ_ONLY, "deg", "a level"),
+        PARAM_F32("m.gain", gain, -0.5f, 2.5f, 0.25f, 0, "1/s", "a gain"),
+    };
+    (void)state;
+    assert_string_equal(defs[0].name, "m.flag");
+    assert_int_equal(defs[0].type, PARAM_BOOL);
+    assert_int_equal(defs[0].flags, PARAM_FLAG_PERSISTENT);
+    assert_string_equal(defs[0].unit, "");
+    assert_string_equal(defs[0].description, "a flag");
+    assert_int_equal(defs[0].min.u, 0);
+    assert_int_equal(defs[0].max.u, 1);
+    assert_int_equal(defs[0].def.u, 1);
+    assert_ptr_equal(defs[0].ptr, &flag);
+    assert_int_equal(defs[1].type, PARAM_I16);
+    assert_int_equal(defs[1].flags, PARAM_FLAG_READ_ONLY);
+    assert_string_equal(defs[1].unit, "deg");
+    assert_int_equal(defs[1].min.i, -40);
+    assert_int_equal(defs[1].max.i, 60);
+    assert_int_equal(defs[1].def.i, -7);
+    assert_ptr_equal(defs[1].ptr, &level);
+    assert_int_equal(defs[2].type, PARAM_F32);
+    assert_true(defs[2].min.f == -0.5f && defs[2].max.f == 2.5f && defs[2].def.f == 0.25f);
+    assert_ptr_equal(defs[2].ptr, &gain);
+    assert_int_equal(PARAM_REGISTER_TABLE(defs), 0u);
+    assert_int_equal(level, -7);
+}
+
+/* Broken definitions; those no macro can produce (a variable of another type, none at all, a
+ * type that does not exist) are written out field by field. */
 static void test_register_refuses_bad_definitions(void **state)
 {
     static uint16_t x;
-    const param_def_t dup = {"test.gain", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 0}, &x};
-    const param_def_t inverted = {"t.inv", PARAM_U16, 0, "", "", {.u = 9}, {.u = 5}, {.u = 6}, &x};
-    const param_def_t def_out = {"t.out", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 6}, &x};
+    const param_def_t dup = PARAM_U16("test.gain", x, 0, 5, 0, 0, "", "");
+    const param_def_t inverted = PARAM_U16("t.inv", x, 9, 5, 6, 0, "", "");
+    const param_def_t def_out = PARAM_U16("t.out", x, 0, 5, 6, 0, "", "");
     const param_def_t too_wide = {"t.w", PARAM_U8, 0, "", "", {.u = 0}, {.u = 300}, {.u = 0}, &x};
     const param_def_t no_ptr = {"t.p", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 0}, NULL};
-    const param_def_t no_name = {"", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 0}, &x};
+    const param_def_t no_name = PARAM_U16("", x, 0, 5, 0, 0, "", "");
     const param_def_t bad_type = {"t.t", (param_type_t)8, 0, "", "", {.u = 0}, {.u = 5}, {.u = 0},
                                   &x};
     (void)state;
@@ -131,9 +168,9 @@ static void test_a_table_registers_and_counts_its_refusals(void **state)
 {
     static uint16_t a, b;
     const param_def_t table[] = {
-        {"t.a", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 3}, &a},
-        {"t.a", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 4}, &b}, /* name taken */
-        {"t.b", PARAM_U16, 0, "", "", {.u = 0}, {.u = 5}, {.u = 2}, &b},
+        PARAM_U16("t.a", a, 0, 5, 3, 0, "", ""),
+        PARAM_U16("t.a", b, 0, 5, 4, 0, "", ""), /* name taken */
+        PARAM_U16("t.b", b, 0, 5, 2, 0, "", ""),
     };
     (void)state;
     assert_int_equal(PARAM_REGISTER_TABLE(table), 1u);
@@ -151,8 +188,7 @@ static void test_registry_full(void **state)
     (void)state;
     for (i = 0; i <= FW_PARAM_MAX; i++) {
         snprintf(names[i], sizeof names[i], "fill.%u", i);
-        defs[i] = (param_def_t){names[i], PARAM_U8, 0, "", "", {.u = 0}, {.u = 9}, {.u = 3},
-                                &vars[i]};
+        defs[i] = (param_def_t)PARAM_U8(names[i], vars[i], 0, 9, 3, 0, "", "");
     }
     for (i = 0; i < FW_PARAM_MAX; i++) {
         assert_int_equal(param_register(&defs[i]), i);
@@ -270,17 +306,17 @@ static void test_load_refuses_erased_damaged_and_failing_storage(void **state)
 static void test_image_from_other_parameter_set_refused(void **state)
 {
     static uint16_t other;
-    const param_def_t renamed = {"test.gain2", PARAM_U16, PARAM_FLAG_PERSISTENT, "", "",
-                                 {.u = 10}, {.u = 1000}, {.u = 100}, &other};
-    const param_def_t retyped = {"test.gain", PARAM_I16, PARAM_FLAG_PERSISTENT, "", "",
-                                 {.i = 10}, {.i = 1000}, {.i = 100}, &other};
+    static int16_t other_i16;
+    const param_def_t renamed = PARAM_U16("test.gain2", other, 10, 1000, 100, PERSIST, "", "");
+    const param_def_t retyped = PARAM_I16("test.gain", other_i16, 10, 1000, 100, PERSIST, "", "");
     (void)state;
     register_all();
     assert_int_equal(set_u16(0, 999), FW_OK);
     assert_int_equal(param_save(), FW_OK);
 
     /* Same count and sizes, one name differs. */
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     assert_int_equal(param_register(&renamed), 0);
     assert_int_equal(param_register(&p_offset), 1);
     assert_int_equal(param_register(&p_trim), 2);
@@ -292,7 +328,8 @@ static void test_image_from_other_parameter_set_refused(void **state)
     assert_int_equal(other, 100);
 
     /* Same names, one type differs (same size, so only the hash can tell). */
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     assert_int_equal(param_register(&retyped), 0);
     assert_int_equal(param_register(&p_offset), 1);
     assert_int_equal(param_register(&p_trim), 2);
@@ -303,9 +340,11 @@ static void test_image_from_other_parameter_set_refused(void **state)
     assert_int_equal(param_load(), FW_E_STORAGE_ERROR);
 
     /* One parameter fewer. */
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     register_all();
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     assert_int_equal(param_register(&p_gain), 0);
     assert_int_equal(param_load(), FW_E_STORAGE_ERROR);
     assert_int_equal(gain_u16, 100);
@@ -314,15 +353,14 @@ static void test_image_from_other_parameter_set_refused(void **state)
 static void test_image_value_outside_new_range_refused(void **state)
 {
     static uint16_t g;
-    const param_def_t wide = {"x.g", PARAM_U16, PARAM_FLAG_PERSISTENT, "", "", {.u = 0},
-                              {.u = 100}, {.u = 1}, &g};
-    const param_def_t narrow = {"x.g", PARAM_U16, PARAM_FLAG_PERSISTENT, "", "", {.u = 0},
-                                {.u = 50}, {.u = 1}, &g};
+    const param_def_t wide = PARAM_U16("x.g", g, 0, 100, 1, PERSIST, "", "");
+    const param_def_t narrow = PARAM_U16("x.g", g, 0, 50, 1, PERSIST, "", "");
     (void)state;
     assert_int_equal(param_register(&wide), 0);
     assert_int_equal(set_u16(0, 90), FW_OK);
     assert_int_equal(param_save(), FW_OK);
-    param_init(tp_platform());
+    fw_platform_install(tp_platform());
+    param_init();
     assert_int_equal(param_register(&narrow), 0);
     assert_int_equal(param_load(), FW_E_STORAGE_ERROR);
     assert_int_equal(g, 1);
@@ -332,6 +370,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_register_sets_defaults_and_ids, setup),
+        cmocka_unit_test_setup(test_macros_fill_every_field, setup),
         cmocka_unit_test_setup(test_register_refuses_bad_definitions, setup),
         cmocka_unit_test_setup(test_a_table_registers_and_counts_its_refusals, setup),
         cmocka_unit_test_setup(test_registry_full, setup),

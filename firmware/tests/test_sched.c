@@ -32,7 +32,8 @@ static int setup(void **state)
 {
     (void)state;
     tp_reset();
-    sched_init(tp_platform());
+    fw_platform_install(tp_platform());
+    sched_init();
     hook_calls[0] = hook_calls[1] = 0;
     order_n = 0;
     return 0;
@@ -117,7 +118,8 @@ static void test_uptime_carries_remainder_and_wraps(void **state)
     }
     assert_int_equal(sched_stats.uptime_ms, 3);
     tp_time_us = 0xFFFFFC18u; /* 1 ms before the wrap */
-    sched_init(tp_platform());
+    fw_platform_install(tp_platform());
+    sched_init();
     tp_time_us = 1000;        /* 2 ms later, after the wrap */
     sched_update_uptime();
     assert_int_equal(sched_stats.uptime_ms, 2);
@@ -130,7 +132,8 @@ static void test_init_resets_everything(void **state)
     sched_timer_tick();
     sched_timer_tick();
     sched_run_cycle();
-    sched_init(tp_platform());
+    fw_platform_install(tp_platform());
+    sched_init();
     assert_int_equal(sched_stats.overruns, 0);
     assert_int_equal(sched_stats.cycle_counter, 0);
     assert_int_equal(sched_cycle_due(), 0);

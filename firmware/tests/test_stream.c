@@ -226,7 +226,8 @@ static void test_link_budget_is_enforced(void **state)
     tp_regions[tp_region_count].flags = FW_MEM_READABLE;
     strcpy(tp_regions[tp_region_count].name, "big");
     tp_region_count++;
-    (void)mem_init(tp_platform()); /* the core reads the region table at start only */
+    fw_platform_install(tp_platform());
+    (void)mem_init(); /* the core reads the region table at start only */
     assert_true(stream_cost(1000, 1, 1) > STREAM_BUDGET_BYTES_PER_S);
     assert_int_equal(configure(0, 1, 1, 1, big, 1000), FW_E_OVER_BUDGET);
     /* Every other cycle fits, but then a second such stream does not. */

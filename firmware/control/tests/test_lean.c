@@ -19,7 +19,7 @@
 static int setup(void **state)
 {
     (void)state;
-    param_init(NULL);
+    param_init();
     assert_int_equal(balance_register_params(), 0);
     balance_reset();
     return 0;

@@ -24,7 +24,7 @@
 static int setup(void **state)
 {
     (void)state;
-    param_init(0);
+    param_init();
     assert_int_equal(motion_register_params(), 0);
     motion_reset();
     fw_flags.estop = 0;

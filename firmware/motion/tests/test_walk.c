@@ -38,7 +38,7 @@ static float prev_accel[JOINT_COUNT];
 static int setup(void **state)
 {
     (void)state;
-    param_init(0);
+    param_init();
     assert_int_equal(motion_register_params(), 0);
     motion_reset();
     balance_state.enabled = 0;
