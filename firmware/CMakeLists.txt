@@ -66,7 +66,9 @@ add_library(fw_core STATIC
   core/fw_platform.c
   core/log.c
   core/mem.c
+  core/mem_cmd.c
   core/param.c
+  core/param_cmd.c
   core/proto.c
   core/sched.c
   core/status.c

@@ -43,6 +43,12 @@
 #define FW_CYCLE_HOOKS_MAX 16u
 #endif
 
+/* Command tables the protocol's dispatcher walks (memory, parameters, log, status, streaming,
+ * the motion commands: one per module). */
+#ifndef FW_PROTO_TABLES_MAX
+#define FW_PROTO_TABLES_MAX 8u
+#endif
+
 /* Longest build-id accepted from the platform (GNU build-ids are 20 bytes with sha1). */
 #define FW_BUILD_ID_MAX 32u
 

@@ -9,7 +9,9 @@
 #include "fw_config.h"
 #include "log.h"
 #include "mem.h"
+#include "mem_cmd.h"
 #include "param.h"
+#include "param_cmd.h"
 #include "proto.h"
 #include "sched.h"
 #include "status.h"
@@ -102,6 +104,9 @@ int fw_init(const fw_platform_t *platform)
     (void)mem_init();
     param_init();
     proto_init();
+    /* The protocol's command tables, in the order the dispatcher looks them up. */
+    (void)mem_cmd_init();
+    (void)param_cmd_init();
     log_init();
     status_init();
     stream_init();

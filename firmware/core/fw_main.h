@@ -11,25 +11,8 @@
 
 #include <stdint.h>
 
+#include "fw_identity.h"
 #include "fw_platform.h"
-
-/*
- * Exported from a shared library even when everything else is hidden, so the anchor is an
- * ordinary global symbol (in .dynsym too) wherever the workbench or a script looks it up.
- */
-#if defined(__GNUC__)
-#define FW_ANCHOR_VISIBLE __attribute__((visibility("default")))
-#else
-#define FW_ANCHOR_VISIBLE
-#endif
-
-/* The image's identity; its address is HELLO's anchor_address (the load-bias anchor). */
-typedef struct {
-    char name[16];
-    char version[12];
-} fw_identity_t;
-
-extern FW_ANCHOR_VISIBLE const fw_identity_t fw_identity;
 
 /* System state, one bit (or small field) per condition, for masked writes from the PC. */
 typedef struct {

@@ -23,10 +23,24 @@ static const param_def_t log_level_param = PARAM_U8(
 /* +1 for the NUL vsnprintf always writes; it is not sent. */
 static char log_buf[LOG_HEADER_SIZE + FW_LOG_TEXT_MAX + 1u];
 
+static void h_set_log_level(const frame_t *req, proto_reply_t *r)
+{
+    if (req->dlen != 1u) {
+        r->status = FW_E_BAD_LENGTH;
+        return;
+    }
+    r->status = param_set(param_find(log_level_param.name), req->data);
+}
+
+static const proto_command_t log_commands[] = {
+    {PROTO_CMD_SET_LOG_LEVEL, PROTO_CMD_SET_LOG_LEVEL, PROTO_CAP_LOG, h_set_log_level},
+};
+
 void log_init(void)
 {
     log_level = LOG_LEVEL_INFO;
     (void)param_register(&log_level_param);
+    (void)PROTO_REGISTER_COMMANDS(log_commands);
 }
 
 void log_printf(log_level_t level, const char *fmt, ...)

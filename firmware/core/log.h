@@ -21,7 +21,7 @@ typedef enum {
 /* Messages below this level are not sent; backs the parameter core.log_level. */
 extern uint8_t log_level;
 
-/* Reset the level to info and register core.log_level. */
+/* Reset the level to info, register core.log_level and SET_LOG_LEVEL (after proto_init). */
 void log_init(void);
 
 #if defined(__GNUC__)

@@ -5,6 +5,10 @@
  * Received bytes go through the frame decoder; every good frame is answered exactly once
  * (a reply or an error reply). Frames the decoder drops are reported with FRAME_ERROR, at most
  * once per control cycle so a noisy line cannot flood the link with error reports.
+ *
+ * The protocol itself answers only HELLO; every other request is served by a module that
+ * registered a table of commands (memory, parameters, log, status, streaming here, the motion
+ * commands from the humanoid's side), so this layer depends on none of them.
  */
 #ifndef PROTO_H
 #define PROTO_H
@@ -39,7 +43,7 @@
 #define PROTO_CMD_STREAM_START 0x31u
 #define PROTO_CMD_STREAM_STOP 0x32u
 #define PROTO_CMD_STREAM_INFO 0x33u
-#define PROTO_CMD_EXT_FIRST 0x40u /* 0x40-0x5F: motion and robot commands */
+#define PROTO_CMD_EXT_FIRST 0x40u /* 0x40-0x5F: the firmware's own commands (motion, robot) */
 #define PROTO_CMD_REQUEST_LAST 0x5Fu
 
 #define PROTO_REPLY_FLAG 0x80u
@@ -59,7 +63,7 @@
 #define PROTO_CAP_LOG 0x010u
 #define PROTO_CAP_STATUS 0x020u
 #define PROTO_CAP_STREAMING 0x040u
-#define PROTO_CAP_MOTION 0x080u /* set while an extension handler is registered */
+#define PROTO_CAP_MOTION 0x080u /* the humanoid's motion commands are registered */
 
 /* Bytes per address on the wire: the target's pointer size. */
 #ifndef PROTO_ADDRESS_SIZE
@@ -80,17 +84,50 @@ typedef struct {
 
 extern proto_link_t proto_link;
 
+/* Reset the link and forget every registered command table. */
 void proto_init(void);
 
+/* Most payload bytes a handler may write (the frame's DATA less REQSEQ and STATUS). */
+#define PROTO_REPLY_PAYLOAD_MAX (FW_MAX_PAYLOAD - 2u)
+
+/* Called with after_arg once the reply is queued (a log message must not delay the reply). */
+typedef void (*proto_after_reply_t)(uint16_t arg);
+
 /*
- * Handler of the requests 0x40-0x5F, registered by the layer above the core (motion). It gets
- * the request's DATA and writes at most reply_max payload bytes, setting *reply_len; the
- * status it returns goes into the reply (payload only with FW_OK). Without a handler these
- * requests get UNKNOWN_COMMAND. proto_init forgets the handler.
+ * What a handler produces. The dispatcher starts it as status FW_OK, len 0 and sends the
+ * payload only with FW_OK unless payload_on_error is set (READ_MANY's index of a bad range).
  */
-typedef fw_status_t (*proto_ext_handler_t)(uint8_t cmd, const uint8_t *data, size_t len,
-                                           uint8_t *reply, size_t reply_max, size_t *reply_len);
-void proto_set_ext_handler(proto_ext_handler_t handler);
+typedef struct {
+    fw_status_t status;
+    size_t len;                      /* payload bytes written */
+    uint8_t *payload;                /* room for PROTO_REPLY_PAYLOAD_MAX bytes */
+    uint8_t payload_on_error;
+    proto_after_reply_t after_reply; /* NULL, or run after the reply is sent */
+    uint16_t after_arg;
+} proto_reply_t;
+
+/* Check the request completely before changing anything, then fill the reply. */
+typedef void (*proto_handler_t)(const frame_t *req, proto_reply_t *reply);
+
+/* One entry of a module's command table: the requests first..last go to handler. */
+typedef struct {
+    uint8_t first;
+    uint8_t last;
+    uint32_t caps;            /* PROTO_CAP_* bits HELLO reports while this entry is registered */
+    proto_handler_t handler;
+} proto_command_t;
+
+/*
+ * Add a module's table (kept by pointer, so give it static storage). 0, or -1 if the table is
+ * empty or malformed, a range lies outside 0x02..0x5F or overlaps a registered one, or
+ * FW_PROTO_TABLES_MAX tables are registered; a refused table adds nothing.
+ */
+int proto_register_commands(const proto_command_t *table, size_t count);
+#define PROTO_REGISTER_COMMANDS(table)                                                          \
+    proto_register_commands((table), sizeof(table) / sizeof((table)[0]))
+
+/* Append a u8-length-prefixed string (cut at 255 bytes) at out[pos]; returns the new pos. */
+size_t proto_put_text(uint8_t *out, size_t pos, const char *text);
 
 /* A new PC connected (or the old one left): forget its SEQ and any partial frame. */
 void proto_link_reset(void);

@@ -20,11 +20,21 @@ static const param_def_t status_period_param = PARAM_U16(
 static uint32_t status_cycles_since_sent;
 static uint8_t status_record[STATUS_RECORD_SIZE];
 
+static void h_status_get(const frame_t *req, proto_reply_t *r);
+static void h_set_status_period(const frame_t *req, proto_reply_t *r);
+
+static const proto_command_t status_commands[] = {
+    {PROTO_CMD_STATUS_GET, PROTO_CMD_STATUS_GET, PROTO_CAP_STATUS, h_status_get},
+    {PROTO_CMD_SET_STATUS_PERIOD, PROTO_CMD_SET_STATUS_PERIOD, PROTO_CAP_STATUS,
+     h_set_status_period},
+};
+
 void status_init(void)
 {
     status_period_ms = FW_STATUS_PERIOD_DEFAULT_MS;
     status_cycles_since_sent = 0;
     (void)param_register(&status_period_param);
+    (void)PROTO_REGISTER_COMMANDS(status_commands);
 }
 
 size_t status_build(uint8_t *out)
@@ -72,6 +82,29 @@ fw_status_t status_set_period(uint16_t ms, uint16_t *applied_ms)
         status_cycles_since_sent = 0;
     }
     return st;
+}
+
+static void h_status_get(const frame_t *req, proto_reply_t *r)
+{
+    if (req->dlen != 0) {
+        r->status = FW_E_BAD_LENGTH;
+        return;
+    }
+    r->len = status_build(r->payload);
+}
+
+static void h_set_status_period(const frame_t *req, proto_reply_t *r)
+{
+    uint16_t applied = 0;
+    if (req->dlen != 2u) {
+        r->status = FW_E_BAD_LENGTH;
+        return;
+    }
+    r->status = status_set_period(wire_get_u16(req->data), &applied);
+    if (r->status == FW_OK) {
+        wire_put_u16(r->payload, applied);
+        r->len = 2;
+    }
 }
 
 void status_cycle(void)

@@ -17,7 +17,8 @@
 
 extern uint16_t status_period_ms;
 
-/* Reset the period to the default and register core.status_period_ms. */
+/* Reset the period to the default, register core.status_period_ms and the requests
+ * STATUS_GET and SET_STATUS_PERIOD (after proto_init). */
 void status_init(void);
 
 /* Write the record (STATUS_RECORD_SIZE bytes) into out. */

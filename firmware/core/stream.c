@@ -24,9 +24,16 @@
 stream_t stream_table[FW_STREAM_MAX];
 
 
+static void h_stream(const frame_t *req, proto_reply_t *r);
+
+static const proto_command_t stream_commands[] = {
+    {PROTO_CMD_STREAM_CONFIG, PROTO_CMD_STREAM_INFO, PROTO_CAP_STREAMING, h_stream},
+};
+
 void stream_init(void)
 {
     memset(stream_table, 0, sizeof stream_table);
+    (void)PROTO_REGISTER_COMMANDS(stream_commands);
 }
 
 void stream_reset(void)
@@ -266,6 +273,11 @@ fw_status_t stream_request(uint8_t cmd, const uint8_t *data, size_t len, uint8_t
     case PROTO_CMD_STREAM_INFO: return stream_info(data, len, out, out_len);
     default: return FW_E_UNKNOWN_COMMAND;
     }
+}
+
+static void h_stream(const frame_t *req, proto_reply_t *r)
+{
+    r->status = stream_request(req->cmd, req->data, req->dlen, r->payload, &r->len);
 }
 
 static void stream_sample(stream_t *s)

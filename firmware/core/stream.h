@@ -58,6 +58,7 @@ typedef struct {
 /* A global, like the other core state, so the workbench can also inspect it from memory. */
 extern stream_t stream_table[FW_STREAM_MAX];
 
+/* Forget every stream and register the requests 0x30-0x33 (after proto_init). */
 void stream_init(void);
 
 /* Stop and forget every stream (a new PC must not receive the old one's records). */
@@ -78,7 +79,7 @@ fw_status_t stream_start(const uint8_t *data, size_t len, uint8_t *out, size_t *
 fw_status_t stream_stop(const uint8_t *data, size_t len, uint8_t *out, size_t *out_len);
 fw_status_t stream_info(const uint8_t *data, size_t len, uint8_t *out, size_t *out_len);
 
-/* The dispatcher's entry: the handler for commands 0x30..0x3F; FW_E_UNKNOWN_COMMAND if none. */
+/* The requests 0x30..0x33 by command number; FW_E_UNKNOWN_COMMAND for any other. */
 fw_status_t stream_request(uint8_t cmd, const uint8_t *data, size_t len, uint8_t *out,
                            size_t *out_len);
 

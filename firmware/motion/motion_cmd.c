@@ -21,9 +21,20 @@
 
 #define SA_BY_NAME 0xFFu
 
+static void h_motion(const frame_t *req, proto_reply_t *r)
+{
+    r->status = motion_cmd_handle(req->cmd, req->data, req->dlen, r->payload,
+                                  PROTO_REPLY_PAYLOAD_MAX, &r->len);
+}
+
+/* The whole firmware range 0x40-0x5F: the unused numbers are refused by motion_cmd_handle. */
+static const proto_command_t motion_commands[] = {
+    {PROTO_CMD_EXT_FIRST, PROTO_CMD_REQUEST_LAST, PROTO_CAP_MOTION, h_motion},
+};
+
 void motion_cmd_init(void)
 {
-    proto_set_ext_handler(motion_cmd_handle);
+    (void)PROTO_REGISTER_COMMANDS(motion_commands);
 }
 
 static int16_t to_i16(float v)

@@ -23,10 +23,13 @@
 
 #define MOTION_STATE_REPLY_LEN 34u
 
-/* Register the handler with the protocol. */
+/* Register the motion commands with the protocol's dispatcher (they set PROTO_CAP_MOTION). */
 void motion_cmd_init(void);
 
-/* The handler itself (a proto_ext_handler_t), callable directly by unit tests. */
+/*
+ * The handler itself, callable directly by unit tests: the request's DATA in, at most
+ * reply_max payload bytes out (*reply_len), the reply's status returned.
+ */
 fw_status_t motion_cmd_handle(uint8_t cmd, const uint8_t *data, size_t len, uint8_t *reply,
                               size_t reply_max, size_t *reply_len);
 

@@ -567,6 +567,92 @@ static void test_unknown_commands(void **state)
     assert_int_equal(reply.data[2], 0x81);
 }
 
+static unsigned echo_after_calls;
+static uint16_t echo_after_arg;
+
+static void echo_after(uint16_t arg)
+{
+    echo_after_calls++;
+    echo_after_arg = arg;
+}
+
+/* Echoes its DATA; "!" fails with a payload the dispatcher must drop, "?" keeps it. */
+static void h_echo(const frame_t *req, proto_reply_t *r)
+{
+    memcpy(r->payload, req->data, req->dlen);
+    r->len = req->dlen;
+    r->after_reply = echo_after;
+    r->after_arg = req->cmd;
+    if (req->dlen == 1 && (req->data[0] == '!' || req->data[0] == '?')) {
+        r->status = FW_E_BAD_VALUE;
+        r->payload_on_error = req->data[0] == '?';
+    }
+}
+
+static void h_too_long(const frame_t *req, proto_reply_t *r)
+{
+    (void)req;
+    r->len = PROTO_REPLY_PAYLOAD_MAX + 1u; /* a buggy handler: nothing past the buffer is sent */
+}
+
+static void test_command_tables(void **state)
+{
+    static const proto_command_t echo[] = {
+        {0x50, 0x51, 0x100u, h_echo},
+        {0x52, 0x52, 0, h_too_long},
+    };
+    static const proto_command_t hello[] = {{PROTO_CMD_HELLO, PROTO_CMD_HELLO, 0, h_echo}};
+    static const proto_command_t clash[] = {{0x08, 0x08, 0, h_echo}, {0x51, 0x58, 0, h_echo}};
+    static const proto_command_t self_clash[] = {{0x08, 0x09, 0, h_echo}, {0x09, 0x09, 0, h_echo}};
+    static const proto_command_t beyond[] = {{0x5F, 0x60, 0, h_echo}};
+    static const proto_command_t reversed[] = {{0x09, 0x08, 0, h_echo}};
+    static const proto_command_t no_handler[] = {{0x08, 0x08, 0, NULL}};
+    static const proto_command_t streams[] = {{0x3F, 0x3F, 0, h_echo}};
+    (void)state;
+    assert_int_equal(PROTO_REGISTER_COMMANDS(hello), -1);      /* HELLO is the protocol's */
+    assert_int_equal(PROTO_REGISTER_COMMANDS(self_clash), -1);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(beyond), -1);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(reversed), -1);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(no_handler), -1);
+    assert_int_equal(proto_register_commands(echo, 0), -1);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(echo), 0);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(clash), -1);     /* 0x51 is taken: all refused */
+    tp_request(0x08, 1, NULL, 0, &reply);
+    assert_int_equal(status_of(&reply), FW_E_UNKNOWN_COMMAND);
+    assert_int_equal(PROTO_REGISTER_COMMANDS(streams), 0);    /* a free number in a range */
+
+    tp_request(PROTO_CMD_HELLO, 2, NULL, 0, &reply);
+    assert_int_equal(wire_get_u32(&reply.data[2 + 10]), 0x17F); /* the new entry's bit too */
+
+    echo_after_calls = 0;
+    tp_request(0x51, 3, (const uint8_t *)"abc", 3, &reply);
+    assert_int_equal(reply.cmd, 0xD1);
+    assert_int_equal(status_of(&reply), FW_OK);
+    assert_int_equal(reply.dlen, 5);
+    assert_memory_equal(&reply.data[2], "abc", 3);
+    assert_int_equal(echo_after_calls, 1);
+    assert_int_equal(echo_after_arg, 0x51);
+    tp_request(0x3F, 4, (const uint8_t *)"z", 1, &reply);
+    assert_int_equal(reply.cmd, 0xBF);
+    assert_int_equal(reply.dlen, 3);
+    tp_request(0x50, 5, (const uint8_t *)"!", 1, &reply);
+    assert_int_equal(status_of(&reply), FW_E_BAD_VALUE);
+    assert_int_equal(reply.dlen, 2);
+    tp_request(0x50, 6, (const uint8_t *)"?", 1, &reply);
+    assert_int_equal(status_of(&reply), FW_E_BAD_VALUE);
+    assert_int_equal(reply.dlen, 3);
+    tp_request(0x52, 7, NULL, 0, &reply);
+    assert_int_equal(status_of(&reply), FW_OK);
+    assert_int_equal(reply.dlen, 2);
+
+    /* A restart forgets every table but the core's own. */
+    assert_int_equal(fw_init(tp_platform()), 0);
+    tp_request(0x51, 8, NULL, 0, &reply);
+    assert_int_equal(status_of(&reply), FW_E_UNKNOWN_COMMAND);
+    tp_request(PROTO_CMD_HELLO, 9, NULL, 0, &reply);
+    assert_int_equal(wire_get_u32(&reply.data[2 + 10]), 0x7F);
+}
+
 static void test_lost_frames_and_tx_seq(void **state)
 {
     static const uint8_t seqs[] = {250, 251, 252, 255, 0, 1, 200, 201, 204};
@@ -719,6 +805,7 @@ int main(void)
         cmocka_unit_test_setup(test_status_period, setup),
         cmocka_unit_test_setup(test_status_get_counts, setup),
         cmocka_unit_test_setup(test_unknown_commands, setup),
+        cmocka_unit_test_setup(test_command_tables, setup),
         cmocka_unit_test_setup(test_lost_frames_and_tx_seq, setup),
         cmocka_unit_test_setup(test_hello_starts_a_new_seq_baseline, setup),
         cmocka_unit_test_setup(test_tx_full_drops_whole_frames, setup),
