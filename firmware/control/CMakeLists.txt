@@ -2,8 +2,7 @@
 # (balance_*) with the lean against a lasting side push (lean_*), gyro drift compensation (attitude_*) and the head reflex (head_reflex_*).
 # Portable C99, no heap.
 add_library(fw_control STATIC lpf.c balance.c lean.c attitude.c head_reflex.c)
-target_include_directories(fw_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                              ${CMAKE_CURRENT_SOURCE_DIR}/../robot)
+target_include_directories(fw_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fw_control PUBLIC fw_core)
 set_target_properties(fw_control PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(fw_control PRIVATE -Wall -Wextra -Werror)

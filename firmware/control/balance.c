@@ -112,7 +112,7 @@ static int leg_corrected(support_foot_t support, int left)
 }
 
 /* The leg's four corrected joints get the outputs times its weight. The joint order of a leg
- * (robot_joints.h) is hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll. */
+ * (joints.h) is hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll. */
 static void add_leg(float *t, unsigned hip_yaw, float weight)
 {
     const balance_pid_t *pid = balance_state.pid;

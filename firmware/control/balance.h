@@ -19,7 +19,7 @@
 
 #include <stdint.h>
 
-#include "robot_joints.h"
+#include "joints.h"
 
 typedef enum {
     BALANCE_ANKLE_PITCH = 0,

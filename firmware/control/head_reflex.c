@@ -6,7 +6,7 @@
 #include <math.h>
 
 #include "param.h"
-#include "robot_joints.h"
+#include "joints.h"
 
 #define RAD_PER_DEG 0.0174532925f
 #define DEG_PER_RAD 57.2957795f

@@ -2,8 +2,7 @@
 # motion commands. Portable C99, no heap; links the control blocks (balance, attitude, reflex).
 add_library(fw_motion STATIC
   motion.c motion_cmd.c ik.c walk.c keyframe.c special_action.c head_path.c stand.c)
-target_include_directories(fw_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                             ${CMAKE_CURRENT_SOURCE_DIR}/../robot)
+target_include_directories(fw_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fw_motion PUBLIC fw_control fw_core m)
 set_target_properties(fw_motion PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(fw_motion PRIVATE -Wall -Wextra -Werror)

@@ -4,7 +4,7 @@
  * Frame: the hip joint centre, x forward, y left, z up; the foot target is the ankle joint
  * centre and the foot's yaw. The leg is hip yaw, hip roll, hip pitch, knee pitch, ankle pitch,
  * ankle roll with equal thigh and shank (segment length l). The ankle angles keep the sole
- * parallel to the hip's yaw frame, i.e. flat on level ground. Signs follow robot_joints.h:
+ * parallel to the hip's yaw frame, i.e. flat on level ground. Signs follow joints.h:
  * positive hip pitch swings the thigh forward, negative knee pitch bends the knee, positive
  * roll moves the foot to +y.
  *

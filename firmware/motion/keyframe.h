@@ -11,7 +11,7 @@
 
 #include <stdint.h>
 
-#include "robot_joints.h"
+#include "joints.h"
 
 #define KF_END 0xFFu
 

@@ -13,7 +13,7 @@
 
 #include <stdint.h>
 
-#include "robot_joints.h"
+#include "joints.h"
 
 #define MOTION_DT_S 0.01f
 #define MOTION_DT_MS 10u

@@ -11,7 +11,7 @@
 
 #include <stdint.h>
 
-#include "robot_joints.h"
+#include "joints.h"
 
 typedef struct {
     float joint_present[JOINT_COUNT]; /* rad */

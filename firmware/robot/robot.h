@@ -22,7 +22,7 @@
  * The joint model (servo ID, bus, mounting direction, assembly offset, limits) is a table of
  * parameters "joint.<name>.{id,bus,reversed,offset,min_deg,max_deg}"; its defaults are the
  * wiring of the simulated robot (firmware_bridge/simbody/joints.py). Angles use the signs of
- * robot_joints.h. Sensor axes are those of the torso IMU: x forward (roll rate), y left (pitch
+ * joints.h. Sensor axes are those of the torso IMU: x forward (roll rate), y left (pitch
  * rate, positive when leaning forward), z up (yaw rate); the accelerometer reads +1 g on z
  * when upright and still.
  */
@@ -33,7 +33,7 @@
 
 #include "dxl_bus.h"
 #include "fw_platform.h"
-#include "robot_joints.h"
+#include "joints.h"
 
 #define ROBOT_BUS_COUNT 2u
 #define ROBOT_ADC_CHANNELS 6u /* gyro x, y, z, accel x, y, z */

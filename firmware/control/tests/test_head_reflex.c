@@ -12,7 +12,7 @@
 #include <cmocka.h>
 
 #include "head_reflex.h"
-#include "robot_joints.h"
+#include "joints.h"
 
 static float t[JOINT_COUNT];
 

@@ -1,5 +1,6 @@
 /*
- * robot_joints.h - the humanoid's 21 joints, shared by the robot layer and the motion modules.
+ * joints.h - the humanoid's 21 joints and its support feet, shared by the robot layer, the
+ * control blocks and the motion modules (here, below all three, so none reaches into another).
  *
  * The order is the wiring order of the simulated robot's joint table
  * (firmware_bridge/simbody/joints.py): bus 0 carries the left leg, left arm and head pan
@@ -7,8 +8,8 @@
  * Angles are radians with the signs the leg IK uses: positive hip pitch swings the thigh
  * forward, negative knee pitch bends the knee.
  */
-#ifndef ROBOT_JOINTS_H
-#define ROBOT_JOINTS_H
+#ifndef FW_JOINTS_H
+#define FW_JOINTS_H
 
 typedef enum {
     JOINT_LEFT_HIP_YAW = 0,
@@ -43,4 +44,4 @@ typedef enum {
     SUPPORT_BOTH = 3
 } support_foot_t;
 
-#endif /* ROBOT_JOINTS_H */
+#endif /* FW_JOINTS_H */
