@@ -4,7 +4,7 @@
 #include "fw_platform.h"
 
 /* Not static, so the workbench (and its tests) can read it by name from memory. */
-const fw_platform_t *fw_platform_in_use;
+const fw_platform_t *fw_platform_in_use FW_PROTECTED;
 
 void fw_platform_install(const fw_platform_t *platform)
 {

@@ -20,6 +20,20 @@
 #define FW_MEM_READABLE 0x01u
 #define FW_MEM_WRITABLE 0x02u
 
+/*
+ * The firmware's own protocol state (the region table, the command tables, the platform
+ * pointer, the link's rings and decoder, the stream table) lives in the section fw_protected:
+ * a PC write there could lift the bounds check or send the firmware through a wild pointer.
+ * mem.c refuses every write that touches the section (READ_ONLY), whatever region holds it;
+ * reads stay allowed. The linker supplies its bounds (__start_/__stop_fw_protected, by GNU ld
+ * for any section named like a C identifier, or by a linker script that places it).
+ */
+#if defined(__GNUC__)
+#define FW_PROTECTED __attribute__((section("fw_protected")))
+#else
+#define FW_PROTECTED
+#endif
+
 /* One contiguous range of the target's address space the PC may access. */
 typedef struct {
     uintptr_t start;

@@ -8,8 +8,18 @@
 
 #include "fw_config.h"
 
-static fw_mem_region_t mem_regions[FW_MEM_REGIONS_MAX];
-static size_t mem_count;
+#if defined(__GNUC__)
+#define MEM_HIDDEN __attribute__((visibility("hidden")))
+#else
+#define MEM_HIDDEN
+#endif
+
+/* The bounds of the protected section (see FW_PROTECTED), defined by the linker. */
+extern const uint8_t __start_fw_protected[] MEM_HIDDEN;
+extern const uint8_t __stop_fw_protected[] MEM_HIDDEN;
+
+static fw_mem_region_t mem_regions[FW_MEM_REGIONS_MAX] FW_PROTECTED;
+static size_t mem_count FW_PROTECTED;
 
 size_t mem_init(void)
 {
@@ -84,6 +94,14 @@ int mem_range_ok(uint64_t addr, uint64_t len, uint8_t need)
     return 0;
 }
 
+int mem_protected(uint64_t addr, uint64_t len)
+{
+    uint64_t start = (uint64_t)(uintptr_t)__start_fw_protected;
+    uint64_t end = (uint64_t)(uintptr_t)__stop_fw_protected;
+    /* [addr, addr + len) meets [start, end), computed without addr + len overflowing. */
+    return len != 0 && start < end && addr < end && (addr >= start || start - addr < len);
+}
+
 static volatile uint8_t *target_ptr(uint64_t addr)
 {
     return (volatile uint8_t *)(uintptr_t)addr;
@@ -110,11 +128,17 @@ static fw_status_t write_refusal(uint64_t addr, size_t len)
     return r != 0 && (r->flags & FW_MEM_READABLE) ? FW_E_READ_ONLY : FW_E_OUT_OF_RANGE;
 }
 
+/* May the PC write [addr, addr + len)? Also never into the protocol's own state. */
+static int writable(uint64_t addr, size_t len, uint8_t need)
+{
+    return mem_range_ok(addr, len, need) && !mem_protected(addr, len);
+}
+
 fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)
 {
     volatile uint8_t *dst;
     size_t i;
-    if (!mem_range_ok(addr, len, FW_MEM_WRITABLE)) {
+    if (!writable(addr, len, FW_MEM_WRITABLE)) {
         return write_refusal(addr, len);
     }
     dst = target_ptr(addr);
@@ -138,7 +162,7 @@ fw_status_t mem_masked_write(uint64_t addr, const uint8_t *value, const uint8_t 
 {
     volatile uint8_t *dst;
     size_t i;
-    if (!mem_range_ok(addr, width, FW_MEM_READABLE | FW_MEM_WRITABLE)) {
+    if (!writable(addr, width, FW_MEM_READABLE | FW_MEM_WRITABLE)) {
         return write_refusal(addr, width);
     }
     dst = target_ptr(addr);

@@ -28,10 +28,14 @@ const fw_mem_region_t *mem_region(size_t index);
  */
 int mem_range_ok(uint64_t addr, uint64_t len, uint8_t need);
 
+/* Does [addr, addr + len) touch the protected section (FW_PROTECTED)? Writes there are refused. */
+int mem_protected(uint64_t addr, uint64_t len);
+
 /* Checked copy out of target memory: FW_OK or FW_E_OUT_OF_RANGE (nothing copied). */
 fw_status_t mem_read(uint64_t addr, uint8_t *out, size_t len);
 
-/* Checked write: FW_OK, FW_E_OUT_OF_RANGE or FW_E_READ_ONLY (nothing written). */
+/* Checked write: FW_OK, FW_E_OUT_OF_RANGE or FW_E_READ_ONLY (nothing written); READ_ONLY also
+ * for a range that touches the protected section, even inside a writable region. */
 fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len);
 
 /* Checked read-modify-write of width bytes under the platform's irq lock; result in out. */

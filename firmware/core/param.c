@@ -17,8 +17,8 @@ typedef char param_float_is_32_bits[(sizeof(float) == 4u) ? 1 : -1];
 #define IMAGE_HEADER_SIZE 12u
 #define IMAGE_MAX (IMAGE_HEADER_SIZE + FW_PARAM_MAX * 4u + 2u)
 
-static const param_def_t *param_table[FW_PARAM_MAX];
-static uint16_t param_n;
+static const param_def_t *param_table[FW_PARAM_MAX] FW_PROTECTED;
+static uint16_t param_n FW_PROTECTED;
 static uint8_t param_image[IMAGE_MAX];
 
 void param_init(void)

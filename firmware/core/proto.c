@@ -24,10 +24,10 @@ typedef struct {
     size_t count;
 } command_table_t;
 
-proto_link_t proto_link;
+proto_link_t proto_link FW_PROTECTED;
 
-static command_table_t proto_tables[FW_PROTO_TABLES_MAX];
-static size_t proto_table_count;
+static command_table_t proto_tables[FW_PROTO_TABLES_MAX] FW_PROTECTED;
+static size_t proto_table_count FW_PROTECTED;
 static uint8_t proto_reply[FW_MAX_PAYLOAD];
 static uint8_t proto_wire[FRAME_WIRE_MAX];
 

@@ -8,8 +8,8 @@
 volatile sched_stats_t sched_stats;
 volatile uint8_t sched_timer_flag;
 
-static sched_hook_t sched_hooks[FW_CYCLE_HOOKS_MAX];
-static unsigned sched_hook_count;
+static sched_hook_t sched_hooks[FW_CYCLE_HOOKS_MAX] FW_PROTECTED;
+static unsigned sched_hook_count FW_PROTECTED;
 static uint32_t sched_last_time_us;
 static uint32_t sched_uptime_rem_us; /* microseconds not yet counted in uptime_ms */
 

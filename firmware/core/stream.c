@@ -21,7 +21,7 @@
 #define INFO_FIXED 12u
 #define INFO_PER_STREAM 19u
 
-stream_t stream_table[FW_STREAM_MAX];
+stream_t stream_table[FW_STREAM_MAX] FW_PROTECTED;
 
 
 static void h_stream(const frame_t *req, proto_reply_t *r);

@@ -42,6 +42,29 @@ static void test_inside_and_edges(void **state)
     assert_false(mem_range_ok(ram, 0, FW_MEM_READABLE));
 }
 
+extern const uint8_t __start_fw_protected[];
+extern const uint8_t __stop_fw_protected[];
+
+static void test_protected_section_bounds(void **state)
+{
+    uint64_t start = (uint64_t)(uintptr_t)__start_fw_protected;
+    uint64_t end = (uint64_t)(uintptr_t)__stop_fw_protected;
+    (void)state;
+    assert_true(end > start); /* mem.c's own region table lives there */
+    assert_true(mem_protected(start, 1));
+    assert_true(mem_protected(end - 1, 1));
+    assert_true(mem_protected(start - 1, 2));  /* straddles the start */
+    assert_true(mem_protected(end - 1, 100));  /* straddles the end */
+    assert_true(mem_protected(start - 8, end - start + 16)); /* covers it */
+    assert_false(mem_protected(start - 1, 1));
+    assert_false(mem_protected(end, 1));
+    assert_false(mem_protected(start, 0));
+    assert_false(mem_protected(0, start)); /* ends right at the start */
+    assert_true(mem_protected(0, UINT64_MAX));
+    assert_false(mem_protected(end, UINT64_MAX - end)); /* up to the top, never wrapping */
+    assert_false(mem_protected(ram, TP_RAM_SIZE));
+}
+
 static void test_wrap_around_refused(void **state)
 {
     (void)state;
@@ -146,6 +169,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_inside_and_edges, setup),
+        cmocka_unit_test_setup(test_protected_section_bounds, setup),
         cmocka_unit_test_setup(test_wrap_around_refused, setup),
         cmocka_unit_test_setup(test_region_at_top_of_address_space, setup),
         cmocka_unit_test_setup(test_read_copies_and_refuses, setup),

@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "fw_main.h"
+#include "mem.h"
 #include "param.h"
 #include "proto.h"
 #include "sched.h"
@@ -190,6 +191,72 @@ static void test_write_mem(void **state)
 
     tp_request(PROTO_CMD_WRITE_MEM, 4, req, n, &reply); /* no data byte */
     assert_int_equal(status_of(&reply), FW_E_BAD_LENGTH);
+}
+
+extern const uint8_t __start_fw_protected[];
+extern const uint8_t __stop_fw_protected[];
+extern const fw_platform_t *fw_platform_in_use;
+
+/* The protocol's own state refuses PC writes even when a region offers it as writable RAM. */
+static void test_protected_state_refuses_writes(void **state)
+{
+    const fw_mem_region_t *table;
+    fw_mem_region_t before;
+    uint8_t req[32];
+    uint8_t got[sizeof before];
+    size_t n;
+    uint32_t tx_frames;
+    const fw_platform_t *platform = fw_platform();
+    (void)state;
+    /* A platform (a Cortex-M's single RAM region) may well cover the section: here it does. */
+    tp_regions[2].start = (uintptr_t)__start_fw_protected;
+    tp_regions[2].length = (uintptr_t)(__stop_fw_protected - __start_fw_protected);
+    tp_regions[2].flags = FW_MEM_READABLE | FW_MEM_WRITABLE;
+    strcpy(tp_regions[2].name, "all");
+    tp_region_count = 3;
+    assert_int_equal(mem_init(), 3);
+    table = mem_region(0);
+    assert_true(mem_protected((uintptr_t)table, 1));
+    assert_true(mem_protected((uintptr_t)&proto_link, sizeof proto_link));
+    memcpy(&before, table, sizeof before);
+
+    /* Lifting the bounds check: make region 0 cover everything. */
+    n = put_addr(req, table);
+    memset(&req[n], 0xFF, 2u * sizeof(uintptr_t));
+    tp_request(PROTO_CMD_WRITE_MEM, 1, req, n + 2u * sizeof(uintptr_t), &reply);
+    assert_int_equal(status_of(&reply), FW_E_READ_ONLY);
+    assert_memory_equal(table, &before, sizeof before);
+
+    /* The platform pointer (0x10 there sent the POSIX firmware to a wild address). */
+    n = put_addr(req, (const uint8_t *)&fw_platform_in_use);
+    memset(&req[n], 0x10, sizeof(void *));
+    tp_request(PROTO_CMD_WRITE_MEM, 2, req, n + sizeof(void *), &reply);
+    assert_int_equal(status_of(&reply), FW_E_READ_ONLY);
+    assert_ptr_equal(fw_platform(), platform);
+
+    /* A masked write into the link counters. */
+    tx_frames = proto_link.tx_frames;
+    n = put_addr(req, &proto_link.tx_frames);
+    req[n] = 4;
+    memset(&req[n + 1], 0, 4);    /* value */
+    memset(&req[n + 5], 0xFF, 4); /* mask */
+    tp_request(PROTO_CMD_MASKED_WRITE, 3, req, n + 9, &reply);
+    assert_int_equal(status_of(&reply), FW_E_READ_ONLY);
+    assert_int_equal(reply.dlen, 2);
+    assert_true(proto_link.tx_frames > tx_frames); /* counted on, never zeroed */
+
+    /* Reads stay allowed, and the rest of the writable RAM stays writable. */
+    n = put_addr(req, table);
+    wire_put_u16(&req[n], sizeof got);
+    tp_request(PROTO_CMD_READ_MEM, 4, req, n + 2, &reply);
+    assert_int_equal(status_of(&reply), FW_OK);
+    memcpy(got, &reply.data[2], sizeof got);
+    assert_memory_equal(got, &before, sizeof got);
+    n = put_addr(req, tp_ram);
+    req[n] = 0x5A;
+    tp_request(PROTO_CMD_WRITE_MEM, 5, req, n + 1, &reply);
+    assert_int_equal(status_of(&reply), FW_OK);
+    assert_int_equal(tp_ram[0], 0x5A);
 }
 
 static void test_read_many(void **state)
@@ -795,6 +862,7 @@ int main(void)
         cmocka_unit_test_setup(test_read_mem, setup),
         cmocka_unit_test_setup(test_read_largest_block, setup),
         cmocka_unit_test_setup(test_write_mem, setup),
+        cmocka_unit_test_setup(test_protected_state_refuses_writes, setup),
         cmocka_unit_test_setup(test_read_many, setup),
         cmocka_unit_test_setup(test_masked_write_on_flag_bitfield, setup),
         cmocka_unit_test_setup(test_mem_regions, setup),

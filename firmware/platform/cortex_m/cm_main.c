@@ -44,8 +44,9 @@ static volatile uint8_t cm_servo_tx_storage[CM_BUS_COUNT][CM_SERVO_RING_SIZE];
 
 /* Globals rather than statics so that the workbench can watch the UARTs' and lines' counters. */
 enum { CM_UART_PC = 0, CM_UART_SERVO0 = 1, CM_UART_SERVO1 = 2, CM_UART_COUNT = 3 };
-cm_uart_t cm_uarts[CM_UART_COUNT];
-cm_servo_bus_t cm_servo_buses[CM_BUS_COUNT];
+/* Ring pointers and indices: protected from PC writes (see FW_PROTECTED). */
+cm_uart_t cm_uarts[CM_UART_COUNT] FW_PROTECTED;
+cm_servo_bus_t cm_servo_buses[CM_BUS_COUNT] FW_PROTECTED;
 
 /* Share of the cycle period the last control cycle took (1.0 = the whole 10 ms). */
 volatile double cm_cycle_load;

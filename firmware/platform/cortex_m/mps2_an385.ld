@@ -63,6 +63,11 @@ SECTIONS
     .data : ALIGN(4)
     {
         __cm_data_start = .;
+        /* The firmware's protocol state (FW_PROTECTED): mem.c refuses PC writes into it. */
+        __start_fw_protected = .;
+        KEEP(*(fw_protected))
+        __stop_fw_protected = .;
+        . = ALIGN(4);
         *(.data .data.*)
         . = ALIGN(4);
         __cm_data_end = .;

@@ -8,6 +8,8 @@
  */
 #include "host_devices.h"
 
+#include "fw_platform.h"
+
 typedef struct {
     uint8_t tx[HOST_BUS_TX_CAPACITY];
     size_t tx_len;
@@ -18,11 +20,12 @@ typedef struct {
     size_t rx_count;
 } host_line_t;
 
-static host_line_t lines[HOST_BUS_COUNT];
+/* Lengths, function and context pointers: protected from PC writes (see FW_PROTECTED). */
+static host_line_t lines[HOST_BUS_COUNT] FW_PROTECTED;
 static uint16_t adc_values[HOST_ADC_CHANNELS];
-static uint32_t (*clock_us)(void);
-static host_bus_listener_t listener;
-static void *listener_ctx;
+static uint32_t (*clock_us)(void) FW_PROTECTED;
+static host_bus_listener_t listener FW_PROTECTED;
+static void *listener_ctx FW_PROTECTED;
 
 static uint32_t zero_clock(void)
 {

@@ -13,7 +13,9 @@
 #include <string.h>
 #include <unistd.h>
 
-static char storage_path[4096];
+#include "fw_platform.h"
+
+static char storage_path[4096] FW_PROTECTED; /* a PC write must not redirect the file */
 
 int host_storage_set_path(const char *path)
 {

@@ -48,11 +48,12 @@ static volatile sig_atomic_t stop_requested;
 static uint64_t start_us;
 static uint8_t rx_storage[RX_BUFFER];
 static uint8_t tx_storage[TX_BUFFER];
-static host_ring_t rx_ring;
-static host_ring_t tx_ring;
+/* The rings' pointers and indices and the link's descriptor: protected from PC writes. */
+static host_ring_t rx_ring FW_PROTECTED;
+static host_ring_t tx_ring FW_PROTECTED;
 
-static int link_fd = -1;  /* the connected client socket, or the pty master */
-static int link_is_socket;
+static int link_fd FW_PROTECTED = -1; /* the connected client socket, or the pty master */
+static int link_is_socket FW_PROTECTED;
 
 static uint64_t monotonic_us(void)
 {

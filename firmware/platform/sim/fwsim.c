@@ -22,9 +22,10 @@ static uint64_t sim_now_us;
 static uint64_t sim_next_tick_us;
 static uint8_t sim_rx_storage[FWSIM_RX_BUFFER];
 static uint8_t sim_tx_storage[FWSIM_TX_BUFFER];
-static host_ring_t sim_rx;
-static host_ring_t sim_tx;
-static fwsim_bus_handler_t sim_bus_handler;
+/* The rings' pointers and indices and the bus callback: protected from PC writes. */
+static host_ring_t sim_rx FW_PROTECTED;
+static host_ring_t sim_tx FW_PROTECTED;
+static fwsim_bus_handler_t sim_bus_handler FW_PROTECTED;
 
 typedef struct {
     uint64_t at_us;
@@ -32,8 +33,8 @@ typedef struct {
 } sim_adc_sample_t;
 
 static sim_adc_sample_t sim_adc_queue[FWSIM_ADC_QUEUE];
-static size_t sim_adc_head;
-static size_t sim_adc_count;
+static size_t sim_adc_head FW_PROTECTED;
+static size_t sim_adc_count FW_PROTECTED;
 
 static uint32_t sim_time_us(void)
 {
