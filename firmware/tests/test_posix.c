@@ -1,7 +1,8 @@
 /*
  * test_posix.c - the built humanoid_posix program as a separate process: the listening line,
  * HELLO over a real TCP socket, real-time ticking, reconnecting after a client leaves, the
- * pseudo-terminal mode, argument errors, and a clean exit on SIGTERM.
+ * pseudo-terminal mode, argument errors (a port outside 0..65535), the warning about a
+ * non-loopback address, and a clean exit on SIGTERM.
  * argv[1] is the executable, argv[2] a scratch directory (the working directory of the child).
  * Every wait has a deadline; nothing sleeps and hopes.
  */
@@ -38,7 +39,9 @@ static const char *scratch;
 typedef struct {
     pid_t pid;
     int out_fd;
+    int err_fd;
     char line[256];
+    char err[1024]; /* what the child wrote to stderr, filled by stop() */
 } child_t;
 
 static int64_t now_ms(void)
@@ -52,15 +55,20 @@ static int64_t now_ms(void)
 static void spawn(child_t *c, const char *a1, const char *a2)
 {
     int pipefd[2];
+    int errfd[2];
     size_t len = 0;
     int64_t deadline = now_ms() + DEADLINE_MS;
     assert_int_equal(pipe(pipefd), 0);
+    assert_int_equal(pipe(errfd), 0);
     c->pid = fork();
     assert_true(c->pid >= 0);
     if (c->pid == 0) {
         dup2(pipefd[1], STDOUT_FILENO);
+        dup2(errfd[1], STDERR_FILENO);
         close(pipefd[0]);
         close(pipefd[1]);
+        close(errfd[0]);
+        close(errfd[1]);
         if (chdir(scratch) != 0) {
             _exit(127);
         }
@@ -68,7 +76,9 @@ static void spawn(child_t *c, const char *a1, const char *a2)
         _exit(127);
     }
     close(pipefd[1]);
+    close(errfd[1]);
     c->out_fd = pipefd[0];
+    c->err_fd = errfd[0];
     while (len < sizeof c->line - 1) {
         struct pollfd p = {c->out_fd, POLLIN, 0};
         int left = (int)(deadline - now_ms());
@@ -109,6 +119,17 @@ static void stop(child_t *c)
     assert_true(WIFEXITED(status));
     assert_int_equal(WEXITSTATUS(status), 0);
     close(c->out_fd);
+    {
+        /* The child has exited: its stderr is complete and reaches EOF. */
+        size_t len = 0;
+        ssize_t n;
+        while (len < sizeof c->err - 1 &&
+               (n = read(c->err_fd, &c->err[len], sizeof c->err - 1 - len)) > 0) {
+            len += (size_t)n;
+        }
+        c->err[len] = '\0';
+    }
+    close(c->err_fd);
 }
 
 static int connect_to(const char *line)
@@ -237,6 +258,23 @@ static void test_pty(void **state)
     stop(&c);
 }
 
+/* Listening on every address works, with a warning on stderr; loopback has none. */
+static void test_non_loopback_warns(void **state)
+{
+    child_t c;
+    (void)state;
+    spawn(&c, "--listen", "0.0.0.0:0");
+    assert_true(strncmp(c.line, "listening tcp 0.0.0.0:", 22) == 0);
+    stop(&c);
+    assert_non_null(strstr(c.err, "warning"));
+    assert_non_null(strstr(c.err, "anyone on the network can read and write the robot's memory"));
+
+    spawn(&c, "--listen", "127.0.0.1:0");
+    assert_true(strncmp(c.line, "listening tcp 127.0.0.1:", 24) == 0);
+    stop(&c);
+    assert_null(strstr(c.err, "warning"));
+}
+
 static void test_bad_arguments(void **state)
 {
     static const char *const cases[][3] = {
@@ -244,21 +282,45 @@ static void test_bad_arguments(void **state)
         {"--bogus", NULL, NULL},
         {"--listen", "127.0.0.1:0", "--pty"},
         {"--listen", "no-port", NULL},
+        {"--listen", "127.0.0.1:99999", NULL}, /* not port 34463 */
+        {"--listen", "127.0.0.1:65536", NULL},
+        {"--listen", "127.0.0.1:-1", NULL},
+        {"--listen", "127.0.0.1:80x", NULL},
+        {"--listen", "127.0.0.1:", NULL},
+        {"--listen", "127.0.0.1:655350000000000000000000", NULL},
     };
     unsigned i;
     (void)state;
     for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        int status;
+        int status = 0;
+        pid_t r = 0;
+        int64_t deadline = now_ms() + DEADLINE_MS;
         pid_t pid = fork();
         assert_true(pid >= 0);
         if (pid == 0) {
             int devnull = open("/dev/null", O_WRONLY);
             dup2(devnull, STDOUT_FILENO);
             dup2(devnull, STDERR_FILENO);
+            if (chdir(scratch) != 0) {
+                _exit(127);
+            }
             execl(exe, exe, cases[i][0], cases[i][1], cases[i][2], (char *)NULL);
             _exit(127);
         }
-        assert_int_equal(waitpid(pid, &status, 0), pid);
+        /* A program that took the arguments would serve forever: wait with a deadline. */
+        while (r == 0 && now_ms() < deadline) {
+            struct timespec pause = {0, 10000000};
+            r = waitpid(pid, &status, WNOHANG);
+            if (r == 0) {
+                nanosleep(&pause, NULL);
+            }
+        }
+        if (r == 0) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &status, 0);
+            fail_msg("humanoid_posix accepted --listen %s", cases[i][1]);
+        }
+        assert_int_equal(r, pid);
         assert_true(WIFEXITED(status));
         assert_int_not_equal(WEXITSTATUS(status), 0);
         assert_int_not_equal(WEXITSTATUS(status), 127);
@@ -270,6 +332,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_tcp),
         cmocka_unit_test(test_pty),
+        cmocka_unit_test(test_non_loopback_warns),
         cmocka_unit_test(test_bad_arguments),
     };
     if (argc < 3) {

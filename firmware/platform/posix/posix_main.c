@@ -9,7 +9,9 @@
  * them: the bus master sends into silence and its reply timeouts keep it going. TCP serves one client at a time and
  * goes back to accepting when it leaves; port 0 picks a free port. On start the program prints
  * exactly one line, "listening tcp HOST:PORT" or "listening pty /dev/pts/N", and flushes it so
- * a parent process can read where to connect. SIGTERM and SIGINT end it cleanly.
+ * a parent process can read where to connect; listening on anything but a loopback address
+ * adds a warning on stderr, since whoever connects may read and write the robot's memory.
+ * SIGTERM and SIGINT end it cleanly.
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -127,6 +129,40 @@ static int set_nonblocking(int fd)
     return flags < 0 ? -1 : fcntl(fd, F_SETFL, flags | O_NONBLOCK);
 }
 
+/* A decimal port 0..65535 and nothing else (getaddrinfo would take 99999 modulo 65536). */
+static int valid_port(const char *port)
+{
+    unsigned long value = 0;
+    const char *c;
+    if (*port == '\0') {
+        return 0;
+    }
+    for (c = port; *c; c++) {
+        if (*c < '0' || *c > '9') {
+            return 0;
+        }
+        value = value * 10u + (unsigned long)(*c - '0');
+        if (value > 65535u) {
+            return 0; /* also before the digits could overflow value */
+        }
+    }
+    return 1;
+}
+
+static int is_loopback(const struct sockaddr_storage *a)
+{
+    if (a->ss_family == AF_INET) {
+        const struct sockaddr_in *v4 = (const struct sockaddr_in *)a;
+        return (ntohl(v4->sin_addr.s_addr) >> 24) == 127u;
+    }
+    if (a->ss_family == AF_INET6) {
+        const struct in6_addr *v6 = &((const struct sockaddr_in6 *)a)->sin6_addr;
+        return IN6_IS_ADDR_LOOPBACK(v6) ||
+               (IN6_IS_ADDR_V4MAPPED(v6) && v6->s6_addr[12] == 127u);
+    }
+    return 0;
+}
+
 /* "HOST:PORT" or "[V6HOST]:PORT" -> a listening socket; prints the listening line. */
 static int open_listener(const char *spec)
 {
@@ -156,6 +192,10 @@ static int open_listener(const char *spec)
     memcpy(host, spec, host_len);
     host[host_len] = '\0';
     port = colon + 1;
+    if (!valid_port(port)) {
+        fprintf(stderr, "humanoid_posix: --listen wants a port from 0 to 65535, got '%s'\n", port);
+        return -1;
+    }
 
     memset(&hints, 0, sizeof hints);
     hints.ai_family = AF_UNSPEC;
@@ -191,6 +231,12 @@ static int open_listener(const char *spec)
         fprintf(stderr, "humanoid_posix: cannot tell the bound address\n");
         close(fd);
         return -1;
+    }
+    if (!is_loopback(&bound)) {
+        fprintf(stderr,
+                "humanoid_posix: warning: listening on %s, not a loopback address: anyone on the "
+                "network can read and write the robot's memory\n",
+                bound_host);
     }
     if (bound.ss_family == AF_INET6) {
         printf("listening tcp [%s]:%s\n", bound_host, bound_port);
@@ -285,7 +331,8 @@ static void usage(void)
 {
     fprintf(stderr,
             "usage: humanoid_posix (--listen HOST:PORT | --pty) [--storage FILE]\n"
-            "  --listen HOST:PORT  serve the PC protocol over TCP (port 0 picks a free port)\n"
+            "  --listen HOST:PORT  serve the PC protocol over TCP (port 0 picks a free port;\n"
+            "                      a non-loopback HOST lets anyone on the network in)\n"
             "  --pty               serve it on a new pseudo-terminal\n"
             "  --storage FILE      parameter storage (default humanoid_params.bin)\n");
 }
