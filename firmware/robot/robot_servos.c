@@ -17,7 +17,8 @@
  * and came back with torque off is caught within a second. */
 #define TORQUE_REFRESH_CYCLES 100u
 
-dxl_bus_t robot_buses[ROBOT_BUS_COUNT];
+/* Holds the ports' function pointers: protected from PC writes (see FW_PROTECTED). */
+dxl_bus_t robot_buses[ROBOT_BUS_COUNT] FW_PROTECTED;
 robot_bus_stats_t robot_bus_stats;
 uint8_t robot_torque_enabled;
 uint8_t robot_present_valid[JOINT_COUNT];
