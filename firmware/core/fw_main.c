@@ -104,7 +104,7 @@ int fw_init(const fw_platform_t *platform)
     (void)mem_init();
     param_init();
     proto_init();
-    /* The protocol's command tables, in the order the dispatcher looks them up. */
+    /* The protocol's requests: memory and parameters here, the rest from their modules' init. */
     (void)mem_cmd_init();
     (void)param_cmd_init();
     log_init();

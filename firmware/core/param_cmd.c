@@ -112,7 +112,7 @@ static void log_save_failed(uint16_t unused)
 {
     (void)unused;
     /* The PC's reply says so too, but a lost save is worth a line in every log view. */
-    log_printf(LOG_LEVEL_ERROR, "%s", "parameter save failed: storage error");
+    log_printf(LOG_LEVEL_ERROR, "parameter save failed: storage error");
 }
 
 static void h_param_storage(const frame_t *req, proto_reply_t *r)

@@ -9,8 +9,10 @@
 #include <stdint.h>
 
 #include "cm_board.h"
+#include "fw_platform.h"
 
-static volatile uint32_t cm_irq_depth;
+/* Protected (FW_PROTECTED): a PC write here, made under the lock, would keep interrupts off. */
+static volatile uint32_t cm_irq_depth FW_PROTECTED;
 
 void cm_irq_lock(void)
 {
