@@ -1,8 +1,9 @@
 /*
  * test_sim.c - the built simulator library through its exported C API only: start-up, HELLO
- * with a real build-id, memory regions of the loaded library (relro refused, not crashed on),
+ * with a real build-id, memory regions of the loaded library (relro refused, not crashed on;
+ * the protocol's own state refused though it lies in a writable region),
  * virtual-time scheduling, storage file, and back-pressure of both FIFOs.
- * argv[1] is a scratch directory for storage files.
+ * argv[1] is a scratch directory for storage files, argv[2] the library's linker map.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -23,6 +24,7 @@
 #define A sizeof(void *)
 
 static const char *scratch_dir;
+static const char *map_path;
 static frame_decoder_t dec;
 static uint8_t out_buf[FWSIM_TX_BUFFER];
 static uint8_t seq;
@@ -159,6 +161,55 @@ static void test_regions_of_loaded_library(void **state)
     assert_int_equal(got.data[1], 0); /* but it is readable */
 }
 
+/* The section of FW_PROTECTED state: readable, never writable, though "data" covers it. */
+static void test_protected_state_of_loaded_library(void **state)
+{
+    char line[512];
+    unsigned long long link_addr = 0, size = 0;
+    const uint8_t *start, *stop;
+    uint8_t req[16];
+    uint8_t next;
+    Dl_info info;
+    FILE *map = fopen(map_path, "r");
+    (void)state;
+    /* Where the section is: its link-time address in the map plus the library's load base
+     * (the bounds the linker defines for it are hidden inside the library). */
+    assert_non_null(map);
+    while (fgets(line, sizeof line, map) != NULL) {
+        if (sscanf(line, "fw_protected %llx %llx", &link_addr, &size) == 2) {
+            break;
+        }
+    }
+    fclose(map);
+    assert_true(size > 0);
+    assert_true(dladdr((void *)fwsim_init, &info) != 0);
+    start = (const uint8_t *)info.dli_fbase + link_addr;
+    stop = start + size;
+
+    wire_put_uint(req, (uint64_t)(uintptr_t)start, A);
+    wire_put_u16(&req[A], 8);
+    request(0x02, req, A + 2);
+    assert_int_equal(got.data[1], 0); /* readable */
+    req[A] = 0;
+    request(0x03, req, A + 1);
+    assert_int_equal(got.data[1], 5); /* READ_ONLY, and the firmware still answers */
+    wire_put_uint(req, (uint64_t)(uintptr_t)(stop - 1), A);
+    request(0x03, req, A + 1);
+    assert_int_equal(got.data[1], 5);
+    request(0x01, NULL, 0);
+    assert_int_equal(got.data[1], 0);
+
+    /* The byte right after the section is ordinary writable data (written with its value). */
+    wire_put_uint(req, (uint64_t)(uintptr_t)stop, A);
+    wire_put_u16(&req[A], 1);
+    request(0x02, req, A + 2);
+    assert_int_equal(got.data[1], 0);
+    next = got.data[2];
+    req[A] = next;
+    request(0x03, req, A + 1);
+    assert_int_equal(got.data[1], 0);
+}
+
 static void test_virtual_time(void **state)
 {
     (void)state;
@@ -265,14 +316,16 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_start_and_hello, setup),
         cmocka_unit_test_setup(test_regions_of_loaded_library, setup),
+        cmocka_unit_test_setup(test_protected_state_of_loaded_library, setup),
         cmocka_unit_test_setup(test_virtual_time, setup),
         cmocka_unit_test_setup(test_storage_file, setup),
         cmocka_unit_test_setup(test_fifo_back_pressure, setup),
     };
-    if (argc < 2) {
-        fprintf(stderr, "usage: %s SCRATCH_DIR\n", argv[0]);
+    if (argc < 3) {
+        fprintf(stderr, "usage: %s SCRATCH_DIR LIBRARY_MAP\n", argv[0]);
         return 2;
     }
     scratch_dir = argv[1];
+    map_path = argv[2];
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
