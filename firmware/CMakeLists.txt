@@ -1,4 +1,4 @@
-# The firmware project: the portable core (static library), the simulated robot
+# The firmware project: the protocol agent and the portable core (static libraries), the simulated robot
 # (libhumanoid_sim.so, loaded in-process by the workbench) and the real-time POSIX executable
 # (humanoid_posix). scikit-build-core builds it with source-dir = firmware and installs the
 # artefacts into the wheel's firmware_bridge/_native.
@@ -33,6 +33,7 @@ endif()
 # in .symtab and DWARF, which is all the workbench needs).
 set(CMAKE_C_VISIBILITY_PRESET hidden)
 
+set(FW_AGENT_DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent)
 set(FW_CORE_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/core)
 set(FW_NATIVE_DIR ${CMAKE_BINARY_DIR}/native)
 set(FW_VECTORS_FILE ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors/frames.txt)
@@ -58,24 +59,32 @@ if(FW_BUILD_TESTS)
   enable_testing()
 endif()
 
-# --- the portable core ------------------------------------------------------------------------
-add_library(fw_core STATIC
-  core/crc16.c
-  core/frame.c
-  core/fw_main.c
-  core/fw_platform.c
-  core/log.c
-  core/mem.c
-  core/mem_cmd.c
-  core/param.c
-  core/param_cmd.c
-  core/proto.c
-  core/sched.c
-  core/status.c
-  core/stream.c
+# --- the agent: the protocol side, humanoid-free (framing, dispatch, memory, parameters, log,
+# status, streaming, the cycle scheduler) -------------------------------------------------------
+add_library(fw_agent STATIC
+  agent/agent.c
+  agent/crc16.c
+  agent/frame.c
+  agent/fw_platform.c
+  agent/log.c
+  agent/mem.c
+  agent/mem_cmd.c
+  agent/param.c
+  agent/param_cmd.c
+  agent/proto.c
+  agent/sched.c
+  agent/status.c
+  agent/stream.c
 )
+target_include_directories(fw_agent PUBLIC ${FW_AGENT_DIR})
+target_compile_options(fw_agent PRIVATE -Wpedantic)
+
+# --- the humanoid's core on top of it: start-up, main loop, the core's own parameters ---------
+add_library(fw_core STATIC core/fw_main.c)
 target_include_directories(fw_core PUBLIC ${FW_CORE_INCLUDE_DIR})
 target_compile_options(fw_core PRIVATE -Wpedantic)
+# The agent's handshake sends fw_identity, which the firmware embedding it defines (fw_main.c).
+target_link_libraries(fw_core PUBLIC fw_agent)
 
 # Modules written alongside the core, each with its own CMakeLists (and tests).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)

@@ -6,21 +6,15 @@
  */
 #include "fw_main.h"
 
+#include "agent.h"
 #include "fw_config.h"
 #include "log.h"
-#include "mem.h"
-#include "mem_cmd.h"
 #include "param.h"
-#include "param_cmd.h"
-#include "proto.h"
 #include "sched.h"
-#include "status.h"
-#include "stream.h"
 
 FW_ANCHOR_VISIBLE const fw_identity_t fw_identity = {"humanoid-core", "0.1.0"};
 
 volatile fw_flags_t fw_flags;
-volatile uint32_t fw_active_module;
 volatile uint8_t fw_led_on;
 
 static uint16_t fw_led_blink_ms;
@@ -93,23 +87,12 @@ int fw_init(const fw_platform_t *platform)
     fw_flags.calibrating = 0;
     fw_flags.link_up = 0;
     fw_flags.mode = 0;
-    fw_active_module = 0;
     fw_led_on = 0;
     fw_led_elapsed_us = 0;
     fw_overruns_seen = 0;
     fw_max_warned_ns = 0;
 
-    fw_platform_install(platform);
-    sched_init();
-    (void)mem_init();
-    param_init();
-    proto_init();
-    /* The protocol's requests: memory and parameters here, the rest from their modules' init. */
-    (void)mem_cmd_init();
-    (void)param_cmd_init();
-    log_init();
-    status_init();
-    stream_init();
+    agent_init(platform);
     (void)PARAM_REGISTER_TABLE(fw_params);
     (void)sched_add_hook(fw_core_cycle);
     return 0;
@@ -128,22 +111,16 @@ void fw_start(void)
 
 void fw_poll(void)
 {
-    sched_update_uptime();
-    proto_poll();
+    agent_poll();
     if (sched_cycle_due()) {
         sched_run_cycle();
         fw_check_cycle_time();
-        proto_cycle();
-        status_cycle();
-        /* Not a sched hook: the application registers its hooks after fw_init(), and the
-         * samples must see the values of this cycle's last hook, so they are taken here. */
-        stream_cycle();
+        agent_cycle_end();
     }
 }
 
 void fw_link_changed(int up)
 {
     fw_flags.link_up = up ? 1u : 0u;
-    proto_link_reset();
-    stream_reset(); /* a new PC does not know the old one's streams */
+    agent_link_changed();
 }

@@ -13,6 +13,7 @@
 
 #include "fw_identity.h"
 #include "fw_platform.h"
+#include "status.h"
 
 /* System state, one bit (or small field) per condition, for masked writes from the PC. */
 typedef struct {
@@ -25,8 +26,8 @@ typedef struct {
 
 extern volatile fw_flags_t fw_flags;
 
-/* ID of the active motion module, 0 = none (the motion framework sets it). */
-extern volatile uint32_t fw_active_module;
+/* fw_active_module, the ID of the active motion module the motion framework sets, is the
+ * agent's (status.h): it is a field of the STATUS record. */
 
 /* Heartbeat LED state, toggled every core.led_blink_ms. */
 extern volatile uint8_t fw_led_on;

@@ -43,8 +43,8 @@ fw_core_test(test_stream)
 # executable over a real TCP socket and a real pseudo-terminal.
 add_executable(test_sim test_sim.c)
 target_link_libraries(test_sim PRIVATE humanoid_sim ${FW_CMOCKA} ${CMAKE_DL_LIBS})
-target_include_directories(test_sim PRIVATE ${FW_CORE_INCLUDE_DIR})
-target_sources(test_sim PRIVATE ${FW_CORE_INCLUDE_DIR}/frame.c ${FW_CORE_INCLUDE_DIR}/crc16.c)
+target_include_directories(test_sim PRIVATE ${FW_AGENT_DIR})
+target_sources(test_sim PRIVATE ${FW_AGENT_DIR}/frame.c ${FW_AGENT_DIR}/crc16.c)
 add_test(NAME platform.test_sim COMMAND test_sim ${CMAKE_CURRENT_BINARY_DIR}
          ${FW_NATIVE_DIR}/libhumanoid_sim.map)
 set_tests_properties(platform.test_sim PROPERTIES TIMEOUT 120)

@@ -4,13 +4,13 @@
 #include "status.h"
 
 #include "fw_config.h"
-#include "fw_main.h"
 #include "param.h"
 #include "proto.h"
 #include "sched.h"
 #include "wire.h"
 
 uint16_t status_period_ms;
+volatile uint32_t fw_active_module;
 
 static const param_def_t status_period_param = PARAM_U16(
     "core.status_period_ms", status_period_ms, 0, FW_STATUS_PERIOD_MAX_MS,
@@ -32,6 +32,7 @@ static const proto_command_t status_commands[] = {
 void status_init(void)
 {
     status_period_ms = FW_STATUS_PERIOD_DEFAULT_MS;
+    fw_active_module = 0;
     status_cycles_since_sent = 0;
     (void)param_register(&status_period_param);
     (void)PROTO_REGISTER_COMMANDS(status_commands);

@@ -17,6 +17,10 @@
 
 extern uint16_t status_period_ms;
 
+/* The firmware's active module or mode (the humanoid's motion module), 0 = none; the firmware
+ * sets it, STATUS reports it. */
+extern volatile uint32_t fw_active_module;
+
 /* Reset the period to the default, register core.status_period_ms and the requests
  * STATUS_GET and SET_STATUS_PERIOD (after proto_init). */
 void status_init(void);

@@ -1,5 +1,5 @@
 /*
- * fw_config.h - the single configuration header of the firmware core.
+ * fw_config.h - the single configuration header of the agent and the firmware core.
  *
  * Every size and period the core depends on is defined here, once, so that a platform can
  * override it from its build (-DFW_MAX_PAYLOAD=256 for a small MCU, say) without touching the

@@ -1,10 +1,11 @@
 /*
- * fw_platform.h - the interface between the portable core and one platform.
+ * fw_platform.h - the interface between the portable agent and core and one platform.
  *
  * A platform (an MCU board, the POSIX executable, the in-process simulator) fills one
- * fw_platform_t with its functions and hands it to fw_init(); the core calls nothing else
- * outside itself. A struct of function pointers rather than link-time symbols lets the
- * simulator and the unit tests swap platforms inside one process.
+ * fw_platform_t with its functions and hands it to fw_init(), which passes it to agent_init();
+ * the firmware calls nothing else outside itself. A struct of function pointers rather than
+ * link-time symbols lets the simulator and the unit tests swap platforms inside one process.
+ * The servo-bus and ADC hooks are the humanoid's devices: the agent never calls them.
  *
  * Every hook must be non-NULL. Hooks are called from the main loop only, never from the
  * timer interrupt; the platform's timer interrupt calls sched_timer_tick() instead.
