@@ -11,25 +11,9 @@
 
 #include <stdint.h>
 
+#include "fw_identity.h"
 #include "fw_platform.h"
-
-/*
- * Exported from a shared library even when everything else is hidden, so the anchor is an
- * ordinary global symbol (in .dynsym too) wherever the workbench or a script looks it up.
- */
-#if defined(__GNUC__)
-#define FW_ANCHOR_VISIBLE __attribute__((visibility("default")))
-#else
-#define FW_ANCHOR_VISIBLE
-#endif
-
-/* The image's identity; its address is HELLO's anchor_address (the load-bias anchor). */
-typedef struct {
-    char name[16];
-    char version[12];
-} fw_identity_t;
-
-extern FW_ANCHOR_VISIBLE const fw_identity_t fw_identity;
+#include "status.h"
 
 /* System state, one bit (or small field) per condition, for masked writes from the PC. */
 typedef struct {
@@ -42,8 +26,8 @@ typedef struct {
 
 extern volatile fw_flags_t fw_flags;
 
-/* ID of the active motion module, 0 = none (the motion framework sets it). */
-extern volatile uint32_t fw_active_module;
+/* fw_active_module, the ID of the active motion module the motion framework sets, is the
+ * agent's (status.h): it is a field of the STATUS record. */
 
 /* Heartbeat LED state, toggled every core.led_blink_ms. */
 extern volatile uint8_t fw_led_on;
@@ -57,9 +41,6 @@ int fw_init(const fw_platform_t *platform);
  * fw_init(), fw_app_init(), fw_start().
  */
 void fw_start(void);
-
-/* The platform given to fw_init(), for modules above the core that drive devices; NULL before. */
-const fw_platform_t *fw_platform(void);
 
 /* One main-loop iteration: handle all PC bytes present, run the control cycle if it is due. */
 void fw_poll(void);

@@ -21,14 +21,19 @@
 #define INFO_FIXED 12u
 #define INFO_PER_STREAM 19u
 
-stream_t stream_table[FW_STREAM_MAX];
+stream_t stream_table[FW_STREAM_MAX] FW_PROTECTED;
 
-static const fw_platform_t *stream_platform;
 
-void stream_init(const fw_platform_t *platform)
+static void h_stream(const frame_t *req, proto_reply_t *r);
+
+static const proto_command_t stream_commands[] = {
+    {PROTO_CMD_STREAM_CONFIG, PROTO_CMD_STREAM_INFO, PROTO_CAP_STREAMING, h_stream},
+};
+
+void stream_init(void)
 {
-    stream_platform = platform;
     memset(stream_table, 0, sizeof stream_table);
+    (void)PROTO_REGISTER_COMMANDS(stream_commands);
 }
 
 void stream_reset(void)
@@ -270,6 +275,11 @@ fw_status_t stream_request(uint8_t cmd, const uint8_t *data, size_t len, uint8_t
     }
 }
 
+static void h_stream(const frame_t *req, proto_reply_t *r)
+{
+    r->status = stream_request(req->cmd, req->data, req->dlen, r->payload, &r->len);
+}
+
 static void stream_sample(stream_t *s)
 {
     uint8_t *dst = &s->buffer[STREAM_HEADER_SIZE + (size_t)s->filled * s->sample_size];
@@ -277,7 +287,7 @@ static void stream_sample(stream_t *s)
     if (s->filled == 0) {
         s->first_cycle = sched_stats.cycle_counter;
     }
-    stream_platform->irq_lock();
+    fw_platform()->irq_lock();
     for (r = 0; r < s->range_count; r++) {
         /* Checked at configuration; mem_read checks again, as regions are the platform's. */
         if (mem_read(s->ranges[r].addr, dst, s->ranges[r].len) != FW_OK) {
@@ -285,7 +295,7 @@ static void stream_sample(stream_t *s)
         }
         dst += s->ranges[r].len;
     }
-    stream_platform->irq_unlock();
+    fw_platform()->irq_unlock();
     s->filled++;
     s->next_seq++;
 }

@@ -1,5 +1,5 @@
 /*
- * fw_config.h - the single configuration header of the firmware core.
+ * fw_config.h - the single configuration header of the agent and the firmware core.
  *
  * Every size and period the core depends on is defined here, once, so that a platform can
  * override it from its build (-DFW_MAX_PAYLOAD=256 for a small MCU, say) without touching the
@@ -41,6 +41,12 @@
 /* Functions the control cycle calls, in registration order (motion, balance, ... later). */
 #ifndef FW_CYCLE_HOOKS_MAX
 #define FW_CYCLE_HOOKS_MAX 16u
+#endif
+
+/* Command tables the protocol's dispatcher walks (memory, parameters, log, status, streaming,
+ * the motion commands: one per module). */
+#ifndef FW_PROTO_TABLES_MAX
+#define FW_PROTO_TABLES_MAX 8u
 #endif
 
 /* Longest build-id accepted from the platform (GNU build-ids are 20 bytes with sha1). */

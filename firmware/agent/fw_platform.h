@@ -1,10 +1,11 @@
 /*
- * fw_platform.h - the interface between the portable core and one platform.
+ * fw_platform.h - the interface between the portable agent and core and one platform.
  *
  * A platform (an MCU board, the POSIX executable, the in-process simulator) fills one
- * fw_platform_t with its functions and hands it to fw_init(); the core calls nothing else
- * outside itself. A struct of function pointers rather than link-time symbols lets the
- * simulator and the unit tests swap platforms inside one process.
+ * fw_platform_t with its functions and hands it to fw_init(), which passes it to agent_init();
+ * the firmware calls nothing else outside itself. A struct of function pointers rather than
+ * link-time symbols lets the simulator and the unit tests swap platforms inside one process.
+ * The servo-bus and ADC hooks are the humanoid's devices: the agent never calls them.
  *
  * Every hook must be non-NULL. Hooks are called from the main loop only, never from the
  * timer interrupt; the platform's timer interrupt calls sched_timer_tick() instead.
@@ -19,6 +20,20 @@
 
 #define FW_MEM_READABLE 0x01u
 #define FW_MEM_WRITABLE 0x02u
+
+/*
+ * The firmware's own protocol state (the region table, the command tables, the platform
+ * pointer, the link's rings and decoder, the stream table) lives in the section fw_protected:
+ * a PC write there could lift the bounds check or send the firmware through a wild pointer.
+ * mem.c refuses every write that touches the section (READ_ONLY), whatever region holds it;
+ * reads stay allowed. The linker supplies its bounds (__start_/__stop_fw_protected, by GNU ld
+ * for any section named like a C identifier, or by a linker script that places it).
+ */
+#if defined(__GNUC__)
+#define FW_PROTECTED __attribute__((section("fw_protected")))
+#else
+#define FW_PROTECTED
+#endif
 
 /* One contiguous range of the target's address space the PC may access. */
 typedef struct {
@@ -62,5 +77,13 @@ typedef struct {
     /* Memory the PC may access: regions written to out, at most max. */
     size_t (*mem_regions)(fw_mem_region_t *out, size_t max);
 } fw_platform_t;
+
+/*
+ * The platform in use, held here once for every module: fw_init() installs it (a unit test
+ * that starts single modules installs its fake), and modules call fw_platform() whenever they
+ * need a hook rather than keeping a copy. NULL before anything was installed.
+ */
+void fw_platform_install(const fw_platform_t *platform);
+const fw_platform_t *fw_platform(void);
 
 #endif /* FW_PLATFORM_H */
