@@ -237,6 +237,5 @@ def test_a_scheme_registered_from_outside_is_found(tmp_path: Path) -> None:
 
 def test_humanoid_codecs_left_the_generic_protocol() -> None:
     assert "MotionCommand" not in vars(protocol) and "encode_walk" not in vars(protocol)
-    # Still importable from the old place until every caller has moved.
-    assert protocol.MotionCommand is humanoid.MotionCommand
+    assert not hasattr(protocol, "MotionCommand") and not hasattr(protocol, "ParamInfo")
     assert humanoid.encode_walk(0.1, 0.0, -0.2) == b"\x64\x00\x00\x00\x38\xff"
