@@ -14,10 +14,16 @@ import threading
 from collections.abc import Sequence
 
 from firmware_bridge.errors import LinkError
+from firmware_bridge.protocol import Capability
 
 
 class MemoryTarget:
+    """A ``LinkTarget`` with memory only (its optional parts ``None``), in process."""
+
+    capabilities = Capability.MEMORY | Capability.READ_MANY
     hello = None
+    params = log = status = streams = body = stats = None
+    elf_path = map_path = None
     byte_order = "little"
     address_size = 8
     max_payload = 256

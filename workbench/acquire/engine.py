@@ -23,12 +23,12 @@ import threading
 import time
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
+from firmware_bridge.api import LinkTarget
 from firmware_bridge.errors import TargetError
-from firmware_bridge.protocol import Capability, Status
+from firmware_bridge.protocol import Status
 from firmware_bridge.stream import DEFAULT_LATENCY_S, HEADER, Streamer, StreamError, StreamHandle
 
 from .channels import Channel
@@ -64,10 +64,9 @@ class Engine:
         if mode not in ("auto", "stream", "poll"):
             raise ValueError(f"mode must be auto, stream or poll, not {mode!r}")
         self.session = session
-        self.target: Any = session.target
+        self.target: LinkTarget = session.target
         self.sink = sink
-        hello = getattr(self.target, "hello", None)
-        self.can_stream = hello is not None and bool(hello.capabilities & Capability.STREAMING)
+        self.can_stream = self.target.streams is not None
         if mode == "stream" and not self.can_stream:
             raise TargetError("this target does not stream; use polling")
         self.mode = "stream" if self.can_stream and mode != "poll" else "poll"
@@ -100,7 +99,7 @@ class Engine:
     @property
     def link_lost(self) -> bool:
         """True once the link is gone (the target's reader saw the port fail or close)."""
-        return not getattr(self.target, "alive", True)
+        return not self.target.alive
 
     def idle_s(self) -> float:
         """Wall-clock seconds since the last sample arrived (or since ``start``)."""

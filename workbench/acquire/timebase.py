@@ -14,9 +14,8 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Hashable, Mapping
-from typing import Any
 
-from firmware_bridge.protocol import Capability
+from firmware_bridge.api import LinkTarget
 from workbench.introspect.program import IntrospectError
 
 from .channels import ChannelDecoder, NotPlottable
@@ -28,25 +27,23 @@ CYCLE_KEY: Hashable = ("__cycle__",)  # the counter's key in a poll plan (no C p
 DEFAULT_CYCLE_PERIOD_S = 0.01  # for a target without a handshake (a GDB server)
 
 
-def cycle_period_s(target: Any) -> float:
+def cycle_period_s(target: LinkTarget) -> float:
     """The control-cycle period the target's HELLO reports (10 ms without a handshake)."""
-    hello = getattr(target, "hello", None)
+    hello = target.hello
     return hello.cycle_period_us / 1e6 if hello is not None else DEFAULT_CYCLE_PERIOD_S
 
 
 class TargetClock:
     """The firmware's cycle counter as a clock; see the module docstring."""
 
-    def __init__(self, target: Any, session: Session | None, *, use_status: bool = True
-                 ) -> None:
+    def __init__(self, target: LinkTarget, session: Session | None, *,
+                 use_status: bool = True) -> None:
         self.target = target
         self.period_s = cycle_period_s(target)
         self.decoder: ChannelDecoder | None = None
         self.address = 0
         self.order = "little"
-        hello = getattr(target, "hello", None)
-        self.status = use_status and hello is not None and \
-            bool(hello.capabilities & Capability.STATUS)
+        self.status = use_status and target.status is not None
         if session is not None:
             self.order = session.codec.byte_order
             with contextlib.suppress(IntrospectError, NotPlottable):
@@ -83,7 +80,7 @@ class TargetClock:
         if self.decoder is not None:
             raw = self.target.read_memory(self.address, self.decoder.length)
             return int(self.decoder.decode_bytes(raw, self.order))
-        if self.status:
+        if self.status and self.target.status is not None:
             return int(self.target.status.get().cycle_counter)
         return None
 

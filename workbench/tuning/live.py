@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from firmware_bridge.api import LinkTarget
 from firmware_bridge.errors import TargetError
 from firmware_bridge.humanoid import HumanoidMotion, MotionModule, motion_for
-from firmware_bridge.protocol import Capability
 from workbench.acquire.channels import Channel, ChannelSpec, NotPlottable, resolve_channels
 from workbench.acquire.recording import STALL_S, Recording
 from workbench.acquire.session import Session
@@ -85,7 +85,7 @@ def _channels(session: Session, paths: Sequence[str]) -> list[Channel]:
 
 # ----- the run --------------------------------------------------------------------------------
 
-def run_live(spec: Spec, target: Any, session: Session | None, *,
+def run_live(spec: Spec, target: LinkTarget, session: Session | None, *,
              record: Sequence[str] | None = None, controllers: Sequence[Controller] = (),
              robot: Any = None, gains: Mapping[str, float] | None = None,
              mode: str = "auto", poll_hz: float = DEFAULT_POLL_HZ,
@@ -113,8 +113,7 @@ def run_live(spec: Spec, target: Any, session: Session | None, *,
         raise LiveError("nothing to record")
     if gains is None:
         gains = _read_gains(target, controllers)
-    hello = getattr(target, "hello", None)
-    can_stream = hello is not None and bool(hello.capabilities & Capability.STREAMING)
+    can_stream = target.streams is not None
     if mode == "stream" and not can_stream:
         raise LiveError("this target does not stream; use polling")
     try:
@@ -187,9 +186,8 @@ def _write(stepper: Stepper, value: float, clock: TargetClock, events: list[tupl
     return stamp
 
 
-def _read_gains(target: Any, controllers: Sequence[Controller]) -> dict[str, float]:
-    hello = getattr(target, "hello", None)
-    if hello is None or not hello.capabilities & Capability.PARAMETERS:
+def _read_gains(target: LinkTarget, controllers: Sequence[Controller]) -> dict[str, float]:
+    if target.params is None:
         return {}
     return {n: float(target.params.get(n)) for c in controllers for n in c.gain_names()}
 
@@ -246,7 +244,7 @@ def _assemble(spec: Spec, label: str, gains: dict[str, float], recorder: Recordi
     return run
 
 
-def _motion(target: Any) -> HumanoidMotion:
+def _motion(target: LinkTarget) -> HumanoidMotion:
     motion = motion_for(target)
     if motion is None:
         raise LiveError("a walking push needs a firmware that takes motion commands")

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from firmware_bridge.api import LinkTarget
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.params import ParamType
-from firmware_bridge.protocol import Capability, Status
+from firmware_bridge.protocol import Status
 from workbench.acquire.session import Session
 from workbench.introspect.program import IntrospectError
 from workbench.introspect.values import Codec, ValueInputError
@@ -106,10 +107,9 @@ class VariableStepper(Stepper):
         return float(self.session.write_node(self.node, self._text(value)))
 
 
-def make_stepper(spec: StepSpec, target: Any, session: Session | None) -> Stepper:
+def make_stepper(spec: StepSpec, target: LinkTarget, session: Session | None) -> Stepper:
     name = spec.variable.strip()
-    hello = getattr(target, "hello", None)
-    has_params = hello is not None and bool(hello.capabilities & Capability.PARAMETERS)
+    has_params = target.params is not None
     if has_params:
         try:
             return ParamStepper(target, name, spec.amplitude)
