@@ -131,10 +131,11 @@ class Program:
             ) from None
         key = cache.cache_key(program.path, program._content, program.build_id or None)
         program._cache_key = key if use_cache else None
-        cached = cache.load(key) if use_cache else None
+        cached, warning = cache.load(key, _decode_listing) if use_cache else (None, None)
+        if warning:
+            program.warnings.append(warning)
         if cached is not None:
-            program._unit_offsets = cached["units"]
-            program.variables = [Variable.from_tuple(t) for t in cached["variables"]]
+            program._unit_offsets, program.variables = cached
             program.from_cache = True
         else:
             program._scan()
@@ -337,15 +338,19 @@ class Program:
     def _type_definitions(self) -> TypeDefinitions:
         """The index of struct/union/enum definitions, from the cache or one scan."""
         key = None if self._cache_key is None else f"{self._cache_key}-types"
-        cached = cache.load(key) if key is not None else None
-        if isinstance(cached, dict):
-            return cached
+        if key is not None:
+            cached, warning = cache.load(key, _decode_definitions)
+            if warning:
+                self.warnings.append(warning)
+            if cached is not None:
+                return cached
         try:
             definitions = scan_type_definitions(self._debug_sections())
         except (DwarfFormatError, IntrospectError):
             return {}  # damaged DWARF: declarations simply stay incomplete
         if key is not None:
-            cache.store(key, definitions)
+            cache.store(key, [[kind, name, entries]
+                              for (kind, name), entries in definitions.items()])
         return definitions
 
     def complete(self, ctype: CType) -> CType:
@@ -516,6 +521,28 @@ class Program:
                 stack.extend(reversed(self.children(current, max_elements)))
             elif kind not in ("void", "function"):
                 yield current
+
+
+def _decode_listing(data: Any) -> tuple[list[int], list[Variable]]:
+    """The unit offsets and variables of a cache entry (``cache.CacheShapeError`` if malformed)."""
+    units = data["units"]
+    cache.expect(isinstance(units, list) and all(type(u) is int for u in units), "unit list")
+    records = data["variables"]
+    cache.expect(isinstance(records, list), "variable list")
+    return units, [Variable.from_tuple(record) for record in records]
+
+
+def _decode_definitions(data: Any) -> TypeDefinitions:
+    definitions: TypeDefinitions = {}
+    cache.expect(isinstance(data, list), "type definitions")
+    for kind, name, entries in data:
+        cache.expect(isinstance(kind, str) and isinstance(name, str), "type definition")
+        cache.expect(isinstance(entries, list), "type definition entries")
+        for offset, size in entries:
+            cache.expect(type(offset) is int and (size is None or type(size) is int),
+                         "type definition entry")
+        definitions[(kind, name)] = [(offset, size) for offset, size in entries]
+    return definitions
 
 
 def _map_file(path: Path) -> Any:

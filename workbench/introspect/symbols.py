@@ -18,6 +18,7 @@ import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+from .cache import expect
 from .dwarf_scan import RawVariable, ScanResult
 
 
@@ -59,8 +60,19 @@ class Variable:
         )
 
     @classmethod
-    def from_tuple(cls, t: tuple) -> Variable:
+    def from_tuple(cls, t: tuple | list) -> Variable:
+        """The inverse of ``to_tuple``; ``CacheShapeError`` if ``t`` does not have its shape."""
+        expect(isinstance(t, (list, tuple)) and len(t) == len(_RECORD_TYPES), "variable record")
+        for value, allowed in zip(t, _RECORD_TYPES, strict=True):
+            expect(isinstance(value, allowed), "variable record field")
         return cls(*t)
+
+
+_OPT_STR = (str, type(None))
+_OPT_INT = (int, type(None))
+# The type of each field of ``to_tuple``, checked when a record comes back from the cache.
+_RECORD_TYPES = ((str,), (str,), _OPT_INT, _OPT_INT, (int,), (str,), (str,), (bool,), _OPT_STR,
+                 _OPT_STR, (bool,))
 
 
 NameLookup = Callable[[int], tuple[str | None, int | None]]
