@@ -27,6 +27,8 @@ class Step(NamedTuple):
 
 
 _IDENT = re.compile(r"[A-Za-z_]\w*")
+# A member name: an identifier, or the vtable pointer gcc calls ``_vptr.Base`` (clang ``_vptr$Base``).
+_MEMBER = re.compile(r"_vptr[.$][A-Za-z_]\w*|[A-Za-z_]\w*")
 _INDEX = re.compile(r"\[\s*(-?(?:0[xX][0-9a-fA-F]+|0[bB][01]+|\d+))\s*\]")
 _NAME_END = re.compile(r"\.|\[|->|\)|\s|$")
 
@@ -71,7 +73,7 @@ class _Parser:
                 op = "arrow" if rest.startswith("->") else "member"
                 self.pos += 2 if op == "arrow" else 1
                 self.skip_space()
-                match = _IDENT.match(self.text, self.pos)
+                match = _MEMBER.match(self.text, self.pos)
                 if match is None:
                     raise AccessPathError(f"a member name must follow {op!r} in {self.text!r}")
                 steps.append(Step(op, match.group(0)))
@@ -87,6 +89,9 @@ class _Parser:
 
     def primary(self) -> list[Step]:
         self.skip_space()
+        # C++ names may begin with a parenthesis, "(anonymous namespace)::x": a name first.
+        if self.text.startswith("(", self.pos) and self._names_a_variable():
+            return [Step("var", self.variable_name())]
         if self.text.startswith("(", self.pos):
             self.pos += 1
             steps = self.unary()
@@ -96,6 +101,11 @@ class _Parser:
             self.pos += 1
             return steps
         return [Step("var", self.variable_name())]
+
+    def _names_a_variable(self) -> bool:
+        start = self.pos
+        return any(self.is_variable(self.text[start:end]) for end in _candidate_ends(self.text,
+                                                                                     start))
 
     def variable_name(self) -> str:
         """The longest prefix from here that names a variable and ends where a name may end."""

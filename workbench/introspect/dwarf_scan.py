@@ -33,6 +33,8 @@ TAG_CLASS = 0x02
 TAG_ENUMERATION = 0x04
 TAG_STRUCTURE = 0x13
 TAG_UNION = 0x17
+TAG_MEMBER = 0x0D
+TAG_NAMESPACE = 0x39
 
 # Kinds of aggregate a declaration ``struct foo;`` can name, by tag (class counts as struct).
 AGGREGATE_KINDS = {TAG_STRUCTURE: "struct", TAG_CLASS: "struct", TAG_UNION: "union",
@@ -51,6 +53,13 @@ AT_ADDR_BASE = 0x73
 AT_GNU_ADDR_BASE = 0x2133
 AT_CONST_VALUE = 0x1C
 AT_BYTE_SIZE = 0x0B
+AT_LANGUAGE = 0x13
+AT_LINKAGE_NAME = 0x6E
+AT_MIPS_LINKAGE_NAME = 0x2007
+
+# DW_LANG_* of C++ (C_plus_plus, _03, _11, _14, _17, _20): units whose class bodies are read,
+# since only C++ declares static data members (and member functions with statics) inside them.
+CPP_LANGUAGES = frozenset({0x04, 0x19, 0x1A, 0x21, 0x2A, 0x2B})
 
 _WANTED = frozenset(
     {
@@ -67,6 +76,9 @@ _WANTED = frozenset(
         AT_GNU_ADDR_BASE,
         AT_CONST_VALUE,
         AT_BYTE_SIZE,
+        AT_LANGUAGE,
+        AT_LINKAGE_NAME,
+        AT_MIPS_LINKAGE_NAME,
     }
 )
 
@@ -147,6 +159,8 @@ class RawVariable(NamedTuple):
     spec_offset: int | None  # DW_AT_specification or DW_AT_abstract_origin target
     function: str | None  # name of the enclosing function, for function-scope statics
     function_offset: int | None  # DIE offset of that function (to resolve an unnamed one)
+    linkage: str | None = None  # DW_AT_linkage_name (the mangled symbol name), if any
+    scope: str = ""  # enclosing namespaces and classes as DWARF nests them, "ns::Class"
 
 
 @dataclass
@@ -164,7 +178,11 @@ class ScanResult:
     # Names of functions and declarations by DIE offset, to resolve specification/origin links.
     function_names: dict[int, str] = field(default_factory=dict)
     function_links: dict[int, int] = field(default_factory=dict)
-    declarations: dict[int, tuple[str | None, int | None, bool]] = field(default_factory=dict)
+    # Mangled names and DWARF scopes of functions (C++: to name the statics of overloads).
+    function_linkage: dict[int, str] = field(default_factory=dict)
+    function_scopes: dict[int, str] = field(default_factory=dict)
+    # Declarations by DIE offset: (name, type, external[, linkage name, scope]).
+    declarations: dict[int, tuple] = field(default_factory=dict)
 
 
 @dataclass
@@ -451,8 +469,9 @@ def _static_location(unit: _Unit, expr: bytes) -> tuple[str, int | None]:
 
 
 _SKIP = 0
-_TOP = 1
+_TOP = 1  # unit level and namespaces: variables, functions, (C++) classes
 _FUNC = 2
+_CLASS = 3  # a C++ class body: static member declarations, member function declarations
 
 
 def scan(sections: DebugSections) -> ScanResult:
@@ -544,7 +563,9 @@ def _scan_unit(
 ) -> None:
     unit_index = len(result.units)
     unit_name = "?"
+    cpp = False
     modes: list[int] = []
+    scopes: list[str] = []  # the qualified scope of each level of ``modes``
     functions: list[tuple[str | None, int | None]] = []
     variables = result.variables
     slow = {code: _needs_slow_skip(a) for code, a in abbrevs.items()}
@@ -559,6 +580,7 @@ def _scan_unit(
         if code == 0:
             if not modes:
                 break
+            scopes.pop()
             if modes.pop() == _FUNC:
                 functions.pop()
             if not modes:
@@ -569,7 +591,45 @@ def _scan_unit(
             raise DwarfFormatError(f"unknown abbreviation {code} at 0x{die_offset:x}")
         mode = modes[-1] if modes else -1
         tag = abbrev.tag
-        if mode == _SKIP or (mode == _TOP and tag not in (TAG_VARIABLE, TAG_SUBPROGRAM)) or (
+        if cpp and abbrev.has_children and (
+            (tag == TAG_NAMESPACE and mode == _TOP)
+            or (tag in AGGREGATE_KINDS and tag != TAG_ENUMERATION and mode in (_TOP, _CLASS))
+        ):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            name = attrs.get(AT_NAME)
+            if not isinstance(name, str):
+                name = "(anonymous namespace)" if tag == TAG_NAMESPACE else None
+            if name is None or attrs.get(AT_DECLARATION):
+                modes.append(_SKIP)  # an anonymous class has no statics to name
+            else:
+                modes.append(_TOP if tag == TAG_NAMESPACE else _CLASS)
+            scope = scopes[-1]
+            scopes.append(f"{scope}::{name}" if scope else str(name))
+            continue
+        if mode == _CLASS and tag in (TAG_VARIABLE, TAG_MEMBER, TAG_SUBPROGRAM):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            name = attrs.get(AT_NAME)
+            linkage = attrs.get(AT_LINKAGE_NAME, attrs.get(AT_MIPS_LINKAGE_NAME))
+            linkage = linkage if isinstance(linkage, str) else None
+            if tag == TAG_SUBPROGRAM:
+                if isinstance(name, str):
+                    result.function_names[die_offset] = name
+                if linkage:
+                    result.function_linkage[die_offset] = linkage
+                result.function_scopes[die_offset] = scopes[-1]
+            elif tag == TAG_VARIABLE or attrs.get(AT_DECLARATION):
+                type_offset = attrs.get(AT_TYPE)
+                result.declarations[die_offset] = (
+                    name if isinstance(name, str) else None,
+                    type_offset if isinstance(type_offset, int) else None,
+                    True, linkage, scopes[-1],
+                )
+            if abbrev.has_children:
+                modes.append(_SKIP)
+                scopes.append("")
+            continue
+        if mode == _SKIP or (mode in (_TOP, _CLASS) and tag not in (
+            TAG_VARIABLE, TAG_SUBPROGRAM)) or (
             mode == _FUNC and tag not in (TAG_VARIABLE, TAG_SUBPROGRAM, TAG_LEXICAL_BLOCK)
         ):
             if abbrev.has_children and abbrev.has_sibling and mode != _SKIP:
@@ -580,6 +640,7 @@ def _scan_unit(
                     continue
                 pos = after
                 modes.append(_SKIP)
+                scopes.append("")
                 continue
             if slow[code]:
                 pos = _read_attrs(unit, data, pos, abbrev)[1]
@@ -587,15 +648,18 @@ def _scan_unit(
                 pos = _skip(data, pos, abbrev.skip)
             if abbrev.has_children:
                 modes.append(_SKIP)
+                scopes.append("")
             continue
         if mode == -1:
             # The unit DIE: bases for indexed strings and addresses come first.
             attrs, pos = _read_attrs_unit_die(unit, data, pos, abbrev)
             name = attrs.get(AT_NAME)
             unit_name = name if isinstance(name, str) else "?"
+            cpp = attrs.get(AT_LANGUAGE) in CPP_LANGUAGES
             if tag not in (TAG_COMPILE_UNIT, TAG_PARTIAL_UNIT) or not abbrev.has_children:
                 break
             modes.append(_TOP)
+            scopes.append("")
             continue
         if tag == TAG_LEXICAL_BLOCK:
             pos = _read_attrs(unit, data, pos, abbrev)[1] if slow[code] else _skip(
@@ -603,9 +667,12 @@ def _scan_unit(
             )
             if abbrev.has_children:
                 modes.append(_FUNC)
+                scopes.append(scopes[-1])
                 functions.append(functions[-1])
             continue
         attrs, pos = _read_attrs(unit, data, pos, abbrev)
+        linkage = attrs.get(AT_LINKAGE_NAME, attrs.get(AT_MIPS_LINKAGE_NAME))
+        linkage = linkage if isinstance(linkage, str) else None
         if tag == TAG_SUBPROGRAM:
             name = attrs.get(AT_NAME)
             link = attrs.get(AT_SPECIFICATION, attrs.get(AT_ABSTRACT_ORIGIN))
@@ -613,13 +680,19 @@ def _scan_unit(
                 result.function_names[die_offset] = name
             if isinstance(link, int):
                 result.function_links[die_offset] = link
+            if linkage:
+                result.function_linkage[die_offset] = linkage
+            if scopes[-1]:
+                result.function_scopes[die_offset] = scopes[-1]
             if abbrev.has_children:
                 modes.append(_FUNC)
+                scopes.append(scopes[-1])
                 functions.append((name if isinstance(name, str) else None, die_offset))
             continue
         # A variable.
         if abbrev.has_children:
             modes.append(_SKIP)
+            scopes.append("")
         name = attrs.get(AT_NAME)
         name = name if isinstance(name, str) else None
         type_offset = attrs.get(AT_TYPE)
@@ -642,7 +715,8 @@ def _scan_unit(
         else:
             function, function_offset = None, None
             if declaration and link is None:
-                result.declarations[die_offset] = (name, type_offset, external)
+                result.declarations[die_offset] = (name, type_offset, external, linkage,
+                                                   scopes[-1])
         variables.append(
             RawVariable(
                 die_offset,
@@ -656,6 +730,8 @@ def _scan_unit(
                 link,
                 function,
                 function_offset,
+                linkage,
+                scopes[-1] if mode != _FUNC else "",
             )
         )
     result.units.append(UnitInfo(unit.offset, unit.version, unit.address_size, unit_name))

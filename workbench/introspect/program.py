@@ -61,6 +61,10 @@ class Node:
     variable: Variable
     bit_offset: int | None = None
     bit_size: int | None = None
+    # A C++ base class subobject: its members' paths extend this (``obj.x``, not
+    # ``obj.Base.x``), since a base's members are reached as the derived object's own.
+    member_prefix: str | None = None
+    hidden: frozenset[str] = frozenset()  # base members the derived class hides by name
 
     @property
     def size(self) -> int | None:
@@ -104,6 +108,7 @@ class Program:
         self._unit_offsets: list[int] = []
         self._resolver: TypeResolver | None = None
         self._cache_key: str | None = None
+        self._aliases: dict[str, Variable] | None = None
         self.codec = Codec("little")
 
     # ----- loading -----
@@ -381,13 +386,15 @@ class Program:
         """
         text = path.strip()
         try:
-            steps = access_path.parse(text, lambda name: name in self.by_name)
+            steps = access_path.parse(text, lambda name: self.variable_named(name) is not None)
         except access_path.AccessPathError as exc:
             message = str(exc)
             if message.startswith("no variable named"):
                 message += self._did_you_mean(text)
             raise IntrospectError(message) from None
-        node = self.node(self.by_name[steps[0].name])
+        first = self.variable_named(steps[0].name)
+        assert first is not None  # the parser only accepts names variable_named knows
+        node = self.node(first)
         for step in steps[1:]:
             if step.op == "member":
                 node = self._member(node, step.name)
@@ -406,6 +413,17 @@ class Program:
                 else:
                     node = follow(node, 0)
         return node
+
+    def variable_named(self, name: str) -> Variable | None:
+        """The variable of a unique name, or of a shorter name that is unique in the program:
+        the unqualified C++ name (``var`` for ``ns::inner::var``) or a function static without
+        the function's signature (``file2func1::var`` if only one overload has one)."""
+        found = self.by_name.get(name)
+        if found is not None:
+            return found
+        if self._aliases is None:
+            self._aliases = _unique_aliases(self.variables, self.by_name)
+        return self._aliases.get(name)
 
     def _did_you_mean(self, text: str) -> str:
         head = re.split(r"[.\[\-()* ]", text.lstrip("*( "), maxsplit=1)[0]
@@ -485,6 +503,11 @@ class Program:
         if member.bit_size is not None and member.data_bit_offset is not None:
             return Node(path, address, member.type, node.variable,
                         member.data_bit_offset % 8, member.bit_size)
+        if member.is_base:
+            own = self.complete(node.type).members
+            hidden = node.hidden | {m.name for m in own if m.name and not m.is_base}
+            return Node(path, address, member.type, node.variable,
+                        member_prefix=node.member_prefix or node.path, hidden=frozenset(hidden))
         return Node(path, address, member.type, node.variable)
 
     def _element(self, node: Node, index: int) -> Node:
@@ -504,7 +527,10 @@ class Program:
         stripped = self.complete(node.type)
         if stripped.kind in ("struct", "union"):
             result: list[Node] = []
-            for member, extra, path in _flatten_members(stripped.members, node.path, 0):
+            prefix = node.member_prefix or node.path
+            for member, extra, path in _flatten_members(stripped.members, prefix, 0):
+                if member.is_base or member.name in node.hidden:
+                    path = f"{node.path}.{member.name}"
                 result.append(self._member_node(node, member, extra, path))
             return result
         if stripped.kind == "array" and stripped.count is not None:
@@ -521,6 +547,18 @@ class Program:
                 stack.extend(reversed(self.children(current, max_elements)))
             elif kind not in ("void", "function"):
                 yield current
+
+
+def _unique_aliases(variables: list[Variable], by_name: dict[str, Variable]) -> dict[str, Variable]:
+    found: dict[str, list[Variable]] = {}
+    for var in variables:
+        names = {var.c_name}
+        if var.function and "(" in var.function:
+            names.add(f"{var.function[: var.function.index('(')]}::{var.c_name}")
+        for alias in names - {var.name}:
+            found.setdefault(alias, []).append(var)
+    return {alias: group[0] for alias, group in found.items()
+            if len(group) == 1 and alias not in by_name}
 
 
 def _decode_listing(data: Any) -> tuple[list[int], list[Variable]]:
@@ -587,12 +625,18 @@ class _Stream(io.RawIOBase):
 
 
 def _find_member(members: list[Member], name: str, extra: int) -> tuple[Member, int] | None:
-    """A member by name, looking through anonymous struct/union members as C does."""
+    """A member by name, looking through anonymous struct/union members as C does, and
+    through C++ base classes (the derived class's own member of a name hides a base's)."""
     for member in members:
-        if member.name == name:
+        if member.name == name and not member.is_base:
             return member, extra
     for member in members:
-        if member.name is None and member.type.strip().kind in ("struct", "union"):
+        if member.name == name:
+            return member, extra  # the base subobject itself, by its class name
+    for member in members:
+        if (member.name is None or member.is_base) and member.type.strip().kind in (
+            "struct", "union"
+        ):
             found = _find_member(member.type.strip().members, name, extra + member.offset)
             if found is not None:
                 return found

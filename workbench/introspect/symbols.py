@@ -19,7 +19,12 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from .cache import expect
+from .demangle import demangle_all
 from .dwarf_scan import RawVariable, ScanResult
+
+# Addresses a linker writes into DWARF for an object it dropped: GNU ld and lld write 0, some
+# tools all-ones (-1) or all-ones minus one (-2, for ranges); masked to the address width below.
+_TOMBSTONES = (0, -1, -2)
 
 
 @dataclass(frozen=True)
@@ -97,14 +102,20 @@ def build_variables(
     allocated = sorted((s for s in sections if s.size > 0), key=lambda s: s.address)
     starts = [s.address for s in allocated]
     units = scan.units
+    demangled = demangle_all(_linkage_names(scan))
     defined_names: set[str] = set()
-    pending: list[tuple[RawVariable, str, int | None, str | None, bool]] = []
+    pending: list[tuple[RawVariable, str, int | None, str | None, bool, str | None, str]] = []
     for raw in scan.variables:
         name, type_offset, external = raw.name, raw.type_offset, raw.external
+        linkage, scope = raw.linkage, raw.scope
+        linked = None
         if raw.spec_offset is not None:
             linked = scan.declarations.get(raw.spec_offset)
             # gcc puts DW_AT_external on the declaration, not on the defining DIE.
             external = external or bool(linked and linked[2])
+            if linked and len(linked) > 3:
+                linkage = linkage or linked[3]
+                scope = scope or linked[4]
         if raw.spec_offset is not None and (name is None or type_offset is None):
             linked_name, linked_type = (linked[0], linked[1]) if linked else lookup_die(
                 raw.spec_offset
@@ -115,40 +126,47 @@ def build_variables(
         if name is None:
             continue
         function = raw.function
-        if raw.function_offset is not None and function is None:
-            function = _function_name(scan, raw.function_offset, lookup_die)
+        if raw.function_offset is not None:
+            function = _function_name(scan, raw.function_offset, lookup_die, demangled)
+        # C++: the qualified name, from the mangled name where there is one (it is what the
+        # linker and gdb call the object), else from the namespaces DWARF nests the DIE in.
+        qualified = demangled.get(linkage or "") if function is None else None
+        if qualified is None:
+            qualified = f"{scope}::{name}" if scope and function is None else name
         if not raw.declaration and external and function is None:
             # Only a global definition makes a declaration redundant: a file static of the same
             # name elsewhere is another object.
-            defined_names.add(name)
-        pending.append((raw, name, type_offset, function, external))
+            defined_names.add(qualified)
+        pending.append((raw, qualified, type_offset, function, external, linkage, name))
 
+    # A declaration that a definition names by DW_AT_specification is that definition.
+    specified = {raw.spec_offset for raw in scan.variables if raw.spec_offset is not None}
     variables: list[Variable] = []
     seen: set[tuple] = set()
     declared_only: dict[str, Variable] = {}
-    for raw, name, type_offset, function, external in pending:
+    mask = (1 << (8 * (units[0].address_size if units else 8))) - 1
+    tombstones = {t & mask for t in _TOMBSTONES}
+    for raw, name, type_offset, function, external, linkage, c_name in pending:
         unit_name = units[raw.unit_index].name if raw.unit_index < len(units) else "?"
         if raw.declaration:
-            if name in defined_names or name in declared_only or function is not None:
+            if raw.die_offset in specified or name in defined_names or name in declared_only or function is not None:
                 continue
-            address = symbol_addresses.get(name)
+            address = symbol_addresses.get(linkage or name, symbol_addresses.get(name))
             storage = "static" if address is not None else "extern"
             declared_only[name] = Variable(
-                name, name, address, type_offset, raw.die_offset, unit_name, storage, True
+                name, c_name, address, type_offset, raw.die_offset, unit_name, storage, True
             )
             continue
         address = raw.address
         storage = raw.storage
-        if storage == "static" and address is not None and (
-            not _inside(address, starts, allocated)
-            or (names_at is not None and not _named_at(names_at, address, name))
+        if storage == "static" and address is not None and _dropped(
+            address, tombstones, starts, allocated, names_at, (c_name, linkage)
         ):
             storage, address = "discarded", None
         key = (function, name, raw.address, unit_name if not external else "")
         if key in seen:
             continue
         seen.add(key)
-        c_name = name
         display = f"{function}::{name}" if function else name
         variables.append(
             Variable(
@@ -167,17 +185,60 @@ def build_variables(
     return variables
 
 
-def _function_name(scan: ScanResult, offset: int, lookup_die: NameLookup) -> str:
+def _linkage_names(scan: ScanResult) -> list[str]:
+    names = [raw.linkage for raw in scan.variables if raw.linkage]
+    names += [d[3] for d in scan.declarations.values() if len(d) > 3 and d[3]]
+    names += scan.function_linkage.values()
+    return names
+
+
+def _function_name(
+    scan: ScanResult, offset: int, lookup_die: NameLookup, demangled: dict[str, str] | None = None
+) -> str:
+    """A function as its statics are prefixed: C's ``name``; C++'s demangled ``ns::f(int)``.
+
+    The signature tells overloads apart; without a mangled name (C, ``extern "C"``) the
+    DWARF name with its namespaces is used.
+    """
+    first: str | None = None
     for _ in range(8):  # specification chains are short; a loop in bad input must not hang
+        linkage = scan.function_linkage.get(offset)
+        if linkage and demangled and linkage in demangled:
+            return demangled[linkage]
         name = scan.function_names.get(offset)
-        if name:
-            return name
+        if name and first is None:
+            scope = scan.function_scopes.get(offset)
+            first = f"{scope}::{name}" if scope else name
         link = scan.function_links.get(offset)
         if link is None:
-            looked_up = lookup_die(offset)[0]
-            return looked_up or f"<function@0x{offset:x}>"
+            if first is None:
+                first = lookup_die(offset)[0]
+            return first or f"<function@0x{offset:x}>"
         offset = link
-    return f"<function@0x{offset:x}>"
+    return first or f"<function@0x{offset:x}>"
+
+
+def _dropped(
+    address: int,
+    tombstones: set[int],
+    starts: list[int],
+    allocated: list[Section],
+    names_at: dict[int, list[str]] | None,
+    names: tuple[str, str | None],
+) -> bool:
+    """Whether a DW_OP_addr is what a linker leaves for a dropped object, not where one lives.
+
+    Storage comes from DWARF: any other address is real, inside a section or not (a
+    memory-mapped register described in DWARF has no symbol and often no section). Only a
+    tombstone address with no symbol of the variable there is a dropped object; without a
+    symbol table, a tombstone inside a section (0 is flash on a Cortex-M) is given the benefit
+    of the doubt.
+    """
+    if address not in tombstones:
+        return False
+    if names_at is None:
+        return not _inside(address, starts, allocated)
+    return not any(name and _named_at(names_at, address, name) for name in names)
 
 
 def _named_at(names_at: dict[int, list[str]], address: int, name: str) -> bool:

@@ -53,6 +53,8 @@ class CType:
     params: list[CType] = field(default_factory=list)  # function parameter types
     variadic: bool = False
     incomplete: bool = False  # a declaration without its definition
+    reference: str = ""  # pointer: "&" or "&&" for a C++ reference (read like a pointer)
+    cpp: bool = False  # named in C++ style: ``ns::Vec3``, not ``struct Vec3``
 
     def strip(self) -> CType:
         """This type without typedefs and qualifiers (what decides its layout and kind)."""
@@ -93,7 +95,7 @@ class CType:
         if kind == "pointer":
             target = self.target or CType("void")
             stripped = target.strip() if target.kind in ("typedef", "qual") else target
-            wrapped = "*" + _join_declarator(inner)
+            wrapped = (self.reference or "*") + _join_declarator(inner)
             if target.kind in ("array", "function") or (
                 stripped is target and target.kind in ("array", "function")
             ):
@@ -132,6 +134,8 @@ def _join_declarator(inner: str) -> str:
 
 
 def _base_name(t: CType) -> str:
+    if t.cpp and t.name:
+        return t.name
     if t.kind in ("struct", "union", "enum"):
         return f"{t.kind} {t.name}" if t.name else f"{t.kind} {{...}}"
     if t.kind == "void":
@@ -148,9 +152,17 @@ class Member:
     type: CType
     bit_size: int | None = None
     data_bit_offset: int | None = None  # bits from the start of the containing object
+    is_base: bool = False  # a C++ base class subobject (``name`` is the base's type name)
 
 
 _POINTER_TAGS = ("DW_TAG_pointer_type", "DW_TAG_reference_type", "DW_TAG_rvalue_reference_type")
+_REFERENCES = {"DW_TAG_reference_type": "&", "DW_TAG_rvalue_reference_type": "&&"}
+# DW_LANG_* of C++ (see dwarf_scan.CPP_LANGUAGES) and the DIEs that make a C++ scope.
+_CPP_LANGUAGES = frozenset({0x04, 0x19, 0x1A, 0x21, 0x2A, 0x2B})
+_SCOPE_TAGS = ("DW_TAG_namespace", "DW_TAG_structure_type", "DW_TAG_class_type",
+               "DW_TAG_union_type")
+_NAMED_TAGS = ("DW_TAG_structure_type", "DW_TAG_class_type", "DW_TAG_union_type",
+               "DW_TAG_enumeration_type", "DW_TAG_typedef")
 
 
 class TypeResolver:
@@ -169,6 +181,7 @@ class TypeResolver:
         self._cache: dict[int, CType] = {}
         self._definitions_source = definitions
         self._definitions: TypeDefinitions | None = None
+        self._cpp_units: dict[int, bool] = {}
 
     def complete(self, ctype: CType) -> str | None:
         """Complete an incomplete struct, union or enum from its definition in another unit.
@@ -228,6 +241,28 @@ class TypeResolver:
         cached = self._cache.get(target.offset)
         return cached if cached is not None else self._build(target)
 
+    def _is_cpp(self, die: Any) -> bool:
+        unit = die.cu
+        known = self._cpp_units.get(unit.cu_offset)
+        if known is None:
+            language = _attr_int(unit.get_top_DIE().attributes, "DW_AT_language")
+            known = self._cpp_units[unit.cu_offset] = language in _CPP_LANGUAGES
+        return known
+
+    def _qualified(self, die: Any, name: str) -> str:
+        """``name`` with the namespaces and classes that enclose ``die``, as C++ spells it."""
+        parts = [name]
+        parent = die.get_parent()
+        depth = 0
+        while parent is not None and parent.tag in _SCOPE_TAGS and depth < 32:
+            scope = _attr_str(parent.attributes, "DW_AT_name")
+            if not scope and parent.tag != "DW_TAG_namespace":
+                break  # inside an anonymous class: gdb names no scope either
+            parts.append(scope or "(anonymous namespace)")
+            parent = parent.get_parent()
+            depth += 1
+        return "::".join(reversed(parts))
+
     def _build(self, die: Any) -> CType:
         tag = die.tag
         attrs = die.attributes
@@ -236,6 +271,10 @@ class TypeResolver:
         node = CType("void", name=name, size=size)
         # Registered before children are built, so that cycles end at this node.
         self._cache[die.offset] = node
+        if tag in _NAMED_TAGS and self._is_cpp(die):
+            node.cpp = True
+            if name:
+                node.name = self._qualified(die, name)
         if tag == "DW_TAG_base_type":
             node.kind = "base"
             node.encoding = _attr_int(attrs, "DW_AT_encoding") or 0
@@ -246,7 +285,10 @@ class TypeResolver:
             for child in die.iter_children():
                 if child.tag == "DW_TAG_enumerator":
                     value = child.attributes["DW_AT_const_value"].value
-                    values[int(value)] = _attr_str(child.attributes, "DW_AT_name")
+                    label = _attr_str(child.attributes, "DW_AT_name")
+                    # A scoped enumerator is written Mode::Run, as gdb prints it.
+                    scoped = _attr_flag(attrs, "DW_AT_enum_class") and node.name
+                    values[int(value)] = f"{node.name}::{label}" if scoped else label
             node.enumerators = values
             if underlying is not None and underlying.strip().kind == "base":
                 node.signed = underlying.strip().encoding in SIGNED_ENCODINGS
@@ -270,12 +312,27 @@ class TypeResolver:
             node.kind = "pointer"
             if node.size is None:
                 node.size = die.cu["address_size"]
+            node.reference = _REFERENCES.get(tag, "")
             node.target = self._ref(die)
         elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
             node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
             node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
-            node.members = [self._member(child, node.size) for child in die.iter_children()
-                            if child.tag == "DW_TAG_member"]
+            members = []
+            for child in die.iter_children():
+                # A static member (DW_AT_declaration; DWARF 5 makes it a variable) is stored
+                # elsewhere and takes no room in the object.
+                if child.tag == "DW_TAG_member" and "DW_AT_declaration" not in child.attributes:
+                    member = self._member(child, node.size)
+                elif child.tag == "DW_TAG_inheritance":
+                    member = self._member(child, node.size)
+                    if member is not None:
+                        member.is_base = True
+                        member.name = member.type.strip().name or None
+                else:
+                    continue
+                if member is not None:
+                    members.append(member)
+            node.members = members
         elif tag == "DW_TAG_array_type":
             self._build_array(node, die)
         elif tag == "DW_TAG_subroutine_type":
@@ -286,6 +343,8 @@ class TypeResolver:
                     node.params.append(self._ref(child))
                 elif child.tag == "DW_TAG_unspecified_parameters":
                     node.variadic = True
+            if not node.params and self._is_cpp(die):
+                node.variadic = False  # g++ marks C++'s "()" so; it means (void) there
         elif tag == "DW_TAG_unspecified_type":
             node.kind = "void"
         else:
@@ -319,11 +378,14 @@ class TypeResolver:
         node.count = counts[0]
         node.size = None
 
-    def _member(self, die: Any, container_size: int | None) -> Member:
+    def _member(self, die: Any, container_size: int | None) -> Member | None:
+        """One member; None for one at no fixed offset (a virtual base class)."""
         attrs = die.attributes
         name = _attr_str(attrs, "DW_AT_name") or None
         member_type = self._ref(die)
         offset = _member_location(attrs.get("DW_AT_data_member_location"))
+        if offset is None:
+            return None
         bit_size = _attr_int(attrs, "DW_AT_bit_size")
         data_bit_offset = None
         if bit_size is not None:
@@ -340,8 +402,11 @@ class TypeResolver:
         return Member(name, offset, member_type, bit_size, data_bit_offset)
 
 
-def _member_location(attr: Any) -> int:
-    """``DW_AT_data_member_location``: a constant, or (DWARF 2) a ``DW_OP_plus_uconst`` block."""
+def _member_location(attr: Any) -> int | None:
+    """``DW_AT_data_member_location``: a constant, or (DWARF 2) a ``DW_OP_plus_uconst`` block.
+
+    Any other expression (a virtual base's offset, read from the vtable at run time) is None.
+    """
     if attr is None:
         return 0
     value = attr.value
@@ -357,7 +422,7 @@ def _member_location(attr: Any) -> int:
             if byte < 0x80:
                 break
         return result
-    return 0
+    return None
 
 
 def _attr_int(attrs: dict[str, Any], name: str) -> int | None:
