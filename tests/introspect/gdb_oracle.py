@@ -16,7 +16,7 @@ def field_bits(struct_type, name):
     for field in struct_type.strip_typedefs().fields():
         if field.name == name:
             return field.bitpos, field.bitsize, field.type
-        if not field.name and field.type.strip_typedefs().code in (
+        if (not field.name or field.is_base_class) and field.type.strip_typedefs().code in (
             gdb.TYPE_CODE_STRUCT,
             gdb.TYPE_CODE_UNION,
         ):
@@ -45,6 +45,29 @@ def minimal_symbol_addresses(name):
                   if sym.startswith(name + ".") and sym[len(name) + 1:].isdigit())
 
 
+def plain_value(value):
+    """The value as JSON: numbers as numbers, enums by name, pointers as their address."""
+    code = value.type.strip_typedefs().code
+    if code in (gdb.TYPE_CODE_INT, gdb.TYPE_CODE_CHAR):
+        return int(value)
+    if code == gdb.TYPE_CODE_BOOL:
+        return bool(value)
+    if code == gdb.TYPE_CODE_FLT:
+        return float(value)
+    if code in (gdb.TYPE_CODE_PTR, gdb.TYPE_CODE_REF, gdb.TYPE_CODE_RVALUE_REF):
+        return int(value.cast(gdb.lookup_type("unsigned long long"))) if code == gdb.TYPE_CODE_PTR \
+            else None
+    if code == gdb.TYPE_CODE_ENUM:
+        return str(value)
+    return None
+
+
+def storage_address(expr):
+    """Where a reference variable itself lives (gdb's value.address is its referent's)."""
+    text = gdb.execute(f"info address {expr}", to_string=True)
+    return int(text.split(" at address ")[1].split()[0].rstrip("."), 16)
+
+
 results = []
 with open(os.environ["ORACLE_IN"]) as handle:
     query = json.load(handle)
@@ -55,12 +78,20 @@ for item in query:
             pvalue = gdb.parse_and_eval(parent)
             bitpos, bitsize, ftype = field_bits(pvalue.type, member)
             base = int(pvalue.address)
-            results.append({"address": base + bitpos // 8, "bit_offset": bitpos % 8,
-                            "bit_size": bitsize, "size": ftype.sizeof, "type": str(ftype)})
+            answer = {"address": base + bitpos // 8, "bit_offset": bitpos % 8,
+                      "bit_size": bitsize, "size": ftype.sizeof, "type": str(ftype)}
+            if item.get("value"):
+                answer["value"] = plain_value(pvalue[member])
+            results.append(answer)
         else:
             value = gdb.parse_and_eval(expr)
-            results.append({"address": int(value.address), "size": value.type.sizeof,
-                            "type": str(value.type), "bit_offset": None, "bit_size": None})
+            is_ref = value.type.code in (gdb.TYPE_CODE_REF, gdb.TYPE_CODE_RVALUE_REF)
+            address = storage_address(expr) if is_ref else int(value.address)
+            answer = {"address": address, "size": value.type.sizeof,
+                      "type": str(value.type), "bit_offset": None, "bit_size": None}
+            if item.get("value"):
+                answer["value"] = plain_value(value)
+            results.append(answer)
     except Exception as exc:  # recorded, compared by the test
         if "::" in expr and parent is None:
             candidates = minimal_symbol_addresses(expr.rpartition("::")[2])

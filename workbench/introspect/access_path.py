@@ -27,7 +27,8 @@ class Step(NamedTuple):
 
 
 _IDENT = re.compile(r"[A-Za-z_]\w*")
-# A member name: an identifier, or the vtable pointer gcc calls ``_vptr.Base`` (clang ``_vptr$Base``).
+# A member name: an identifier, or the vtable pointer gcc calls ``_vptr.Base`` (clang
+# ``_vptr$Base``).
 _MEMBER = re.compile(r"_vptr[.$][A-Za-z_]\w*|[A-Za-z_]\w*")
 _INDEX = re.compile(r"\[\s*(-?(?:0[xX][0-9a-fA-F]+|0[bB][01]+|\d+))\s*\]")
 _NAME_END = re.compile(r"\.|\[|->|\)|\s|$")

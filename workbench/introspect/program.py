@@ -98,6 +98,7 @@ class Program:
         self._symbols: dict[str, int] | None = None
         self._names_at: dict[int, list[str]] | None = None
         self._object_symbols: dict[str, int] = {}
+        self._sizes_at: dict[int, dict[str, int]] = {}  # object symbols' sizes by address
         self.build_id: bytes = b""
         self.byte_order = "little"
         self.address_size = 8
@@ -215,16 +216,16 @@ class Program:
         order = "<" if self._elf.little_endian else ">"
         if self._elf.elfclass == 64:
             fmt, entry = order + "IBBHQQ", 24
-            fields = lambda t: (t[0], t[1], t[3], t[4])  # noqa: E731
+            fields = lambda t: (t[0], t[1], t[3], t[4], t[5])  # noqa: E731
         else:
             fmt, entry = order + "IIIBBH", 16
-            fields = lambda t: (t[0], t[3], t[5], t[1])  # noqa: E731
+            fields = lambda t: (t[0], t[3], t[5], t[1], t[2])  # noqa: E731
         result: dict[str, int] = {}
         names_at: dict[int, list[str]] = {}
         self._names_at = names_at
         usable = len(data) - len(data) % entry
         for raw in struct.iter_unpack(fmt, data[:usable]):
-            name_offset, info, shndx, value = fields(raw)
+            name_offset, info, shndx, value, size = fields(raw)
             if shndx == 0 or name_offset == 0 or name_offset >= len(strtab):
                 continue
             end = strtab.find(b"\0", name_offset)
@@ -234,6 +235,8 @@ class Program:
                 names_at.setdefault(value, []).append(name)
                 if info & 0xF == 1:
                     self._object_symbols.setdefault(name, value)
+                    if size:
+                        self._sizes_at.setdefault(value, {})[name] = size
             if is_global or name not in result:
                 result[name] = value
         if symtab.name != ".symtab":
@@ -368,12 +371,31 @@ class Program:
     def type_of(self, var: Variable) -> CType:
         try:
             ctype = self.resolver.get(var.type_offset)
-            self.complete(ctype)  # a variable declared with an incomplete type (extern only)
+            stripped = self.complete(ctype)  # a variable declared with an incomplete type
+            if stripped.kind == "array" and stripped.count is None and var.address is not None:
+                return self._bounded(var, ctype)
             return ctype
         except IntrospectError:
             raise
         except Exception as exc:  # damaged type DIEs: report, do not crash
             raise IntrospectError(f"cannot read the type of {var.name}: {exc}") from None
+
+    def _bounded(self, var: Variable, ctype: CType) -> CType:
+        """``T []`` with its count from the size of the ELF symbol at the variable's address
+        (the definition had no debug info, or none with a bound): ``size / sizeof(T)``."""
+        stripped = ctype.strip()
+        element = stripped.target.byte_size if stripped.target is not None else None
+        sizes = self._sizes_at.get(var.address or 0, {}) if self.symbols is not None else {}
+        size = sizes.get(var.c_name)  # only its own symbol: a linker label may share the address
+        if not element or not size or size % element:
+            return ctype
+        bounded = CType("array", target=stripped.target, count=size // element)
+        if ctype is stripped:
+            return bounded
+        # Keep the qualifiers and typedefs above the array ("const T [n]").
+        if ctype.kind == "qual":
+            return CType("qual", qualifiers=ctype.qualifiers, target=bounded)
+        return bounded
 
     def node(self, var: Variable) -> Node:
         return Node(var.name, var.address, self.type_of(var), var)

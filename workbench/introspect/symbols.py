@@ -149,7 +149,8 @@ def build_variables(
     for raw, name, type_offset, function, external, linkage, c_name in pending:
         unit_name = units[raw.unit_index].name if raw.unit_index < len(units) else "?"
         if raw.declaration:
-            if raw.die_offset in specified or name in defined_names or name in declared_only or function is not None:
+            if (raw.die_offset in specified or name in defined_names or name in declared_only
+                    or function is not None):
                 continue
             address = symbol_addresses.get(linkage or name, symbol_addresses.get(name))
             storage = "static" if address is not None else "extern"

@@ -14,6 +14,7 @@ typedef that refers to it sees the complete type from then on.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -123,6 +124,24 @@ class CType:
             return result.spell(f"{inner}({params or 'void'})")
         base = _base_name(self)
         return f"{base} {inner}" if inner else base
+
+
+# g++ names integer types the C way ("short int"); C++ tools (gdb, c++filt) spell them in the
+# canonical C++ way, which is what a C++ user reads and types.
+_CPP_INTEGER_NAMES = [
+    (re.compile(r"\blong long unsigned int\b"), "unsigned long long"),
+    (re.compile(r"\blong long int\b"), "long long"),
+    (re.compile(r"\blong unsigned int\b"), "unsigned long"),
+    (re.compile(r"\bshort unsigned int\b"), "unsigned short"),
+    (re.compile(r"\blong int\b"), "long"),
+    (re.compile(r"\bshort int\b"), "short"),
+]
+
+
+def cpp_spelling(name: str) -> str:
+    for pattern, canonical in _CPP_INTEGER_NAMES:
+        name = pattern.sub(canonical, name)
+    return name
 
 
 def _join_declarator(inner: str) -> str:
@@ -274,7 +293,9 @@ class TypeResolver:
         if tag in _NAMED_TAGS and self._is_cpp(die):
             node.cpp = True
             if name:
-                node.name = self._qualified(die, name)
+                node.name = cpp_spelling(self._qualified(die, name))
+        elif tag == "DW_TAG_base_type" and name and self._is_cpp(die):
+            node.name = cpp_spelling(name)
         if tag == "DW_TAG_base_type":
             node.kind = "base"
             node.encoding = _attr_int(attrs, "DW_AT_encoding") or 0
