@@ -2,8 +2,11 @@
 
 Without ``--flat`` one line (or JSON object) per variable: name, address, size, type, section
 and storage. With ``--flat`` one entry per leaf (scalar, enum, pointer or bitfield) with its C
-access path, arrays expanded up to ``--max-elements`` elements each. Addresses are the ELF's
-link-time addresses. A broken map file only produces a warning on stderr.
+access path, arrays expanded up to ``--max-elements`` elements each. ``--filter`` searches at
+any depth (``workbench.introspect.search``): a variable whose name matches is listed as above,
+and so is every member or element whose path matches (``kp`` finds ``balance_state.pid[0].kp``),
+as an entry with its ``path``; with ``--flat`` the leaves of every match. Addresses are the
+ELF's link-time addresses. A broken map file only produces a warning on stderr.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import sys
 from typing import Any
 
 from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.search import search
 from workbench.introspect.symbols import Variable
 
 from .common import UserError, print_json
@@ -25,7 +29,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("--flat", action="store_true", help="one entry per leaf, not per variable")
-    parser.add_argument("--filter", help="only variables whose name matches (glob or substring)")
+    parser.add_argument("--filter", help="only variables, members and elements whose name or "
+                        "path matches, at any depth (glob or substring)")
     parser.add_argument("--max-elements", type=int, default=256,
                         help="array elements listed per array with --flat (default 256)")
     parser.add_argument("--no-cache", action="store_true", help="neither use nor write the cache")
@@ -78,20 +83,46 @@ def leaf_record(node: Node) -> dict[str, Any]:
     }
 
 
+def _filtered(program: Program, args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The records of every match of ``--filter``: variables by name (as without a filter,
+    with the same glob-or-substring test) and members or elements at any depth."""
+    records: list[dict[str, Any]] = []
+    by_name = set()
+    for var in program.variables:
+        if matches(var.name, args.filter):
+            by_name.add(var.name)
+            if args.flat:
+                records.extend(leaf_record(leaf) for leaf in
+                               program.leaves(program.node(var), args.max_elements))
+            else:
+                records.append(variable_record(program, var))
+    for node in search(program, args.filter, args.max_elements, descend_into_matches=False):
+        if node.path == node.variable.name:
+            continue  # a whole variable: listed above by the same name test
+        if node.variable.name in by_name and args.flat:
+            continue  # its leaves are listed already
+        if args.flat:
+            records.extend(leaf_record(leaf) for leaf in program.leaves(node, args.max_elements))
+        else:
+            records.append(leaf_record(node))
+    return records
+
+
 def run(args: argparse.Namespace) -> int:
     if args.max_elements < 0:
         raise UserError("--max-elements must be 0 or more")
     program = load_program(args.elf, args.map_path, use_cache=not args.no_cache)
-    selected = [v for v in program.variables if matches(v.name, args.filter)]
     try:
-        if args.flat:
+        if args.filter:
+            records = _filtered(program, args)
+        elif args.flat:
             records = [
                 leaf_record(leaf)
-                for var in selected
+                for var in program.variables
                 for leaf in program.leaves(program.node(var), args.max_elements)
             ]
         else:
-            records = [variable_record(program, var) for var in selected]
+            records = [variable_record(program, var) for var in program.variables]
     except IntrospectError as exc:
         raise UserError(str(exc)) from None
     if args.json:
