@@ -90,6 +90,10 @@ def test_cpp_names_and_storage(cpp_build: Any, capsys) -> None:
     assert program.resolve("plain").variable.name == "ns::plain"
     assert program.resolve("local_obj.b").path == "(anonymous namespace)::local_obj.b"
     assert program.resolve("instances").variable.name == "Flags::instances"
+    # C++ imports are followed: a namespace alias, a using-declaration, a using-directive.
+    assert program.resolve("nsi::var").path == "ns::inner::var"
+    assert program.resolve("origin.y").path == "ns::origin.y"
+    assert program.resolve("table[2]").address == program.resolve("ns::inner::table[2]").address
     # Inherited members are the derived object's own, and the base is a node of its own.
     multi = program.resolve("g_multi")
     assert program.resolve("g_multi.other_d").address == program.resolve(

@@ -35,6 +35,8 @@ TAG_STRUCTURE = 0x13
 TAG_UNION = 0x17
 TAG_MEMBER = 0x0D
 TAG_NAMESPACE = 0x39
+TAG_IMPORTED_DECLARATION = 0x08
+TAG_IMPORTED_MODULE = 0x3A
 
 # Kinds of aggregate a declaration ``struct foo;`` can name, by tag (class counts as struct).
 AGGREGATE_KINDS = {TAG_STRUCTURE: "struct", TAG_CLASS: "struct", TAG_UNION: "union",
@@ -54,6 +56,7 @@ AT_GNU_ADDR_BASE = 0x2133
 AT_CONST_VALUE = 0x1C
 AT_BYTE_SIZE = 0x0B
 AT_LANGUAGE = 0x13
+AT_IMPORT = 0x18
 AT_LINKAGE_NAME = 0x6E
 AT_MIPS_LINKAGE_NAME = 0x2007
 
@@ -77,6 +80,7 @@ _WANTED = frozenset(
         AT_CONST_VALUE,
         AT_BYTE_SIZE,
         AT_LANGUAGE,
+        AT_IMPORT,
         AT_LINKAGE_NAME,
         AT_MIPS_LINKAGE_NAME,
     }
@@ -183,6 +187,10 @@ class ScanResult:
     function_scopes: dict[int, str] = field(default_factory=dict)
     # Declarations by DIE offset: (name, type, external[, linkage name, scope]).
     declarations: dict[int, tuple] = field(default_factory=dict)
+    # C++ namespaces by DIE offset (qualified name), and the using-declarations, using-directives
+    # and namespace aliases that import them: (scope, name or None, target DIE, is a directive).
+    namespaces: dict[int, str] = field(default_factory=dict)
+    imports: list[tuple[str, str | None, int, bool]] = field(default_factory=list)
 
 
 @dataclass
@@ -605,6 +613,19 @@ def _scan_unit(
                 modes.append(_TOP if tag == TAG_NAMESPACE else _CLASS)
             scope = scopes[-1]
             scopes.append(f"{scope}::{name}" if scope else str(name))
+            if tag == TAG_NAMESPACE:
+                result.namespaces[die_offset] = scopes[-1]
+            continue
+        if cpp and mode == _TOP and tag in (TAG_IMPORTED_DECLARATION, TAG_IMPORTED_MODULE):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            target = attrs.get(AT_IMPORT)
+            name = attrs.get(AT_NAME)
+            if isinstance(target, int):
+                result.imports.append((scopes[-1], name if isinstance(name, str) else None,
+                                       target, tag == TAG_IMPORTED_MODULE))
+            if abbrev.has_children:
+                modes.append(_SKIP)
+                scopes.append("")
             continue
         if mode == _CLASS and tag in (TAG_VARIABLE, TAG_MEMBER, TAG_SUBPROGRAM):
             attrs, pos = _read_attrs(unit, data, pos, abbrev)

@@ -33,7 +33,7 @@ from .dwarf_scan import (
     scan_type_definitions,
 )
 from .mapfile import MapFileError, cross_check, parse_map_file
-from .symbols import Section, Variable, build_variables
+from .symbols import Section, Variable, build_variables, import_aliases
 from .types import CType, Member, TypeResolver
 from .values import Codec
 
@@ -110,6 +110,7 @@ class Program:
         self._resolver: TypeResolver | None = None
         self._cache_key: str | None = None
         self._aliases: dict[str, Variable] | None = None
+        self.imported_names: dict[str, str] = {}  # C++ imports: alias -> variable name
         self.codec = Codec("little")
 
     # ----- loading -----
@@ -141,7 +142,7 @@ class Program:
         if warning:
             program.warnings.append(warning)
         if cached is not None:
-            program._unit_offsets, program.variables = cached
+            program._unit_offsets, program.variables, program.imported_names = cached
             program.from_cache = True
         else:
             program._scan()
@@ -151,6 +152,7 @@ class Program:
                     {
                         "units": program._unit_offsets,
                         "variables": [v.to_tuple() for v in program.variables],
+                        "imports": sorted(program.imported_names.items()),
                     },
                 )
         program.by_name = {v.name: v for v in program.variables}
@@ -280,6 +282,7 @@ class Program:
         self.variables = build_variables(
             result, self.sections, self.symbols, self._lookup_die, self.names_at
         )
+        self.imported_names = dict(import_aliases(result, self.variables))
 
     def _lookup_die(self, offset: int) -> tuple[str | None, int | None]:
         try:
@@ -443,6 +446,9 @@ class Program:
         found = self.by_name.get(name)
         if found is not None:
             return found
+        imported = self.imported_names.get(name)
+        if imported is not None and imported in self.by_name:
+            return self.by_name[imported]
         if self._aliases is None:
             self._aliases = _unique_aliases(self.variables, self.by_name)
         return self._aliases.get(name)
@@ -583,13 +589,19 @@ def _unique_aliases(variables: list[Variable], by_name: dict[str, Variable]) -> 
             if len(group) == 1 and alias not in by_name}
 
 
-def _decode_listing(data: Any) -> tuple[list[int], list[Variable]]:
-    """The unit offsets and variables of a cache entry (``cache.CacheShapeError`` if malformed)."""
+def _decode_listing(data: Any) -> tuple[list[int], list[Variable], dict[str, str]]:
+    """The unit offsets, variables and imported names of a cache entry
+    (``cache.CacheShapeError`` if malformed)."""
     units = data["units"]
     cache.expect(isinstance(units, list) and all(type(u) is int for u in units), "unit list")
     records = data["variables"]
     cache.expect(isinstance(records, list), "variable list")
-    return units, [Variable.from_tuple(record) for record in records]
+    imports = data["imports"]
+    cache.expect(isinstance(imports, list), "import list")
+    for pair in imports:
+        cache.expect(isinstance(pair, list) and len(pair) == 2
+                     and all(isinstance(p, str) for p in pair), "import")
+    return units, [Variable.from_tuple(record) for record in records], dict(imports)
 
 
 def _decode_definitions(data: Any) -> TypeDefinitions:

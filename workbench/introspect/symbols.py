@@ -186,6 +186,39 @@ def build_variables(
     return variables
 
 
+def import_aliases(scan: ScanResult, variables: list[Variable]) -> list[tuple[str, str]]:
+    """The other names C++ imports give variables: ``nsi::var`` after ``namespace nsi =
+    ns::inner;``, ``origin`` after ``using ns::origin;``, ``var`` after ``using namespace
+    ns::inner;`` (each within the scope the import appears in). Only names that one variable
+    alone gets are kept, as (alias, variable name) pairs."""
+    if not scan.imports:
+        return []
+    by_die: dict[int, Variable] = {v.die_offset: v for v in variables}
+    for raw in scan.variables:  # a declaration that a definition specifies: the definition
+        if raw.spec_offset is not None and raw.die_offset in by_die:
+            by_die.setdefault(raw.spec_offset, by_die[raw.die_offset])
+    found: dict[str, set[str]] = {}
+
+    def add(scope: str, alias: str, name: str) -> None:
+        found.setdefault(f"{scope}::{alias}" if scope else alias, set()).add(name)
+
+    for scope, name, target, directive in scan.imports:
+        namespace = scan.namespaces.get(target)
+        if namespace is None:
+            var = by_die.get(target)
+            if var is not None and not directive:
+                add(scope, name or var.c_name, var.name)
+            continue
+        prefix = namespace + "::"
+        for var in variables:
+            if var.name.startswith(prefix) and var.function is None:
+                rest = var.name[len(prefix):]
+                add(scope, f"{name}::{rest}" if name and not directive else rest, var.name)
+    names = {v.name for v in variables}
+    return sorted((alias, next(iter(targets))) for alias, targets in found.items()
+                  if len(targets) == 1 and alias not in names)
+
+
 def _linkage_names(scan: ScanResult) -> list[str]:
     names = [raw.linkage for raw in scan.variables if raw.linkage]
     names += [d[3] for d in scan.declarations.values() if len(d) > 3 and d[3]]
