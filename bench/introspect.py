@@ -1,10 +1,11 @@
 """Benchmark: listing every variable of a large real-world ELF, against gdb, in one run.
 
 Measures, each in a fresh child process (wall time and peak RSS from ``wait4``):
-gdb's ``info variables -n``; our cold load (empty cache); our warm load (from the cache); and,
-inside the warm child, the time to expand single variables' types on demand. Prints the
-ratios side by side. The default ELF is a libpython with DWARF 5 debug info; pass another path
-as the first argument. A missing file is reported as skipped, not as a failure.
+gdb's ``info variables -n``; the whole ``workbench vars ELF --json`` process as a user runs it,
+cold (empty cache) and warm (second run); ``Program.load`` alone, cold and warm; and, inside a
+warm child, the time to expand single variables' types on demand. Prints the ratios to gdb side
+by side. The default ELF is a libpython with DWARF 5 debug info; pass another path as the first
+argument. A missing file is reported as skipped, not as a failure.
 
     .venv/bin/python bench/introspect.py [ELF]
 """
@@ -87,12 +88,18 @@ def main() -> int:
     if gdb is None:
         print("skipped: gdb is not installed (needed as the reference)")
         return 0
-    python = str(ROOT / ".venv" / "bin" / "python")
+    venv = ROOT / ".venv" / "bin" / "python"
+    python = str(venv) if venv.exists() else sys.executable
     print(f"ELF: {elf} ({elf.stat().st_size / 1e6:.1f} MB)")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, XDG_CACHE_HOME=cache, PYTHONPATH=str(ROOT))
         gdb_cmd = [gdb, "-batch", "-nx", "-ex", "info variables -n", str(elf)]
         gdb_s, gdb_mb, _ = measure(gdb_cmd, env)
+        cli = [python, "-m", "workbench.cli", "vars", str(elf), "--json"]
+        cli_cold_s, cli_cold_mb, cli_cold_out = measure(cli, env)
+        cli_warm_s, cli_warm_mb, cli_warm_out = measure(cli, env)
+        assert cli_cold_out == cli_warm_out, "the warm listing differs from the cold one"
+        shutil.rmtree(cache)
         cold_s, cold_mb, cold_out = measure([python, "-c", CHILD, str(elf), "list"], env)
         warm_s, warm_mb, warm_out = measure([python, "-c", CHILD, str(elf), "list"], env)
         _, _, expand_out = measure([python, "-c", CHILD, str(elf), "expand"], env)
@@ -101,14 +108,19 @@ def main() -> int:
     assert not cold["from_cache"] and warm["from_cache"]
     rows = [
         ("gdb info variables -n", gdb_s, gdb_mb, "1.00"),
-        (f"workbench cold ({cold['variables']} variables)", cold_s, cold_mb,
-         f"{cold_s / gdb_s:.2f} (target <= 1.0)"),
-        ("workbench warm, from cache", warm_s, warm_mb, f"{warm_s / gdb_s:.2f} (target <= 0.1)"),
+        (f"workbench vars --json, cold ({len(json.loads(cli_cold_out))} vars)", cli_cold_s,
+         cli_cold_mb, f"{cli_cold_s / gdb_s:.2f} (target <= 1.0)"),
+        ("workbench vars --json, warm", cli_warm_s, cli_warm_mb,
+         f"{cli_warm_s / gdb_s:.2f} (target <= 0.1)"),
+        (f"Program.load cold ({cold['variables']} variables)", cold_s, cold_mb,
+         f"{cold_s / gdb_s:.2f}"),
+        ("Program.load warm, from cache", warm_s, warm_mb, f"{warm_s / gdb_s:.2f}"),
     ]
     print(f"{'run':<44}{'wall s':>8}{'peak MB':>9}  ratio to gdb")
     for name, seconds, mb, ratio in rows:
         print(f"{name:<44}{seconds:>8.2f}{mb:>9}  {ratio}")
-    print(f"peak memory ratio (cold/gdb): {cold_mb / gdb_mb:.2f} (target <= 2.0)")
+    print(f"peak memory ratio (vars --json cold / gdb): {cli_cold_mb / gdb_mb:.2f} "
+          "(target <= 2.0)")
     print(f"in-process load times: cold {cold['load_s']:.2f} s, warm {warm['load_s']:.3f} s "
           f"(warm in-process / gdb: {warm['load_s'] / gdb_s:.2f}); a bare interpreter start "
           f"takes {bare_s:.2f} s of each wall time")

@@ -34,21 +34,25 @@ SUBCOMMAND_MODULES = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or of ``only`` (imports only its module: fast start)."""
     parser = argparse.ArgumentParser(
         prog="workbench",
         description="Firmware debugger and tuning workbench for robots.",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
+        if only is not None and name != only:
+            continue
         module = importlib.import_module(f"{__name__}.cmd_{name}")
         module.register(subparsers)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
     arguments = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(arguments[0] if arguments and arguments[0] in SUBCOMMAND_MODULES
+                          else None)
     # `workbench` alone opens the window on the simulated robot.
     args = parser.parse_args(arguments or ["gui", "sim://"])
     if not getattr(args, "func", None):

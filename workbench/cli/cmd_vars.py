@@ -13,14 +13,16 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import json
 import sys
+from json.encoder import encode_basestring_ascii  # type: ignore[attr-defined]
 from typing import Any
 
 from workbench.introspect.program import IntrospectError, Node, Program
 from workbench.introspect.search import search
 from workbench.introspect.symbols import Variable
 
-from .common import UserError, print_json
+from .common import UserError
 
 
 def register(subparsers: Any) -> None:
@@ -55,16 +57,22 @@ def matches(name: str, pattern: str | None) -> bool:
     return pattern in name
 
 
-def variable_record(program: Program, var: Variable) -> dict[str, Any]:
-    ctype = program.type_of(var)
+def variable_record(
+    program: Program, var: Variable, summary: tuple[str, int | None, bool] | None = None
+) -> dict[str, Any]:
+    """One variable's entry; ``summary`` is its ``Program.type_summaries`` entry, if known."""
+    if summary is None:
+        ctype = program.type_of(var)
+        summary = (ctype.spell(), ctype.byte_size, ctype.is_read_only)
+    spelled, size, type_read_only = summary
     return {
         "name": var.name,
         "address": var.address,
-        "size": ctype.byte_size,
-        "type": ctype.spell(),
+        "size": size,
+        "type": spelled,
         "section": var.section,
         "storage": var.storage,
-        "read_only": var.read_only or ctype.is_read_only,
+        "read_only": var.read_only or type_read_only,
         "region": var.region,
         "object": var.input_object,
         "unit": var.unit,
@@ -108,6 +116,45 @@ def _filtered(program: Program, args: argparse.Namespace) -> list[dict[str, Any]
     return records
 
 
+def _scalar(value: Any) -> str:
+    if value is None:
+        return "null"
+    if value is True:
+        return "true"
+    if value is False:
+        return "false"
+    if type(value) is int:
+        return str(value)
+    if type(value) is str:
+        return encode_basestring_ascii(value)
+    if isinstance(value, (list, tuple, dict)):
+        raise TypeError("not a scalar")  # json_text then lets the json module do it all
+    return json.dumps(value)
+
+
+def json_text(records: list[dict[str, Any]]) -> str:
+    """``json.dumps(records, indent=2)`` to the byte, for a list of flat records, several times
+    faster: with ``indent`` the json module encodes in Python, value by value."""
+    try:
+        return _flat_json_text(records)
+    except TypeError:
+        return json.dumps(records, indent=2)
+
+
+def _flat_json_text(records: list[dict[str, Any]]) -> str:
+    if not records:
+        return "[]"
+    items = []
+    for record in records:
+        if not record:
+            items.append("  {}")
+            continue
+        fields = ",\n".join(f"    {encode_basestring_ascii(key)}: {_scalar(value)}"
+                            for key, value in record.items())
+        items.append(f"  {{\n{fields}\n  }}")
+    return "[\n" + ",\n".join(items) + "\n]"
+
+
 def run(args: argparse.Namespace) -> int:
     if args.max_elements < 0:
         raise UserError("--max-elements must be 0 or more")
@@ -122,11 +169,14 @@ def run(args: argparse.Namespace) -> int:
                 for leaf in program.leaves(program.node(var), args.max_elements)
             ]
         else:
-            records = [variable_record(program, var) for var in program.variables]
+            records = [variable_record(program, var, summary) for var, summary in
+                       zip(program.variables, program.type_summaries(), strict=True)]
     except IntrospectError as exc:
         raise UserError(str(exc)) from None
     if args.json:
-        print_json(records)
+        # One write of the whole text: print_json's json.dump writes piece by piece, which
+        # takes seconds for a listing of thousands of variables (the text is the same).
+        sys.stdout.write(json_text(records) + "\n")
         return 0
     for r in records:
         address = "-" if r["address"] is None else f"0x{r['address']:0{program.address_size * 2}x}"

@@ -333,14 +333,14 @@ class _Unit:
 
 
 def _read_attrs(
-    unit: _Unit, data: bytes, pos: int, abbrev: Abbrev
+    unit: _Unit, data: bytes, pos: int, abbrev: Abbrev, wanted_set: frozenset[int] = _WANTED
 ) -> tuple[dict[int, object], int]:
     """Decode the attributes of interest of one DIE; return them and the position after it."""
     values: dict[int, object] = {}
     for attr, form, implicit in abbrev.attrs:
         while form == 0x16:  # indirect: the real form precedes the value
             form, pos = _uleb(data, pos)
-        wanted = attr in _WANTED
+        wanted = attr in wanted_set
         if form in (0x13, 0x06):  # ref4 / data4
             if wanted:
                 v = unit.u32.unpack_from(data, pos)[0]

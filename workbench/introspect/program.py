@@ -2,7 +2,7 @@
 
 ``Program.load`` reads an ELF (and optionally its GNU ld map file), takes the variable list from
 the persistent cache or from a fresh ``dwarf_scan``, and attaches sections, regions and the
-map's cross-check warnings. Types are resolved only when asked for, through pyelftools; a
+map's cross-check warnings. Types are resolved only when asked for (``dwarf_dies``); a
 ``Node`` is one object reached by a path such as ``g_robot.legs[1].pid[0].kd`` (function statics
 ``func::name``, colliding file statics ``file.c::name``), and ``children``/``leaves`` expand it
 lazily, so a 100,000-element array costs nothing until its elements are listed. A path that
@@ -20,6 +20,7 @@ import os
 import re
 import struct
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -337,12 +338,16 @@ class Program:
     @property
     def resolver(self) -> TypeResolver:
         if self._resolver is None:
+            from .dwarf_dies import DieReader  # here: a warm listing never needs it
+
             try:
-                dwarf = self._elf.get_dwarf_info(relocate_dwarf_sections=False)
-            except Exception as exc:
+                dies = DieReader(self._debug_sections(), self._unit_offsets)
+            except IntrospectError:
+                raise
+            except Exception as exc:  # a damaged section table or compressed section
                 raise IntrospectError(f"{self.path}: cannot read DWARF: {exc}") from None
             self._resolver = TypeResolver(
-                dwarf, self.byte_order == "little", self._unit_offsets, self._type_definitions
+                dies, self.byte_order == "little", self._unit_offsets, self._type_definitions
             )
         return self._resolver
 
@@ -365,10 +370,17 @@ class Program:
         return definitions
 
     def complete(self, ctype: CType) -> CType:
-        """``ctype`` without typedefs and qualifiers, completed if it was a declaration."""
+        """``ctype`` without typedefs and qualifiers, completed if it was a declaration, with
+        its members read (they are read on first use; damaged ones are an ``IntrospectError``).
+        """
         stripped = ctype.strip()
-        if stripped.incomplete:
-            self.resolver.complete(stripped)
+        with _reading_types(stripped):
+            if stripped.incomplete:
+                self.resolver.complete(stripped)
+            if stripped.kind in ("struct", "union"):
+                for member in stripped.members:  # and those of anonymous members, and bases
+                    if member.name is None or member.is_base:
+                        self.complete(member.type)
         return stripped
 
     def type_of(self, var: Variable) -> CType:
@@ -399,6 +411,25 @@ class Program:
         if ctype.kind == "qual":
             return CType("qual", qualifiers=ctype.qualifiers, target=bounded)
         return bounded
+
+    def type_summaries(self) -> list[tuple[str, int | None, bool]]:
+        """(type as spelled, byte size, whether the type is const) of every variable, in the
+        order of ``variables``: what a listing shows. Kept in the cache beside the variables,
+        so that a warm listing builds no type at all. ``IntrospectError`` for a damaged type."""
+        key = None if self._cache_key is None else f"{self._cache_key}-listing"
+        if key is not None:
+            cached, warning = cache.load(key, _decode_summaries)
+            if warning:
+                self.warnings.append(warning)
+            if cached is not None and len(cached) == len(self.variables):
+                return cached
+        summaries = []
+        for var in self.variables:
+            ctype = self.type_of(var)
+            summaries.append((ctype.spell(), ctype.byte_size, ctype.is_read_only))
+        if key is not None:
+            cache.store(key, summaries)
+        return summaries
 
     def node(self, var: Variable) -> Node:
         return Node(var.name, var.address, self.type_of(var), var)
@@ -577,6 +608,16 @@ class Program:
                 yield current
 
 
+@contextmanager
+def _reading_types(ctype: CType) -> Iterator[None]:
+    try:
+        yield
+    except IntrospectError:
+        raise
+    except Exception as exc:  # damaged member DIEs, read lazily: report, do not crash
+        raise IntrospectError(f"cannot read the members of {ctype.spell()}: {exc}") from None
+
+
 def _unique_aliases(variables: list[Variable], by_name: dict[str, Variable]) -> dict[str, Variable]:
     found: dict[str, list[Variable]] = {}
     for var in variables:
@@ -602,6 +643,16 @@ def _decode_listing(data: Any) -> tuple[list[int], list[Variable], dict[str, str
         cache.expect(isinstance(pair, list) and len(pair) == 2
                      and all(isinstance(p, str) for p in pair), "import")
     return units, [Variable.from_tuple(record) for record in records], dict(imports)
+
+
+def _decode_summaries(data: Any) -> list[tuple[str, int | None, bool]]:
+    cache.expect(isinstance(data, list), "type summaries")
+    result = []
+    for spelled, size, read_only in data:
+        cache.expect(isinstance(spelled, str) and (size is None or type(size) is int)
+                     and isinstance(read_only, bool), "type summary")
+        result.append((spelled, size, read_only))
+    return result
 
 
 def _decode_definitions(data: Any) -> TypeDefinitions:

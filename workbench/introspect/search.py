@@ -82,8 +82,10 @@ def search(
         if known is not None:
             return known
         memo[id(stripped)] = False  # a cycle (only through pointers, never followed) ends here
-        if stripped.incomplete:
+        try:
             program.complete(stripped)
+        except IntrospectError:
+            return False  # damaged member DIEs: nothing to find in there
         if stripped.kind == "array":
             element = stripped.target
             # Element names "[i]" match a pattern only if it is made of digits and brackets.
@@ -112,7 +114,7 @@ def search(
                 continue
         if not may_contain(node.type):
             continue
-        stack = list(reversed(program.children(node, max_elements)))
+        stack = list(reversed(_children(program, node, max_elements)))
         while stack:
             current = stack.pop()
             matched = hit(current.path) and not current.member_prefix
@@ -121,4 +123,11 @@ def search(
                 if not descend_into_matches:
                     continue
             if may_contain(current.type):
-                stack.extend(reversed(program.children(current, max_elements)))
+                stack.extend(reversed(_children(program, current, max_elements)))
+
+
+def _children(program: Program, node: Node, max_elements: int) -> list[Node]:
+    try:
+        return program.children(node, max_elements)
+    except IntrospectError:
+        return []  # a damaged part is skipped; the search goes on

@@ -9,7 +9,10 @@ DWARF 2–4's MSB-relative ``DW_AT_bit_offset`` is converted using the target's 
 A ``struct foo;`` declaration (``DW_AT_declaration``) stays incomplete until ``complete`` is
 asked for it; that then finds the definition of the same name in another unit through an
 index built on first need, and fills the declaration's node in place, so every pointer and
-typedef that refers to it sees the complete type from then on.
+typedef that refers to it sees the complete type from then on. A struct's members are read on
+first use of ``members`` (a listing needs only names and sizes). C++ units get C++ spellings as
+gdb prints them (``ns::Vec3``, ``int &``, ``unsigned short``, ``Mode::Run``), base classes
+become members flagged ``is_base``, and static members take no room in the layout.
 """
 
 from __future__ import annotations
@@ -20,8 +23,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from elftools.dwarf.dwarfinfo import DWARFInfo
-
+    from .dwarf_dies import DieReader
     from .dwarf_scan import TypeDefinitions
 
 # DW_ATE_* encodings.
@@ -48,7 +50,7 @@ class CType:
     target: CType | None = None  # typedef, qual, pointer, array element, function return
     qualifiers: tuple[str, ...] = ()  # qual: "const", "volatile", ...
     count: int | None = None  # array: element count, None when unbounded
-    members: list[Member] = field(default_factory=list)
+    member_list: list[Member] | None = None  # see ``members``
     enumerators: dict[int, str] = field(default_factory=dict)
     signed: bool = False  # enums: whether the underlying type is signed
     params: list[CType] = field(default_factory=list)  # function parameter types
@@ -56,6 +58,22 @@ class CType:
     incomplete: bool = False  # a declaration without its definition
     reference: str = ""  # pointer: "&" or "&&" for a C++ reference (read like a pointer)
     cpp: bool = False  # named in C++ style: ``ns::Vec3``, not ``struct Vec3``
+    dwarf_name: str = ""  # C++: the unqualified DW_AT_name behind ``name``
+    # Builds the members on first use: listing variables needs a struct's name and size only,
+    # and its member DIEs are most of the DWARF.
+    member_loader: Callable[[], list[Member]] | None = field(default=None, repr=False)
+
+    @property
+    def members(self) -> list[Member]:
+        if self.member_list is None:
+            loader, self.member_loader = self.member_loader, None
+            self.member_list = [] if loader is None else loader()
+        return self.member_list
+
+    @members.setter
+    def members(self, value: list[Member]) -> None:
+        self.member_list = value
+        self.member_loader = None
 
     def strip(self) -> CType:
         """This type without typedefs and qualifiers (what decides its layout and kind)."""
@@ -185,16 +203,16 @@ _NAMED_TAGS = ("DW_TAG_structure_type", "DW_TAG_class_type", "DW_TAG_union_type"
 
 
 class TypeResolver:
-    """Builds ``CType`` trees from a pyelftools ``DWARFInfo`` on demand, cached by DIE offset."""
+    """Builds ``CType`` trees from DIEs (``dwarf_dies.DieReader``) on demand, cached by offset."""
 
     def __init__(
         self,
-        dwarf: DWARFInfo,
+        dies: DieReader,
         little_endian: bool,
         unit_offsets: list[int],
         definitions: Callable[[], TypeDefinitions] | None = None,
     ) -> None:
-        self._dwarf = dwarf
+        self._dies = dies
         self._little_endian = little_endian
         self._unit_offsets = unit_offsets
         self._cache: dict[int, CType] = {}
@@ -218,7 +236,7 @@ class TypeResolver:
             return f"{spelled} is incomplete (no definition index)"
         if self._definitions is None:
             self._definitions = self._definitions_source()
-        found = self._definitions.get((ctype.kind, ctype.name), [])
+        found = self._definitions.get((ctype.kind, ctype.dwarf_name or ctype.name), [])
         if not found:
             return f"{spelled} is incomplete: no unit of the ELF defines it"
         if len({size for _, size in found}) > 1:
@@ -227,20 +245,14 @@ class TypeResolver:
         if definition.incomplete or definition.kind != ctype.kind:
             return f"{spelled} is incomplete: its definition could not be read"
         ctype.size = definition.size
-        ctype.members = definition.members
+        ctype.member_list, ctype.member_loader = None, lambda: definition.members
         ctype.enumerators = definition.enumerators
         ctype.signed = definition.signed
         ctype.incomplete = False
         return None
 
     def die_at(self, offset: int) -> Any:
-        from bisect import bisect_right
-
-        index = bisect_right(self._unit_offsets, offset) - 1
-        if index < 0:
-            raise ValueError(f"no unit contains DIE offset 0x{offset:x}")
-        unit = self._dwarf.get_CU_at(self._unit_offsets[index])
-        return unit.get_DIE_from_refaddr(offset)
+        return self._dies.die_at(offset)
 
     def get(self, offset: int | None) -> CType:
         if offset is None:
@@ -293,6 +305,7 @@ class TypeResolver:
         if tag in _NAMED_TAGS and self._is_cpp(die):
             node.cpp = True
             if name:
+                node.dwarf_name = name
                 node.name = cpp_spelling(self._qualified(die, name))
         elif tag == "DW_TAG_base_type" and name and self._is_cpp(die):
             node.name = cpp_spelling(name)
@@ -338,22 +351,7 @@ class TypeResolver:
         elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
             node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
             node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
-            members = []
-            for child in die.iter_children():
-                # A static member (DW_AT_declaration; DWARF 5 makes it a variable) is stored
-                # elsewhere and takes no room in the object.
-                if child.tag == "DW_TAG_member" and "DW_AT_declaration" not in child.attributes:
-                    member = self._member(child, node.size)
-                elif child.tag == "DW_TAG_inheritance":
-                    member = self._member(child, node.size)
-                    if member is not None:
-                        member.is_base = True
-                        member.name = member.type.strip().name or None
-                else:
-                    continue
-                if member is not None:
-                    members.append(member)
-            node.members = members
+            node.member_loader = lambda: self._members(die, node)
         elif tag == "DW_TAG_array_type":
             self._build_array(node, die)
         elif tag == "DW_TAG_subroutine_type":
@@ -372,6 +370,24 @@ class TypeResolver:
             node.kind = "void"
             node.name = node.name or f"<{tag}>"
         return node
+
+    def _members(self, die: Any, node: CType) -> list[Member]:
+        members = []
+        for child in die.iter_children():
+            # A static member (DW_AT_declaration; DWARF 5 makes it a variable) is stored
+            # elsewhere and takes no room in the object.
+            if child.tag == "DW_TAG_member" and "DW_AT_declaration" not in child.attributes:
+                member = self._member(child, node.size)
+            elif child.tag == "DW_TAG_inheritance":
+                member = self._member(child, node.size)
+                if member is not None:
+                    member.is_base = True
+                    member.name = member.type.strip().name or None
+            else:
+                continue
+            if member is not None:
+                members.append(member)
+        return members
 
     def _build_array(self, node: CType, die: Any) -> None:
         element = self._ref(die)
