@@ -15,7 +15,6 @@ import argparse
 import fnmatch
 import json
 import sys
-from json.encoder import encode_basestring_ascii  # type: ignore[attr-defined]
 from typing import Any
 
 from workbench.introspect.program import IntrospectError, Node, Program
@@ -116,43 +115,26 @@ def _filtered(program: Program, args: argparse.Namespace) -> list[dict[str, Any]
     return records
 
 
-def _scalar(value: Any) -> str:
-    if value is None:
-        return "null"
-    if value is True:
-        return "true"
-    if value is False:
-        return "false"
-    if type(value) is int:
-        return str(value)
-    if type(value) is str:
-        return encode_basestring_ascii(value)
-    if isinstance(value, (list, tuple, dict)):
-        raise TypeError("not a scalar")  # json_text then lets the json module do it all
-    return json.dumps(value)
+_SCALARS = frozenset({str, int, bool, type(None)})
+_ITEM, _KEY = "\x01", "\x02"  # never in the C encoder's output: it escapes control characters
 
 
 def json_text(records: list[dict[str, Any]]) -> str:
-    """``json.dumps(records, indent=2)`` to the byte, for a list of flat records, several times
-    faster: with ``indent`` the json module encodes in Python, value by value."""
-    try:
-        return _flat_json_text(records)
-    except TypeError:
+    """``json.dumps(records, indent=2)`` to the byte, several times faster for a list of flat
+    records: with ``indent`` the json module encodes in Python, value by value, so this lets
+    its C encoder write the compact form with separators that cannot occur inside it, and
+    turns those into the indented layout."""
+    flat = bool(records) and all(
+        record and all(type(value) in _SCALARS for value in record.values())
+        for record in records
+    )
+    if not flat:
         return json.dumps(records, indent=2)
-
-
-def _flat_json_text(records: list[dict[str, Any]]) -> str:
-    if not records:
-        return "[]"
-    items = []
-    for record in records:
-        if not record:
-            items.append("  {}")
-            continue
-        fields = ",\n".join(f"    {encode_basestring_ascii(key)}: {_scalar(value)}"
-                            for key, value in record.items())
-        items.append(f"  {{\n{fields}\n  }}")
-    return "[\n" + ",\n".join(items) + "\n]"
+    text = json.dumps(records, separators=(_ITEM, _KEY))
+    body = text[2:-2]  # without the outer "[{" and "}]"
+    body = body.replace("}" + _ITEM + "{", "\n  },\n  {\n    ")
+    body = body.replace(_ITEM, ",\n    ").replace(_KEY, ": ")
+    return "[\n  {\n    " + body + "\n  }\n]"
 
 
 def run(args: argparse.Namespace) -> int:

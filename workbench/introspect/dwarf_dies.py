@@ -2,8 +2,9 @@
 
 pyelftools builds each DIE through its ``construct`` parser, which dominates the time to resolve
 thousands of types; this reader decodes a DIE with the scanner's own attribute reader
-(``dwarf_scan``) instead, about ten times faster. It offers the part of pyelftools' DIE interface
-that ``types.TypeResolver`` uses: ``tag`` and ``attributes`` by name (each with a ``value``),
+(``dwarf_scan``) instead, many times faster. It offers the part of pyelftools' DIE interface
+that ``types.TypeResolver`` uses: ``tag`` and ``attributes`` by name (plain values, not
+pyelftools' attribute records),
 ``offset``, ``iter_children``, ``get_parent``, ``get_DIE_from_attribute`` and the unit's
 ``address_size``, ``cu_offset`` and top DIE. DIEs and units are decoded on first use and kept.
 Malformed data raises ``DwarfFormatError`` (or ``ValueError`` for an offset outside every unit).
@@ -47,21 +48,9 @@ TAG_NAMES, ATTRIBUTE_NAMES = _enums()
 AT_SIBLING = 0x01
 
 
-class _Everything(frozenset):
-    """The attribute filter that wants every attribute."""
-
-    def __contains__(self, item: object) -> bool:
-        return True
-
-
-_ALL = _Everything()
-
-
-class Attribute:
-    __slots__ = ("value",)
-
-    def __init__(self, value: Any) -> None:
-        self.value = value
+# Every attribute code (DW_AT_hi_user is 0x3fff): the filter that wants them all, as a set so
+# that the attribute reader's membership test stays in C.
+_ALL = frozenset(range(0x4000))
 
 
 class Die:
@@ -86,10 +75,9 @@ class Die:
         self._abbrev = abbrev
         self.tag = TAG_NAMES.get(abbrev.tag) or f"DW_TAG_0x{abbrev.tag:x}"
         self._refs = values
-        self.attributes = {
-            ATTRIBUTE_NAMES.get(code) or f"DW_AT_0x{code:x}": Attribute(value)
-            for code, value in values.items()
-        }
+        names = ATTRIBUTE_NAMES
+        self.attributes = {names.get(code) or f"DW_AT_0x{code:x}": value
+                           for code, value in values.items()}
         self._children_at = children_at  # the first child's offset, or the DIE's end
         self._end: int | None = None if abbrev.has_children else children_at
         self._parent: Die | None = None
@@ -132,10 +120,10 @@ class Die:
         return self._parent
 
     def get_DIE_from_attribute(self, name: str) -> Die:
-        attribute = self.attributes[name]
-        if not isinstance(attribute.value, int):
+        value = self.attributes[name]
+        if not isinstance(value, int) or isinstance(value, bool):
             raise DwarfFormatError(f"{name} of the DIE at 0x{self.offset:x} is no reference")
-        return self.cu.reader.die_at(attribute.value)
+        return self.cu.reader.die_at(value)
 
 
 class UnitDies:

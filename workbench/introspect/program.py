@@ -14,7 +14,6 @@ Every problem with the input files is an ``IntrospectError`` with a one-line mes
 
 from __future__ import annotations
 
-import io
 import mmap
 import os
 import re
@@ -33,6 +32,7 @@ from .dwarf_scan import (
     scan,
     scan_type_definitions,
 )
+from .elf_file import ElfFile, ElfFormatError
 from .mapfile import MapFileError, cross_check, parse_map_file
 from .symbols import Section, Variable, build_variables, import_aliases
 from .types import CType, Member, TypeResolver
@@ -119,9 +119,6 @@ class Program:
     def load(
         cls, path: str | Path, map_path: str | Path | None = None, use_cache: bool = True
     ) -> Program:
-        from elftools.common.exceptions import ELFError
-        from elftools.elf.elffile import ELFFile
-
         program = cls()
         program.path = Path(path)
         try:
@@ -129,14 +126,10 @@ class Program:
         except OSError as exc:
             raise IntrospectError(f"cannot read {path}: {exc.strerror}") from None
         try:
-            program._elf = ELFFile(_Stream(program._content))
+            program._elf = ElfFile(program._content)
             program._read_headers()
-        except ELFError as exc:
+        except ElfFormatError as exc:
             raise IntrospectError(f"{path} is not a usable ELF file: {exc}") from None
-        except Exception as exc:  # pyelftools' parser raises many types on corrupt headers
-            raise IntrospectError(
-                f"{path} is not a usable ELF file: {type(exc).__name__}: {exc}"
-            ) from None
         key = cache.cache_key(program.path, program._content, program.build_id or None)
         program._cache_key = key if use_cache else None
         cached, warning = cache.load(key, _decode_listing) if use_cache else (None, None)
@@ -165,25 +158,20 @@ class Program:
         elf = self._elf
         self.byte_order = "little" if elf.little_endian else "big"
         self.address_size = 8 if elf.elfclass == 64 else 4
-        self.codec = Codec(self.byte_order, x87_long_double=elf["e_machine"] in ("EM_X86_64",
-                                                                                 "EM_386"))
-        for section in elf.iter_sections():
-            header = section.header
-            if header["sh_flags"] & SHF_ALLOC and header["sh_size"] > 0:
+        self.codec = Codec(self.byte_order, x87_long_double=elf.machine in (EM_X86_64, EM_386))
+        for section in elf.sections:
+            if section.flags & SHF_ALLOC and section.size > 0:
                 self.sections.append(
                     Section(
                         section.name,
-                        header["sh_addr"],
-                        header["sh_size"],
-                        bool(header["sh_flags"] & SHF_WRITE),
-                        header["sh_type"] == "SHT_NOBITS",
-                        header["sh_offset"],
+                        section.address,
+                        section.size,
+                        bool(section.flags & SHF_WRITE),
+                        section.type == SHT_NOBITS,
+                        section.offset,
                     )
                 )
-            if section.name == ".note.gnu.build-id":
-                for note in section.iter_notes():
-                    if note["n_type"] == "NT_GNU_BUILD_ID":
-                        self.build_id = bytes.fromhex(note["n_desc"])
+        self.build_id = elf.build_id()
 
     # The symbol table is read on first use only: a warm load from the cache never needs it.
     @property
@@ -191,7 +179,7 @@ class Program:
         if self._symbols is None:
             try:
                 self._symbols = self._read_symbols()
-            except Exception as exc:  # a damaged symbol or string table (pyelftools raises many)
+            except Exception as exc:  # a damaged symbol or string table
                 raise IntrospectError(
                     f"{self.path}: the symbol table is damaged: {type(exc).__name__}: {exc}"
                 ) from None
@@ -208,14 +196,13 @@ class Program:
         return self._object_symbols
 
     def _read_symbols(self) -> dict[str, int]:
-        """Defined symbols by name, read with ``struct`` (pyelftools is slow on big tables)."""
-        symtab = self._elf.get_section_by_name(".symtab") or self._elf.get_section_by_name(
-            ".dynsym"
-        )
+        """Defined symbols by name, read with ``struct`` (fast on big tables)."""
+        elf = self._elf
+        symtab = elf.section_by_name(".symtab") or elf.section_by_name(".dynsym")
         if symtab is None:
             return {}  # stripped: addresses are checked against sections only
-        strtab = self._elf.get_section(symtab["sh_link"]).data()
-        data = symtab.data()
+        strtab = elf.data(elf.sections[symtab.link])
+        data = elf.data(symtab)
         order = "<" if self._elf.little_endian else ">"
         if self._elf.elfclass == 64:
             fmt, entry = order + "IBBHQQ", 24
@@ -250,8 +237,8 @@ class Program:
         elf = self._elf
 
         def data(name: str) -> bytes:
-            section = elf.get_section_by_name(name)
-            return section.data() if section is not None else b""
+            section = elf.section_by_name(name)
+            return elf.data(section) if section is not None else b""
 
         info = data(".debug_info")
         if not info:
@@ -273,7 +260,7 @@ class Program:
             sections = self._debug_sections()
         except IntrospectError:
             raise
-        except Exception as exc:  # pyelftools on a damaged section table or compressed section
+        except Exception as exc:  # a damaged section table or compressed section
             raise IntrospectError(f"{self.path}: cannot read the debug sections: {exc}") from None
         try:
             result = scan(sections)
@@ -296,7 +283,7 @@ class Program:
             )
         except Exception:  # a dangling link in damaged DWARF: the variable stays unnamed
             return None, None
-        value = name.value if name is not None else None
+        value = name
         if isinstance(value, bytes):
             value = value.decode("utf-8", "replace")
         return value, type_offset
@@ -330,8 +317,8 @@ class Program:
     def section_bytes(self, section: Section) -> bytes:
         if section.nobits:
             return bytes(section.size)
-        elf_section = self._elf.get_section_by_name(section.name)
-        data = elf_section.data() if elf_section is not None else b""
+        elf_section = self._elf.section_by_name(section.name)
+        data = self._elf.data(elf_section) if elf_section is not None else b""
         return data[: section.size].ljust(section.size, b"\0")
 
     # ----- types and nodes -----
@@ -386,7 +373,9 @@ class Program:
     def type_of(self, var: Variable) -> CType:
         try:
             ctype = self.resolver.get(var.type_offset)
-            stripped = self.complete(ctype)  # a variable declared with an incomplete type
+            stripped = ctype.strip()
+            if stripped.incomplete:  # a variable declared with an incomplete type
+                self.resolver.complete(stripped)
             if stripped.kind == "array" and stripped.count is None and var.address is not None:
                 return self._bounded(var, ctype)
             return ctype
@@ -674,39 +663,6 @@ def _map_file(path: Path) -> Any:
         if os.fstat(handle.fileno()).st_size == 0:
             return b""
         return mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
-
-
-class _Stream(io.RawIOBase):
-    """A seekable read-only stream over bytes or an mmap, without copying them."""
-
-    def __init__(self, data: Any) -> None:
-        self._data = data
-        self._pos = 0
-
-    def readable(self) -> bool:
-        return True
-
-    def seekable(self) -> bool:
-        return True
-
-    def seek(self, offset: int, whence: int = 0) -> int:
-        base = (0, self._pos, len(self._data))[whence]
-        self._pos = max(0, base + offset)
-        return self._pos
-
-    def tell(self) -> int:
-        return self._pos
-
-    def read(self, size: int = -1) -> bytes:
-        end = len(self._data) if size is None or size < 0 else self._pos + size
-        chunk = self._data[self._pos : end]
-        self._pos += len(chunk)
-        return bytes(chunk)
-
-    def readinto(self, buffer: Any) -> int:
-        chunk = self.read(len(buffer))
-        buffer[: len(chunk)] = chunk
-        return len(chunk)
 
 
 def _find_member(members: list[Member], name: str, extra: int) -> tuple[Member, int] | None:

@@ -67,17 +67,19 @@ class Variable:
     @classmethod
     def from_tuple(cls, t: tuple | list) -> Variable:
         """The inverse of ``to_tuple``; ``CacheShapeError`` if ``t`` does not have its shape."""
-        expect(isinstance(t, (list, tuple)) and len(t) == len(_RECORD_TYPES), "variable record")
+        expect(type(t) in (list, tuple) and len(t) == len(_RECORD_TYPES), "variable record")
         for value, allowed in zip(t, _RECORD_TYPES, strict=True):
-            expect(isinstance(value, allowed), "variable record field")
+            if type(value) not in allowed:
+                expect(False, "variable record field")
         return cls(*t)
 
 
-_OPT_STR = (str, type(None))
-_OPT_INT = (int, type(None))
+_OPT_STR = frozenset({str, type(None)})
+_OPT_INT = frozenset({int, type(None)})
 # The type of each field of ``to_tuple``, checked when a record comes back from the cache.
-_RECORD_TYPES = ((str,), (str,), _OPT_INT, _OPT_INT, (int,), (str,), (str,), (bool,), _OPT_STR,
-                 _OPT_STR, (bool,))
+_RECORD_TYPES = (frozenset({str}), frozenset({str}), _OPT_INT, _OPT_INT, frozenset({int}),
+                 frozenset({str}), frozenset({str}), frozenset({bool}), _OPT_STR, _OPT_STR,
+                 frozenset({bool}))
 
 
 NameLookup = Callable[[int], tuple[str | None, int | None]]

@@ -318,7 +318,7 @@ class TypeResolver:
             values: dict[int, str] = {}
             for child in die.iter_children():
                 if child.tag == "DW_TAG_enumerator":
-                    value = child.attributes["DW_AT_const_value"].value
+                    value = child.attributes["DW_AT_const_value"]
                     label = _attr_str(child.attributes, "DW_AT_name")
                     # A scoped enumerator is written Mode::Run, as gdb prints it.
                     scoped = _attr_flag(attrs, "DW_AT_enum_class") and node.name
@@ -427,7 +427,7 @@ class TypeResolver:
         data_bit_offset = None
         if bit_size is not None:
             if "DW_AT_data_bit_offset" in attrs:
-                data_bit_offset = int(attrs["DW_AT_data_bit_offset"].value)
+                data_bit_offset = int(attrs["DW_AT_data_bit_offset"])
             else:
                 msb_offset = _attr_int(attrs, "DW_AT_bit_offset") or 0
                 storage = _attr_int(attrs, "DW_AT_byte_size") or member_type.byte_size or 0
@@ -446,7 +446,7 @@ def _member_location(attr: Any) -> int | None:
     """
     if attr is None:
         return 0
-    value = attr.value
+    value = attr
     if isinstance(value, int):
         return value
     expr = bytes(value)
@@ -462,23 +462,22 @@ def _member_location(attr: Any) -> int | None:
     return None
 
 
+# A DIE's ``attributes`` map DW_AT_* names to plain values (see ``dwarf_dies``).
 def _attr_int(attrs: dict[str, Any], name: str) -> int | None:
-    attr = attrs.get(name)
-    if attr is None or not isinstance(attr.value, int):
+    value = attrs.get(name)
+    if value is None or not isinstance(value, int):
         return None
-    return int(attr.value)
+    return int(value)
 
 
 def _attr_flag(attrs: dict[str, Any], name: str) -> bool:
-    attr = attrs.get(name)
-    return attr is not None and bool(attr.value)
+    return bool(attrs.get(name))
 
 
 def _attr_str(attrs: dict[str, Any], name: str) -> str:
-    attr = attrs.get(name)
-    if attr is None:
+    value = attrs.get(name)
+    if value is None:
         return ""
-    value = attr.value
     if isinstance(value, bytes):
         return value.decode("utf-8", "replace")
     return str(value)
