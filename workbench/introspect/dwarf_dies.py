@@ -190,7 +190,7 @@ class DieReader:
         self.sections = sections
         self._unit_offsets = unit_offsets
         self._units: dict[int, UnitDies] = {}
-        self._abbrevs: dict[tuple[int, int, int, int], dict[int, Abbrev]] = {}
+        self._abbrevs = sections.abbrev_tables
 
     def abbrevs(self, offset: int, address_size: int, offset_size: int,
                 version: int) -> dict[int, Abbrev]:

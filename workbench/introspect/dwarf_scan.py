@@ -147,6 +147,8 @@ class Abbrev(NamedTuple):
     attrs: tuple[tuple[int, int, int], ...]  # (attribute, form, implicit constant)
     skip: tuple[int, ...]  # merged skip plan
     has_sibling: bool
+    # Attribute-reading plans by the id of the (module-level) set of attributes wanted.
+    plans: dict[int, tuple[tuple[int | None, int, int, bool], ...]]
 
 
 class RawVariable(NamedTuple):
@@ -204,6 +206,10 @@ class DebugSections:
     str_offsets: bytes = b""
     addr: bytes = b""
     little_endian: bool = True
+    # Parsed abbreviation tables by (offset, address size, offset size, version), shared by the
+    # scans and the DIE reader over the same sections.
+    abbrev_tables: dict[tuple[int, int, int, int], dict[int, Abbrev]] = field(
+        default_factory=dict, compare=False, repr=False)
 
 
 def _uleb(data: bytes, pos: int) -> tuple[int, int]:
@@ -272,7 +278,7 @@ def _parse_abbrevs(
                 skip[-1] += size
             else:
                 skip.append(size)
-        table[code] = Abbrev(tag, has_children, tuple(attrs), tuple(skip), has_sibling)
+        table[code] = Abbrev(tag, has_children, tuple(attrs), tuple(skip), has_sibling, {})
 
 
 class _Unit:
@@ -332,15 +338,46 @@ class _Unit:
         return self.uint(table, at, self.address_size)
 
 
+_SIBLING_ONLY = frozenset({AT_SIBLING})
+_SKIPPABLE = frozenset({_K_ULEB, _K_STRING, _K_BLOCK_ULEB, _K_BLOCK1})
+
+
+def _plan(
+    unit: _Unit, abbrev: Abbrev, wanted_set: frozenset[int]
+) -> tuple[tuple[int | None, int, int, bool], ...]:
+    """How to read a DIE of ``abbrev``: (attribute, form, implicit, wanted) per attribute, with
+    the unwanted ones merged into skips, (None, byte count or skip kind, 0, False)."""
+    steps: list[tuple[int | None, int, int, bool]] = []
+    for attr, form, implicit in abbrev.attrs:
+        wanted = attr in wanted_set
+        size = None if form == 0x16 else _fixed_form_size(
+            form, unit.address_size, unit.offset_size, unit.version)
+        if not wanted and size is not None:
+            if steps and steps[-1][0] is None and steps[-1][1] >= 0:
+                steps[-1] = (None, steps[-1][1] + size, 0, False)
+            else:
+                steps.append((None, size, 0, False))
+        elif not wanted and _VARIABLE_FORMS.get(form) in _SKIPPABLE:
+            steps.append((None, _VARIABLE_FORMS[form], 0, False))
+        else:
+            steps.append((attr, form, implicit, wanted))
+    return tuple(steps)
+
+
 def _read_attrs(
     unit: _Unit, data: bytes, pos: int, abbrev: Abbrev, wanted_set: frozenset[int] = _WANTED
 ) -> tuple[dict[int, object], int]:
     """Decode the attributes of interest of one DIE; return them and the position after it."""
     values: dict[int, object] = {}
-    for attr, form, implicit in abbrev.attrs:
+    plan = abbrev.plans.get(id(wanted_set))
+    if plan is None:
+        plan = abbrev.plans[id(wanted_set)] = _plan(unit, abbrev, wanted_set)
+    for attr, form, implicit, wanted in plan:
+        if attr is None:
+            pos = pos + form if form >= 0 else _skip(data, pos, (form,))
+            continue
         while form == 0x16:  # indirect: the real form precedes the value
             form, pos = _uleb(data, pos)
-        wanted = attr in wanted_set
         if form in (0x13, 0x06):  # ref4 / data4
             if wanted:
                 v = unit.u32.unpack_from(data, pos)[0]
@@ -507,7 +544,7 @@ def _units(sections: DebugSections) -> Iterator[tuple[_Unit, int, int, dict[int,
     u16 = struct.Struct(order + "H")
     u32 = struct.Struct(order + "I")
     u64 = struct.Struct(order + "Q")
-    abbrev_cache: dict[tuple[int, int, int, int], dict[int, Abbrev]] = {}
+    abbrev_cache = sections.abbrev_tables
     offset = 0
     while offset + 11 <= len(info):
         length = u32.unpack_from(info, offset)[0]
@@ -654,7 +691,7 @@ def _scan_unit(
             mode == _FUNC and tag not in (TAG_VARIABLE, TAG_SUBPROGRAM, TAG_LEXICAL_BLOCK)
         ):
             if abbrev.has_children and abbrev.has_sibling and mode != _SKIP:
-                attrs, after = _read_attrs(unit, data, pos, abbrev)
+                attrs, after = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)
                 sibling = attrs.get(AT_SIBLING)
                 if isinstance(sibling, int) and after <= sibling <= end:
                     pos = sibling
@@ -664,7 +701,7 @@ def _scan_unit(
                 scopes.append("")
                 continue
             if slow[code]:
-                pos = _read_attrs(unit, data, pos, abbrev)[1]
+                pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1]
             else:
                 pos = _skip(data, pos, abbrev.skip)
             if abbrev.has_children:
@@ -683,7 +720,7 @@ def _scan_unit(
             scopes.append("")
             continue
         if tag == TAG_LEXICAL_BLOCK:
-            pos = _read_attrs(unit, data, pos, abbrev)[1] if slow[code] else _skip(
+            pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1] if slow[code] else _skip(
                 data, pos, abbrev.skip
             )
             if abbrev.has_children:
@@ -873,7 +910,7 @@ def _scan_unit_types(
                 continue
             pos = after
         elif slow[code]:
-            pos = _read_attrs(unit, data, pos, abbrev)[1]
+            pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1]
         else:
             pos = _skip(data, pos, abbrev.skip)
         if abbrev.has_children:

@@ -111,6 +111,7 @@ class Program:
         self._resolver: TypeResolver | None = None
         self._cache_key: str | None = None
         self._aliases: dict[str, Variable] | None = None
+        self._dwarf_sections: DebugSections | None = None
         self.imported_names: dict[str, str] = {}  # C++ imports: alias -> variable name
         self.codec = Codec("little")
 
@@ -234,6 +235,12 @@ class Program:
         return result
 
     def _debug_sections(self) -> DebugSections:
+        """The DWARF sections' bytes, read once (the scans and the DIE reader share them)."""
+        if self._dwarf_sections is None:
+            self._dwarf_sections = self._read_debug_sections()
+        return self._dwarf_sections
+
+    def _read_debug_sections(self) -> DebugSections:
         elf = self._elf
 
         def data(name: str) -> bytes:
