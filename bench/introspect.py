@@ -58,8 +58,12 @@ print(json.dumps(result))
 """
 
 
+CPU: dict[int, float] = {}  # CPU seconds (user + system) of each measured run, by its wall time id
+
+
 def measure(cmd: list[str], env: dict[str, str]) -> tuple[float, int, str]:
-    """Wall seconds, peak RSS in MB and stdout of one child process."""
+    """Wall seconds, peak RSS in MB and stdout of one child process (its CPU time goes in
+    ``CPU``, keyed by ``id`` of the returned wall time)."""
     start = time.perf_counter()
     with subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL) as proc:
         out = proc.stdout.read().decode() if proc.stdout else ""
@@ -68,6 +72,7 @@ def measure(cmd: list[str], env: dict[str, str]) -> tuple[float, int, str]:
     wall = time.perf_counter() - start
     if proc.returncode != 0:
         raise RuntimeError(f"{cmd[0]} exited with {proc.returncode}")
+    CPU[id(wall)] = usage.ru_utime + usage.ru_stime
     return wall, usage.ru_maxrss // 1024, out
 
 
@@ -91,8 +96,14 @@ def main() -> int:
     venv = ROOT / ".venv" / "bin" / "python"
     python = str(venv) if venv.exists() else sys.executable
     print(f"ELF: {elf} ({elf.stat().st_size / 1e6:.1f} MB)")
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, XDG_CACHE_HOME=cache, PYTHONPATH=str(ROOT))
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as pycache:
+        # Compiled bytecode as an installed package has it (pip writes it at install time),
+        # kept out of the source tree; compiled once before anything is measured.
+        env = dict(os.environ, XDG_CACHE_HOME=cache, PYTHONPATH=str(ROOT),
+                   PYTHONPYCACHEPREFIX=pycache)
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        measure([python, "-c", "import workbench.cli.cmd_vars, workbench.introspect.dwarf_dies"],
+                env)
         gdb_cmd = [gdb, "-batch", "-nx", "-ex", "info variables -n", str(elf)]
         gdb_s, gdb_mb, _ = measure(gdb_cmd, env)
         cli = [python, "-m", "workbench.cli", "vars", str(elf), "--json"]
@@ -116,9 +127,12 @@ def main() -> int:
          f"{cold_s / gdb_s:.2f}"),
         ("Program.load warm, from cache", warm_s, warm_mb, f"{warm_s / gdb_s:.2f}"),
     ]
-    print(f"{'run':<44}{'wall s':>8}{'peak MB':>9}  ratio to gdb")
+    gdb_cpu = CPU[id(gdb_s)]
+    print(f"{'run':<44}{'wall s':>8}{'cpu s':>7}{'peak MB':>9}  wall ratio to gdb        cpu ratio")
     for name, seconds, mb, ratio in rows:
-        print(f"{name:<44}{seconds:>8.2f}{mb:>9}  {ratio}")
+        cpu = CPU[id(seconds)]
+        print(f"{name:<44}{seconds:>8.2f}{cpu:>7.2f}{mb:>9}  {ratio:<24}{cpu / gdb_cpu:.2f}")
+    print("(on a busy machine the wall times swing from run to run; the CPU times do not)")
     print(f"peak memory ratio (vars --json cold / gdb): {cli_cold_mb / gdb_mb:.2f} "
           "(target <= 2.0)")
     print(f"in-process load times: cold {cold['load_s']:.2f} s, warm {warm['load_s']:.3f} s "
