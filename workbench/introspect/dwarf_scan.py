@@ -4,8 +4,11 @@ pyelftools builds a Python object per DIE, which costs tens of seconds on a larg
 module reads the raw bytes itself instead. It parses each unit's abbreviation table once, turns
 every abbreviation into a compact plan (runs of fixed-size forms are merged into one byte count),
 and then visits only the DIEs that can hold a static variable: the unit's top level, the direct
-children of functions and the lexical blocks inside them. Every other subtree is jumped over with
-``DW_AT_sibling`` when the producer emitted it. The result is a flat list of ``RawVariable``
+children of functions and the lexical blocks inside them, and in C++ units namespaces and class
+bodies (static members, member functions), with the qualified scope and linkage name of each.
+Every other subtree is jumped over with ``DW_AT_sibling`` when the producer emitted it, reading
+only that attribute (each abbreviation gets a plan that merges the attributes not wanted into
+skips). The result is a flat list of ``RawVariable``
 records plus the function names they need; types are left as DIE offsets for ``types.py`` to
 resolve lazily. Malformed input raises ``DwarfFormatError``; the scan never loops, because every
 step consumes at least one byte or leaves the unit.

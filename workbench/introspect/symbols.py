@@ -4,12 +4,16 @@ This is where the DWARF pitfalls are settled: a defining DIE takes its name and 
 declaration it completes (``DW_AT_specification`` / ``DW_AT_abstract_origin``) unless it carries
 its own, more complete type; declarations that some unit defines are dropped, those nobody
 defines stay as variables without storage (or take their address from the symbol table);
-every static address is checked against the allocated sections, because ``--gc-sections``
-leaves ``DW_OP_addr 0`` behind and 0 is real memory on many MCUs; function statics are named
-``function::name``; and when names still collide, a global keeps its plain name while the file
-statics that share it are prefixed with their file, ``file.c::name`` (then with the unit's full
-path, then its DIE, should that not be enough). Names therefore depend only on the build, not
-on the order in which units happen to be listed.
+storage comes from the DWARF address alone (a memory-mapped register with no symbol is real),
+except that a linker's tombstone address (``--gc-sections`` leaves ``DW_OP_addr 0`` behind, and
+0 is real memory on many MCUs) with no symbol of the variable there means it was dropped;
+function statics are named ``function::name``; and when names still collide, a global keeps its
+plain name while the file statics that share it are prefixed with their file, ``file.c::name``
+(then with the unit's full path, then its DIE, should that not be enough). Names therefore
+depend only on the build, not on the order in which units happen to be listed. C++ names are
+qualified: demangled from the linkage name where there is one (``ns::var``, ``Class::member``,
+``Holder<int>::made``, function statics ``f(int)::var`` told apart by signature), else built
+from the namespaces and classes DWARF nests the DIE in.
 """
 
 from __future__ import annotations
