@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from . import access_path, cache
+from .cache_records import decode_definitions, decode_listing, decode_summaries
 from .dwarf_scan import (
     DebugSections,
     DwarfFormatError,
@@ -34,7 +35,7 @@ from .dwarf_scan import (
 )
 from .elf_file import ElfFile, ElfFormatError
 from .mapfile import MapFileError, cross_check, parse_map_file
-from .symbols import Section, Variable, build_variables, import_aliases
+from .symbols import Section, Variable, build_variables, import_aliases, unique_aliases
 from .types import CType, Member, TypeResolver
 from .values import Codec
 
@@ -133,7 +134,7 @@ class Program:
             raise IntrospectError(f"{path} is not a usable ELF file: {exc}") from None
         key = cache.cache_key(program.path, program._content, program.build_id or None)
         program._cache_key = key if use_cache else None
-        cached, warning = cache.load(key, _decode_listing) if use_cache else (None, None)
+        cached, warning = cache.load(key, decode_listing) if use_cache else (None, None)
         if warning:
             program.warnings.append(warning)
         if cached is not None:
@@ -349,7 +350,7 @@ class Program:
         """The index of struct/union/enum definitions, from the cache or one scan."""
         key = None if self._cache_key is None else f"{self._cache_key}-types"
         if key is not None:
-            cached, warning = cache.load(key, _decode_definitions)
+            cached, warning = cache.load(key, decode_definitions)
             if warning:
                 self.warnings.append(warning)
             if cached is not None:
@@ -414,7 +415,7 @@ class Program:
         so that a warm listing builds no type at all. ``IntrospectError`` for a damaged type."""
         key = None if self._cache_key is None else f"{self._cache_key}-listing"
         if key is not None:
-            cached, warning = cache.load(key, _decode_summaries)
+            cached, warning = cache.load(key, decode_summaries)
             if warning:
                 self.warnings.append(warning)
             if cached is not None and len(cached) == len(self.variables):
@@ -477,7 +478,7 @@ class Program:
         if imported is not None and imported in self.by_name:
             return self.by_name[imported]
         if self._aliases is None:
-            self._aliases = _unique_aliases(self.variables, self.by_name)
+            self._aliases = unique_aliases(self.variables, self.by_name)
         return self._aliases.get(name)
 
     def _did_you_mean(self, text: str) -> str:
@@ -612,56 +613,6 @@ def _reading_types(ctype: CType) -> Iterator[None]:
         raise
     except Exception as exc:  # damaged member DIEs, read lazily: report, do not crash
         raise IntrospectError(f"cannot read the members of {ctype.spell()}: {exc}") from None
-
-
-def _unique_aliases(variables: list[Variable], by_name: dict[str, Variable]) -> dict[str, Variable]:
-    found: dict[str, list[Variable]] = {}
-    for var in variables:
-        names = {var.c_name}
-        if var.function and "(" in var.function:
-            names.add(f"{var.function[: var.function.index('(')]}::{var.c_name}")
-        for alias in names - {var.name}:
-            found.setdefault(alias, []).append(var)
-    return {alias: group[0] for alias, group in found.items()
-            if len(group) == 1 and alias not in by_name}
-
-
-def _decode_listing(data: Any) -> tuple[list[int], list[Variable], dict[str, str]]:
-    """The unit offsets, variables and imported names of a cache entry
-    (``cache.CacheShapeError`` if malformed)."""
-    units = data["units"]
-    cache.expect(isinstance(units, list) and all(type(u) is int for u in units), "unit list")
-    records = data["variables"]
-    cache.expect(isinstance(records, list), "variable list")
-    imports = data["imports"]
-    cache.expect(isinstance(imports, list), "import list")
-    for pair in imports:
-        cache.expect(isinstance(pair, list) and len(pair) == 2
-                     and all(isinstance(p, str) for p in pair), "import")
-    return units, [Variable.from_tuple(record) for record in records], dict(imports)
-
-
-def _decode_summaries(data: Any) -> list[tuple[str, int | None, bool]]:
-    cache.expect(isinstance(data, list), "type summaries")
-    result = []
-    for spelled, size, read_only in data:
-        cache.expect(isinstance(spelled, str) and (size is None or type(size) is int)
-                     and isinstance(read_only, bool), "type summary")
-        result.append((spelled, size, read_only))
-    return result
-
-
-def _decode_definitions(data: Any) -> TypeDefinitions:
-    definitions: TypeDefinitions = {}
-    cache.expect(isinstance(data, list), "type definitions")
-    for kind, name, entries in data:
-        cache.expect(isinstance(kind, str) and isinstance(name, str), "type definition")
-        cache.expect(isinstance(entries, list), "type definition entries")
-        for offset, size in entries:
-            cache.expect(type(offset) is int and (size is None or type(size) is int),
-                         "type definition entry")
-        definitions[(kind, name)] = [(offset, size) for offset, size in entries]
-    return definitions
 
 
 def _map_file(path: Path) -> Any:

@@ -330,3 +330,17 @@ def _make_unique(variables: list[Variable]) -> None:
 
 def _is_global(var: Variable) -> bool:
     return var.external and var.function is None
+
+
+def unique_aliases(variables: list[Variable], by_name: dict[str, Variable]) -> dict[str, Variable]:
+    """Shorter names that one variable alone has: the unqualified C++ name (``var`` for
+    ``ns::inner::var``) and a function static without the signature (``f::var``)."""
+    found: dict[str, list[Variable]] = {}
+    for var in variables:
+        names = {var.c_name}
+        if var.function and "(" in var.function:
+            names.add(f"{var.function[: var.function.index('(')]}::{var.c_name}")
+        for alias in names - {var.name}:
+            found.setdefault(alias, []).append(var)
+    return {alias: group[0] for alias, group in found.items()
+            if len(group) == 1 and alias not in by_name}
