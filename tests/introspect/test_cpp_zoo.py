@@ -140,3 +140,15 @@ def test_every_cpp_leaf_agrees_with_gdb(cpp_build: Any, capsys, tmp_path: Path) 
             if value != gdb["value"]:
                 wrong.append((leaf["path"], value, gdb["value"]))
         assert not wrong, wrong[:10]
+
+
+def test_both_demanglers_agree() -> None:
+    from workbench.introspect import demangle
+
+    names = ["_ZN2ns5inner3varE", "_Z10file2func1i", "_ZN12_GLOBAL__N_16hiddenE",
+             "_ZZN5Robot4stepEdE5calls", "plain_c_name"]
+    expected = {"_ZN2ns5inner3varE": "ns::inner::var", "_Z10file2func1i": "file2func1(int)",
+                "_ZN12_GLOBAL__N_16hiddenE": "(anonymous namespace)::hidden",
+                "_ZZN5Robot4stepEdE5calls": "Robot::step(double)::calls"}
+    assert demangle.demangle_all(names) == expected  # the C++ runtime's __cxa_demangle
+    assert demangle._with_cxxfilt([n for n in names if n.startswith("_Z")]) == expected

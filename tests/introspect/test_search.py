@@ -82,3 +82,9 @@ def test_vars_filter_lists_members_and_elements(program: Program, capsys) -> Non
                     "--filter", "pid")
     assert {r["path"] for r in flat} >= {"g_robot.legs[0].pid[0].kp", "g_robot.legs[1].pid[1].kd"}
     assert len(flat) == len({r["path"] for r in flat})  # nothing listed twice
+
+
+def test_program_search_is_the_module_search(program: Program) -> None:
+    assert [n.path for n in program.search("kd")] == [n.path for n in search(program, "kd")]
+    assert [n.path for n in program.search("pid", descend_into_matches=False)][:2] == [
+        "g_robot.legs[0].pid", "g_robot.legs[1].pid"]

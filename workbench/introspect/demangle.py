@@ -20,11 +20,12 @@ from typing import Any
 
 @lru_cache(maxsize=1)
 def _runtime() -> Any:
-    for name in ("stdc++", "c++"):
-        path = ctypes.util.find_library(name)
-        candidates = [path] if path else []
-        candidates += [f"lib{name}.so.6", f"lib{name}.so.1", f"lib{name}.dylib"]
-        for candidate in candidates:
+    # The usual sonames first: find_library runs ldconfig or the compiler, which takes a while.
+    for name, sonames in (("stdc++", ("libstdc++.so.6", "libstdc++.6.dylib")),
+                          ("c++", ("libc++.so.1", "libc++.1.dylib"))):
+        for candidate in (*sonames, ctypes.util.find_library(name)):
+            if candidate is None:
+                continue
             try:
                 library = ctypes.CDLL(candidate)
                 function = library.__cxa_demangle

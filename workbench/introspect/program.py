@@ -481,6 +481,14 @@ class Program:
             self._aliases = unique_aliases(self.variables, self.by_name)
         return self._aliases.get(name)
 
+    def search(
+        self, pattern: str, max_elements: int = 256, descend_into_matches: bool = True
+    ) -> Iterator[Node]:
+        """Nodes at any depth whose path matches ``pattern``, lazily (see ``search.search``)."""
+        from .search import search  # search builds on this module
+
+        return search(self, pattern, max_elements, descend_into_matches)
+
     def _did_you_mean(self, text: str) -> str:
         head = re.split(r"[.\[\-()* ]", text.lstrip("*( "), maxsplit=1)[0]
         candidates = [v.name for v in self.variables if v.name.endswith(f"::{head}")][:5]
