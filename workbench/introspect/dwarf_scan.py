@@ -4,8 +4,11 @@ pyelftools builds a Python object per DIE, which costs tens of seconds on a larg
 module reads the raw bytes itself instead. It parses each unit's abbreviation table once, turns
 every abbreviation into a compact plan (runs of fixed-size forms are merged into one byte count),
 and then visits only the DIEs that can hold a static variable: the unit's top level, the direct
-children of functions and the lexical blocks inside them. Every other subtree is jumped over with
-``DW_AT_sibling`` when the producer emitted it. The result is a flat list of ``RawVariable``
+children of functions and the lexical blocks inside them, and in C++ units namespaces and class
+bodies (static members, member functions), with the qualified scope and linkage name of each.
+Every other subtree is jumped over with ``DW_AT_sibling`` when the producer emitted it, reading
+only that attribute (each abbreviation gets a plan that merges the attributes not wanted into
+skips). The result is a flat list of ``RawVariable``
 records plus the function names they need; types are left as DIE offsets for ``types.py`` to
 resolve lazily. Malformed input raises ``DwarfFormatError``; the scan never loops, because every
 step consumes at least one byte or leaves the unit.
@@ -33,6 +36,10 @@ TAG_CLASS = 0x02
 TAG_ENUMERATION = 0x04
 TAG_STRUCTURE = 0x13
 TAG_UNION = 0x17
+TAG_MEMBER = 0x0D
+TAG_NAMESPACE = 0x39
+TAG_IMPORTED_DECLARATION = 0x08
+TAG_IMPORTED_MODULE = 0x3A
 
 # Kinds of aggregate a declaration ``struct foo;`` can name, by tag (class counts as struct).
 AGGREGATE_KINDS = {TAG_STRUCTURE: "struct", TAG_CLASS: "struct", TAG_UNION: "union",
@@ -51,6 +58,14 @@ AT_ADDR_BASE = 0x73
 AT_GNU_ADDR_BASE = 0x2133
 AT_CONST_VALUE = 0x1C
 AT_BYTE_SIZE = 0x0B
+AT_LANGUAGE = 0x13
+AT_IMPORT = 0x18
+AT_LINKAGE_NAME = 0x6E
+AT_MIPS_LINKAGE_NAME = 0x2007
+
+# DW_LANG_* of C++ (C_plus_plus, _03, _11, _14, _17, _20): units whose class bodies are read,
+# since only C++ declares static data members (and member functions with statics) inside them.
+CPP_LANGUAGES = frozenset({0x04, 0x19, 0x1A, 0x21, 0x2A, 0x2B})
 
 _WANTED = frozenset(
     {
@@ -67,6 +82,10 @@ _WANTED = frozenset(
         AT_GNU_ADDR_BASE,
         AT_CONST_VALUE,
         AT_BYTE_SIZE,
+        AT_LANGUAGE,
+        AT_IMPORT,
+        AT_LINKAGE_NAME,
+        AT_MIPS_LINKAGE_NAME,
     }
 )
 
@@ -131,6 +150,8 @@ class Abbrev(NamedTuple):
     attrs: tuple[tuple[int, int, int], ...]  # (attribute, form, implicit constant)
     skip: tuple[int, ...]  # merged skip plan
     has_sibling: bool
+    # Attribute-reading plans by the id of the (module-level) set of attributes wanted.
+    plans: dict[int, tuple[tuple[int | None, int, int, bool], ...]]
 
 
 class RawVariable(NamedTuple):
@@ -147,6 +168,8 @@ class RawVariable(NamedTuple):
     spec_offset: int | None  # DW_AT_specification or DW_AT_abstract_origin target
     function: str | None  # name of the enclosing function, for function-scope statics
     function_offset: int | None  # DIE offset of that function (to resolve an unnamed one)
+    linkage: str | None = None  # DW_AT_linkage_name (the mangled symbol name), if any
+    scope: str = ""  # enclosing namespaces and classes as DWARF nests them, "ns::Class"
 
 
 @dataclass
@@ -164,7 +187,15 @@ class ScanResult:
     # Names of functions and declarations by DIE offset, to resolve specification/origin links.
     function_names: dict[int, str] = field(default_factory=dict)
     function_links: dict[int, int] = field(default_factory=dict)
-    declarations: dict[int, tuple[str | None, int | None, bool]] = field(default_factory=dict)
+    # Mangled names and DWARF scopes of functions (C++: to name the statics of overloads).
+    function_linkage: dict[int, str] = field(default_factory=dict)
+    function_scopes: dict[int, str] = field(default_factory=dict)
+    # Declarations by DIE offset: (name, type, external[, linkage name, scope]).
+    declarations: dict[int, tuple] = field(default_factory=dict)
+    # C++ namespaces by DIE offset (qualified name), and the using-declarations, using-directives
+    # and namespace aliases that import them: (scope, name or None, target DIE, is a directive).
+    namespaces: dict[int, str] = field(default_factory=dict)
+    imports: list[tuple[str, str | None, int, bool]] = field(default_factory=list)
 
 
 @dataclass
@@ -178,6 +209,10 @@ class DebugSections:
     str_offsets: bytes = b""
     addr: bytes = b""
     little_endian: bool = True
+    # Parsed abbreviation tables by (offset, address size, offset size, version), shared by the
+    # scans and the DIE reader over the same sections.
+    abbrev_tables: dict[tuple[int, int, int, int], dict[int, Abbrev]] = field(
+        default_factory=dict, compare=False, repr=False)
 
 
 def _uleb(data: bytes, pos: int) -> tuple[int, int]:
@@ -246,7 +281,7 @@ def _parse_abbrevs(
                 skip[-1] += size
             else:
                 skip.append(size)
-        table[code] = Abbrev(tag, has_children, tuple(attrs), tuple(skip), has_sibling)
+        table[code] = Abbrev(tag, has_children, tuple(attrs), tuple(skip), has_sibling, {})
 
 
 class _Unit:
@@ -306,15 +341,46 @@ class _Unit:
         return self.uint(table, at, self.address_size)
 
 
+_SIBLING_ONLY = frozenset({AT_SIBLING})
+_SKIPPABLE = frozenset({_K_ULEB, _K_STRING, _K_BLOCK_ULEB, _K_BLOCK1})
+
+
+def _plan(
+    unit: _Unit, abbrev: Abbrev, wanted_set: frozenset[int]
+) -> tuple[tuple[int | None, int, int, bool], ...]:
+    """How to read a DIE of ``abbrev``: (attribute, form, implicit, wanted) per attribute, with
+    the unwanted ones merged into skips, (None, byte count or skip kind, 0, False)."""
+    steps: list[tuple[int | None, int, int, bool]] = []
+    for attr, form, implicit in abbrev.attrs:
+        wanted = attr in wanted_set
+        size = None if form == 0x16 else _fixed_form_size(
+            form, unit.address_size, unit.offset_size, unit.version)
+        if not wanted and size is not None:
+            if steps and steps[-1][0] is None and steps[-1][1] >= 0:
+                steps[-1] = (None, steps[-1][1] + size, 0, False)
+            else:
+                steps.append((None, size, 0, False))
+        elif not wanted and _VARIABLE_FORMS.get(form) in _SKIPPABLE:
+            steps.append((None, _VARIABLE_FORMS[form], 0, False))
+        else:
+            steps.append((attr, form, implicit, wanted))
+    return tuple(steps)
+
+
 def _read_attrs(
-    unit: _Unit, data: bytes, pos: int, abbrev: Abbrev
+    unit: _Unit, data: bytes, pos: int, abbrev: Abbrev, wanted_set: frozenset[int] = _WANTED
 ) -> tuple[dict[int, object], int]:
     """Decode the attributes of interest of one DIE; return them and the position after it."""
     values: dict[int, object] = {}
-    for attr, form, implicit in abbrev.attrs:
+    plan = abbrev.plans.get(id(wanted_set))
+    if plan is None:
+        plan = abbrev.plans[id(wanted_set)] = _plan(unit, abbrev, wanted_set)
+    for attr, form, implicit, wanted in plan:
+        if attr is None:
+            pos = pos + form if form >= 0 else _skip(data, pos, (form,))
+            continue
         while form == 0x16:  # indirect: the real form precedes the value
             form, pos = _uleb(data, pos)
-        wanted = attr in _WANTED
         if form in (0x13, 0x06):  # ref4 / data4
             if wanted:
                 v = unit.u32.unpack_from(data, pos)[0]
@@ -451,8 +517,9 @@ def _static_location(unit: _Unit, expr: bytes) -> tuple[str, int | None]:
 
 
 _SKIP = 0
-_TOP = 1
+_TOP = 1  # unit level and namespaces: variables, functions, (C++) classes
 _FUNC = 2
+_CLASS = 3  # a C++ class body: static member declarations, member function declarations
 
 
 def scan(sections: DebugSections) -> ScanResult:
@@ -480,7 +547,7 @@ def _units(sections: DebugSections) -> Iterator[tuple[_Unit, int, int, dict[int,
     u16 = struct.Struct(order + "H")
     u32 = struct.Struct(order + "I")
     u64 = struct.Struct(order + "Q")
-    abbrev_cache: dict[tuple[int, int, int, int], dict[int, Abbrev]] = {}
+    abbrev_cache = sections.abbrev_tables
     offset = 0
     while offset + 11 <= len(info):
         length = u32.unpack_from(info, offset)[0]
@@ -544,7 +611,9 @@ def _scan_unit(
 ) -> None:
     unit_index = len(result.units)
     unit_name = "?"
+    cpp = False
     modes: list[int] = []
+    scopes: list[str] = []  # the qualified scope of each level of ``modes``
     functions: list[tuple[str | None, int | None]] = []
     variables = result.variables
     slow = {code: _needs_slow_skip(a) for code, a in abbrevs.items()}
@@ -559,6 +628,7 @@ def _scan_unit(
         if code == 0:
             if not modes:
                 break
+            scopes.pop()
             if modes.pop() == _FUNC:
                 functions.pop()
             if not modes:
@@ -569,43 +639,101 @@ def _scan_unit(
             raise DwarfFormatError(f"unknown abbreviation {code} at 0x{die_offset:x}")
         mode = modes[-1] if modes else -1
         tag = abbrev.tag
-        if mode == _SKIP or (mode == _TOP and tag not in (TAG_VARIABLE, TAG_SUBPROGRAM)) or (
+        if cpp and abbrev.has_children and (
+            (tag == TAG_NAMESPACE and mode == _TOP)
+            or (tag in AGGREGATE_KINDS and tag != TAG_ENUMERATION and mode in (_TOP, _CLASS))
+        ):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            name = attrs.get(AT_NAME)
+            if not isinstance(name, str):
+                name = "(anonymous namespace)" if tag == TAG_NAMESPACE else None
+            if name is None or attrs.get(AT_DECLARATION):
+                modes.append(_SKIP)  # an anonymous class has no statics to name
+            else:
+                modes.append(_TOP if tag == TAG_NAMESPACE else _CLASS)
+            scope = scopes[-1]
+            scopes.append(f"{scope}::{name}" if scope else str(name))
+            if tag == TAG_NAMESPACE:
+                result.namespaces[die_offset] = scopes[-1]
+            continue
+        if cpp and mode == _TOP and tag in (TAG_IMPORTED_DECLARATION, TAG_IMPORTED_MODULE):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            target = attrs.get(AT_IMPORT)
+            name = attrs.get(AT_NAME)
+            if isinstance(target, int):
+                result.imports.append((scopes[-1], name if isinstance(name, str) else None,
+                                       target, tag == TAG_IMPORTED_MODULE))
+            if abbrev.has_children:
+                modes.append(_SKIP)
+                scopes.append("")
+            continue
+        if mode == _CLASS and tag in (TAG_VARIABLE, TAG_MEMBER, TAG_SUBPROGRAM):
+            attrs, pos = _read_attrs(unit, data, pos, abbrev)
+            name = attrs.get(AT_NAME)
+            linkage = attrs.get(AT_LINKAGE_NAME, attrs.get(AT_MIPS_LINKAGE_NAME))
+            linkage = linkage if isinstance(linkage, str) else None
+            if tag == TAG_SUBPROGRAM:
+                if isinstance(name, str):
+                    result.function_names[die_offset] = name
+                if linkage:
+                    result.function_linkage[die_offset] = linkage
+                result.function_scopes[die_offset] = scopes[-1]
+            elif tag == TAG_VARIABLE or attrs.get(AT_DECLARATION):
+                type_offset = attrs.get(AT_TYPE)
+                result.declarations[die_offset] = (
+                    name if isinstance(name, str) else None,
+                    type_offset if isinstance(type_offset, int) else None,
+                    True, linkage, scopes[-1],
+                )
+            if abbrev.has_children:
+                modes.append(_SKIP)
+                scopes.append("")
+            continue
+        if mode == _SKIP or (mode in (_TOP, _CLASS) and tag not in (
+            TAG_VARIABLE, TAG_SUBPROGRAM)) or (
             mode == _FUNC and tag not in (TAG_VARIABLE, TAG_SUBPROGRAM, TAG_LEXICAL_BLOCK)
         ):
             if abbrev.has_children and abbrev.has_sibling and mode != _SKIP:
-                attrs, after = _read_attrs(unit, data, pos, abbrev)
+                attrs, after = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)
                 sibling = attrs.get(AT_SIBLING)
                 if isinstance(sibling, int) and after <= sibling <= end:
                     pos = sibling
                     continue
                 pos = after
                 modes.append(_SKIP)
+                scopes.append("")
                 continue
             if slow[code]:
-                pos = _read_attrs(unit, data, pos, abbrev)[1]
+                pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1]
             else:
                 pos = _skip(data, pos, abbrev.skip)
             if abbrev.has_children:
                 modes.append(_SKIP)
+                scopes.append("")
             continue
         if mode == -1:
             # The unit DIE: bases for indexed strings and addresses come first.
             attrs, pos = _read_attrs_unit_die(unit, data, pos, abbrev)
             name = attrs.get(AT_NAME)
             unit_name = name if isinstance(name, str) else "?"
+            cpp = attrs.get(AT_LANGUAGE) in CPP_LANGUAGES
             if tag not in (TAG_COMPILE_UNIT, TAG_PARTIAL_UNIT) or not abbrev.has_children:
                 break
             modes.append(_TOP)
+            scopes.append("")
             continue
         if tag == TAG_LEXICAL_BLOCK:
-            pos = _read_attrs(unit, data, pos, abbrev)[1] if slow[code] else _skip(
+            pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1] if slow[code] else _skip(
                 data, pos, abbrev.skip
             )
             if abbrev.has_children:
                 modes.append(_FUNC)
+                scopes.append(scopes[-1])
                 functions.append(functions[-1])
             continue
         attrs, pos = _read_attrs(unit, data, pos, abbrev)
+        linkage = attrs.get(AT_LINKAGE_NAME, attrs.get(AT_MIPS_LINKAGE_NAME))
+        linkage = linkage if isinstance(linkage, str) else None
         if tag == TAG_SUBPROGRAM:
             name = attrs.get(AT_NAME)
             link = attrs.get(AT_SPECIFICATION, attrs.get(AT_ABSTRACT_ORIGIN))
@@ -613,13 +741,19 @@ def _scan_unit(
                 result.function_names[die_offset] = name
             if isinstance(link, int):
                 result.function_links[die_offset] = link
+            if linkage:
+                result.function_linkage[die_offset] = linkage
+            if scopes[-1]:
+                result.function_scopes[die_offset] = scopes[-1]
             if abbrev.has_children:
                 modes.append(_FUNC)
+                scopes.append(scopes[-1])
                 functions.append((name if isinstance(name, str) else None, die_offset))
             continue
         # A variable.
         if abbrev.has_children:
             modes.append(_SKIP)
+            scopes.append("")
         name = attrs.get(AT_NAME)
         name = name if isinstance(name, str) else None
         type_offset = attrs.get(AT_TYPE)
@@ -642,7 +776,8 @@ def _scan_unit(
         else:
             function, function_offset = None, None
             if declaration and link is None:
-                result.declarations[die_offset] = (name, type_offset, external)
+                result.declarations[die_offset] = (name, type_offset, external, linkage,
+                                                   scopes[-1])
         variables.append(
             RawVariable(
                 die_offset,
@@ -656,6 +791,8 @@ def _scan_unit(
                 link,
                 function,
                 function_offset,
+                linkage,
+                scopes[-1] if mode != _FUNC else "",
             )
         )
     result.units.append(UnitInfo(unit.offset, unit.version, unit.address_size, unit_name))
@@ -776,7 +913,7 @@ def _scan_unit_types(
                 continue
             pos = after
         elif slow[code]:
-            pos = _read_attrs(unit, data, pos, abbrev)[1]
+            pos = _read_attrs(unit, data, pos, abbrev, _SIBLING_ONLY)[1]
         else:
             pos = _skip(data, pos, abbrev.skip)
         if abbrev.has_children:

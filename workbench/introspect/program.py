@@ -2,7 +2,7 @@
 
 ``Program.load`` reads an ELF (and optionally its GNU ld map file), takes the variable list from
 the persistent cache or from a fresh ``dwarf_scan``, and attaches sections, regions and the
-map's cross-check warnings. Types are resolved only when asked for, through pyelftools; a
+map's cross-check warnings. Types are resolved only when asked for (``dwarf_dies``); a
 ``Node`` is one object reached by a path such as ``g_robot.legs[1].pid[0].kd`` (function statics
 ``func::name``, colliding file statics ``file.c::name``), and ``children``/``leaves`` expand it
 lazily, so a 100,000-element array costs nothing until its elements are listed. A path that
@@ -14,17 +14,18 @@ Every problem with the input files is an ``IntrospectError`` with a one-line mes
 
 from __future__ import annotations
 
-import io
 import mmap
 import os
 import re
 import struct
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from . import access_path, cache
+from .cache_records import decode_definitions, decode_listing, decode_summaries
 from .dwarf_scan import (
     DebugSections,
     DwarfFormatError,
@@ -32,8 +33,9 @@ from .dwarf_scan import (
     scan,
     scan_type_definitions,
 )
+from .elf_file import ElfFile, ElfFormatError
 from .mapfile import MapFileError, cross_check, parse_map_file
-from .symbols import Section, Variable, build_variables
+from .symbols import Section, Variable, build_variables, import_aliases, unique_aliases
 from .types import CType, Member, TypeResolver
 from .values import Codec
 
@@ -61,6 +63,10 @@ class Node:
     variable: Variable
     bit_offset: int | None = None
     bit_size: int | None = None
+    # A C++ base class subobject: its members' paths extend this (``obj.x``, not
+    # ``obj.Base.x``), since a base's members are reached as the derived object's own.
+    member_prefix: str | None = None
+    hidden: frozenset[str] = frozenset()  # base members the derived class hides by name
 
     @property
     def size(self) -> int | None:
@@ -94,6 +100,7 @@ class Program:
         self._symbols: dict[str, int] | None = None
         self._names_at: dict[int, list[str]] | None = None
         self._object_symbols: dict[str, int] = {}
+        self._sizes_at: dict[int, dict[str, int]] = {}  # object symbols' sizes by address
         self.build_id: bytes = b""
         self.byte_order = "little"
         self.address_size = 8
@@ -104,6 +111,9 @@ class Program:
         self._unit_offsets: list[int] = []
         self._resolver: TypeResolver | None = None
         self._cache_key: str | None = None
+        self._aliases: dict[str, Variable] | None = None
+        self._dwarf_sections: DebugSections | None = None
+        self.imported_names: dict[str, str] = {}  # C++ imports: alias -> variable name
         self.codec = Codec("little")
 
     # ----- loading -----
@@ -111,9 +121,6 @@ class Program:
     def load(
         cls, path: str | Path, map_path: str | Path | None = None, use_cache: bool = True
     ) -> Program:
-        from elftools.common.exceptions import ELFError
-        from elftools.elf.elffile import ELFFile
-
         program = cls()
         program.path = Path(path)
         try:
@@ -121,20 +128,17 @@ class Program:
         except OSError as exc:
             raise IntrospectError(f"cannot read {path}: {exc.strerror}") from None
         try:
-            program._elf = ELFFile(_Stream(program._content))
+            program._elf = ElfFile(program._content)
             program._read_headers()
-        except ELFError as exc:
+        except ElfFormatError as exc:
             raise IntrospectError(f"{path} is not a usable ELF file: {exc}") from None
-        except Exception as exc:  # pyelftools' parser raises many types on corrupt headers
-            raise IntrospectError(
-                f"{path} is not a usable ELF file: {type(exc).__name__}: {exc}"
-            ) from None
         key = cache.cache_key(program.path, program._content, program.build_id or None)
         program._cache_key = key if use_cache else None
-        cached = cache.load(key) if use_cache else None
+        cached, warning = cache.load(key, decode_listing) if use_cache else (None, None)
+        if warning:
+            program.warnings.append(warning)
         if cached is not None:
-            program._unit_offsets = cached["units"]
-            program.variables = [Variable.from_tuple(t) for t in cached["variables"]]
+            program._unit_offsets, program.variables, program.imported_names = cached
             program.from_cache = True
         else:
             program._scan()
@@ -144,6 +148,7 @@ class Program:
                     {
                         "units": program._unit_offsets,
                         "variables": [v.to_tuple() for v in program.variables],
+                        "imports": sorted(program.imported_names.items()),
                     },
                 )
         program.by_name = {v.name: v for v in program.variables}
@@ -155,25 +160,20 @@ class Program:
         elf = self._elf
         self.byte_order = "little" if elf.little_endian else "big"
         self.address_size = 8 if elf.elfclass == 64 else 4
-        self.codec = Codec(self.byte_order, x87_long_double=elf["e_machine"] in ("EM_X86_64",
-                                                                                 "EM_386"))
-        for section in elf.iter_sections():
-            header = section.header
-            if header["sh_flags"] & SHF_ALLOC and header["sh_size"] > 0:
+        self.codec = Codec(self.byte_order, x87_long_double=elf.machine in (EM_X86_64, EM_386))
+        for section in elf.sections:
+            if section.flags & SHF_ALLOC and section.size > 0:
                 self.sections.append(
                     Section(
                         section.name,
-                        header["sh_addr"],
-                        header["sh_size"],
-                        bool(header["sh_flags"] & SHF_WRITE),
-                        header["sh_type"] == "SHT_NOBITS",
-                        header["sh_offset"],
+                        section.address,
+                        section.size,
+                        bool(section.flags & SHF_WRITE),
+                        section.type == SHT_NOBITS,
+                        section.offset,
                     )
                 )
-            if section.name == ".note.gnu.build-id":
-                for note in section.iter_notes():
-                    if note["n_type"] == "NT_GNU_BUILD_ID":
-                        self.build_id = bytes.fromhex(note["n_desc"])
+        self.build_id = elf.build_id()
 
     # The symbol table is read on first use only: a warm load from the cache never needs it.
     @property
@@ -181,7 +181,7 @@ class Program:
         if self._symbols is None:
             try:
                 self._symbols = self._read_symbols()
-            except Exception as exc:  # a damaged symbol or string table (pyelftools raises many)
+            except Exception as exc:  # a damaged symbol or string table
                 raise IntrospectError(
                     f"{self.path}: the symbol table is damaged: {type(exc).__name__}: {exc}"
                 ) from None
@@ -198,27 +198,26 @@ class Program:
         return self._object_symbols
 
     def _read_symbols(self) -> dict[str, int]:
-        """Defined symbols by name, read with ``struct`` (pyelftools is slow on big tables)."""
-        symtab = self._elf.get_section_by_name(".symtab") or self._elf.get_section_by_name(
-            ".dynsym"
-        )
+        """Defined symbols by name, read with ``struct`` (fast on big tables)."""
+        elf = self._elf
+        symtab = elf.section_by_name(".symtab") or elf.section_by_name(".dynsym")
         if symtab is None:
             return {}  # stripped: addresses are checked against sections only
-        strtab = self._elf.get_section(symtab["sh_link"]).data()
-        data = symtab.data()
+        strtab = elf.data(elf.sections[symtab.link])
+        data = elf.data(symtab)
         order = "<" if self._elf.little_endian else ">"
         if self._elf.elfclass == 64:
             fmt, entry = order + "IBBHQQ", 24
-            fields = lambda t: (t[0], t[1], t[3], t[4])  # noqa: E731
+            fields = lambda t: (t[0], t[1], t[3], t[4], t[5])  # noqa: E731
         else:
             fmt, entry = order + "IIIBBH", 16
-            fields = lambda t: (t[0], t[3], t[5], t[1])  # noqa: E731
+            fields = lambda t: (t[0], t[3], t[5], t[1], t[2])  # noqa: E731
         result: dict[str, int] = {}
         names_at: dict[int, list[str]] = {}
         self._names_at = names_at
         usable = len(data) - len(data) % entry
         for raw in struct.iter_unpack(fmt, data[:usable]):
-            name_offset, info, shndx, value = fields(raw)
+            name_offset, info, shndx, value, size = fields(raw)
             if shndx == 0 or name_offset == 0 or name_offset >= len(strtab):
                 continue
             end = strtab.find(b"\0", name_offset)
@@ -228,6 +227,8 @@ class Program:
                 names_at.setdefault(value, []).append(name)
                 if info & 0xF == 1:
                     self._object_symbols.setdefault(name, value)
+                    if size:
+                        self._sizes_at.setdefault(value, {})[name] = size
             if is_global or name not in result:
                 result[name] = value
         if symtab.name != ".symtab":
@@ -235,11 +236,17 @@ class Program:
         return result
 
     def _debug_sections(self) -> DebugSections:
+        """The DWARF sections' bytes, read once (the scans and the DIE reader share them)."""
+        if self._dwarf_sections is None:
+            self._dwarf_sections = self._read_debug_sections()
+        return self._dwarf_sections
+
+    def _read_debug_sections(self) -> DebugSections:
         elf = self._elf
 
         def data(name: str) -> bytes:
-            section = elf.get_section_by_name(name)
-            return section.data() if section is not None else b""
+            section = elf.section_by_name(name)
+            return elf.data(section) if section is not None else b""
 
         info = data(".debug_info")
         if not info:
@@ -261,7 +268,7 @@ class Program:
             sections = self._debug_sections()
         except IntrospectError:
             raise
-        except Exception as exc:  # pyelftools on a damaged section table or compressed section
+        except Exception as exc:  # a damaged section table or compressed section
             raise IntrospectError(f"{self.path}: cannot read the debug sections: {exc}") from None
         try:
             result = scan(sections)
@@ -271,6 +278,7 @@ class Program:
         self.variables = build_variables(
             result, self.sections, self.symbols, self._lookup_die, self.names_at
         )
+        self.imported_names = dict(import_aliases(result, self.variables))
 
     def _lookup_die(self, offset: int) -> tuple[str | None, int | None]:
         try:
@@ -283,7 +291,7 @@ class Program:
             )
         except Exception:  # a dangling link in damaged DWARF: the variable stays unnamed
             return None, None
-        value = name.value if name is not None else None
+        value = name
         if isinstance(value, bytes):
             value = value.decode("utf-8", "replace")
         return value, type_offset
@@ -317,53 +325,108 @@ class Program:
     def section_bytes(self, section: Section) -> bytes:
         if section.nobits:
             return bytes(section.size)
-        elf_section = self._elf.get_section_by_name(section.name)
-        data = elf_section.data() if elf_section is not None else b""
+        elf_section = self._elf.section_by_name(section.name)
+        data = self._elf.data(elf_section) if elf_section is not None else b""
         return data[: section.size].ljust(section.size, b"\0")
 
     # ----- types and nodes -----
     @property
     def resolver(self) -> TypeResolver:
         if self._resolver is None:
+            from .dwarf_dies import DieReader  # here: a warm listing never needs it
+
             try:
-                dwarf = self._elf.get_dwarf_info(relocate_dwarf_sections=False)
-            except Exception as exc:
+                dies = DieReader(self._debug_sections(), self._unit_offsets)
+            except IntrospectError:
+                raise
+            except Exception as exc:  # a damaged section table or compressed section
                 raise IntrospectError(f"{self.path}: cannot read DWARF: {exc}") from None
             self._resolver = TypeResolver(
-                dwarf, self.byte_order == "little", self._unit_offsets, self._type_definitions
+                dies, self.byte_order == "little", self._unit_offsets, self._type_definitions
             )
         return self._resolver
 
     def _type_definitions(self) -> TypeDefinitions:
         """The index of struct/union/enum definitions, from the cache or one scan."""
         key = None if self._cache_key is None else f"{self._cache_key}-types"
-        cached = cache.load(key) if key is not None else None
-        if isinstance(cached, dict):
-            return cached
+        if key is not None:
+            cached, warning = cache.load(key, decode_definitions)
+            if warning:
+                self.warnings.append(warning)
+            if cached is not None:
+                return cached
         try:
             definitions = scan_type_definitions(self._debug_sections())
         except (DwarfFormatError, IntrospectError):
             return {}  # damaged DWARF: declarations simply stay incomplete
         if key is not None:
-            cache.store(key, definitions)
+            cache.store(key, [[kind, name, entries]
+                              for (kind, name), entries in definitions.items()])
         return definitions
 
     def complete(self, ctype: CType) -> CType:
-        """``ctype`` without typedefs and qualifiers, completed if it was a declaration."""
+        """``ctype`` without typedefs and qualifiers, completed if it was a declaration, with
+        its members read (they are read on first use; damaged ones are an ``IntrospectError``).
+        """
         stripped = ctype.strip()
-        if stripped.incomplete:
-            self.resolver.complete(stripped)
+        with _reading_types(stripped):
+            if stripped.incomplete:
+                self.resolver.complete(stripped)
+            if stripped.kind in ("struct", "union"):
+                for member in stripped.members:  # and those of anonymous members, and bases
+                    if member.name is None or member.is_base:
+                        self.complete(member.type)
         return stripped
 
     def type_of(self, var: Variable) -> CType:
         try:
             ctype = self.resolver.get(var.type_offset)
-            self.complete(ctype)  # a variable declared with an incomplete type (extern only)
+            stripped = ctype.strip()
+            if stripped.incomplete:  # a variable declared with an incomplete type
+                self.resolver.complete(stripped)
+            if stripped.kind == "array" and stripped.count is None and var.address is not None:
+                return self._bounded(var, ctype)
             return ctype
         except IntrospectError:
             raise
         except Exception as exc:  # damaged type DIEs: report, do not crash
             raise IntrospectError(f"cannot read the type of {var.name}: {exc}") from None
+
+    def _bounded(self, var: Variable, ctype: CType) -> CType:
+        """``T []`` with its count from the size of the ELF symbol at the variable's address
+        (the definition had no debug info, or none with a bound): ``size / sizeof(T)``."""
+        stripped = ctype.strip()
+        element = stripped.target.byte_size if stripped.target is not None else None
+        sizes = self._sizes_at.get(var.address or 0, {}) if self.symbols is not None else {}
+        size = sizes.get(var.c_name)  # only its own symbol: a linker label may share the address
+        if not element or not size or size % element:
+            return ctype
+        bounded = CType("array", target=stripped.target, count=size // element)
+        if ctype is stripped:
+            return bounded
+        # Keep the qualifiers and typedefs above the array ("const T [n]").
+        if ctype.kind == "qual":
+            return CType("qual", qualifiers=ctype.qualifiers, target=bounded)
+        return bounded
+
+    def type_summaries(self) -> list[tuple[str, int | None, bool]]:
+        """(type as spelled, byte size, whether the type is const) of every variable, in the
+        order of ``variables``: what a listing shows. Kept in the cache beside the variables,
+        so that a warm listing builds no type at all. ``IntrospectError`` for a damaged type."""
+        key = None if self._cache_key is None else f"{self._cache_key}-listing"
+        if key is not None:
+            cached, warning = cache.load(key, decode_summaries)
+            if warning:
+                self.warnings.append(warning)
+            if cached is not None and len(cached) == len(self.variables):
+                return cached
+        summaries = []
+        for var in self.variables:
+            ctype = self.type_of(var)
+            summaries.append((ctype.spell(), ctype.byte_size, ctype.is_read_only))
+        if key is not None:
+            cache.store(key, summaries)
+        return summaries
 
     def node(self, var: Variable) -> Node:
         return Node(var.name, var.address, self.type_of(var), var)
@@ -376,13 +439,15 @@ class Program:
         """
         text = path.strip()
         try:
-            steps = access_path.parse(text, lambda name: name in self.by_name)
+            steps = access_path.parse(text, lambda name: self.variable_named(name) is not None)
         except access_path.AccessPathError as exc:
             message = str(exc)
             if message.startswith("no variable named"):
                 message += self._did_you_mean(text)
             raise IntrospectError(message) from None
-        node = self.node(self.by_name[steps[0].name])
+        first = self.variable_named(steps[0].name)
+        assert first is not None  # the parser only accepts names variable_named knows
+        node = self.node(first)
         for step in steps[1:]:
             if step.op == "member":
                 node = self._member(node, step.name)
@@ -401,6 +466,28 @@ class Program:
                 else:
                     node = follow(node, 0)
         return node
+
+    def variable_named(self, name: str) -> Variable | None:
+        """The variable of a unique name, or of a shorter name that is unique in the program:
+        the unqualified C++ name (``var`` for ``ns::inner::var``) or a function static without
+        the function's signature (``file2func1::var`` if only one overload has one)."""
+        found = self.by_name.get(name)
+        if found is not None:
+            return found
+        imported = self.imported_names.get(name)
+        if imported is not None and imported in self.by_name:
+            return self.by_name[imported]
+        if self._aliases is None:
+            self._aliases = unique_aliases(self.variables, self.by_name)
+        return self._aliases.get(name)
+
+    def search(
+        self, pattern: str, max_elements: int = 256, descend_into_matches: bool = True
+    ) -> Iterator[Node]:
+        """Nodes at any depth whose path matches ``pattern``, lazily (see ``search.search``)."""
+        from .search import search  # search builds on this module
+
+        return search(self, pattern, max_elements, descend_into_matches)
 
     def _did_you_mean(self, text: str) -> str:
         head = re.split(r"[.\[\-()* ]", text.lstrip("*( "), maxsplit=1)[0]
@@ -480,6 +567,11 @@ class Program:
         if member.bit_size is not None and member.data_bit_offset is not None:
             return Node(path, address, member.type, node.variable,
                         member.data_bit_offset % 8, member.bit_size)
+        if member.is_base:
+            own = self.complete(node.type).members
+            hidden = node.hidden | {m.name for m in own if m.name and not m.is_base}
+            return Node(path, address, member.type, node.variable,
+                        member_prefix=node.member_prefix or node.path, hidden=frozenset(hidden))
         return Node(path, address, member.type, node.variable)
 
     def _element(self, node: Node, index: int) -> Node:
@@ -499,7 +591,10 @@ class Program:
         stripped = self.complete(node.type)
         if stripped.kind in ("struct", "union"):
             result: list[Node] = []
-            for member, extra, path in _flatten_members(stripped.members, node.path, 0):
+            prefix = node.member_prefix or node.path
+            for member, extra, path in _flatten_members(stripped.members, prefix, 0):
+                if member.is_base or member.name in node.hidden:
+                    path = f"{node.path}.{member.name}"
                 result.append(self._member_node(node, member, extra, path))
             return result
         if stripped.kind == "array" and stripped.count is not None:
@@ -518,6 +613,16 @@ class Program:
                 yield current
 
 
+@contextmanager
+def _reading_types(ctype: CType) -> Iterator[None]:
+    try:
+        yield
+    except IntrospectError:
+        raise
+    except Exception as exc:  # damaged member DIEs, read lazily: report, do not crash
+        raise IntrospectError(f"cannot read the members of {ctype.spell()}: {exc}") from None
+
+
 def _map_file(path: Path) -> Any:
     """The file's bytes, memory-mapped so that only the pages actually read are loaded."""
     with open(path, "rb") as handle:
@@ -526,46 +631,19 @@ def _map_file(path: Path) -> Any:
         return mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
 
 
-class _Stream(io.RawIOBase):
-    """A seekable read-only stream over bytes or an mmap, without copying them."""
-
-    def __init__(self, data: Any) -> None:
-        self._data = data
-        self._pos = 0
-
-    def readable(self) -> bool:
-        return True
-
-    def seekable(self) -> bool:
-        return True
-
-    def seek(self, offset: int, whence: int = 0) -> int:
-        base = (0, self._pos, len(self._data))[whence]
-        self._pos = max(0, base + offset)
-        return self._pos
-
-    def tell(self) -> int:
-        return self._pos
-
-    def read(self, size: int = -1) -> bytes:
-        end = len(self._data) if size is None or size < 0 else self._pos + size
-        chunk = self._data[self._pos : end]
-        self._pos += len(chunk)
-        return bytes(chunk)
-
-    def readinto(self, buffer: Any) -> int:
-        chunk = self.read(len(buffer))
-        buffer[: len(chunk)] = chunk
-        return len(chunk)
-
-
 def _find_member(members: list[Member], name: str, extra: int) -> tuple[Member, int] | None:
-    """A member by name, looking through anonymous struct/union members as C does."""
+    """A member by name, looking through anonymous struct/union members as C does, and
+    through C++ base classes (the derived class's own member of a name hides a base's)."""
     for member in members:
-        if member.name == name:
+        if member.name == name and not member.is_base:
             return member, extra
     for member in members:
-        if member.name is None and member.type.strip().kind in ("struct", "union"):
+        if member.name == name:
+            return member, extra  # the base subobject itself, by its class name
+    for member in members:
+        if (member.name is None or member.is_base) and member.type.strip().kind in (
+            "struct", "union"
+        ):
             found = _find_member(member.type.strip().members, name, extra + member.offset)
             if found is not None:
                 return found

@@ -9,18 +9,21 @@ DWARF 2–4's MSB-relative ``DW_AT_bit_offset`` is converted using the target's 
 A ``struct foo;`` declaration (``DW_AT_declaration``) stays incomplete until ``complete`` is
 asked for it; that then finds the definition of the same name in another unit through an
 index built on first need, and fills the declaration's node in place, so every pointer and
-typedef that refers to it sees the complete type from then on.
+typedef that refers to it sees the complete type from then on. A struct's members are read on
+first use of ``members`` (a listing needs only names and sizes). C++ units get C++ spellings as
+gdb prints them (``ns::Vec3``, ``int &``, ``unsigned short``, ``Mode::Run``), base classes
+become members flagged ``is_base``, and static members take no room in the layout.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from elftools.dwarf.dwarfinfo import DWARFInfo
-
+    from .dwarf_dies import DieReader
     from .dwarf_scan import TypeDefinitions
 
 # DW_ATE_* encodings.
@@ -47,12 +50,30 @@ class CType:
     target: CType | None = None  # typedef, qual, pointer, array element, function return
     qualifiers: tuple[str, ...] = ()  # qual: "const", "volatile", ...
     count: int | None = None  # array: element count, None when unbounded
-    members: list[Member] = field(default_factory=list)
+    member_list: list[Member] | None = None  # see ``members``
     enumerators: dict[int, str] = field(default_factory=dict)
     signed: bool = False  # enums: whether the underlying type is signed
     params: list[CType] = field(default_factory=list)  # function parameter types
     variadic: bool = False
     incomplete: bool = False  # a declaration without its definition
+    reference: str = ""  # pointer: "&" or "&&" for a C++ reference (read like a pointer)
+    cpp: bool = False  # named in C++ style: ``ns::Vec3``, not ``struct Vec3``
+    dwarf_name: str = ""  # C++: the unqualified DW_AT_name behind ``name``
+    # Builds the members on first use: listing variables needs a struct's name and size only,
+    # and its member DIEs are most of the DWARF.
+    member_loader: Callable[[], list[Member]] | None = field(default=None, repr=False)
+
+    @property
+    def members(self) -> list[Member]:
+        if self.member_list is None:
+            loader, self.member_loader = self.member_loader, None
+            self.member_list = [] if loader is None else loader()
+        return self.member_list
+
+    @members.setter
+    def members(self, value: list[Member]) -> None:
+        self.member_list = value
+        self.member_loader = None
 
     def strip(self) -> CType:
         """This type without typedefs and qualifiers (what decides its layout and kind)."""
@@ -93,7 +114,7 @@ class CType:
         if kind == "pointer":
             target = self.target or CType("void")
             stripped = target.strip() if target.kind in ("typedef", "qual") else target
-            wrapped = "*" + _join_declarator(inner)
+            wrapped = (self.reference or "*") + _join_declarator(inner)
             if target.kind in ("array", "function") or (
                 stripped is target and target.kind in ("array", "function")
             ):
@@ -123,6 +144,24 @@ class CType:
         return f"{base} {inner}" if inner else base
 
 
+# g++ names integer types the C way ("short int"); C++ tools (gdb, c++filt) spell them in the
+# canonical C++ way, which is what a C++ user reads and types.
+_CPP_INTEGER_NAMES = [
+    (re.compile(r"\blong long unsigned int\b"), "unsigned long long"),
+    (re.compile(r"\blong long int\b"), "long long"),
+    (re.compile(r"\blong unsigned int\b"), "unsigned long"),
+    (re.compile(r"\bshort unsigned int\b"), "unsigned short"),
+    (re.compile(r"\blong int\b"), "long"),
+    (re.compile(r"\bshort int\b"), "short"),
+]
+
+
+def cpp_spelling(name: str) -> str:
+    for pattern, canonical in _CPP_INTEGER_NAMES:
+        name = pattern.sub(canonical, name)
+    return name
+
+
 def _join_declarator(inner: str) -> str:
     if not inner:
         return ""
@@ -132,6 +171,8 @@ def _join_declarator(inner: str) -> str:
 
 
 def _base_name(t: CType) -> str:
+    if t.cpp and t.name:
+        return t.name
     if t.kind in ("struct", "union", "enum"):
         return f"{t.kind} {t.name}" if t.name else f"{t.kind} {{...}}"
     if t.kind == "void":
@@ -148,27 +189,36 @@ class Member:
     type: CType
     bit_size: int | None = None
     data_bit_offset: int | None = None  # bits from the start of the containing object
+    is_base: bool = False  # a C++ base class subobject (``name`` is the base's type name)
 
 
 _POINTER_TAGS = ("DW_TAG_pointer_type", "DW_TAG_reference_type", "DW_TAG_rvalue_reference_type")
+_REFERENCES = {"DW_TAG_reference_type": "&", "DW_TAG_rvalue_reference_type": "&&"}
+# DW_LANG_* of C++ (see dwarf_scan.CPP_LANGUAGES) and the DIEs that make a C++ scope.
+_CPP_LANGUAGES = frozenset({0x04, 0x19, 0x1A, 0x21, 0x2A, 0x2B})
+_SCOPE_TAGS = ("DW_TAG_namespace", "DW_TAG_structure_type", "DW_TAG_class_type",
+               "DW_TAG_union_type")
+_NAMED_TAGS = ("DW_TAG_structure_type", "DW_TAG_class_type", "DW_TAG_union_type",
+               "DW_TAG_enumeration_type", "DW_TAG_typedef")
 
 
 class TypeResolver:
-    """Builds ``CType`` trees from a pyelftools ``DWARFInfo`` on demand, cached by DIE offset."""
+    """Builds ``CType`` trees from DIEs (``dwarf_dies.DieReader``) on demand, cached by offset."""
 
     def __init__(
         self,
-        dwarf: DWARFInfo,
+        dies: DieReader,
         little_endian: bool,
         unit_offsets: list[int],
         definitions: Callable[[], TypeDefinitions] | None = None,
     ) -> None:
-        self._dwarf = dwarf
+        self._dies = dies
         self._little_endian = little_endian
         self._unit_offsets = unit_offsets
         self._cache: dict[int, CType] = {}
         self._definitions_source = definitions
         self._definitions: TypeDefinitions | None = None
+        self._cpp_units: dict[int, bool] = {}
 
     def complete(self, ctype: CType) -> str | None:
         """Complete an incomplete struct, union or enum from its definition in another unit.
@@ -186,7 +236,7 @@ class TypeResolver:
             return f"{spelled} is incomplete (no definition index)"
         if self._definitions is None:
             self._definitions = self._definitions_source()
-        found = self._definitions.get((ctype.kind, ctype.name), [])
+        found = self._definitions.get((ctype.kind, ctype.dwarf_name or ctype.name), [])
         if not found:
             return f"{spelled} is incomplete: no unit of the ELF defines it"
         if len({size for _, size in found}) > 1:
@@ -195,20 +245,14 @@ class TypeResolver:
         if definition.incomplete or definition.kind != ctype.kind:
             return f"{spelled} is incomplete: its definition could not be read"
         ctype.size = definition.size
-        ctype.members = definition.members
+        ctype.member_list, ctype.member_loader = None, lambda: definition.members
         ctype.enumerators = definition.enumerators
         ctype.signed = definition.signed
         ctype.incomplete = False
         return None
 
     def die_at(self, offset: int) -> Any:
-        from bisect import bisect_right
-
-        index = bisect_right(self._unit_offsets, offset) - 1
-        if index < 0:
-            raise ValueError(f"no unit contains DIE offset 0x{offset:x}")
-        unit = self._dwarf.get_CU_at(self._unit_offsets[index])
-        return unit.get_DIE_from_refaddr(offset)
+        return self._dies.die_at(offset)
 
     def get(self, offset: int | None) -> CType:
         if offset is None:
@@ -228,6 +272,28 @@ class TypeResolver:
         cached = self._cache.get(target.offset)
         return cached if cached is not None else self._build(target)
 
+    def _is_cpp(self, die: Any) -> bool:
+        unit = die.cu
+        known = self._cpp_units.get(unit.cu_offset)
+        if known is None:
+            language = _attr_int(unit.get_top_DIE().attributes, "DW_AT_language")
+            known = self._cpp_units[unit.cu_offset] = language in _CPP_LANGUAGES
+        return known
+
+    def _qualified(self, die: Any, name: str) -> str:
+        """``name`` with the namespaces and classes that enclose ``die``, as C++ spells it."""
+        parts = [name]
+        parent = die.get_parent()
+        depth = 0
+        while parent is not None and parent.tag in _SCOPE_TAGS and depth < 32:
+            scope = _attr_str(parent.attributes, "DW_AT_name")
+            if not scope and parent.tag != "DW_TAG_namespace":
+                break  # inside an anonymous class: gdb names no scope either
+            parts.append(scope or "(anonymous namespace)")
+            parent = parent.get_parent()
+            depth += 1
+        return "::".join(reversed(parts))
+
     def _build(self, die: Any) -> CType:
         tag = die.tag
         attrs = die.attributes
@@ -236,6 +302,13 @@ class TypeResolver:
         node = CType("void", name=name, size=size)
         # Registered before children are built, so that cycles end at this node.
         self._cache[die.offset] = node
+        if tag in _NAMED_TAGS and self._is_cpp(die):
+            node.cpp = True
+            if name:
+                node.dwarf_name = name
+                node.name = cpp_spelling(self._qualified(die, name))
+        elif tag == "DW_TAG_base_type" and name and self._is_cpp(die):
+            node.name = cpp_spelling(name)
         if tag == "DW_TAG_base_type":
             node.kind = "base"
             node.encoding = _attr_int(attrs, "DW_AT_encoding") or 0
@@ -245,8 +318,11 @@ class TypeResolver:
             values: dict[int, str] = {}
             for child in die.iter_children():
                 if child.tag == "DW_TAG_enumerator":
-                    value = child.attributes["DW_AT_const_value"].value
-                    values[int(value)] = _attr_str(child.attributes, "DW_AT_name")
+                    value = child.attributes["DW_AT_const_value"]
+                    label = _attr_str(child.attributes, "DW_AT_name")
+                    # A scoped enumerator is written Mode::Run, as gdb prints it.
+                    scoped = _attr_flag(attrs, "DW_AT_enum_class") and node.name
+                    values[int(value)] = f"{node.name}::{label}" if scoped else label
             node.enumerators = values
             if underlying is not None and underlying.strip().kind == "base":
                 node.signed = underlying.strip().encoding in SIGNED_ENCODINGS
@@ -270,12 +346,12 @@ class TypeResolver:
             node.kind = "pointer"
             if node.size is None:
                 node.size = die.cu["address_size"]
+            node.reference = _REFERENCES.get(tag, "")
             node.target = self._ref(die)
         elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
             node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
             node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
-            node.members = [self._member(child, node.size) for child in die.iter_children()
-                            if child.tag == "DW_TAG_member"]
+            node.member_loader = lambda: self._members(die, node)
         elif tag == "DW_TAG_array_type":
             self._build_array(node, die)
         elif tag == "DW_TAG_subroutine_type":
@@ -286,12 +362,32 @@ class TypeResolver:
                     node.params.append(self._ref(child))
                 elif child.tag == "DW_TAG_unspecified_parameters":
                     node.variadic = True
+            if not node.params and self._is_cpp(die):
+                node.variadic = False  # g++ marks C++'s "()" so; it means (void) there
         elif tag == "DW_TAG_unspecified_type":
             node.kind = "void"
         else:
             node.kind = "void"
             node.name = node.name or f"<{tag}>"
         return node
+
+    def _members(self, die: Any, node: CType) -> list[Member]:
+        members = []
+        for child in die.iter_children():
+            # A static member (DW_AT_declaration; DWARF 5 makes it a variable) is stored
+            # elsewhere and takes no room in the object.
+            if child.tag == "DW_TAG_member" and "DW_AT_declaration" not in child.attributes:
+                member = self._member(child, node.size)
+            elif child.tag == "DW_TAG_inheritance":
+                member = self._member(child, node.size)
+                if member is not None:
+                    member.is_base = True
+                    member.name = member.type.strip().name or None
+            else:
+                continue
+            if member is not None:
+                members.append(member)
+        return members
 
     def _build_array(self, node: CType, die: Any) -> None:
         element = self._ref(die)
@@ -319,16 +415,19 @@ class TypeResolver:
         node.count = counts[0]
         node.size = None
 
-    def _member(self, die: Any, container_size: int | None) -> Member:
+    def _member(self, die: Any, container_size: int | None) -> Member | None:
+        """One member; None for one at no fixed offset (a virtual base class)."""
         attrs = die.attributes
         name = _attr_str(attrs, "DW_AT_name") or None
         member_type = self._ref(die)
         offset = _member_location(attrs.get("DW_AT_data_member_location"))
+        if offset is None:
+            return None
         bit_size = _attr_int(attrs, "DW_AT_bit_size")
         data_bit_offset = None
         if bit_size is not None:
             if "DW_AT_data_bit_offset" in attrs:
-                data_bit_offset = int(attrs["DW_AT_data_bit_offset"].value)
+                data_bit_offset = int(attrs["DW_AT_data_bit_offset"])
             else:
                 msb_offset = _attr_int(attrs, "DW_AT_bit_offset") or 0
                 storage = _attr_int(attrs, "DW_AT_byte_size") or member_type.byte_size or 0
@@ -340,11 +439,14 @@ class TypeResolver:
         return Member(name, offset, member_type, bit_size, data_bit_offset)
 
 
-def _member_location(attr: Any) -> int:
-    """``DW_AT_data_member_location``: a constant, or (DWARF 2) a ``DW_OP_plus_uconst`` block."""
+def _member_location(attr: Any) -> int | None:
+    """``DW_AT_data_member_location``: a constant, or (DWARF 2) a ``DW_OP_plus_uconst`` block.
+
+    Any other expression (a virtual base's offset, read from the vtable at run time) is None.
+    """
     if attr is None:
         return 0
-    value = attr.value
+    value = attr
     if isinstance(value, int):
         return value
     expr = bytes(value)
@@ -357,26 +459,25 @@ def _member_location(attr: Any) -> int:
             if byte < 0x80:
                 break
         return result
-    return 0
+    return None
 
 
+# A DIE's ``attributes`` map DW_AT_* names to plain values (see ``dwarf_dies``).
 def _attr_int(attrs: dict[str, Any], name: str) -> int | None:
-    attr = attrs.get(name)
-    if attr is None or not isinstance(attr.value, int):
+    value = attrs.get(name)
+    if value is None or not isinstance(value, int):
         return None
-    return int(attr.value)
+    return int(value)
 
 
 def _attr_flag(attrs: dict[str, Any], name: str) -> bool:
-    attr = attrs.get(name)
-    return attr is not None and bool(attr.value)
+    return bool(attrs.get(name))
 
 
 def _attr_str(attrs: dict[str, Any], name: str) -> str:
-    attr = attrs.get(name)
-    if attr is None:
+    value = attrs.get(name)
+    if value is None:
         return ""
-    value = attr.value
     if isinstance(value, bytes):
         return value.decode("utf-8", "replace")
     return str(value)
