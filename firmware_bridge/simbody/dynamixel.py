@@ -1,3 +1,4 @@
+# ruff: noqa: F405  (the control table names come from the star import of .dxl_protocol)
 """Emulated Robotis RX-28 / RX-64 servos speaking Dynamixel protocol 1.0, on timed buses.
 
 A :class:`DynamixelBus` takes the bytes the firmware's bus master transmitted, with the time
@@ -14,68 +15,20 @@ issue asks), answers according to its status return level, never answers a broad
 sets error bits (angle limit, range, instruction, overload). The physical side is reached
 through two hooks: ``on_command`` fires when goal, speed, torque limit or torque enable change,
 and ``sample_state`` is asked for present position, speed and load when a READ needs them, so
-no per-step work is done for servos nobody asks about.
+no per-step work is done for servos nobody asks about. ``table_version`` counts the changes
+to the table other than present values and goal-only writes, so that standing answers to the
+master's polls (:mod:`.polling`) know when to be rebuilt; write the table through
+:meth:`ServoEmulator.write_params`, not by poking bytes. The packet format, instruction codes
+and control table addresses live in :mod:`.dxl_protocol` and are re-exported here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-BROADCAST_ID = 0xFE
-
-PING = 0x01
-READ = 0x02
-WRITE = 0x03
-REG_WRITE = 0x04
-ACTION = 0x05
-RESET = 0x06
-SYNC_WRITE = 0x83
-
-ERR_VOLTAGE = 0x01
-ERR_ANGLE = 0x02
-ERR_OVERHEAT = 0x04
-ERR_RANGE = 0x08
-ERR_CHECKSUM = 0x10
-ERR_OVERLOAD = 0x20
-ERR_INSTRUCTION = 0x40
-
-# Control table addresses (RX-28 and RX-64 share the layout).
-MODEL_NUMBER = 0
-FIRMWARE_VERSION = 2
-ID = 3
-BAUD_RATE = 4
-RETURN_DELAY = 5
-CW_ANGLE_LIMIT = 6
-CCW_ANGLE_LIMIT = 8
-TEMPERATURE_LIMIT = 11
-LOW_VOLTAGE_LIMIT = 12
-HIGH_VOLTAGE_LIMIT = 13
-MAX_TORQUE = 14
-STATUS_RETURN_LEVEL = 16
-ALARM_LED = 17
-ALARM_SHUTDOWN = 18
-TORQUE_ENABLE = 24
-LED = 25
-CW_COMPLIANCE_MARGIN = 26
-CCW_COMPLIANCE_MARGIN = 27
-CW_COMPLIANCE_SLOPE = 28
-CCW_COMPLIANCE_SLOPE = 29
-GOAL_POSITION = 30
-MOVING_SPEED = 32
-TORQUE_LIMIT = 34
-PRESENT_POSITION = 36
-PRESENT_SPEED = 38
-PRESENT_LOAD = 40
-PRESENT_VOLTAGE = 42
-PRESENT_TEMPERATURE = 43
-REGISTERED = 44
-MOVING = 46
-LOCK = 47
-PUNCH = 48
-TABLE_SIZE = 50
-
-MODEL_NUMBERS = {"RX-28": 28, "RX-64": 64}
+# The protocol's names are this module's too (``dxl.READ``, ``dxl.build_packet``).
+from .dxl_protocol import *  # noqa: F403
 
 # Addresses the master may write; everything else (model, firmware, present values, the gaps
 # of reserved bytes) answers a write with the range error and stays as it is.
@@ -87,50 +40,6 @@ _WRITABLE = frozenset(
 # Writing any of these changes what the actuator does.
 _COMMAND_ADDRESSES = frozenset(range(TORQUE_ENABLE, PRESENT_POSITION))
 _PRESENT_ADDRESSES = frozenset(range(PRESENT_POSITION, PRESENT_LOAD + 2))
-
-
-def checksum(body: bytes | Sequence[int]) -> int:
-    """~(ID + LEN + INSTR/ERR + params) & 0xFF over the bytes after FF FF."""
-    return ~sum(body) & 0xFF
-
-
-def build_packet(servo_id: int, instruction: int, params: bytes = b"") -> bytes:
-    """An instruction (or status) packet: FF FF ID LEN INSTR params CHK."""
-    if not 0 <= servo_id <= BROADCAST_ID:
-        raise ValueError(f"servo ID {servo_id} outside 0..254")
-    if len(params) > 253:
-        raise ValueError("too many parameters for one packet")
-    body = bytes([servo_id, len(params) + 2, instruction]) + bytes(params)
-    return b"\xff\xff" + body + bytes([checksum(body)])
-
-
-def sync_write(address: int, blocks: dict[int, bytes]) -> bytes:
-    """SYNC_WRITE of equally long data blocks to several servos."""
-    lengths = {len(b) for b in blocks.values()}
-    if len(lengths) != 1:
-        raise ValueError("SYNC_WRITE blocks must all have the same length")
-    (length,) = lengths
-    params = bytearray([address, length])
-    for servo_id, data in blocks.items():
-        params.append(servo_id)
-        params += data
-    return build_packet(BROADCAST_ID, SYNC_WRITE, bytes(params))
-
-
-@dataclass(frozen=True)
-class StatusPacket:
-    servo_id: int
-    error: int
-    params: bytes
-
-
-def parse_status(packet: bytes) -> StatusPacket:
-    """Decode one complete status packet; ValueError if it is not one."""
-    if len(packet) < 6 or packet[:2] != b"\xff\xff" or packet[3] + 4 != len(packet):
-        raise ValueError(f"not a status packet: {packet.hex(' ')}")
-    if checksum(packet[2:-1]) != packet[-1]:
-        raise ValueError(f"bad checksum in {packet.hex(' ')}")
-    return StatusPacket(packet[2], packet[4], bytes(packet[5:-1]))
 
 
 @dataclass(frozen=True)
@@ -166,6 +75,7 @@ class ServoEmulator:
         # True while on_command runs for a write of the goal position alone (the observer may
         # then skip recomputing speed and torque).
         self.goal_only = False
+        self.table_version = 0
         self._factory_defaults(servo_id)
         self.table[RETURN_DELAY] = return_delay
         self.table[STATUS_RETURN_LEVEL] = status_return_level
@@ -173,6 +83,7 @@ class ServoEmulator:
     def _factory_defaults(self, servo_id: int) -> None:
         t = self.table
         t[:] = bytes(TABLE_SIZE)
+        self.table_version += 1
         self._put16(MODEL_NUMBER, MODEL_NUMBERS[self.model])
         t[FIRMWARE_VERSION] = 0x1B
         t[ID] = servo_id
@@ -272,6 +183,7 @@ class ServoEmulator:
                 return ERR_INSTRUCTION, b"", 2
             self._registered = (params[0], params[1:])
             self.table[REGISTERED] = 1
+            self.table_version += 1
             return 0, b"", 2
         if instruction == ACTION:
             error = 0
@@ -279,6 +191,7 @@ class ServoEmulator:
                 address, data = self._registered
                 self._registered = None
                 self.table[REGISTERED] = 0
+                self.table_version += 1
                 error = self.write_params(bytes([address]) + data)
             return error, b"", 2
         if instruction == RESET:
@@ -329,6 +242,7 @@ class ServoEmulator:
                 new[GOAL_POSITION] = clamped & 0xFF
                 new[GOAL_POSITION + 1] = clamped >> 8
         self.table[:] = new
+        self.table_version += 1
         if _COMMAND_ADDRESSES.intersection(addresses):
             self._notify_command()
         return error
@@ -367,7 +281,10 @@ class ServoEmulator:
         if self._fresh:
             return  # already sampled for this packet
         self._fresh = True
-        state = self.sample_state(self)
+        self.store_present(self.sample_state(self))
+
+    def store_present(self, state: PresentState) -> None:
+        """Put sampled present values into the table, as answering a READ of them does."""
         self._put16(PRESENT_POSITION, state.position)
         self._put16(PRESENT_SPEED, state.speed)
         self._put16(PRESENT_LOAD, state.load)
@@ -412,6 +329,8 @@ class DynamixelBus:
     baud: int = 1_000_000
     processing_us: float = 4.0
     stats: BusStats = field(default_factory=BusStats)
+    #: (address, length) of the last unicast READ the master sent: what it polls.
+    last_read: tuple[int, int] | None = None
     _pending: bytearray = field(default_factory=bytearray)
 
     @property
@@ -423,6 +342,21 @@ class DynamixelBus:
             if s.servo_id == servo_id:
                 return s
         raise KeyError(f"no servo {servo_id} on this bus")
+
+    @property
+    def receiving(self) -> bool:
+        """True while part of a packet waits for the rest of its bytes."""
+        return bool(self._pending)
+
+    def answered_elsewhere(self, servo: ServoEmulator, count: int, request_len: int) -> None:
+        """Count ``count`` whole requests of ``request_len`` bytes to ``servo``, each answered
+        with one reply, by someone holding this bus's answers (the statistics :meth:`transmit`
+        would have kept)."""
+        self.stats.bytes_in += count * request_len
+        self.stats.packets += count
+        self.stats.replies += count
+        servo.stats.packets += count
+        servo.stats.replies += count
 
     def transmit(self, data: bytes, last_byte_end_us: float) -> list[Reply]:
         """Bytes the master sent, the last of them finishing at ``last_byte_end_us``.
@@ -443,6 +377,8 @@ class DynamixelBus:
             packet_end = last_byte_end_us - len(self._pending) * self.byte_time_us
             self.stats.packets += 1
             target = packet[2]
+            if target != BROADCAST_ID and packet[4] == READ and packet[3] == 4:
+                self.last_read = (packet[5], packet[6])
             if target == BROADCAST_ID:
                 listeners = self.servos
             else:
@@ -466,6 +402,8 @@ class DynamixelBus:
         if target == BROADCAST_ID and packet[4] == SYNC_WRITE:
             self._broadcast_sync_write(packet)
             return []
+        if target != BROADCAST_ID and packet[4] == READ and packet[3] == 4:
+            self.last_read = (packet[5], packet[6])
         replies: list[Reply] = []
         line_free = end_us
         for servo in self.servos:
@@ -484,6 +422,9 @@ class DynamixelBus:
     def _broadcast_sync_write(self, packet: bytes) -> None:
         """Every servo hears it, checks it and takes its own block (as execute would)."""
         good = checksum(packet[2:-1]) == packet[-1]
+        if good and len(packet) >= 8 and packet[5] == GOAL_POSITION and packet[6] == 2:
+            self._broadcast_goals(packet)
+            return
         blocks: dict[int, bytes] = {}
         if good and len(packet) >= 8 and packet[6] > 0:
             address, length = packet[5], packet[6]
@@ -499,6 +440,20 @@ class DynamixelBus:
             block = blocks.get(servo.table[ID])
             if block is not None:
                 servo.write_params(block)
+
+    def _broadcast_goals(self, packet: bytes) -> None:
+        """The every-cycle SYNC_WRITE of goal positions alone (checked, whole): each servo
+        takes its block straight into :meth:`ServoEmulator._write_goal`, as write_params
+        would."""
+        goals: dict[int, int] = {}
+        body = packet[7:-1]
+        for at in range(0, len(body) - 2, 3):
+            goals.setdefault(body[at], body[at + 1] | (body[at + 2] << 8))
+        for servo in self.servos:
+            servo.stats.packets += 1
+            goal = goals.get(servo.table[ID])
+            if goal is not None:
+                servo._write_goal(goal)
 
     def _take_packet(self) -> bytes | None:
         """A complete instruction packet from the receive buffer, resynchronising on FF FF."""

@@ -13,6 +13,7 @@ construction, so a seed fixes every sample.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,8 +79,11 @@ class ImuAdc:
         self._next_sample_time = 0.0
         # Normal draws are made in blocks and handed out in order: the same stream as drawing
         # them sample by sample (a Generator's normals do not depend on the request sizes),
-        # without the per-call cost of the generator for every 2 ms physics step.
-        self._draws = np.empty((0, 9))
+        # without the per-call cost of the generator for every 2 ms physics step. They are
+        # kept already scaled (drift increments, white noise): element by element, the same
+        # products as scaling them sample by sample.
+        self._increments = np.empty((0, 3))
+        self._white = np.empty((0, 6))
         self._draws_used = 0
 
     @property
@@ -95,7 +99,8 @@ class ImuAdc:
         """Start sampling at ``time_s`` (after a reset of the world's clock)."""
         self._next_sample_time = time_s
 
-    def sample_steps(self, step_end_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    def sample_steps(self, step_end_s: Sequence[float] | np.ndarray, truth: np.ndarray
+                     ) -> np.ndarray:
         """ADC samples due up to the last physics step, given each step's true values.
 
         ``step_end_s`` (m,) holds the end times of consecutive physics steps, ``truth`` (m, 6)
@@ -110,7 +115,7 @@ class ImuAdc:
         count = math.floor((step_end_s[-1] - self._next_sample_time) / self._period + 1e-9) + 1
         if count <= 0:
             return np.empty((0, 6), dtype=np.uint16)
-        draws = self._take_draws(count)
+        increments, white = self._take_draws(count)
         if len(step_end_s) == 1:
             # The common case (one 2 ms physics step at a time): every sample sees one truth.
             base = self._zero + self.bias_counts + truth[0] * self._scale
@@ -119,26 +124,31 @@ class ImuAdc:
             which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
             base = self._zero + self.bias_counts + truth[which] * self._scale
         self._next_sample_time += count * self._period
-        drift = np.cumsum(draws[:, :3] * self._drift_step, axis=0)
+        # Gyro columns: (base + drift) + noise; accelerometer columns: (base + 0) + noise, which
+        # is base + noise exactly.
+        samples = np.zeros((count, 6))
+        drift = samples[:, :3]
+        np.cumsum(increments, axis=0, out=drift)
         drift += self.gyro_drift_counts
         self.gyro_drift_counts = drift[-1].copy()
-        samples = np.empty((count, 6))
-        samples[:] = base
-        samples[:, :3] += drift
-        samples += draws[:, 3:] * self._noise
+        samples += base
+        samples += white
         np.rint(samples, out=samples)
-        np.clip(samples, 0, ADC_MAX, out=samples)
+        np.maximum(samples, 0.0, out=samples)  # np.clip(samples, 0, ADC_MAX), as ufuncs
+        np.minimum(samples, float(ADC_MAX), out=samples)
         return samples.astype(np.uint16)
 
-    def _take_draws(self, count: int) -> np.ndarray:
-        if self._draws_used + count > len(self._draws):
-            left = self._draws[self._draws_used:]
+    def _take_draws(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+        if self._draws_used + count > len(self._white):
             fresh = self._rng.standard_normal((max(4096, count), 9))
-            self._draws = np.concatenate([left, fresh])
+            self._increments = np.concatenate(
+                [self._increments[self._draws_used:], fresh[:, :3] * self._drift_step])
+            self._white = np.concatenate(
+                [self._white[self._draws_used:], fresh[:, 3:] * self._noise])
             self._draws_used = 0
-        out = self._draws[self._draws_used:self._draws_used + count]
+        used = self._draws_used
         self._draws_used += count
-        return out
+        return self._increments[used:used + count], self._white[used:used + count]
 
     def counts_to_physical(self, counts: np.ndarray) -> np.ndarray:
         """Nominal conversion back (no bias): rad/s for gyros, m/s^2 for accelerometers."""

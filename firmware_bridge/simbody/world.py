@@ -96,6 +96,7 @@ class World:
         self._setpoint = np.zeros(n)
         self._speed_limit = self._max_speed.copy()
         self._speed_step = self._speed_limit * self.timestep
+        self._neg_speed_step = -self._speed_step
         self._delta = np.zeros(n)
         self._force_limit = np.zeros(n)
         self._index_of_servo: dict[int, int] = {}
@@ -105,8 +106,20 @@ class World:
         # units = 512 + offset + direction * angle / UNIT_RAD, as Joint.rad_to_units
         self._unit_zero = np.array([512.0 + j.offset_units for j in JOINTS])
         self._unit_gain = self._directions / UNIT_RAD
-        self._present: list[dxl.PresentState | None] = []
-        self._present_time = math.nan
+        self._speed_gain = self._directions * SPEED_UNIT_RAD_S  # v / (d * S) == (d * v) / S
+        self._load_gain = self._directions * self._max_torque
+        self._present = np.zeros((n, 3), dtype=np.int64)
+        self._present_generation = -1
+        #: Counts the changes of the body's state (physics steps, placements): what was sampled
+        #: from it at one generation holds until the next.
+        self.generation = 0
+        # Views into MuJoCo's buffers, which stay put for the life of the data.
+        d = self.data
+        self._ctrl = d.ctrl
+        self._xfrc_torso = d.xfrc_applied[self._torso, :3]
+        self._xmat = d.xmat
+        self._geom_z = d.geom_xpos[:, 2]
+        self._imu_truth = d.sensordata[:6]
 
         self.buses = [dxl.DynamixelBus([]), dxl.DynamixelBus([])]
         for index, j in enumerate(JOINTS):
@@ -149,6 +162,7 @@ class World:
         self._speed_limit[i] = (self._max_speed[i] if speed == 0
                                 else min(self._max_speed[i], speed * SPEED_UNIT_RAD_S))
         self._speed_step[i] = self._speed_limit[i] * self.timestep
+        self._neg_speed_step[i] = -self._speed_step[i]
         limit = min(servo.torque_limit, servo.get16(dxl.MAX_TORQUE)) / 1023.0
         self._force_limit[i] = self._max_torque[i] * limit if servo.torque_enabled else 0.0
         self.model.actuator_forcerange[self._actuator[i]] = (-self._force_limit[i],
@@ -158,23 +172,44 @@ class World:
             self._setpoint[i] = self.data.qpos[self._qpos_adr[i]]
 
     def _servo_state(self, servo: dxl.ServoEmulator) -> dxl.PresentState:
-        """Present position, speed and load of one servo, sampled once per physics step (a
-        status query in between sees the state of the last step, as the servo's own sampling
-        would)."""
-        i = self._index_of_servo[id(servo)]
+        """Present position, speed and load of one servo (see :meth:`present_raw`)."""
+        position, speed, load = self.present_raw()[self._index_of_servo[id(servo)]].tolist()
+        return dxl.PresentState(position, speed, load)
+
+    def index_of(self, servo: dxl.ServoEmulator) -> int:
+        """The servo's place in :data:`.joints.JOINTS` (and in :meth:`present_raw`)."""
+        return self._index_of_servo[id(servo)]
+
+    def present_raw(self) -> np.ndarray:
+        """Present position, speed and load of every servo in RX units, ``(n, 3)`` int64 in
+        JOINTS order (speed and load: magnitude in bits 0-9, bit 10 set when negative).
+
+        Sampled once per physics step, for all servos at once: a status query in between
+        sees the state of the last step, as the servo's own sampling would. Do not modify."""
+        if self._present_generation != self.generation:
+            self._sample_present()
+        return self._present
+
+    def _sample_present(self) -> None:
         d = self.data
-        if self._present_time != d.time:
-            self._present = [None] * len(JOINTS)
-            self._present_time = float(d.time)
-        state = self._present[i]
-        if state is None:
-            units = self._unit_zero[i] + self._unit_gain[i] * d.qpos[self._qpos_adr[i]]
-            speed = self._directions[i] * d.qvel[self._dof_adr[i]] / SPEED_UNIT_RAD_S
-            load = self._directions[i] * d.actuator_force[i] / self._max_torque[i] * 1023.0
-            state = self._present[i] = dxl.PresentState(
-                int(min(1023, max(0, round(float(units))))), _signed_to_rx(float(speed)),
-                _signed_to_rx(float(load)))
-        return state
+        out = self._present
+        units = self._unit_zero + self._unit_gain * d.qpos[self._qpos_adr]
+        np.rint(units, out=units)
+        np.clip(units, 0, 1023, out=units)
+        out[:, 0] = units
+        # speed = direction * qvel / unit, load = direction * force / max torque * 1023: the
+        # same operations in the same order as one servo at a time, so the same numbers.
+        signed = np.empty((2, len(JOINTS)))
+        np.divide(d.qvel[self._dof_adr], self._speed_gain, out=signed[0])
+        np.divide(d.actuator_force, self._load_gain, out=signed[1])
+        signed[1] *= 1023.0
+        magnitude = np.abs(signed)
+        np.rint(magnitude, out=magnitude)
+        np.minimum(magnitude, 1023.0, out=magnitude)
+        rx = magnitude.astype(np.int64)
+        rx[(signed < 0) & (rx > 0)] |= 0x400
+        out[:, 1:] = rx.T
+        self._present_generation = self.generation
 
     def servo_for(self, joint_name: str) -> dxl.ServoEmulator:
         for j, servo in zip(JOINTS, self.servos, strict=True):
@@ -220,7 +255,7 @@ class World:
         self.data.ctrl[:] = self._setpoint
         mujoco.mj_forward(self.model, self.data)
         self._push = None
-        self._present_time = math.nan
+        self.generation += 1
         self.data.xfrc_applied[:] = 0.0
         self._fall_time = None
         self._impact_time = None
@@ -284,24 +319,30 @@ class World:
     def step(self) -> None:
         """One physics step."""
         d = self.data
-        np.clip(self._goal - self._setpoint, -self._speed_step, self._speed_step,
-                out=self._delta)
-        self._setpoint += self._delta
-        d.ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
+        delta = self._delta
+        # np.clip(goal - setpoint, -step, step), as its two halves (no wrapper per call).
+        np.subtract(self._goal, self._setpoint, out=delta)
+        np.maximum(delta, self._neg_speed_step, out=delta)
+        np.minimum(delta, self._speed_step, out=delta)
+        self._setpoint += delta
+        self._ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
         if self._push is not None:
-            if self._push.start_s <= d.time < self._push.end_s - 1e-9:
-                d.xfrc_applied[self._torso, :3] = self._push.force_at(float(d.time))
+            now = d.time
+            if self._push.start_s <= now < self._push.end_s - 1e-9:
+                self._xfrc_torso[:] = self._push.force_at(now)
             else:
-                d.xfrc_applied[self._torso, :3] = 0.0
-                if d.time >= self._push.end_s - 1e-9:
+                self._xfrc_torso[:] = 0.0
+                if now >= self._push.end_s - 1e-9:
                     self._push = None
         mujoco.mj_step(self.model, d)
+        self.generation += 1
         if self._impact_time is None:
             self._watch_contacts()
-        if self._fall_time is None and d.xmat[self._torso, 8] < self._fallen_cos:
-            self._fall_time = float(d.time)
-        self._step_ends.append(float(d.time))
-        self._step_truth.append(d.sensordata[:6].copy())
+        now = d.time
+        if self._fall_time is None and self._xmat[self._torso, 8] < self._fallen_cos:
+            self._fall_time = now
+        self._step_ends.append(now)
+        self._step_truth.append(self._imu_truth.copy())
         if len(self._step_ends) > 1000:
             # Nobody is taking samples: keep the last two seconds, not everything.
             del self._step_ends[:500], self._step_truth[:500]
@@ -315,7 +356,11 @@ class World:
         """ADC samples (n, 6) taken since the last call, in :data:`.sensors.CHANNELS` order."""
         if not self._step_ends:
             return np.empty((0, 6), dtype=np.uint16)
-        samples = self.imu.sample_steps(np.array(self._step_ends), np.array(self._step_truth))
+        if len(self._step_ends) == 1:
+            ends, truth = self._step_ends, self._step_truth[0][None, :]
+        else:
+            ends, truth = self._step_ends, np.array(self._step_truth)
+        samples = self.imu.sample_steps(ends, truth)
         self._step_ends.clear()
         self._step_truth.clear()
         return samples
@@ -324,7 +369,7 @@ class World:
         d = self.data
         # Reading MuJoCo's contact list costs more than a physics step; only look when a
         # torso, pelvis or head geom is low enough that it could touch the floor.
-        if d.ncon == 0 or (d.geom_xpos[self._impact_geoms, 2] > self._impact_reach).all():
+        if d.ncon == 0 or (self._geom_z[self._impact_geoms] > self._impact_reach).all():
             return
         pairs = d.contact.geom[:d.ncon]
         hit = np.isin(pairs, self._impact_geoms).any(axis=1) & (pairs == self._floor).any(axis=1)
@@ -406,12 +451,6 @@ class World:
         """Everything that determines the future: time, positions, velocities, setpoints."""
         d = self.data
         return np.concatenate([[d.time], d.qpos, d.qvel, self._setpoint])
-
-
-def _signed_to_rx(value: float) -> int:
-    """A signed speed or load in RX units: magnitude in bits 0-9, bit 10 set when negative."""
-    magnitude = min(1023, round(abs(value)))
-    return magnitude | (0x400 if value < 0 and magnitude else 0)
 
 
 __all__ = ["FALLEN_TILT_DEG", "GroundTruth", "Push", "World"]
