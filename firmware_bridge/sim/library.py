@@ -8,14 +8,17 @@ All calls must come from one thread at a time; the runner owns them while it run
 
 The simulated body plugs in through three more calls: a bus handler (a ctypes callback the
 library calls with every packet the firmware's bus master has finished transmitting), bus
-replies with their start time, and batches of timestamped ADC samples.
+replies with their start time, and batches of timestamped ADC samples. A fourth, where the
+library has it (``has_canned_replies``), leaves standing answers to exact requests with the
+library, which then answers them itself instead of calling the handler; a library built
+before it simply lacks the symbol and every packet takes the callback.
 """
 
 from __future__ import annotations
 
 import ctypes
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +30,8 @@ BUS_HANDLER = ctypes.CFUNCTYPE(
     None, ctypes.c_uint, ctypes.POINTER(ctypes.c_uint8), ctypes.c_size_t, ctypes.c_uint64
 )
 ADC_CHANNELS = 6
+ADC_QUEUE = 1024  # FWSIM_ADC_QUEUE: samples the library holds
+CANNED_MAX = 32  # FWSIM_CANNED_MAX: records per bus
 
 _claim_lock = threading.Lock()
 _claimed_by: SimLibrary | None = None
@@ -67,6 +72,16 @@ class SimLibrary:
         lib.fwsim_adc_feed.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_uint64,
                                        ctypes.c_uint32]
         lib.fwsim_adc_feed.restype = ctypes.c_size_t
+        self._canned = getattr(lib, "fwsim_bus_canned", None)
+        if self._canned is not None:
+            self._canned.argtypes = [ctypes.c_uint, ctypes.c_char_p, ctypes.c_size_t,
+                                     ctypes.c_size_t, ctypes.c_size_t,
+                                     ctypes.POINTER(ctypes.c_uint32), ctypes.c_void_p]
+            self._canned.restype = ctypes.c_int
+            self._canned_tails = lib.fwsim_bus_canned_tails
+            self._canned_tails.argtypes = [ctypes.c_uint, ctypes.c_void_p, ctypes.c_size_t,
+                                           ctypes.c_void_p]
+            self._canned_tails.restype = ctypes.c_int
         self._lib = lib
         self._bus_handler: ctypes._CFuncPtr | None = None  # kept alive while installed
         self._out = ctypes.create_string_buffer(4096)
@@ -150,6 +165,39 @@ class SimLibrary:
         """Queue a status packet whose first byte starts at ``start_us``; False if refused."""
         return self._lib.fwsim_bus_reply(bus, data, len(data), start_us) == 0
 
+    @property
+    def has_canned_replies(self) -> bool:
+        """Whether this build can hold standing answers (:meth:`bus_canned`)."""
+        return self._canned is not None
+
+    def bus_canned(self, bus: int, records: bytes, count: int, request_len: int,
+                   reply_len: int, delays_us: Sequence[int], hits_address: int | None) -> int:
+        """Replace the bus's standing answers with ``count`` records (request bytes, then
+        reply bytes; the reply starting ``delays_us[i]`` after the request's end); ``count``
+        0 removes them. How often each record of the replaced set answered since the last
+        report goes to the uint32 buffer at ``hits_address`` (the caller's, kept alive, room
+        for the replaced count), if given; returns that count."""
+        if self._canned is None:
+            raise SimLibraryError(f"{self.path.name} has no fwsim_bus_canned")
+        if not 0 <= count <= CANNED_MAX or len(records) != count * (request_len + reply_len):
+            raise ValueError(f"bad canned replies: {count} records in {len(records)} bytes")
+        delays = (ctypes.c_uint32 * max(1, count))(*delays_us)
+        n = self._canned(bus, records, count, request_len, reply_len, delays, hits_address)
+        if n < 0:
+            raise SimLibraryError(f"fwsim_bus_canned refused bus {bus} ({count} records)")
+        return int(n)
+
+    def bus_canned_tails(self, bus: int, tails_address: int | None, tail_len: int,
+                         hits_address: int | None) -> int:
+        """Report the standing answers' use since the last report (to ``hits_address``, as
+        :meth:`bus_canned`), then, if ``tails_address`` is given, replace the last
+        ``tail_len`` bytes of every reply with the next ``tail_len`` bytes there (the
+        caller's buffer). Returns the number of records."""
+        n = self._canned_tails(bus, tails_address, tail_len, hits_address)
+        if n < 0:
+            raise SimLibraryError(f"fwsim_bus_canned_tails refused bus {bus} ({tail_len} bytes)")
+        return n
+
     def adc_feed(self, samples: np.ndarray, first_us: int, period_us: int) -> int:
         """Queue ``(n, 6)`` ADC samples, the first at ``first_us``; returns how many fit."""
         block = np.ascontiguousarray(samples, dtype=np.uint16)
@@ -158,3 +206,8 @@ class SimLibrary:
         if len(block) == 0:
             return 0
         return int(self._lib.fwsim_adc_feed(block.ctypes.data, len(block), first_us, period_us))
+
+    def adc_feed_from(self, address: int, count: int, first_us: int, period_us: int) -> int:
+        """:meth:`adc_feed` of ``count`` samples in the caller's C-contiguous ``(n, 6)``
+        uint16 buffer at ``address`` (kept alive by the caller), without checks."""
+        return int(self._lib.fwsim_adc_feed(address, count, first_us, period_us))

@@ -11,6 +11,14 @@ from the next one; present positions read during a step are those at its end (th
 most one step ahead of the firmware). Nothing else crosses: the firmware sees bus bytes and ADC
 counts only, and ground truth comes from the simulator. Given a seed, every run is the same.
 
+The status polls, which are most of the bus traffic, do not come back to Python one by one:
+after every physics step (and after any packet Python handled) the body's standing answers to
+them (:mod:`~firmware_bridge.simbody.polling`, the same bytes and timing the emulated servos
+would produce) are left with the library, which answers matching requests itself; the polls
+so answered are booked back into the emulators before Python handles the next packet and at
+the end of every ``advance_us``. ``canned_replies=False`` (or a library without the call)
+keeps the callback for every packet, the reference the fast path must equal.
+
 Disturbances (``push``, ``reset_standing``, ``lay``) and ``ground_truth`` may be called from
 any thread; a lock serialises them with the stepping.
 """
@@ -24,7 +32,8 @@ from collections.abc import Callable
 import numpy as np
 
 from ..simbody import GroundTruth, World
-from .library import SimLibrary
+from ..simbody.polling import REQUEST_LEN, PollAnswers
+from .library import ADC_CHANNELS, ADC_QUEUE, SimLibrary
 
 
 class SimRobotError(RuntimeError):
@@ -34,7 +43,8 @@ class SimRobotError(RuntimeError):
 class SimRobot:
     """Firmware library + body, advanced together; thread-safe."""
 
-    def __init__(self, library: SimLibrary, *, seed: int = 0) -> None:
+    def __init__(self, library: SimLibrary, *, seed: int = 0,
+                 canned_replies: bool = True) -> None:
         self.library = library
         self.seed = seed
         self.world = World(seed=seed)
@@ -45,6 +55,12 @@ class SimRobot:
         self._adc_period_us = round(self.world.imu.period_s * 1e6)
         self.bus_packets = [0] * len(self.world.buses)
         self.after_step: Callable[[SimRobot], None] | None = None
+        self._polls = (PollAnswers(self.world)
+                       if canned_replies and library.has_canned_replies else None)
+        self._tails_at = self._hits_at = 0  # addresses of the polls' buffers
+        # The ADC samples of a step go to the library from here (a fixed address).
+        self._adc_buffer = np.zeros((ADC_QUEUE, ADC_CHANNELS), dtype=np.uint16)
+        self._adc_buffer_at = self._adc_buffer.ctypes.data
         library.set_bus_handler(self._on_bus_packet)
 
     # --- time -------------------------------------------------------------------------
@@ -56,26 +72,42 @@ class SimRobot:
     def advance_us(self, us: int) -> None:
         """Advance firmware and body by ``us`` microseconds of simulated time."""
         with self._lock:
-            target = self.library.time_us() + us
+            library, polls = self.library, self._polls
+            now = library.time_us()
+            target = now + us
+            if polls is not None and polls.stale():  # tables changed since the last call
+                self._rebuild_answers()
             while True:
                 if self._physics_us < target:
                     self._physics_step()
                 step_end = min(target, self._physics_us)
-                self.library.advance_us(step_end - self.library.time_us())
+                if polls is not None:
+                    self._leave_tails()
+                library.advance_us(step_end - now)
+                now = step_end
                 self._raise_failure()
                 if self.after_step is not None:
                     self.after_step(self)
+                    if polls is not None and polls.stale():
+                        self._rebuild_answers()
                 if step_end >= target:
-                    return
+                    break
+            if polls is not None:
+                self._book_answers()
 
     def _physics_step(self) -> None:
         world = self.world
         first_s = world.imu.next_sample_time_s
         world.step()
         self._physics_us += self.step_us
-        samples = world.take_adc_samples()
+        samples = world.take_adc_samples(self._adc_buffer)
         if len(samples):
-            accepted = self.library.adc_feed(samples, round(first_s * 1e6), self._adc_period_us)
+            first_us = round(first_s * 1e6)
+            if samples.base is self._adc_buffer:
+                accepted = self.library.adc_feed_from(self._adc_buffer_at, len(samples),
+                                                      first_us, self._adc_period_us)
+            else:
+                accepted = self.library.adc_feed(samples, first_us, self._adc_period_us)
             if accepted != len(samples):
                 raise SimRobotError(f"firmware ADC queue full ({accepted}/{len(samples)})")
 
@@ -86,9 +118,52 @@ class SimRobot:
             for reply in self.world.buses[bus].transmit(data, float(end_us)):
                 if not self.library.bus_reply(bus, reply.data, math.ceil(reply.start_us)):
                     raise SimRobotError(f"bus {bus}: firmware refused a reply")
+            if self._polls is not None and self._polls.stale():
+                self._rebuild_answers()  # the packet changed what the servos answer
         except BaseException as exc:
             if self._failure is None:
                 self._failure = exc
+
+    def _rebuild_answers(self) -> None:
+        """New standing answers after a change of the tables: book the old ones' use, give
+        the library the new records and this step's tails."""
+        polls = self._polls
+        assert polls is not None
+        self._book_answers()
+        polls.rebuild()
+        self._tails_at = polls.tails.ctypes.data
+        self._hits_at = polls.hits.ctypes.data
+        given = {r.bus: r for r in polls.buses}
+        for bus in range(len(self.world.buses)):
+            r = given.get(bus)
+            if r is None:
+                self.library.bus_canned(bus, b"", 0, REQUEST_LEN, 0, (), None)
+            else:
+                self.library.bus_canned(bus, r.records, r.count, REQUEST_LEN, r.reply_len,
+                                        r.delays_us, None)
+        self._leave_tails()
+
+    def _leave_tails(self) -> None:
+        """Give the library this step's reply tails (present values, error bits, checksums),
+        taking the use of the last ones."""
+        polls = self._polls
+        assert polls is not None
+        if polls.fill():
+            tail_len = polls.tails.shape[1]
+            for r in polls.buses:
+                self.library.bus_canned_tails(r.bus, self._tails_at + r.start * tail_len,
+                                              tail_len, self._hits_at + r.start * 4)
+            polls.note_hits(filled_sent=True)
+
+    def _book_answers(self) -> None:
+        """Book the polls the library answered so far into the emulators."""
+        polls = self._polls
+        assert polls is not None
+        for r in polls.buses:
+            self.library.bus_canned_tails(r.bus, None, 0, self._hits_at + r.start * 4)
+        polls.note_hits(filled_sent=False)
+        for bus, count in polls.book().items():
+            self.bus_packets[bus] += count
 
     def _raise_failure(self) -> None:
         if self._failure is not None:
@@ -130,4 +205,8 @@ class SimRobot:
 
     def close(self) -> None:
         """Detach from the library (the buses fall silent)."""
-        self.library.set_bus_handler(None)
+        with self._lock:
+            if self._polls is not None:
+                self._book_answers()
+                self._polls = None
+            self.library.set_bus_handler(None)

@@ -85,6 +85,12 @@ class ImuAdc:
         self._increments = np.empty((0, 3))
         self._white = np.empty((0, 6))
         self._draws_used = 0
+        self._zero_bias_of: np.ndarray | None = None
+        self._zero_bias = self._zero
+        self._drift_block = np.zeros((0, 6))
+        self._drift_start = self._drift_chunk = 0
+        self._drift_carry: np.ndarray | None = None
+        self._drift_of: np.ndarray | None = None
 
     @property
     def period_s(self) -> float:
@@ -99,8 +105,8 @@ class ImuAdc:
         """Start sampling at ``time_s`` (after a reset of the world's clock)."""
         self._next_sample_time = time_s
 
-    def sample_steps(self, step_end_s: Sequence[float] | np.ndarray, truth: np.ndarray
-                     ) -> np.ndarray:
+    def sample_steps(self, step_end_s: Sequence[float] | np.ndarray, truth: np.ndarray,
+                     out: np.ndarray | None = None) -> np.ndarray:
         """ADC samples due up to the last physics step, given each step's true values.
 
         ``step_end_s`` (m,) holds the end times of consecutive physics steps, ``truth`` (m, 6)
@@ -108,37 +114,69 @@ class ImuAdc:
         in 2 ms while the ADC samples every 0.25 ms, so a sample takes the value of the step it
         falls in (the noise still differs sample to sample). Returns an ``(n, 6)`` uint16
         array in :data:`CHANNELS` order; ``n`` may be 0. The random stream is consumed one
-        sample at a time, so the samples do not depend on how the steps are batched.
+        sample at a time, so the samples do not depend on how the steps are batched. With
+        ``out`` (uint16, ``(rows, 6)``) the samples are written there if they fit and the
+        returned array is a view of it.
         """
         if len(step_end_s) == 0:
             return np.empty((0, 6), dtype=np.uint16)
         count = math.floor((step_end_s[-1] - self._next_sample_time) / self._period + 1e-9) + 1
         if count <= 0:
             return np.empty((0, 6), dtype=np.uint16)
-        increments, white = self._take_draws(count)
+        at = self._take_draws(count)
+        if self._zero_bias_of is not self.bias_counts:
+            self._zero_bias = self._zero + self.bias_counts
+            self._zero_bias_of = self.bias_counts
         if len(step_end_s) == 1:
             # The common case (one 2 ms physics step at a time): every sample sees one truth.
-            base = self._zero + self.bias_counts + truth[0] * self._scale
+            base = self._zero_bias + truth[0] * self._scale
         else:
             times = self._next_sample_time + self._period * np.arange(count)
             which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
-            base = self._zero + self.bias_counts + truth[which] * self._scale
+            base = self._zero_bias + truth[which] * self._scale
         self._next_sample_time += count * self._period
         # Gyro columns: (base + drift) + noise; accelerometer columns: (base + 0) + noise, which
         # is base + noise exactly.
-        samples = np.zeros((count, 6))
-        drift = samples[:, :3]
-        np.cumsum(increments, axis=0, out=drift)
-        drift += self.gyro_drift_counts
-        self.gyro_drift_counts = drift[-1].copy()
-        samples += base
-        samples += white
+        samples = base + self._drift(at, count)
+        samples += self._white[at:at + count]
         np.rint(samples, out=samples)
         np.maximum(samples, 0.0, out=samples)  # np.clip(samples, 0, ADC_MAX), as ufuncs
         np.minimum(samples, float(ADC_MAX), out=samples)
-        return samples.astype(np.uint16)
+        if out is None or len(out) < count:
+            return samples.astype(np.uint16)
+        np.copyto(out[:count], samples, casting="unsafe")
+        return out[:count]
 
-    def _take_draws(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+    def _drift(self, at: int, count: int) -> np.ndarray:
+        """(count, 6): the gyro bias drift of the samples from draw ``at`` in the gyro columns
+        (zeros in the others), continuing from :attr:`gyro_drift_counts`, which it advances.
+
+        Per call the drift is the running sum of the call's increments plus the drift before
+        it. A block of such calls of the same size is computed at once, in the same additions
+        and order (a running sum within each call, then each call's carry), so bit for bit
+        the same numbers; a call of another size, or anything else unexpected, starts a new
+        block."""
+        block = self._drift_block
+        offset = at - self._drift_start
+        if not (count == self._drift_chunk and self.gyro_drift_counts is self._drift_carry
+                and self._drift_of is self._increments and offset >= 0
+                and offset % count == 0 and offset + count <= len(block)):
+            chunks = max(1, min(256, (len(self._increments) - at) // count))
+            increments = self._increments[at:at + chunks * count].reshape(chunks, count, 3)
+            within = increments.cumsum(axis=1)
+            carries = np.concatenate([self.gyro_drift_counts[None, :], within[:, -1, :]])
+            carries = carries.cumsum(axis=0)[:chunks]
+            block = np.zeros((chunks * count, 6))
+            block[:, :3] = (within + carries[:, None, :]).reshape(chunks * count, 3)
+            self._drift_block, self._drift_start, self._drift_chunk = block, at, count
+            self._drift_of = self._increments
+            offset = 0
+        rows = block[offset:offset + count]
+        self.gyro_drift_counts = self._drift_carry = rows[-1, :3]
+        return rows
+
+    def _take_draws(self, count: int) -> int:
+        """Take ``count`` draws; returns where they start in the scaled draws."""
         if self._draws_used + count > len(self._white):
             fresh = self._rng.standard_normal((max(4096, count), 9))
             self._increments = np.concatenate(
@@ -148,7 +186,7 @@ class ImuAdc:
             self._draws_used = 0
         used = self._draws_used
         self._draws_used += count
-        return self._increments[used:used + count], self._white[used:used + count]
+        return used
 
     def counts_to_physical(self, counts: np.ndarray) -> np.ndarray:
         """Nominal conversion back (no bias): rad/s for gyros, m/s^2 for accelerometers."""

@@ -106,9 +106,11 @@ class World:
         # units = 512 + offset + direction * angle / UNIT_RAD, as Joint.rad_to_units
         self._unit_zero = np.array([512.0 + j.offset_units for j in JOINTS])
         self._unit_gain = self._directions / UNIT_RAD
-        self._speed_gain = self._directions * SPEED_UNIT_RAD_S  # v / (d * S) == (d * v) / S
-        self._load_gain = self._directions * self._max_torque
-        self._present = np.zeros((n, 3), dtype=np.int64)
+        # v / (d * S) == (d * v) / S exactly, d being +-1; the same for the load.
+        self._signed_gain = np.array([self._directions * SPEED_UNIT_RAD_S,
+                                      self._directions * self._max_torque])
+        self._present_float = np.zeros((3, n))
+        self._present = np.zeros((n, 3), dtype="<u2")
         self._present_generation = -1
         #: Counts the changes of the body's state (physics steps, placements): what was sampled
         #: from it at one generation holds until the next.
@@ -116,6 +118,7 @@ class World:
         # Views into MuJoCo's buffers, which stay put for the life of the data.
         d = self.data
         self._ctrl = d.ctrl
+        self._qpos, self._qvel, self._actuator_force = d.qpos, d.qvel, d.actuator_force
         self._xfrc_torso = d.xfrc_applied[self._torso, :3]
         self._xmat = d.xmat
         self._geom_z = d.geom_xpos[:, 2]
@@ -176,39 +179,47 @@ class World:
         position, speed, load = self.present_raw()[self._index_of_servo[id(servo)]].tolist()
         return dxl.PresentState(position, speed, load)
 
+    def samples(self, servo: dxl.ServoEmulator) -> bool:
+        """True if the servo is this world's and its present values are sampled from it."""
+        return id(servo) in self._index_of_servo and servo.sample_state == self._servo_state
+
     def index_of(self, servo: dxl.ServoEmulator) -> int:
         """The servo's place in :data:`.joints.JOINTS` (and in :meth:`present_raw`)."""
         return self._index_of_servo[id(servo)]
 
     def present_raw(self) -> np.ndarray:
-        """Present position, speed and load of every servo in RX units, ``(n, 3)`` int64 in
-        JOINTS order (speed and load: magnitude in bits 0-9, bit 10 set when negative).
+        """Present position, speed and load of every servo in RX units, an ``(n, 3)`` uint16
+        view in JOINTS order (speed and load: magnitude in bits 0-9, bit 10 set when negative).
 
         Sampled once per physics step, for all servos at once: a status query in between
-        sees the state of the last step, as the servo's own sampling would. Do not modify."""
+        sees the state of the last step, as the servo's own sampling would. Read only; the
+        next step overwrites it."""
         if self._present_generation != self.generation:
             self._sample_present()
         return self._present
 
     def _sample_present(self) -> None:
-        d = self.data
-        out = self._present
-        units = self._unit_zero + self._unit_gain * d.qpos[self._qpos_adr]
-        np.rint(units, out=units)
-        np.clip(units, 0, 1023, out=units)
-        out[:, 0] = units
-        # speed = direction * qvel / unit, load = direction * force / max torque * 1023: the
-        # same operations in the same order as one servo at a time, so the same numbers.
-        signed = np.empty((2, len(JOINTS)))
-        np.divide(d.qvel[self._dof_adr], self._speed_gain, out=signed[0])
-        np.divide(d.actuator_force, self._load_gain, out=signed[1])
-        signed[1] *= 1023.0
-        magnitude = np.abs(signed)
-        np.rint(magnitude, out=magnitude)
-        np.minimum(magnitude, 1023.0, out=magnitude)
-        rx = magnitude.astype(np.int64)
-        rx[(signed < 0) & (rx > 0)] |= 0x400
-        out[:, 1:] = rx.T
+        # Rows: position units, speed, load. The same operations in the same order as one
+        # servo at a time (units = zero + gain * angle, speed = direction * qvel / unit, load
+        # = direction * force / max torque * 1023), so bit for bit the same numbers.
+        x = self._present_float
+        np.take(self._qpos, self._qpos_adr, out=x[0])
+        np.take(self._qvel, self._dof_adr, out=x[1])
+        x[2] = self._actuator_force
+        x[0] *= self._unit_gain
+        x[0] += self._unit_zero
+        signed = x[1:]
+        np.divide(signed, self._signed_gain, out=signed)
+        x[2] *= 1023.0
+        # Bit 10 marks a negative value whose magnitude rounds to at least 1, i.e. one below
+        # -0.5 (rint rounds half to even: 0.5 gives 0).
+        negative = signed < -0.5
+        np.abs(signed, out=signed)
+        np.rint(x, out=x)
+        np.minimum(x, 1023.0, out=x)
+        np.maximum(x, 0.0, out=x)  # positions below 0; the magnitudes are not negative
+        np.add(signed, 1024.0, out=signed, where=negative)
+        self._present.T[:] = x
         self._present_generation = self.generation
 
     def servo_for(self, joint_name: str) -> dxl.ServoEmulator:
@@ -352,15 +363,16 @@ class World:
         for _ in range(max(0, round(seconds / self.timestep))):
             self.step()
 
-    def take_adc_samples(self) -> np.ndarray:
-        """ADC samples (n, 6) taken since the last call, in :data:`.sensors.CHANNELS` order."""
+    def take_adc_samples(self, out: np.ndarray | None = None) -> np.ndarray:
+        """ADC samples (n, 6) taken since the last call, in :data:`.sensors.CHANNELS` order
+        (written into ``out`` if given, see :meth:`.sensors.ImuAdc.sample_steps`)."""
         if not self._step_ends:
             return np.empty((0, 6), dtype=np.uint16)
         if len(self._step_ends) == 1:
             ends, truth = self._step_ends, self._step_truth[0][None, :]
         else:
             ends, truth = self._step_ends, np.array(self._step_truth)
-        samples = self.imu.sample_steps(ends, truth)
+        samples = self.imu.sample_steps(ends, truth, out)
         self._step_ends.clear()
         self._step_truth.clear()
         return samples

@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "fwsim.h"
 
+#include <string.h>
 #include <time.h>
 
 #include "fw_app.h"
@@ -34,6 +35,23 @@ typedef struct {
 static sim_adc_sample_t sim_adc_queue[FWSIM_ADC_QUEUE];
 static size_t sim_adc_head;
 static size_t sim_adc_count;
+
+typedef struct {
+    uint8_t request[FWSIM_CANNED_REQUEST];
+    uint8_t reply[FWSIM_CANNED_REPLY];
+    uint32_t delay_us;
+    uint32_t hits;
+} sim_canned_t;
+
+/* Per bus: the host's standing answers to exact requests (see fwsim_bus_canned). */
+typedef struct {
+    size_t count;
+    size_t request_len;
+    size_t reply_len;
+    sim_canned_t records[FWSIM_CANNED_MAX];
+} sim_canned_table_t;
+
+static sim_canned_table_t sim_canned[HOST_BUS_COUNT];
 
 static uint32_t sim_time_us(void)
 {
@@ -70,14 +88,104 @@ static const fw_platform_t sim_platform = {
     host_irq_lock,    host_irq_unlock,    host_image_firmware_build_id, host_image_firmware_regions,
 };
 
+/* A canned reply for this transmission, if the host left one: 1 = answered here. */
+static int sim_bus_canned_answer(unsigned bus, const uint8_t *data, size_t n, uint64_t end)
+{
+    sim_canned_table_t *t = &sim_canned[bus];
+    size_t i;
+    if (n != t->request_len) {
+        return 0;
+    }
+    for (i = 0; i < t->count; i++) {
+        sim_canned_t *r = &t->records[i];
+        if (memcmp(r->request, data, n) == 0) {
+            if (host_bus_deliver(bus, r->reply, t->reply_len, (uint32_t)(end + r->delay_us)) !=
+                0) {
+                return 0; /* the host's own path reports the refusal */
+            }
+            r->hits++;
+            return 1;
+        }
+    }
+    return 0;
+}
+
 /* The host_devices listener: hands the master's packet to the host's servos, in 64-bit time. */
 static void sim_bus_listener(void *ctx, unsigned bus, const uint8_t *data, size_t n,
                              uint32_t end_us)
 {
     uint64_t end = sim_now_us - (uint32_t)((uint32_t)sim_now_us - end_us);
     (void)ctx;
-    if (sim_bus_handler != NULL) {
+    if (sim_bus_handler == NULL || bus >= HOST_BUS_COUNT) {
+        return;
+    }
+    if (!sim_bus_canned_answer(bus, data, n, end)) {
         sim_bus_handler(bus, data, n, end);
+    }
+}
+
+int fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count, size_t request_len,
+                     size_t reply_len, const uint32_t *delays_us, uint32_t *hits_out)
+{
+    sim_canned_table_t *t;
+    size_t i;
+    size_t replaced;
+    if (bus >= HOST_BUS_COUNT) {
+        return -1;
+    }
+    t = &sim_canned[bus];
+    replaced = t->count;
+    for (i = 0; i < replaced && hits_out != NULL; i++) {
+        hits_out[i] = t->records[i].hits;
+    }
+    t->count = 0;
+    if (count > FWSIM_CANNED_MAX || (count > 0 && (records == NULL || delays_us == NULL ||
+                                                   request_len == 0 ||
+                                                   request_len > FWSIM_CANNED_REQUEST ||
+                                                   reply_len > FWSIM_CANNED_REPLY))) {
+        return -1;
+    }
+    for (i = 0; i < count; i++) {
+        const uint8_t *rec = records + i * (request_len + reply_len);
+        sim_canned_t *r = &t->records[i];
+        memcpy(r->request, rec, request_len);
+        memcpy(r->reply, rec + request_len, reply_len);
+        r->delay_us = delays_us[i];
+        r->hits = 0;
+    }
+    t->request_len = request_len;
+    t->reply_len = reply_len;
+    t->count = count;
+    return (int)replaced;
+}
+
+int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
+                           uint32_t *hits_out)
+{
+    sim_canned_table_t *t;
+    size_t i;
+    if (bus >= HOST_BUS_COUNT || tail_len > sim_canned[bus].reply_len) {
+        return -1;
+    }
+    t = &sim_canned[bus];
+    for (i = 0; i < t->count; i++) {
+        sim_canned_t *r = &t->records[i];
+        if (hits_out != NULL) {
+            hits_out[i] = r->hits;
+        }
+        r->hits = 0;
+        if (tails != NULL) {
+            memcpy(r->reply + t->reply_len - tail_len, tails + i * tail_len, tail_len);
+        }
+    }
+    return (int)t->count;
+}
+
+static void sim_canned_clear(void)
+{
+    unsigned bus;
+    for (bus = 0; bus < HOST_BUS_COUNT; bus++) {
+        sim_canned[bus].count = 0;
     }
 }
 
@@ -92,6 +200,7 @@ int fwsim_init(const char *storage_path)
     host_ring_init(&sim_tx, sim_tx_storage, sizeof sim_tx_storage);
     sim_adc_head = 0;
     sim_adc_count = 0;
+    sim_canned_clear();
     host_devices_init(sim_time_us);
     host_bus_set_listener(sim_bus_listener, NULL);
     if (fw_init(&sim_platform) != 0) {
@@ -159,6 +268,7 @@ void fwsim_advance_us(uint32_t us)
 void fwsim_set_bus_handler(fwsim_bus_handler_t handler)
 {
     sim_bus_handler = handler;
+    sim_canned_clear();
 }
 
 int fwsim_bus_reply(unsigned bus, const uint8_t *data, size_t n, uint64_t start_us)

@@ -38,6 +38,31 @@
  *       accel x, y, z), the first taken at first_us and the others every period_us; they are
  *       delivered to the firmware when virtual time reaches them. Returns the samples accepted
  *       (the queue holds FWSIM_ADC_QUEUE).
+ *
+ * Standing replies, so that the host is not called for every poll of its servos:
+ *   int      fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count,
+ *                             size_t request_len, size_t reply_len, const uint32_t *delays_us,
+ *                             uint32_t *hits_out);
+ *       Replaces the bus's table of canned replies with count records (at most
+ *       FWSIM_CANNED_MAX), each request_len request bytes followed by reply_len reply bytes
+ *       (at most FWSIM_CANNED_REQUEST and FWSIM_CANNED_REPLY). A transmission equal to a
+ *       record's request is answered here, the reply's first byte starting delays_us[i] after
+ *       the request's last byte ended, and the handler is not called; anything else (or a
+ *       reply that does not fit the line) still goes to the handler. The host replaces the
+ *       table whenever what its servos would answer changes. The number of times each record
+ *       of the table being replaced answered is written to hits_out[0..n), room for
+ *       FWSIM_CANNED_MAX (may be NULL); returns n, the size of the replaced table, or -1 for
+ *       bad arguments (the table is then empty). count 0 empties the table; fwsim_init and a
+ *       new bus handler do too.
+ *   int      fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
+ *                                   uint32_t *hits_out);
+FWSIM_API int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
+                                     uint32_t *hits_out);
+ *       Reports, like fwsim_bus_canned, how often each record answered since the last report
+ *       (hits_out may be NULL) and then, unless tails is NULL, replaces the last tail_len bytes
+ *       of every record's reply with the next tail_len bytes of tails (the part of a status
+ *       packet that changes between two polls: error, values, checksum). Returns the number
+ *       of records, or -1 for a bad bus or a tail longer than the replies.
  */
 #ifndef FWSIM_H
 #define FWSIM_H
@@ -56,6 +81,9 @@
 #define FWSIM_ADC_CHANNELS 6u
 #define FWSIM_ADC_QUEUE 1024u
 #define FWSIM_POLL_US 50u
+#define FWSIM_CANNED_MAX 32u
+#define FWSIM_CANNED_REQUEST 16u
+#define FWSIM_CANNED_REPLY 64u
 
 typedef void (*fwsim_bus_handler_t)(unsigned bus, const uint8_t *data, size_t n,
                                     uint64_t end_us);
@@ -69,5 +97,10 @@ FWSIM_API void fwsim_set_bus_handler(fwsim_bus_handler_t handler);
 FWSIM_API int fwsim_bus_reply(unsigned bus, const uint8_t *data, size_t n, uint64_t start_us);
 FWSIM_API size_t fwsim_adc_feed(const uint16_t *samples, size_t count, uint64_t first_us,
                                 uint32_t period_us);
+FWSIM_API int fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count,
+                               size_t request_len, size_t reply_len, const uint32_t *delays_us,
+                               uint32_t *hits_out);
+FWSIM_API int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
+                                     uint32_t *hits_out);
 
 #endif /* FWSIM_H */
