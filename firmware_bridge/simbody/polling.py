@@ -70,6 +70,8 @@ class PollAnswers:
         self._rows = np.zeros(0, dtype=np.intp)
         self._first = self._length = 0
         self._torque_on = np.zeros(0, dtype=bool)
+        self._all_rows = self._errors = False
+        self._lowest_overload = 0
         self._overload_at = np.zeros(0, dtype=np.uint16)
         self._static_sum = np.zeros(0, dtype=np.int64)
         self._shown = np.zeros((0, 3), dtype=np.uint16)  # present values the carrier holds
@@ -100,6 +102,9 @@ class PollAnswers:
         self._rows = np.array([self.world.index_of(s) for s in servos], dtype=np.intp)
         self._torque_on = np.array([s.torque_enabled for s in servos], dtype=bool)
         self._overload_at = np.array([max(1, s.torque_limit) for s in servos], dtype=np.uint16)
+        self._lowest_overload = int(self._overload_at.min()) if servos else 0
+        self._all_rows = self._rows.tolist() == list(range(len(self.world.servos)))
+        self._errors = False  # some tail carries an error bit
         self._static_sum = np.array([s.servo_id + self._length + 2 for s in servos],
                                     dtype=np.int64)
         self.tails = np.zeros((len(servos), self._length + 2), dtype=np.uint8)
@@ -116,16 +121,25 @@ class PollAnswers:
         self._generation = self.world.generation
         if not self._servos:
             return True
-        present = self._filled = self.world.present_raw()[self._rows]  # (servos, 3)
+        raw = self.world.present_raw()
+        # (servos, 3), a copy: the world overwrites its samples at the next step.
+        present = self._filled = raw.copy() if self._all_rows else raw[self._rows]
         tails = self.tails
+        total = self._static_sum.copy()
         # ServoEmulator._status_bits: overload while the torque is on and the load reaches
-        # the torque limit.
-        error = (self._torque_on & ((present[:, 2] & 0x3FF) >= self._overload_at)) * np.uint8(
-            dxl.ERR_OVERLOAD)
-        tails[:, 0] = error
+        # the torque limit; looked at servo by servo only when some load is that high.
+        loads = present[:, 2] & 0x3FF
+        if loads.max() >= self._lowest_overload:
+            error = (self._torque_on & (loads >= self._overload_at)) * np.uint8(
+                dxl.ERR_OVERLOAD)
+            tails[:, 0] = error
+            total += error
+            self._errors = True
+        elif self._errors:
+            tails[:, 0] = 0
+            self._errors = False
         data = tails[:, 1:-1]
         data[:] = present.view(np.uint8)[:, self._first:self._first + self._length]
-        total = self._static_sum + error
         total += data.sum(axis=1, dtype=np.int64)
         np.invert(total, out=total)
         tails[:, -1] = total  # the low byte
@@ -163,7 +177,8 @@ class PollAnswers:
                         present[6 * i:6 * i + 6])
                     servo.table[dxl.MOVING] = moving[i]
                     total += count
-            per_bus[records.bus] = total
+            if total:
+                per_bus[records.bus] = total
         self._booked[:] = 0
         return per_bus
 
