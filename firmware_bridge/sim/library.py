@@ -82,6 +82,14 @@ class SimLibrary:
             self._canned_tails.argtypes = [ctypes.c_uint, ctypes.c_void_p, ctypes.c_size_t,
                                            ctypes.c_void_p]
             self._canned_tails.restype = ctypes.c_int
+        self._canned_servos = getattr(lib, "fwsim_bus_canned_servos", None)
+        if self._canned_servos is not None:
+            self._canned_servos.argtypes = [ctypes.c_uint, *[ctypes.c_void_p] * 6,
+                                            ctypes.c_size_t, ctypes.c_size_t]
+            self._canned_servos.restype = ctypes.c_int
+            self._canned_present = lib.fwsim_bus_canned_present
+            self._canned_present.argtypes = [ctypes.c_uint, ctypes.c_void_p]
+            self._canned_present.restype = ctypes.c_int
         self._lib = lib
         self._bus_handler: ctypes._CFuncPtr | None = None  # kept alive while installed
         self._out = ctypes.create_string_buffer(4096)
@@ -196,6 +204,34 @@ class SimLibrary:
         n = self._canned_tails(bus, tails_address, tail_len, hits_address)
         if n < 0:
             raise SimLibraryError(f"fwsim_bus_canned_tails refused bus {bus} ({tail_len} bytes)")
+        return n
+
+    @property
+    def has_live_servos(self) -> bool:
+        """Whether this build computes standing replies itself (:meth:`bus_canned_servos`)."""
+        return self._canned_servos is not None
+
+    def bus_canned_servos(self, bus: int, sources: Sequence[int], index_address: int,
+                          coefficients_address: int, overload_address: int, first: int,
+                          length: int) -> int:
+        """Make the bus's standing answers live servo replies (``fwsim_bus_canned_servos``):
+        ``sources`` the addresses of the position, velocity and force arrays (float64), the
+        others of the records' uint32 indices (3 each), float64 coefficients (4 each) and
+        uint16 overload thresholds, all the caller's and kept alive. Returns the records."""
+        if self._canned_servos is None:
+            raise SimLibraryError(f"{self.path.name} has no fwsim_bus_canned_servos")
+        n = self._canned_servos(bus, *sources, index_address, coefficients_address,
+                                overload_address, first, length)
+        if n < 0:
+            raise SimLibraryError(f"fwsim_bus_canned_servos refused bus {bus}")
+        return n
+
+    def bus_canned_present(self, bus: int, present_address: int) -> int:
+        """The values of each live record's last answer, as uint16 triples, to the caller's
+        buffer at ``present_address``; returns the records."""
+        n = self._canned_present(bus, present_address)
+        if n < 0:
+            raise SimLibraryError(f"fwsim_bus_canned_present refused bus {bus}")
         return n
 
     def adc_feed(self, samples: np.ndarray, first_us: int, period_us: int) -> int:

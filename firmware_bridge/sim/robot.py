@@ -44,7 +44,7 @@ class SimRobot:
     """Firmware library + body, advanced together; thread-safe."""
 
     def __init__(self, library: SimLibrary, *, seed: int = 0,
-                 canned_replies: bool = True) -> None:
+                 canned_replies: bool = True, live_replies: bool = True) -> None:
         self.library = library
         self.seed = seed
         self.world = World(seed=seed)
@@ -57,7 +57,11 @@ class SimRobot:
         self.after_step: Callable[[SimRobot], None] | None = None
         self._polls = (PollAnswers(self.world)
                        if canned_replies and library.has_canned_replies else None)
+        # The library computes the replies' values itself from the body's arrays where it
+        # can; otherwise they are filled with numpy after every step.
+        self._live = self._polls is not None and live_replies and library.has_live_servos
         self._tails_at = self._hits_at = 0  # addresses of the polls' buffers
+        self._present_at = 0
         # The ADC samples of a step go to the library from here (a fixed address).
         self._adc_buffer = np.zeros((ADC_QUEUE, ADC_CHANNELS), dtype=np.uint16)
         self._adc_buffer_at = self._adc_buffer.ctypes.data
@@ -81,7 +85,7 @@ class SimRobot:
                 if self._physics_us < target:
                     self._physics_step()
                 step_end = min(target, self._physics_us)
-                if polls is not None:
+                if polls is not None and not self._live:
                     self._leave_tails()
                 library.advance_us(step_end - now)
                 now = step_end
@@ -141,7 +145,19 @@ class SimRobot:
             else:
                 self.library.bus_canned(bus, r.records, r.count, REQUEST_LEN, r.reply_len,
                                         r.delays_us, None)
-        self._leave_tails()
+        if not self._live:
+            self._leave_tails()
+            return
+        arrays, _, _ = self.world.present_sources()
+        sources = [a.ctypes.data for a in arrays]
+        index, coefficients = polls.live_index.ctypes.data, polls.live_coefficients.ctypes.data
+        overload = polls.live_overload_at.ctypes.data
+        self._present_at = polls.last_present.ctypes.data
+        first, length = polls.polled_range
+        for r in polls.buses:
+            self.library.bus_canned_servos(r.bus, sources, index + r.start * 12,
+                                           coefficients + r.start * 32, overload + r.start * 2,
+                                           first, length)
 
     def _leave_tails(self) -> None:
         """Give the library this step's reply tails (present values, error bits, checksums),
@@ -161,7 +177,12 @@ class SimRobot:
         assert polls is not None
         for r in polls.buses:
             self.library.bus_canned_tails(r.bus, None, 0, self._hits_at + r.start * 4)
-        polls.note_hits(filled_sent=False)
+            if self._live:
+                self.library.bus_canned_present(r.bus, self._present_at + r.start * 6)
+        if self._live:
+            polls.note_live_hits()
+        else:
+            polls.note_hits(filled_sent=False)
         for bus, count in polls.book().items():
             self.bus_packets[bus] += count
 

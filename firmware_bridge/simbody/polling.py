@@ -72,12 +72,19 @@ class PollAnswers:
         self._torque_on = np.zeros(0, dtype=bool)
         self._all_rows = self._errors = False
         self._lowest_overload = 0
+        #: Per record, for a carrier that computes the replies from the world's arrays
+        #: itself: indices (uint32, 3 each) and coefficients (4 each) as
+        #: World.present_sources gives them, the load giving the overload bit (0: never).
+        self.live_index = np.zeros((0, 3), dtype=np.uint32)
+        self.live_coefficients = np.zeros((0, 4))
+        self.live_overload_at = np.zeros(0, dtype=np.uint16)
         self._overload_at = np.zeros(0, dtype=np.uint16)
         self._static_sum = np.zeros(0, dtype=np.int64)
         self._shown = np.zeros((0, 3), dtype=np.uint16)  # present values the carrier holds
         self._filled = self._shown  # and those of the tails filled last
         self._booked = np.zeros(0, dtype=np.int64)  # polls answered, not yet booked
         self._last = np.zeros((0, 3), dtype="<u2")  # present values of each last answer
+        self.last_present = self._last
 
     def stale(self) -> bool:
         """True if the records no longer hold (a table, the polled READ or a bus changed):
@@ -103,6 +110,11 @@ class PollAnswers:
         self._torque_on = np.array([s.torque_enabled for s in servos], dtype=bool)
         self._overload_at = np.array([max(1, s.torque_limit) for s in servos], dtype=np.uint16)
         self._lowest_overload = int(self._overload_at.min()) if servos else 0
+        # For a carrier that computes the replies itself (see live_sources).
+        _, index, coefficients = self.world.present_sources()
+        self.live_index = np.ascontiguousarray(index[self._rows], dtype=np.uint32)
+        self.live_coefficients = np.ascontiguousarray(coefficients[self._rows], dtype=np.float64)
+        self.live_overload_at = np.where(self._torque_on, self._overload_at, 0).astype(np.uint16)
         self._all_rows = self._rows.tolist() == list(range(len(self.world.servos)))
         self._errors = False  # some tail carries an error bit
         self._static_sum = np.array([s.servo_id + self._length + 2 for s in servos],
@@ -112,6 +124,7 @@ class PollAnswers:
         self._booked = np.zeros(len(servos), dtype=np.int64)
         self._last = np.zeros((len(servos), 3), dtype="<u2")
         self._shown = self._filled = self._last.copy()
+        self.last_present = self._last  # written by a carrier that computes the replies
 
     def fill(self) -> bool:
         """Write this step's tails (present values, error bits, checksums); False if they
@@ -144,6 +157,17 @@ class PollAnswers:
         np.invert(total, out=total)
         tails[:, -1] = total  # the low byte
         return True
+
+    @property
+    def polled_range(self) -> tuple[int, int]:
+        """(first byte, length) of the polled range within the six present bytes."""
+        return self._first, self._length
+
+    def note_live_hits(self) -> None:
+        """Take :attr:`hits` of a carrier that computed the replies itself, from the world's
+        state when it answered (:meth:`.world.World.present_sources`), into the polls to
+        book; it wrote each record's last answered values into :attr:`last_present`."""
+        self._booked += self.hits
 
     def note_hits(self, filled_sent: bool) -> None:
         """Take :attr:`hits`, answers given from the tails the carrier held, into the polls

@@ -198,6 +198,16 @@ class World:
             self._sample_present()
         return self._present
 
+    def present_sources(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray,
+                                       np.ndarray]:
+        """How :meth:`present_raw` samples, for someone who samples the same way elsewhere:
+        the arrays (MuJoCo's qpos, qvel and actuator forces, which stay put), per servo the
+        indices into them ``(n, 3)`` and the coefficients ``(n, 4)``: position units = c1 *
+        qpos + c0, speed = qvel / c2, load = force / c3 * 1023 (then rounded and encoded)."""
+        index = np.stack([self._qpos_adr, self._dof_adr, np.arange(len(JOINTS))], axis=1)
+        coefficients = np.stack([self._unit_zero, self._unit_gain, *self._signed_gain], axis=1)
+        return (self._qpos, self._qvel, self._actuator_force), index, coefficients
+
     def _sample_present(self) -> None:
         # Rows: position units, speed, load. The same operations in the same order as one
         # servo at a time (units = zero + gain * angle, speed = direction * qvel / unit, load

@@ -113,13 +113,15 @@ def test_booked_answers_leave_the_statistics_and_tables_of_answered_reads() -> N
     assert servo.table == twin.buses[0].servos[0].table
 
 
-def run_robot(library_path: Path, canned: bool, seconds: float) -> dict[str, object]:
+def run_robot(library_path: Path, canned: bool, seconds: float, live: bool = True
+              ) -> dict[str, object]:
     with SimLibrary.claim(library_path) as library:
-        if canned and not library.has_canned_replies:
-            pytest.fail(f"{library_path} has no fwsim_bus_canned: rebuild the firmware "
+        if canned and not (library.has_canned_replies and library.has_live_servos):
+            pytest.fail(f"{library_path} has no fwsim_bus_canned_servos: rebuild the firmware "
                         "(`.venv/bin/pip install -e .`)")
         library.init(None)
-        robot = SimRobot(library, seed=5, canned_replies=canned)
+        robot = SimRobot(library, seed=5, canned_replies=canned, live_replies=live)
+        assert robot._live == (canned and live)
         try:
             for cycle in range(round(seconds * 100)):
                 if cycle == 50:
@@ -139,10 +141,11 @@ def run_robot(library_path: Path, canned: bool, seconds: float) -> dict[str, obj
             robot.close()
 
 
+@pytest.mark.parametrize("live", [True, False], ids=["values-in-C", "values-by-numpy"])
 def test_a_robot_answering_from_the_library_runs_exactly_as_the_byte_level_one(
-        native_file: Callable[[str], Path]) -> None:
+        native_file: Callable[[str], Path], live: bool) -> None:
     path = native_file(SIM_LIBRARY)
-    fast = run_robot(path, canned=True, seconds=1.5)
+    fast = run_robot(path, canned=True, seconds=1.5, live=live)
     slow = run_robot(path, canned=False, seconds=1.5)
     assert np.array_equal(fast.pop("state"), slow.pop("state"))
     assert fast == slow

@@ -41,6 +41,11 @@ typedef struct {
     uint8_t reply[FWSIM_CANNED_REPLY];
     uint32_t delay_us;
     uint32_t hits;
+    /* Live servos (fwsim_bus_canned_servos): where the present values come from. */
+    uint32_t index[3];
+    double coefficient[4];
+    uint16_t overload_at;
+    uint16_t present[3];
 } sim_canned_t;
 
 /* Per bus: the host's standing answers to exact requests (see fwsim_bus_canned). */
@@ -48,6 +53,11 @@ typedef struct {
     size_t count;
     size_t request_len;
     size_t reply_len;
+    /* Live servos: the host's arrays and the polled bytes of the present values. */
+    const double *source[3];
+    size_t first;
+    size_t length;
+    int live;
     sim_canned_t records[FWSIM_CANNED_MAX];
 } sim_canned_table_t;
 
@@ -88,6 +98,49 @@ static const fw_platform_t sim_platform = {
     host_irq_lock,    host_irq_unlock,    host_image_firmware_build_id, host_image_firmware_regions,
 };
 
+/* Round half to even of 0 <= x < 2^52 without libm (the default rounding mode does it). */
+static double sim_round_even(double x)
+{
+    const double big = 4503599627370496.0; /* 2^52 */
+    volatile double shifted = x + big;
+    return shifted - big;
+}
+
+/* A signed value in RX units: magnitude rounded and capped at 1023, bit 10 when negative. */
+static uint16_t sim_rx_signed(double value)
+{
+    double magnitude = sim_round_even(value < 0.0 ? -value : value);
+    uint16_t out = (uint16_t)(magnitude > 1023.0 ? 1023.0 : magnitude);
+    return (uint16_t)(out | (value < -0.5 ? 0x400u : 0u));
+}
+
+/* A live servo's reply tail from its present values now: error, the polled bytes, checksum,
+ * as the host's emulator computes them. */
+static void sim_canned_live_reply(const sim_canned_table_t *t, sim_canned_t *r)
+{
+    double units = r->coefficient[1] * t->source[0][r->index[0]] + r->coefficient[0];
+    double speed = t->source[1][r->index[1]] / r->coefficient[2];
+    double load = t->source[2][r->index[2]] / r->coefficient[3] * 1023.0;
+    uint8_t bytes[6];
+    uint8_t *tail = r->reply + t->reply_len - (t->length + 2u);
+    unsigned sum = 0;
+    size_t i;
+    units = units < 0.0 ? 0.0 : sim_round_even(units > 1023.5 ? 1023.0 : units);
+    r->present[0] = (uint16_t)(units > 1023.0 ? 1023.0 : units);
+    r->present[1] = sim_rx_signed(speed);
+    r->present[2] = sim_rx_signed(load);
+    for (i = 0; i < 3u; i++) {
+        bytes[2u * i] = (uint8_t)(r->present[i] & 0xFFu);
+        bytes[2u * i + 1u] = (uint8_t)(r->present[i] >> 8);
+    }
+    tail[0] = (r->overload_at != 0u && (r->present[2] & 0x3FFu) >= r->overload_at) ? 0x20u : 0u;
+    memcpy(tail + 1, bytes + t->first, t->length);
+    for (i = 2; i + 1u < t->reply_len; i++) {
+        sum += r->reply[i];
+    }
+    r->reply[t->reply_len - 1u] = (uint8_t)(~sum & 0xFFu);
+}
+
 /* A canned reply for this transmission, if the host left one: 1 = answered here. */
 static int sim_bus_canned_answer(unsigned bus, const uint8_t *data, size_t n, uint64_t end)
 {
@@ -99,6 +152,9 @@ static int sim_bus_canned_answer(unsigned bus, const uint8_t *data, size_t n, ui
     for (i = 0; i < t->count; i++) {
         sim_canned_t *r = &t->records[i];
         if (memcmp(r->request, data, n) == 0) {
+            if (t->live) {
+                sim_canned_live_reply(t, r);
+            }
             if (host_bus_deliver(bus, r->reply, t->reply_len, (uint32_t)(end + r->delay_us)) !=
                 0) {
                 return 0; /* the host's own path reports the refusal */
@@ -155,8 +211,55 @@ int fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count, size_t 
     }
     t->request_len = request_len;
     t->reply_len = reply_len;
+    t->live = 0;
     t->count = count;
     return (int)replaced;
+}
+
+int fwsim_bus_canned_servos(unsigned bus, const double *position, const double *velocity,
+                            const double *force, const uint32_t *index,
+                            const double *coefficients, const uint16_t *overload_at,
+                            size_t first, size_t length)
+{
+    sim_canned_table_t *t;
+    size_t i;
+    if (bus >= HOST_BUS_COUNT) {
+        return -1;
+    }
+    t = &sim_canned[bus];
+    if (position == NULL || velocity == NULL || force == NULL || index == NULL ||
+        coefficients == NULL || overload_at == NULL || length == 0 || first + length > 6u ||
+        t->reply_len != length + 6u) {
+        return -1;
+    }
+    t->source[0] = position;
+    t->source[1] = velocity;
+    t->source[2] = force;
+    t->first = first;
+    t->length = length;
+    for (i = 0; i < t->count; i++) {
+        sim_canned_t *r = &t->records[i];
+        memcpy(r->index, index + 3u * i, sizeof r->index);
+        memcpy(r->coefficient, coefficients + 4u * i, sizeof r->coefficient);
+        r->overload_at = overload_at[i];
+        r->present[0] = r->present[1] = r->present[2] = 0;
+    }
+    t->live = 1;
+    return (int)t->count;
+}
+
+int fwsim_bus_canned_present(unsigned bus, uint16_t *present_out)
+{
+    const sim_canned_table_t *t;
+    size_t i;
+    if (bus >= HOST_BUS_COUNT || present_out == NULL) {
+        return -1;
+    }
+    t = &sim_canned[bus];
+    for (i = 0; i < t->count; i++) {
+        memcpy(present_out + 3u * i, t->records[i].present, sizeof t->records[i].present);
+    }
+    return (int)t->count;
 }
 
 int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,

@@ -56,13 +56,28 @@
  *       new bus handler do too.
  *   int      fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
  *                                   uint32_t *hits_out);
-FWSIM_API int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
-                                     uint32_t *hits_out);
  *       Reports, like fwsim_bus_canned, how often each record answered since the last report
  *       (hits_out may be NULL) and then, unless tails is NULL, replaces the last tail_len bytes
  *       of every record's reply with the next tail_len bytes of tails (the part of a status
  *       packet that changes between two polls: error, values, checksum). Returns the number
  *       of records, or -1 for a bad bus or a tail longer than the replies.
+ *   int      fwsim_bus_canned_servos(unsigned bus, const double *position,
+ *                                    const double *velocity, const double *force,
+ *                                    const uint32_t *index, const double *coefficients,
+ *                                    const uint16_t *overload_at, size_t first, size_t length);
+ *       Makes the bus's records (set by fwsim_bus_canned, replies of length + 6 bytes) live
+ *       Dynamixel status replies to a READ of length bytes from byte first of the present
+ *       position, speed and load: at each answer, record i's values are computed from the
+ *       host's arrays as the host's emulator does (position units = c1 * position[index[3i]]
+ *       + c0, speed = velocity[index[3i+1]] / c2, load = force[index[3i+2]] / c3 * 1023, c =
+ *       coefficients[4i..4i+3]; speed and load as a magnitude rounded half to even and capped
+ *       at 1023 with bit 10 when negative, the position rounded and clipped to 0..1023), the
+ *       overload bit set when overload_at[i] is not 0 and the load magnitude reaches it, the
+ *       checksum recomputed. The arrays stay the host's and must outlive the table (until
+ *       the next fwsim_bus_canned). Returns the number of records, or -1.
+ *   int      fwsim_bus_canned_present(unsigned bus, uint16_t *present_out);
+ *       The present values (position, speed, load) of each live record's last answer, three
+ *       per record; returns the number of records, or -1.
  */
 #ifndef FWSIM_H
 #define FWSIM_H
@@ -102,5 +117,10 @@ FWSIM_API int fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t coun
                                uint32_t *hits_out);
 FWSIM_API int fwsim_bus_canned_tails(unsigned bus, const uint8_t *tails, size_t tail_len,
                                      uint32_t *hits_out);
+FWSIM_API int fwsim_bus_canned_servos(unsigned bus, const double *position,
+                                      const double *velocity, const double *force,
+                                      const uint32_t *index, const double *coefficients,
+                                      const uint16_t *overload_at, size_t first, size_t length);
+FWSIM_API int fwsim_bus_canned_present(unsigned bus, uint16_t *present_out);
 
 #endif /* FWSIM_H */
