@@ -8,9 +8,11 @@ Runs, in one invocation and for the same simulated time:
 * **full**: the real firmware on the body, as ``sim://?realtime=0`` and ``workbench sim run``
   do: physics, the emulated Dynamixel buses, the ADC samples at 4 kHz, the firmware's 10 ms
   ticks; the status polls answered by the library from the body's standing answers
-  (``firmware_bridge.simbody.polling``);
+  (``firmware_bridge.simbody.polling``), their values and the ADC samples computed there from
+  the body's arrays;
 * **full, byte-level**: the same with every bus packet handed to the Python emulators through
-  a ctypes callback (``SimRobot(canned_replies=False)``, the path before the standing answers).
+  a ctypes callback and the samples made with numpy (``SimRobot(canned_replies=False,
+  library_values=False)``, the path before the standing answers).
 
 For each it prints the real-time factor by the wall clock and by the CPU time of the thread
 (``time.thread_time``, what one core spends, less dependent on the machine's load than the
@@ -73,7 +75,7 @@ def firmware_alone(library: SimLibrary, cycles: int) -> Timing:
 def full(library: SimLibrary, cycles: int, canned: bool,
          parts: dict[str, float] | None = None) -> tuple[Timing, float]:
     library.init(None)
-    robot = SimRobot(library, seed=0, canned_replies=canned)
+    robot = SimRobot(library, seed=0, canned_replies=canned, library_values=canned)
     restore = _instrument(robot, parts) if parts is not None else (lambda: None)
     try:
         def run() -> None:
@@ -155,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         slow, slow_queries = full(library, cycles, canned=False)
         if args.breakdown:
             instrumented, _ = full(library, cycles, canned=True, parts=parts)
-        canned = library.has_canned_replies
+        canned = getattr(library, "has_canned_replies", False)  # an older tree has neither
 
     def line(name: str, t: Timing, note: str = "") -> str:
         return (f"  {name:18s} {simulated / t[0]:7.1f}x real time by the wall clock, "

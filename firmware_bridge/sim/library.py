@@ -72,6 +72,11 @@ class SimLibrary:
         lib.fwsim_adc_feed.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_uint64,
                                        ctypes.c_uint32]
         lib.fwsim_adc_feed.restype = ctypes.c_size_t
+        self._adc_sensed = getattr(lib, "fwsim_adc_feed_sensed", None)
+        if self._adc_sensed is not None:
+            self._adc_sensed.argtypes = [*[ctypes.c_void_p] * 5, ctypes.c_size_t,
+                                         ctypes.c_uint64, ctypes.c_uint32]
+            self._adc_sensed.restype = ctypes.c_size_t
         self._canned = getattr(lib, "fwsim_bus_canned", None)
         if self._canned is not None:
             self._canned.argtypes = [ctypes.c_uint, ctypes.c_char_p, ctypes.c_size_t,
@@ -205,6 +210,19 @@ class SimLibrary:
         if n < 0:
             raise SimLibraryError(f"fwsim_bus_canned_tails refused bus {bus} ({tail_len} bytes)")
         return n
+
+    @property
+    def has_adc_model(self) -> bool:
+        """Whether this build computes ADC samples itself (:meth:`adc_feed_sensed`)."""
+        return self._adc_sensed is not None
+
+    def adc_feed_sensed(self, truth: int, offset: int, scale: int, drift: int, noise: int,
+                        count: int, first_us: int, period_us: int) -> int:
+        """``fwsim_adc_feed_sensed``: ``count`` samples computed in the library from the
+        float64 buffers at these addresses (the caller's): truth, offset and scale (6 each),
+        drift and noise (``count`` rows of 6). Returns how many fit."""
+        return int(self._adc_sensed(truth, offset, scale, drift, noise, count, first_us,
+                                    period_us))
 
     @property
     def has_live_servos(self) -> bool:

@@ -44,7 +44,7 @@ class SimRobot:
     """Firmware library + body, advanced together; thread-safe."""
 
     def __init__(self, library: SimLibrary, *, seed: int = 0,
-                 canned_replies: bool = True, live_replies: bool = True) -> None:
+                 canned_replies: bool = True, library_values: bool = True) -> None:
         self.library = library
         self.seed = seed
         self.world = World(seed=seed)
@@ -59,12 +59,17 @@ class SimRobot:
                        if canned_replies and library.has_canned_replies else None)
         # The library computes the replies' values itself from the body's arrays where it
         # can; otherwise they are filled with numpy after every step.
-        self._live = self._polls is not None and live_replies and library.has_live_servos
+        self._live = self._polls is not None and library_values and library.has_live_servos
         self._tails_at = self._hits_at = 0  # addresses of the polls' buffers
         self._present_at = 0
         # The ADC samples of a step go to the library from here (a fixed address).
         self._adc_buffer = np.zeros((ADC_QUEUE, ADC_CHANNELS), dtype=np.uint16)
         self._adc_buffer_at = self._adc_buffer.ctypes.data
+        # The library computes the samples itself from the IMU's truth and noise, if it can.
+        self._adc_in_library = library_values and library.has_adc_model
+        self._truth_at = self.world.imu_truth.ctypes.data
+        self._scale_at = self.world.imu.scale.ctypes.data
+        self._addresses: dict[int, tuple[np.ndarray, int]] = {}
         library.set_bus_handler(self._on_bus_packet)
 
     # --- time -------------------------------------------------------------------------
@@ -104,6 +109,11 @@ class SimRobot:
         first_s = world.imu.next_sample_time_s
         world.step()
         self._physics_us += self.step_us
+        if self._adc_in_library:
+            noise = world.take_adc_noise()
+            if noise is not None:
+                self._feed_sensed(first_s, *noise)
+                return
         samples = world.take_adc_samples(self._adc_buffer)
         if len(samples):
             first_us = round(first_s * 1e6)
@@ -114,6 +124,29 @@ class SimRobot:
                 accepted = self.library.adc_feed(samples, first_us, self._adc_period_us)
             if accepted != len(samples):
                 raise SimRobotError(f"firmware ADC queue full ({accepted}/{len(samples)})")
+
+    def _feed_sensed(self, first_s: float, count: int, drift: np.ndarray, drift_row: int,
+                     noise: np.ndarray, noise_row: int) -> None:
+        """The step's ADC samples computed by the library from the IMU's truth and noise."""
+        if not count:
+            return
+        imu = self.world.imu
+        offset = imu.zero_bias
+        accepted = self.library.adc_feed_sensed(
+            self._truth_at, self._address(offset), self._scale_at,
+            self._address(drift) + drift_row * 48, self._address(noise) + noise_row * 48,
+            count, round(first_s * 1e6), self._adc_period_us)
+        if accepted != count:
+            raise SimRobotError(f"firmware ADC queue full ({accepted}/{count})")
+
+    def _address(self, array: np.ndarray) -> int:
+        """Where a (contiguous, owned) array's data lives; looked up once per array."""
+        known = self._addresses.get(id(array))
+        if known is None or known[0] is not array:
+            if len(self._addresses) > 8:
+                self._addresses.clear()  # the arrays of blocks gone by
+            known = self._addresses[id(array)] = (array, array.ctypes.data)
+        return known[1]
 
     def _on_bus_packet(self, bus: int, data: bytes, end_us: int) -> None:
         # Called from C: an exception here would be printed and lost, so keep it for later.

@@ -124,16 +124,13 @@ class ImuAdc:
         if count <= 0:
             return np.empty((0, 6), dtype=np.uint16)
         at = self._take_draws(count)
-        if self._zero_bias_of is not self.bias_counts:
-            self._zero_bias = self._zero + self.bias_counts
-            self._zero_bias_of = self.bias_counts
         if len(step_end_s) == 1:
             # The common case (one 2 ms physics step at a time): every sample sees one truth.
-            base = self._zero_bias + truth[0] * self._scale
+            base = self.zero_bias + truth[0] * self._scale
         else:
             times = self._next_sample_time + self._period * np.arange(count)
             which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
-            base = self._zero_bias + truth[which] * self._scale
+            base = self.zero_bias + truth[which] * self._scale
         self._next_sample_time += count * self._period
         # Gyro columns: (base + drift) + noise; accelerometer columns: (base + 0) + noise, which
         # is base + noise exactly.
@@ -146,6 +143,34 @@ class ImuAdc:
             return samples.astype(np.uint16)
         np.copyto(out[:count], samples, casting="unsafe")
         return out[:count]
+
+    def noise_step(self, step_end_s: float) -> tuple[int, np.ndarray, int, np.ndarray, int]:
+        """What :meth:`sample_steps` adds for one physics step ending at ``step_end_s``, for
+        a sampler elsewhere: the number of samples due, and their drift (gyro columns, zeros
+        in the others) and white noise as ``(array, first row)`` of ``(rows, 6)`` float64
+        arrays that stay as they are. Sample ``k`` is ``rint((zero_bias + truth * scale +
+        drift[k]) + noise[k])`` clipped to 0..1023 (:attr:`zero_bias`, :attr:`scale`).
+        Consumes the noise as ``sample_steps`` would."""
+        count = math.floor((step_end_s - self._next_sample_time) / self._period + 1e-9) + 1
+        if count <= 0:
+            return 0, self._white, 0, self._white, 0
+        at = self._take_draws(count)
+        self._next_sample_time += count * self._period
+        self._drift(at, count)
+        return count, self._drift_block, at - self._drift_start, self._white, at
+
+    @property
+    def zero_bias(self) -> np.ndarray:
+        """Per channel: the zero level plus this part's bias (counts)."""
+        if self._zero_bias_of is not self.bias_counts:
+            self._zero_bias = self._zero + self.bias_counts
+            self._zero_bias_of = self.bias_counts
+        return self._zero_bias
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Per channel: counts per rad/s (gyros) or per m/s^2 (accelerometers)."""
+        return self._scale
 
     def _drift(self, at: int, count: int) -> np.ndarray:
         """(count, 6): the gyro bias drift of the samples from draw ``at`` in the gyro columns

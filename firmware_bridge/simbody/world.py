@@ -387,6 +387,24 @@ class World:
         self._step_truth.clear()
         return samples
 
+    def take_adc_noise(self) -> tuple[int, np.ndarray, int, np.ndarray, int] | None:
+        """For a sampler elsewhere, right after a single physics step: the noise of the ADC
+        samples it took (:meth:`.sensors.ImuAdc.noise_step`), their true values being
+        :attr:`imu_truth` now. ``None`` if more than one step is pending (then
+        :meth:`take_adc_samples`)."""
+        if len(self._step_ends) != 1:
+            return None
+        end = self._step_ends[0]
+        self._step_ends.clear()
+        self._step_truth.clear()
+        return self.imu.noise_step(end)
+
+    @property
+    def imu_truth(self) -> np.ndarray:
+        """True gyro (rad/s) and accelerometer (m/s^2) values of the last step: a view of
+        MuJoCo's sensor data (it stays put)."""
+        return self._imu_truth
+
     def _watch_contacts(self) -> None:
         d = self.data
         # Reading MuJoCo's contact list costs more than a physics step; only look when a

@@ -116,11 +116,13 @@ def test_booked_answers_leave_the_statistics_and_tables_of_answered_reads() -> N
 def run_robot(library_path: Path, canned: bool, seconds: float, live: bool = True
               ) -> dict[str, object]:
     with SimLibrary.claim(library_path) as library:
-        if canned and not (library.has_canned_replies and library.has_live_servos):
-            pytest.fail(f"{library_path} has no fwsim_bus_canned_servos: rebuild the firmware "
+        if not (library.has_canned_replies and library.has_live_servos
+                and library.has_adc_model):
+            pytest.fail(f"{library_path} has no fwsim_adc_feed_sensed: rebuild the firmware "
                         "(`.venv/bin/pip install -e .`)")
         library.init(None)
-        robot = SimRobot(library, seed=5, canned_replies=canned, live_replies=live)
+        robot = SimRobot(library, seed=5, canned_replies=canned, library_values=live)
+        assert robot._adc_in_library == live
         assert robot._live == (canned and live)
         try:
             for cycle in range(round(seconds * 100)):
@@ -142,11 +144,13 @@ def run_robot(library_path: Path, canned: bool, seconds: float, live: bool = Tru
 
 
 @pytest.mark.parametrize("live", [True, False], ids=["values-in-C", "values-by-numpy"])
+# The byte-level run computes its ADC samples with numpy, the one with values-in-C in the
+# library: the equal trajectories check both the replies and the samples.
 def test_a_robot_answering_from_the_library_runs_exactly_as_the_byte_level_one(
         native_file: Callable[[str], Path], live: bool) -> None:
     path = native_file(SIM_LIBRARY)
     fast = run_robot(path, canned=True, seconds=1.5, live=live)
-    slow = run_robot(path, canned=False, seconds=1.5)
+    slow = run_robot(path, canned=False, seconds=1.5, live=False)  # all in Python
     assert np.array_equal(fast.pop("state"), slow.pop("state"))
     assert fast == slow
     replies = sum(s.replies for s in fast["bus"])  # type: ignore[attr-defined]

@@ -399,6 +399,32 @@ size_t fwsim_adc_feed(const uint16_t *samples, size_t count, uint64_t first_us,
     return k;
 }
 
+size_t fwsim_adc_feed_sensed(const double *truth, const double *offset, const double *scale,
+                             const double *drift, const double *noise, size_t count,
+                             uint64_t first_us, uint32_t period_us)
+{
+    size_t k;
+    if (truth == NULL || offset == NULL || scale == NULL || drift == NULL || noise == NULL) {
+        return 0;
+    }
+    for (k = 0; k < count && sim_adc_count < FWSIM_ADC_QUEUE; k++) {
+        sim_adc_sample_t *s =
+            &sim_adc_queue[(sim_adc_head + sim_adc_count) % FWSIM_ADC_QUEUE];
+        unsigned c;
+        s->at_us = first_us + (uint64_t)period_us * k;
+        for (c = 0; c < FWSIM_ADC_CHANNELS; c++) {
+            double level = offset[c] + truth[c] * scale[c];
+            double value = (level + drift[k * FWSIM_ADC_CHANNELS + c]) +
+                           noise[k * FWSIM_ADC_CHANNELS + c];
+            /* Rounded half to even and clipped to the 10-bit range, as the host does. */
+            value = value < 0.0 ? 0.0 : sim_round_even(value > 2048.0 ? 2048.0 : value);
+            s->values[c] = (uint16_t)(value > 1023.0 ? 1023.0 : value);
+        }
+        sim_adc_count++;
+    }
+    return k;
+}
+
 uint64_t fwsim_time_us(void)
 {
     return sim_now_us;

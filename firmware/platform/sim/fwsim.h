@@ -38,6 +38,14 @@
  *       accel x, y, z), the first taken at first_us and the others every period_us; they are
  *       delivered to the firmware when virtual time reaches them. Returns the samples accepted
  *       (the queue holds FWSIM_ADC_QUEUE).
+ *   size_t   fwsim_adc_feed_sensed(const double *truth, const double *offset,
+ *                                  const double *scale, const double *drift,
+ *                                  const double *noise, size_t count, uint64_t first_us,
+ *                                  uint32_t period_us);
+ *       The same, the samples computed here as the host's sensor model does: channel c of
+ *       sample k is (offset[c] + truth[c] * scale[c] + drift[6k + c]) + noise[6k + c],
+ *       rounded half to even and clipped to 0..1023 (truth: the true values, offset and
+ *       scale: per channel, drift and noise: count rows of 6).
  *
  * Standing replies, so that the host is not called for every poll of its servos:
  *   int      fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count,
@@ -112,6 +120,10 @@ FWSIM_API void fwsim_set_bus_handler(fwsim_bus_handler_t handler);
 FWSIM_API int fwsim_bus_reply(unsigned bus, const uint8_t *data, size_t n, uint64_t start_us);
 FWSIM_API size_t fwsim_adc_feed(const uint16_t *samples, size_t count, uint64_t first_us,
                                 uint32_t period_us);
+FWSIM_API size_t fwsim_adc_feed_sensed(const double *truth, const double *offset,
+                                       const double *scale, const double *drift,
+                                       const double *noise, size_t count, uint64_t first_us,
+                                       uint32_t period_us);
 FWSIM_API int fwsim_bus_canned(unsigned bus, const uint8_t *records, size_t count,
                                size_t request_len, size_t reply_len, const uint32_t *delays_us,
                                uint32_t *hits_out);
