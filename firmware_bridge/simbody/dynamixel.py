@@ -348,15 +348,19 @@ class DynamixelBus:
         """True while part of a packet waits for the rest of its bytes."""
         return bool(self._pending)
 
-    def answered_elsewhere(self, servo: ServoEmulator, count: int, request_len: int) -> None:
-        """Count ``count`` whole requests of ``request_len`` bytes to ``servo``, each answered
-        with one reply, by someone holding this bus's answers (the statistics :meth:`transmit`
-        would have kept)."""
-        self.stats.bytes_in += count * request_len
-        self.stats.packets += count
-        self.stats.replies += count
-        servo.stats.packets += count
-        servo.stats.replies += count
+    def answered_elsewhere(self, answered: list[tuple[ServoEmulator, int]],
+                           request_len: int) -> None:
+        """Count, per ``(servo, count)``, ``count`` whole requests of ``request_len`` bytes
+        to the servo, each answered with one reply, by someone holding this bus's answers
+        (the statistics :meth:`transmit` would have kept)."""
+        total = 0
+        for servo, count in answered:
+            servo.stats.packets += count
+            servo.stats.replies += count
+            total += count
+        self.stats.bytes_in += total * request_len
+        self.stats.packets += total
+        self.stats.replies += total
 
     def transmit(self, data: bytes, last_byte_end_us: float) -> list[Reply]:
         """Bytes the master sent, the last of them finishing at ``last_byte_end_us``.

@@ -190,19 +190,18 @@ class PollAnswers:
         moving = ((self._last[:, 1] & 0x3FF) > 0).tolist()
         per_bus = {}
         for records in self.buses:
-            bus = self.world.buses[records.bus]
-            total = 0
+            answered = []
             for i in range(records.start, records.end):
                 count = booked[i]
                 if count:
                     servo = self._servos[i]
-                    bus.answered_elsewhere(servo, count, REQUEST_LEN)
+                    answered.append((servo, count))
                     servo.table[dxl.PRESENT_POSITION:dxl.PRESENT_LOAD + 2] = (
                         present[6 * i:6 * i + 6])
                     servo.table[dxl.MOVING] = moving[i]
-                    total += count
-            if total:
-                per_bus[records.bus] = total
+            if answered:
+                self.world.buses[records.bus].answered_elsewhere(answered, REQUEST_LEN)
+                per_bus[records.bus] = sum(count for _, count in answered)
         self._booked[:] = 0
         return per_bus
 
