@@ -19,7 +19,7 @@ For each it prints the real-time factor by the wall clock and by the CPU time of
 wall clock), the full runs' cost relative to physics alone, and the status queries per cycle
 the servos answered. ``--breakdown`` adds a table of the full run's CPU time per 10 ms cycle by
 part (physics step, body glue, ADC, standing answers, firmware and bus). Run:
-``PYTHONPATH=. .venv/bin/python bench/sim.py [--seconds S] [--breakdown]``
+``PYTHONPATH=. .venv/bin/python bench/sim.py [--seconds S] [--repeat N] [--breakdown]``
 (``FIRMWARE_BRIDGE_NATIVE`` as for the tests; default: the installed build).
 """
 
@@ -98,7 +98,8 @@ _PARTS = {
     "physics step (mj_step)": [("mujoco", "mj_step")],
     "body glue (World.step around it)": [("world", "step")],
     "ADC samples (noise, feed)": [("world", "take_adc_samples"), ("library", "adc_feed"),
-                                  ("library", "adc_feed_from")],
+                                  ("library", "adc_feed_from"), ("robot", "_feed_sensed"),
+                                  ("world", "take_adc_noise")],
     "standing answers (per step, rebuilds, booking)": [
         ("robot", "_leave_tails"), ("robot", "_rebuild_answers"), ("robot", "_book_answers")],
     "bus packets in Python (emulators)": [("bus0", "transmit"), ("bus1", "transmit")],
@@ -146,15 +147,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds")
     parser.add_argument("--breakdown", action="store_true",
                         help="also a full run with the CPU time per part")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs of each, interleaved; the fastest counts (a loaded machine)")
     args = parser.parse_args(argv)
     cycles = round(args.seconds * 1e6 / CYCLE_US)
     simulated = cycles * CYCLE_US / 1e6
-    physics = physics_alone(simulated)
     parts: dict[str, float] = {}
+    best: dict[str, Timing] = {}
+
+    def keep(name: str, t: Timing) -> None:
+        best[name] = min(best.get(name, t), t, key=lambda x: x[1])
+
     with SimLibrary.claim() as library:
-        firmware = firmware_alone(library, cycles)
-        fast, queries = full(library, cycles, canned=True)
-        slow, slow_queries = full(library, cycles, canned=False)
+        for _ in range(max(1, args.repeat)):
+            keep("physics", physics_alone(simulated))
+            keep("firmware", firmware_alone(library, cycles))
+            timing, queries = full(library, cycles, canned=True)
+            keep("fast", timing)
+            timing, slow_queries = full(library, cycles, canned=False)
+            keep("slow", timing)
+        physics, firmware, fast, slow = (best[k] for k in ("physics", "firmware", "fast", "slow"))
         if args.breakdown:
             instrumented, _ = full(library, cycles, canned=True, parts=parts)
         canned = getattr(library, "has_canned_replies", False)  # an older tree has neither
@@ -164,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{simulated / t[1]:7.1f}x by CPU ({t[1] / cycles * 1e6:5.0f} us CPU per 10 ms "
                 f"cycle){note}")
 
-    print(f"simulated {simulated:g} s ({cycles} firmware ticks), headless, one thread")
+    print(f"simulated {simulated:g} s ({cycles} firmware ticks), headless, one thread"
+          + (f", fastest of {args.repeat}" if args.repeat > 1 else ""))
     print(line("physics alone", physics))
     print(line("firmware alone", firmware, ", silent buses"))
     print(line("full", fast, f"; {fast[1] / physics[1]:.2f}x the CPU of physics alone"
