@@ -87,6 +87,8 @@ class World:
             raise RuntimeError("model layout changed: actuators or IMU sensors out of order")
         # A geom can only touch the floor when its centre is within its bounding radius.
         self._impact_reach = m.geom_rbound[self._impact_geoms] + 0.01
+        self._impact_watch = list(zip(self._impact_geoms.tolist(), self._impact_reach.tolist(),
+                                      strict=True))
         self._fallen_cos = math.cos(math.radians(FALLEN_TILT_DEG))
 
         self._max_torque = np.array([SERVO_SPECS[j.servo_model]["torque"] for j in JOINTS])
@@ -388,10 +390,9 @@ class World:
         return samples
 
     def take_adc_noise(self) -> tuple[int, np.ndarray, int, np.ndarray, int] | None:
-        """For a sampler elsewhere, right after a single physics step: the noise of the ADC
-        samples it took (:meth:`.sensors.ImuAdc.noise_step`), their true values being
-        :attr:`imu_truth` now. ``None`` if more than one step is pending (then
-        :meth:`take_adc_samples`)."""
+        """For a sampler elsewhere, right after one physics step: the noise of its ADC samples
+        (:meth:`.sensors.ImuAdc.noise_step`; truth :attr:`imu_truth`), or ``None`` if more
+        steps are pending (then :meth:`take_adc_samples`)."""
         if len(self._step_ends) != 1:
             return None
         end = self._step_ends[0]
@@ -401,15 +402,17 @@ class World:
 
     @property
     def imu_truth(self) -> np.ndarray:
-        """True gyro (rad/s) and accelerometer (m/s^2) values of the last step: a view of
-        MuJoCo's sensor data (it stays put)."""
+        """The last step's true gyro and accelerometer values: a view of MuJoCo's (fixed)."""
         return self._imu_truth
 
     def _watch_contacts(self) -> None:
         d = self.data
         # Reading MuJoCo's contact list costs more than a physics step; only look when a
         # torso, pelvis or head geom is low enough that it could touch the floor.
-        if d.ncon == 0 or (self._geom_z[self._impact_geoms] > self._impact_reach).all():
+        if d.ncon == 0:
+            return
+        z = self._geom_z
+        if all(z[g] > reach for g, reach in self._impact_watch):
             return
         pairs = d.contact.geom[:d.ncon]
         hit = np.isin(pairs, self._impact_geoms).any(axis=1) & (pairs == self._floor).any(axis=1)
