@@ -12,6 +12,7 @@ the ``mujoco`` metapackage, which would add a studio, a WebAssembly bundle, glfw
 from __future__ import annotations
 
 from .joints import JOINT_NAMES, JOINTS, standing_pose
-from .world import GroundTruth, World
+from .records import GroundTruth
+from .world import World
 
 __all__ = ["JOINTS", "JOINT_NAMES", "GroundTruth", "World", "standing_pose"]

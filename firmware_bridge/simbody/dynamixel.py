@@ -258,7 +258,8 @@ class ServoEmulator:
         t[GOAL_POSITION] = clamped & 0xFF
         t[GOAL_POSITION + 1] = clamped >> 8
         self.goal_only = True
-        self._notify_command()
+        if self.on_command is not None:
+            self.on_command(self)
         return ERR_ANGLE if clamped != goal else 0
 
     def _sync_write(self, params: bytes) -> None:

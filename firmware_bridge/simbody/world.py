@@ -15,7 +15,6 @@ from seeded generators).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -23,42 +22,13 @@ import numpy as np
 from . import dynamixel as dxl
 from .joints import JOINTS, UNIT_RAD, pose_vector, standing_pose
 from .model import FOOT_GEOMS, IMPACT_GEOMS, SERVO_SPECS, BodyDimensions, humanoid_xml
+from .records import GroundTruth, Push
 from .sensors import ImuAdc, ImuAdcSpec
 
 #: Moving-speed unit of the RX series: 0.111 rpm.
 SPEED_UNIT_RAD_S = 0.111 * 2.0 * math.pi / 60.0
 #: Torso tilt beyond which the robot counts as fallen even before it touches the ground.
 FALLEN_TILT_DEG = 60.0
-
-
-@dataclass(frozen=True)
-class GroundTruth:
-    time_s: float
-    torso_position: tuple[float, float, float]  # m, world frame
-    torso_quaternion: tuple[float, float, float, float]  # w, x, y, z
-    roll_deg: float
-    pitch_deg: float  # positive: leaning forward
-    yaw_deg: float
-    tilt_deg: float  # angle between the torso's up axis and the vertical
-    height_m: float  # of the pelvis centre above the floor
-    left_foot_contact: bool
-    right_foot_contact: bool
-    fallen: bool
-    fall_time_s: float | None  # first time fallen since the last reset, None if not
-    impact_time_s: float | None  # first ground contact of torso, pelvis or head since reset
-
-
-@dataclass(frozen=True)
-class Push:
-    force: np.ndarray  # N, world frame, once fully risen
-    start_s: float
-    end_s: float
-    rise_s: float = 0.0  # the force grows linearly from 0 over this time, then holds
-
-    def force_at(self, time_s: float) -> np.ndarray:
-        if self.rise_s <= 0.0 or time_s >= self.start_s + self.rise_s:
-            return self.force
-        return self.force * ((time_s - self.start_s) / self.rise_s)
 
 
 class World:
@@ -108,6 +78,7 @@ class World:
         # units = 512 + offset + direction * angle / UNIT_RAD, as Joint.rad_to_units
         self._unit_zero = np.array([512.0 + j.offset_units for j in JOINTS])
         self._unit_gain = self._directions / UNIT_RAD
+        self._goal_units = [(512 + j.offset_units, j.direction * UNIT_RAD) for j in JOINTS]
         # v / (d * S) == (d * v) / S exactly, d being +-1; the same for the load.
         self._signed_gain = np.array([self._directions * SPEED_UNIT_RAD_S,
                                       self._directions * self._max_torque])
@@ -148,11 +119,14 @@ class World:
 
     def _servo_commanded(self, servo: dxl.ServoEmulator) -> None:
         i = self._index_of_servo[id(servo)]
-        j = JOINTS[i]
         if servo.goal_only and self._drive_state[i] is not None:
             # Only the goal moved (every cycle's SYNC_WRITE): the rest needs no recomputing.
-            self._goal[i] = j.units_to_rad(servo.goal_position)
+            # Joint.units_to_rad, d * (units - zero) * unit == (units - zero) * (d * unit).
+            t = servo.table
+            zero, gain = self._goal_units[i]
+            self._goal[i] = ((t[dxl.GOAL_POSITION] | t[dxl.GOAL_POSITION + 1] << 8) - zero) * gain
             return
+        j = JOINTS[i]
         table = servo.table
         drive = bytes(table[dxl.TORQUE_ENABLE:dxl.TORQUE_ENABLE + 1]) + bytes(
             table[dxl.MOVING_SPEED:dxl.TORQUE_LIMIT + 2]) + bytes(
