@@ -7,9 +7,9 @@ counts (:mod:`.sensors`), and the :class:`World` that steps them together and re
 truth (:mod:`.world`, its records in :mod:`.records`); :mod:`.polling` turns the servos'
 answers to the bus master's status polls into standing answers someone else can give. The
 firmware's ``sim`` platform connects its own bus master and ADC driver to these; nothing here
-imports Qt. Physics comes
-from the ``mujoco-core`` distribution (``import mujoco``, numpy its only dependency) rather than
-the ``mujoco`` metapackage, which would add a studio, a WebAssembly bundle, glfw and PyOpenGL.
+imports Qt. Physics comes from the ``mujoco-core`` distribution (``import mujoco``, numpy its
+only dependency) rather than the ``mujoco`` metapackage, which would add a studio, a WebAssembly
+bundle, glfw and PyOpenGL.
 """
 
 from __future__ import annotations
