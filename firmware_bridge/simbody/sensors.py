@@ -13,6 +13,7 @@ construction, so a seed fixes every sample.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,9 +79,18 @@ class ImuAdc:
         self._next_sample_time = 0.0
         # Normal draws are made in blocks and handed out in order: the same stream as drawing
         # them sample by sample (a Generator's normals do not depend on the request sizes),
-        # without the per-call cost of the generator for every 2 ms physics step.
-        self._draws = np.empty((0, 9))
+        # without the per-call cost of the generator for every 2 ms physics step. They are
+        # kept already scaled (drift increments, white noise): element by element, the same
+        # products as scaling them sample by sample.
+        self._increments = np.empty((0, 3))
+        self._white = np.empty((0, 6))
         self._draws_used = 0
+        self._zero_bias_of: np.ndarray | None = None
+        self._zero_bias = self._zero
+        self._drift_block = np.zeros((0, 6))
+        self._drift_start = self._drift_chunk = 0
+        self._drift_carry: np.ndarray | None = None
+        self._drift_of: np.ndarray | None = None
 
     @property
     def period_s(self) -> float:
@@ -95,7 +105,8 @@ class ImuAdc:
         """Start sampling at ``time_s`` (after a reset of the world's clock)."""
         self._next_sample_time = time_s
 
-    def sample_steps(self, step_end_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    def sample_steps(self, step_end_s: Sequence[float] | np.ndarray, truth: np.ndarray,
+                     out: np.ndarray | None = None) -> np.ndarray:
         """ADC samples due up to the last physics step, given each step's true values.
 
         ``step_end_s`` (m,) holds the end times of consecutive physics steps, ``truth`` (m, 6)
@@ -103,42 +114,104 @@ class ImuAdc:
         in 2 ms while the ADC samples every 0.25 ms, so a sample takes the value of the step it
         falls in (the noise still differs sample to sample). Returns an ``(n, 6)`` uint16
         array in :data:`CHANNELS` order; ``n`` may be 0. The random stream is consumed one
-        sample at a time, so the samples do not depend on how the steps are batched.
+        sample at a time, so the samples do not depend on how the steps are batched. With
+        ``out`` (uint16, ``(rows, 6)``) the samples are written there if they fit and the
+        returned array is a view of it.
         """
         if len(step_end_s) == 0:
             return np.empty((0, 6), dtype=np.uint16)
         count = math.floor((step_end_s[-1] - self._next_sample_time) / self._period + 1e-9) + 1
         if count <= 0:
             return np.empty((0, 6), dtype=np.uint16)
-        draws = self._take_draws(count)
+        at = self._take_draws(count)
         if len(step_end_s) == 1:
             # The common case (one 2 ms physics step at a time): every sample sees one truth.
-            base = self._zero + self.bias_counts + truth[0] * self._scale
+            base = self.zero_bias + truth[0] * self._scale
         else:
             times = self._next_sample_time + self._period * np.arange(count)
             which = np.minimum(np.searchsorted(step_end_s, times - 1e-12), len(step_end_s) - 1)
-            base = self._zero + self.bias_counts + truth[which] * self._scale
+            base = self.zero_bias + truth[which] * self._scale
         self._next_sample_time += count * self._period
-        drift = np.cumsum(draws[:, :3] * self._drift_step, axis=0)
-        drift += self.gyro_drift_counts
-        self.gyro_drift_counts = drift[-1].copy()
-        samples = np.empty((count, 6))
-        samples[:] = base
-        samples[:, :3] += drift
-        samples += draws[:, 3:] * self._noise
+        # Gyro columns: (base + drift) + noise; accelerometer columns: (base + 0) + noise, which
+        # is base + noise exactly.
+        samples = base + self._drift(at, count)
+        samples += self._white[at:at + count]
         np.rint(samples, out=samples)
-        np.clip(samples, 0, ADC_MAX, out=samples)
-        return samples.astype(np.uint16)
+        np.maximum(samples, 0.0, out=samples)  # np.clip(samples, 0, ADC_MAX), as ufuncs
+        np.minimum(samples, float(ADC_MAX), out=samples)
+        if out is None or len(out) < count:
+            return samples.astype(np.uint16)
+        np.copyto(out[:count], samples, casting="unsafe")
+        return out[:count]
 
-    def _take_draws(self, count: int) -> np.ndarray:
-        if self._draws_used + count > len(self._draws):
-            left = self._draws[self._draws_used:]
+    def noise_step(self, step_end_s: float) -> tuple[int, np.ndarray, int, np.ndarray, int]:
+        """What :meth:`sample_steps` adds for one physics step ending at ``step_end_s``, for
+        a sampler elsewhere: the number of samples due, and their drift (gyro columns, zeros
+        in the others) and white noise as ``(array, first row)`` of ``(rows, 6)`` float64
+        arrays that stay as they are. Sample ``k`` is ``rint((zero_bias + truth * scale +
+        drift[k]) + noise[k])`` clipped to 0..1023 (:attr:`zero_bias`, :attr:`scale`).
+        Consumes the noise as ``sample_steps`` would."""
+        count = math.floor((step_end_s - self._next_sample_time) / self._period + 1e-9) + 1
+        if count <= 0:
+            return 0, self._white, 0, self._white, 0
+        at = self._take_draws(count)
+        self._next_sample_time += count * self._period
+        self._drift(at, count)
+        return count, self._drift_block, at - self._drift_start, self._white, at
+
+    @property
+    def zero_bias(self) -> np.ndarray:
+        """Per channel: the zero level plus this part's bias (counts)."""
+        if self._zero_bias_of is not self.bias_counts:
+            self._zero_bias = self._zero + self.bias_counts
+            self._zero_bias_of = self.bias_counts
+        return self._zero_bias
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Per channel: counts per rad/s (gyros) or per m/s^2 (accelerometers)."""
+        return self._scale
+
+    def _drift(self, at: int, count: int) -> np.ndarray:
+        """(count, 6): the gyro bias drift of the samples from draw ``at`` in the gyro columns
+        (zeros in the others), continuing from :attr:`gyro_drift_counts`, which it advances.
+
+        Per call the drift is the running sum of the call's increments plus the drift before
+        it. A block of such calls of the same size is computed at once, in the same additions
+        and order (a running sum within each call, then each call's carry), so bit for bit
+        the same numbers; a call of another size, or anything else unexpected, starts a new
+        block."""
+        block = self._drift_block
+        offset = at - self._drift_start
+        if not (count == self._drift_chunk and self.gyro_drift_counts is self._drift_carry
+                and self._drift_of is self._increments and offset >= 0
+                and offset % count == 0 and offset + count <= len(block)):
+            chunks = max(1, min(256, (len(self._increments) - at) // count))
+            increments = self._increments[at:at + chunks * count].reshape(chunks, count, 3)
+            within = increments.cumsum(axis=1)
+            carries = np.concatenate([self.gyro_drift_counts[None, :], within[:, -1, :]])
+            carries = carries.cumsum(axis=0)[:chunks]
+            block = np.zeros((chunks * count, 6))
+            block[:, :3] = (within + carries[:, None, :]).reshape(chunks * count, 3)
+            self._drift_block, self._drift_start, self._drift_chunk = block, at, count
+            self._drift_of = self._increments
+            offset = 0
+        rows = block[offset:offset + count]
+        self.gyro_drift_counts = self._drift_carry = rows[-1, :3]
+        return rows
+
+    def _take_draws(self, count: int) -> int:
+        """Take ``count`` draws; returns where they start in the scaled draws."""
+        if self._draws_used + count > len(self._white):
             fresh = self._rng.standard_normal((max(4096, count), 9))
-            self._draws = np.concatenate([left, fresh])
+            self._increments = np.concatenate(
+                [self._increments[self._draws_used:], fresh[:, :3] * self._drift_step])
+            self._white = np.concatenate(
+                [self._white[self._draws_used:], fresh[:, 3:] * self._noise])
             self._draws_used = 0
-        out = self._draws[self._draws_used:self._draws_used + count]
+        used = self._draws_used
         self._draws_used += count
-        return out
+        return used
 
     def counts_to_physical(self, counts: np.ndarray) -> np.ndarray:
         """Nominal conversion back (no bias): rad/s for gyros, m/s^2 for accelerometers."""

@@ -15,7 +15,6 @@ from seeded generators).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -23,42 +22,13 @@ import numpy as np
 from . import dynamixel as dxl
 from .joints import JOINTS, UNIT_RAD, pose_vector, standing_pose
 from .model import FOOT_GEOMS, IMPACT_GEOMS, SERVO_SPECS, BodyDimensions, humanoid_xml
+from .records import GroundTruth, Push
 from .sensors import ImuAdc, ImuAdcSpec
 
 #: Moving-speed unit of the RX series: 0.111 rpm.
 SPEED_UNIT_RAD_S = 0.111 * 2.0 * math.pi / 60.0
 #: Torso tilt beyond which the robot counts as fallen even before it touches the ground.
 FALLEN_TILT_DEG = 60.0
-
-
-@dataclass(frozen=True)
-class GroundTruth:
-    time_s: float
-    torso_position: tuple[float, float, float]  # m, world frame
-    torso_quaternion: tuple[float, float, float, float]  # w, x, y, z
-    roll_deg: float
-    pitch_deg: float  # positive: leaning forward
-    yaw_deg: float
-    tilt_deg: float  # angle between the torso's up axis and the vertical
-    height_m: float  # of the pelvis centre above the floor
-    left_foot_contact: bool
-    right_foot_contact: bool
-    fallen: bool
-    fall_time_s: float | None  # first time fallen since the last reset, None if not
-    impact_time_s: float | None  # first ground contact of torso, pelvis or head since reset
-
-
-@dataclass(frozen=True)
-class Push:
-    force: np.ndarray  # N, world frame, once fully risen
-    start_s: float
-    end_s: float
-    rise_s: float = 0.0  # the force grows linearly from 0 over this time, then holds
-
-    def force_at(self, time_s: float) -> np.ndarray:
-        if self.rise_s <= 0.0 or time_s >= self.start_s + self.rise_s:
-            return self.force
-        return self.force * ((time_s - self.start_s) / self.rise_s)
 
 
 class World:
@@ -87,6 +57,8 @@ class World:
             raise RuntimeError("model layout changed: actuators or IMU sensors out of order")
         # A geom can only touch the floor when its centre is within its bounding radius.
         self._impact_reach = m.geom_rbound[self._impact_geoms] + 0.01
+        self._impact_watch = list(zip(self._impact_geoms.tolist(), self._impact_reach.tolist(),
+                                      strict=True))
         self._fallen_cos = math.cos(math.radians(FALLEN_TILT_DEG))
 
         self._max_torque = np.array([SERVO_SPECS[j.servo_model]["torque"] for j in JOINTS])
@@ -96,6 +68,7 @@ class World:
         self._setpoint = np.zeros(n)
         self._speed_limit = self._max_speed.copy()
         self._speed_step = self._speed_limit * self.timestep
+        self._neg_speed_step = -self._speed_step
         self._delta = np.zeros(n)
         self._force_limit = np.zeros(n)
         self._index_of_servo: dict[int, int] = {}
@@ -105,8 +78,24 @@ class World:
         # units = 512 + offset + direction * angle / UNIT_RAD, as Joint.rad_to_units
         self._unit_zero = np.array([512.0 + j.offset_units for j in JOINTS])
         self._unit_gain = self._directions / UNIT_RAD
-        self._present: list[dxl.PresentState | None] = []
-        self._present_time = math.nan
+        self._goal_units = [(512 + j.offset_units, j.direction * UNIT_RAD) for j in JOINTS]
+        # v / (d * S) == (d * v) / S exactly, d being +-1; the same for the load.
+        self._signed_gain = np.array([self._directions * SPEED_UNIT_RAD_S,
+                                      self._directions * self._max_torque])
+        self._present_float = np.zeros((3, n))
+        self._present = np.zeros((n, 3), dtype="<u2")
+        self._present_generation = -1
+        #: Counts the changes of the body's state (physics steps, placements): what was sampled
+        #: from it at one generation holds until the next.
+        self.generation = 0
+        # Views into MuJoCo's buffers, which stay put for the life of the data.
+        d = self.data
+        self._ctrl = d.ctrl
+        self._qpos, self._qvel, self._actuator_force = d.qpos, d.qvel, d.actuator_force
+        self._xfrc_torso = d.xfrc_applied[self._torso, :3]
+        self._xmat = d.xmat
+        self._geom_z = d.geom_xpos[:, 2]
+        self._imu_truth = d.sensordata[:6]
 
         self.buses = [dxl.DynamixelBus([]), dxl.DynamixelBus([])]
         for index, j in enumerate(JOINTS):
@@ -130,11 +119,14 @@ class World:
 
     def _servo_commanded(self, servo: dxl.ServoEmulator) -> None:
         i = self._index_of_servo[id(servo)]
-        j = JOINTS[i]
         if servo.goal_only and self._drive_state[i] is not None:
             # Only the goal moved (every cycle's SYNC_WRITE): the rest needs no recomputing.
-            self._goal[i] = j.units_to_rad(servo.goal_position)
+            # Joint.units_to_rad, d * (units - zero) * unit == (units - zero) * (d * unit).
+            t = servo.table
+            zero, gain = self._goal_units[i]
+            self._goal[i] = ((t[dxl.GOAL_POSITION] | t[dxl.GOAL_POSITION + 1] << 8) - zero) * gain
             return
+        j = JOINTS[i]
         table = servo.table
         drive = bytes(table[dxl.TORQUE_ENABLE:dxl.TORQUE_ENABLE + 1]) + bytes(
             table[dxl.MOVING_SPEED:dxl.TORQUE_LIMIT + 2]) + bytes(
@@ -149,6 +141,7 @@ class World:
         self._speed_limit[i] = (self._max_speed[i] if speed == 0
                                 else min(self._max_speed[i], speed * SPEED_UNIT_RAD_S))
         self._speed_step[i] = self._speed_limit[i] * self.timestep
+        self._neg_speed_step[i] = -self._speed_step[i]
         limit = min(servo.torque_limit, servo.get16(dxl.MAX_TORQUE)) / 1023.0
         self._force_limit[i] = self._max_torque[i] * limit if servo.torque_enabled else 0.0
         self.model.actuator_forcerange[self._actuator[i]] = (-self._force_limit[i],
@@ -158,23 +151,62 @@ class World:
             self._setpoint[i] = self.data.qpos[self._qpos_adr[i]]
 
     def _servo_state(self, servo: dxl.ServoEmulator) -> dxl.PresentState:
-        """Present position, speed and load of one servo, sampled once per physics step (a
-        status query in between sees the state of the last step, as the servo's own sampling
-        would)."""
-        i = self._index_of_servo[id(servo)]
-        d = self.data
-        if self._present_time != d.time:
-            self._present = [None] * len(JOINTS)
-            self._present_time = float(d.time)
-        state = self._present[i]
-        if state is None:
-            units = self._unit_zero[i] + self._unit_gain[i] * d.qpos[self._qpos_adr[i]]
-            speed = self._directions[i] * d.qvel[self._dof_adr[i]] / SPEED_UNIT_RAD_S
-            load = self._directions[i] * d.actuator_force[i] / self._max_torque[i] * 1023.0
-            state = self._present[i] = dxl.PresentState(
-                int(min(1023, max(0, round(float(units))))), _signed_to_rx(float(speed)),
-                _signed_to_rx(float(load)))
-        return state
+        """Present position, speed and load of one servo (see :meth:`present_raw`)."""
+        position, speed, load = self.present_raw()[self._index_of_servo[id(servo)]].tolist()
+        return dxl.PresentState(position, speed, load)
+
+    def samples(self, servo: dxl.ServoEmulator) -> bool:
+        """True if the servo is this world's and its present values are sampled from it."""
+        return id(servo) in self._index_of_servo and servo.sample_state == self._servo_state
+
+    def index_of(self, servo: dxl.ServoEmulator) -> int:
+        """The servo's place in :data:`.joints.JOINTS` (and in :meth:`present_raw`)."""
+        return self._index_of_servo[id(servo)]
+
+    def present_raw(self) -> np.ndarray:
+        """Present position, speed and load of every servo in RX units, an ``(n, 3)`` uint16
+        view in JOINTS order (speed and load: magnitude in bits 0-9, bit 10 set when negative).
+
+        Sampled once per physics step, for all servos at once: a status query in between
+        sees the state of the last step, as the servo's own sampling would. Read only; the
+        next step overwrites it."""
+        if self._present_generation != self.generation:
+            self._sample_present()
+        return self._present
+
+    def present_sources(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray,
+                                       np.ndarray]:
+        """How :meth:`present_raw` samples, for someone who samples the same way elsewhere:
+        the arrays (MuJoCo's qpos, qvel and actuator forces, which stay put), per servo the
+        indices into them ``(n, 3)`` and the coefficients ``(n, 4)``: position units = c1 *
+        qpos + c0, speed = qvel / c2, load = force / c3 * 1023 (then rounded and encoded)."""
+        index = np.stack([self._qpos_adr, self._dof_adr, np.arange(len(JOINTS))], axis=1)
+        coefficients = np.stack([self._unit_zero, self._unit_gain, *self._signed_gain], axis=1)
+        return (self._qpos, self._qvel, self._actuator_force), index, coefficients
+
+    def _sample_present(self) -> None:
+        # Rows: position units, speed, load. The same operations in the same order as one
+        # servo at a time (units = zero + gain * angle, speed = direction * qvel / unit, load
+        # = direction * force / max torque * 1023), so bit for bit the same numbers.
+        x = self._present_float
+        np.take(self._qpos, self._qpos_adr, out=x[0])
+        np.take(self._qvel, self._dof_adr, out=x[1])
+        x[2] = self._actuator_force
+        x[0] *= self._unit_gain
+        x[0] += self._unit_zero
+        signed = x[1:]
+        np.divide(signed, self._signed_gain, out=signed)
+        x[2] *= 1023.0
+        # Bit 10 marks a negative value whose magnitude rounds to at least 1, i.e. one below
+        # -0.5 (rint rounds half to even: 0.5 gives 0).
+        negative = signed < -0.5
+        np.abs(signed, out=signed)
+        np.rint(x, out=x)
+        np.minimum(x, 1023.0, out=x)
+        np.maximum(x, 0.0, out=x)  # positions below 0; the magnitudes are not negative
+        np.add(signed, 1024.0, out=signed, where=negative)
+        self._present.T[:] = x
+        self._present_generation = self.generation
 
     def servo_for(self, joint_name: str) -> dxl.ServoEmulator:
         for j, servo in zip(JOINTS, self.servos, strict=True):
@@ -220,7 +252,7 @@ class World:
         self.data.ctrl[:] = self._setpoint
         mujoco.mj_forward(self.model, self.data)
         self._push = None
-        self._present_time = math.nan
+        self.generation += 1
         self.data.xfrc_applied[:] = 0.0
         self._fall_time = None
         self._impact_time = None
@@ -284,24 +316,30 @@ class World:
     def step(self) -> None:
         """One physics step."""
         d = self.data
-        np.clip(self._goal - self._setpoint, -self._speed_step, self._speed_step,
-                out=self._delta)
-        self._setpoint += self._delta
-        d.ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
+        delta = self._delta
+        # np.clip(goal - setpoint, -step, step), as its two halves (no wrapper per call).
+        np.subtract(self._goal, self._setpoint, out=delta)
+        np.maximum(delta, self._neg_speed_step, out=delta)
+        np.minimum(delta, self._speed_step, out=delta)
+        self._setpoint += delta
+        self._ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
         if self._push is not None:
-            if self._push.start_s <= d.time < self._push.end_s - 1e-9:
-                d.xfrc_applied[self._torso, :3] = self._push.force_at(float(d.time))
+            now = d.time
+            if self._push.start_s <= now < self._push.end_s - 1e-9:
+                self._xfrc_torso[:] = self._push.force_at(now)
             else:
-                d.xfrc_applied[self._torso, :3] = 0.0
-                if d.time >= self._push.end_s - 1e-9:
+                self._xfrc_torso[:] = 0.0
+                if now >= self._push.end_s - 1e-9:
                     self._push = None
         mujoco.mj_step(self.model, d)
+        self.generation += 1
         if self._impact_time is None:
             self._watch_contacts()
-        if self._fall_time is None and d.xmat[self._torso, 8] < self._fallen_cos:
-            self._fall_time = float(d.time)
-        self._step_ends.append(float(d.time))
-        self._step_truth.append(d.sensordata[:6].copy())
+        now = d.time
+        if self._fall_time is None and self._xmat[self._torso, 8] < self._fallen_cos:
+            self._fall_time = now
+        self._step_ends.append(now)
+        self._step_truth.append(self._imu_truth.copy())
         if len(self._step_ends) > 1000:
             # Nobody is taking samples: keep the last two seconds, not everything.
             del self._step_ends[:500], self._step_truth[:500]
@@ -311,20 +349,44 @@ class World:
         for _ in range(max(0, round(seconds / self.timestep))):
             self.step()
 
-    def take_adc_samples(self) -> np.ndarray:
-        """ADC samples (n, 6) taken since the last call, in :data:`.sensors.CHANNELS` order."""
+    def take_adc_samples(self, out: np.ndarray | None = None) -> np.ndarray:
+        """ADC samples (n, 6) taken since the last call, in :data:`.sensors.CHANNELS` order
+        (written into ``out`` if given, see :meth:`.sensors.ImuAdc.sample_steps`)."""
         if not self._step_ends:
             return np.empty((0, 6), dtype=np.uint16)
-        samples = self.imu.sample_steps(np.array(self._step_ends), np.array(self._step_truth))
+        if len(self._step_ends) == 1:
+            ends, truth = self._step_ends, self._step_truth[0][None, :]
+        else:
+            ends, truth = self._step_ends, np.array(self._step_truth)
+        samples = self.imu.sample_steps(ends, truth, out)
         self._step_ends.clear()
         self._step_truth.clear()
         return samples
+
+    def take_adc_noise(self) -> tuple[int, np.ndarray, int, np.ndarray, int] | None:
+        """For a sampler elsewhere, right after one physics step: the noise of its ADC samples
+        (:meth:`.sensors.ImuAdc.noise_step`; truth :attr:`imu_truth`), or ``None`` if more
+        steps are pending (then :meth:`take_adc_samples`)."""
+        if len(self._step_ends) != 1:
+            return None
+        end = self._step_ends[0]
+        self._step_ends.clear()
+        self._step_truth.clear()
+        return self.imu.noise_step(end)
+
+    @property
+    def imu_truth(self) -> np.ndarray:
+        """The last step's true gyro and accelerometer values: a view of MuJoCo's (fixed)."""
+        return self._imu_truth
 
     def _watch_contacts(self) -> None:
         d = self.data
         # Reading MuJoCo's contact list costs more than a physics step; only look when a
         # torso, pelvis or head geom is low enough that it could touch the floor.
-        if d.ncon == 0 or (d.geom_xpos[self._impact_geoms, 2] > self._impact_reach).all():
+        if d.ncon == 0:
+            return
+        z = self._geom_z
+        if all(z[g] > reach for g, reach in self._impact_watch):
             return
         pairs = d.contact.geom[:d.ncon]
         hit = np.isin(pairs, self._impact_geoms).any(axis=1) & (pairs == self._floor).any(axis=1)
@@ -406,12 +468,6 @@ class World:
         """Everything that determines the future: time, positions, velocities, setpoints."""
         d = self.data
         return np.concatenate([[d.time], d.qpos, d.qvel, self._setpoint])
-
-
-def _signed_to_rx(value: float) -> int:
-    """A signed speed or load in RX units: magnitude in bits 0-9, bit 10 set when negative."""
-    magnitude = min(1023, round(abs(value)))
-    return magnitude | (0x400 if value < 0 and magnitude else 0)
 
 
 __all__ = ["FALLEN_TILT_DEG", "GroundTruth", "Push", "World"]
