@@ -1,0 +1,89 @@
+"""Where a live acquisition meets a recording: a ``SampleStore`` that also records, and the log.
+
+``RecordingStore`` is a ``SampleStore`` (what ``Acquisition`` feeds and the plots read) that
+hands every block it stores to a ``RecordingWriter`` too, stamped with the host's clock on
+arrival, so a recording grows as samples come while the rings stay as small as the plots need.
+With streams it also watches each channel's target times: a step longer than the divider's
+period is a sequence gap, samples the firmware took that never arrived, and it is recorded as
+a ``samples_lost`` event, once per stream (the channels of one divider share a stream).
+``tap_log`` subscribes a recording to the target's LOG messages, stamped in target time from
+the cycle each one carries.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Hashable
+from typing import Any
+
+import numpy as np
+
+from firmware_bridge.protocol import LogMessage
+from workbench.acquire.buffers import SampleStore
+
+from .writer import RecordingWriter
+
+
+class RecordingStore(SampleStore):
+    """A ``SampleStore`` that records what it stores; see the module docstring."""
+
+    def __init__(self, writer: RecordingWriter, dividers: dict[str, int], *,
+                 segment: int = 0) -> None:
+        super().__init__()
+        self.writer = writer
+        self.dividers = dividers
+        self.period_s = 0.0
+        self.streamed = False  # gaps are watched for only in streams (see watch_gaps)
+        self.segment = segment
+        self.lost = 0  # samples lost in sequence gaps, counted once per stream
+        self._last: dict[Hashable, float] = {}
+        self._gap_at: dict[int, float] = {}  # per divider: where the last gap said ended
+
+    def watch_gaps(self, cycle_period_s: float, *, streamed: bool) -> None:
+        """Watch for sequence gaps: the samples are streamed, one every divider cycles."""
+        self.period_s = cycle_period_s
+        self.streamed = streamed
+
+    def append(self, key: Hashable, t: np.ndarray, v: np.ndarray) -> bool:
+        host_ns = time.time_ns()
+        if not super().append(key, t, v):
+            return False
+        path = str(key)
+        if self.streamed and len(t):
+            self._check_gap(path, float(t[0]))
+            self._last[key] = float(t[-1])
+        self.writer.samples(path, t, v, host_ns)
+        return True
+
+    def _check_gap(self, path: str, first: float) -> None:
+        before = self._last.get(path)
+        divider = self.dividers.get(path, 1)
+        step = self.period_s * divider
+        if before is None or first - before <= 1.5 * step:
+            return
+        if self._gap_at.get(divider) == first:
+            return  # another channel of the same stream: that gap is said already
+        self._gap_at[divider] = first
+        missing = round((first - before) / step) - 1
+        self.lost += missing
+        self.writer.event("samples_lost", before, segment=self.segment, count=missing,
+                          after_s=before, before_s=first, divider=divider,
+                          text=f"{missing} sample(s) of the stream at divider {divider} "
+                               "never arrived (sequence gap)")
+
+
+def tap_log(target: Any, writer: RecordingWriter, cycle_period_s: float
+            ) -> Callable[[], None]:
+    """Record ``target``'s log messages from now on; returns the function that stops it.
+    A target without a log (a GDB server, an ELF) records none."""
+    subscribe = getattr(target, "subscribe", None)
+    if subscribe is None:
+        return lambda: None
+
+    def on_message(item: Any) -> None:
+        if isinstance(item, LogMessage):
+            writer.log(int(item.level), item.text, item.cycle * cycle_period_s, item.cycle)
+
+    subscription = subscribe(on_message, logs=True, status=False)
+    return lambda: target.unsubscribe(subscription)
+

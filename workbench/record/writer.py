@@ -1,0 +1,268 @@
+"""``RecordingWriter``: samples, log lines, events and commands into an MCAP file as they come.
+
+Callers on any thread (the link's reader thread, a poll thread, the capture's loop) hand
+blocks to ``samples``, ``log``, ``event`` and ``command``; those only queue them. One writer
+thread of its own encodes them (``workbench.record.schema``) and feeds the ``mcap`` package's
+``Writer``, which compresses them into zstd chunks; every ``FLUSH_S`` the chunk in progress is
+closed and written out, so RAM holds at most about one chunk and a process killed at any moment
+leaves a file that reads (by scanning, without the summary) up to its last flushed chunk. The
+file is written unbuffered through ``_File``, which knows the offset of the last complete
+flush: when the disk is full (any ``OSError``), the writer cuts the file back to that offset,
+keeps everything flushed before, stops recording and says why in ``error``; ``close`` then
+raises ``RecordingError`` with that message. ``close`` of a healthy recording writes MCAP's
+summary (chunk indexes, statistics), which lets readers seek.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+
+import workbench
+
+from . import schema
+from .schema import Variable
+
+FLUSH_S = 0.5  # the most a crash can take: the chunk in progress
+CHUNK_BYTES = 1 << 20
+QUEUE_MAX = 100_000  # blocks waiting for the writer thread; more means it cannot keep up
+
+
+class RecordingError(Exception):
+    """The recording stopped (a full disk, a file that cannot be written); says why."""
+
+
+class _File:
+    """An unbuffered file that knows the offset of its last complete flush (see module)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self.offset = 0
+        self.good = 0  # every byte before this is part of a complete flush
+
+    def write(self, data: bytes | bytearray | memoryview) -> int:
+        view = memoryview(data)
+        while view:
+            n = self._write(view)
+            self.offset += n
+            view = view[n:]
+        return len(data)
+
+    def _write(self, view: memoryview) -> int:
+        return os.write(self.fd, view)
+
+    def tell(self) -> int:
+        return self.offset
+
+    def flush(self) -> None:
+        self.good = self.offset
+
+    def cut_back(self) -> None:
+        """Drop a partly written tail (truncating needs no free space)."""
+        with contextlib.suppress(OSError):
+            os.ftruncate(self.fd, self.good)
+        self.offset = self.good
+
+    def close(self, sync: bool) -> None:
+        try:
+            if sync:
+                os.fsync(self.fd)
+        finally:
+            os.close(self.fd)
+
+
+@dataclass
+class WriterStats:
+    messages: int = 0
+    samples: int = 0
+    dropped: int = 0  # samples the writer thread could not take (queue full)
+    bytes_written: int = 0
+
+
+_STOP = object()
+
+
+class RecordingWriter:
+    """Writes one recording; see the module docstring. Thread-safe."""
+
+    def __init__(self, path: str | Path, *, metadata: dict[str, dict[str, str]] | None = None,
+                 chunk_bytes: int = CHUNK_BYTES, flush_s: float = FLUSH_S,
+                 opener: Callable[[Path], _File] = _File) -> None:
+        self.path = Path(path)
+        self.flush_s = flush_s
+        self.stats = WriterStats()
+        self.error: str | None = None
+        self.last_target_s = 0.0  # latest sample time written, for events without one
+        self.flushed_target_s = 0.0  # ... and the latest one on disk
+        self._file = opener(self.path)
+        self._mcap = Writer(self._file, chunk_size=chunk_bytes,  # type: ignore[arg-type]
+                            compression=CompressionType.ZSTD)
+        self._queue: queue.Queue[Any] = queue.Queue(QUEUE_MAX)
+        self._channels: dict[str, int] = {}  # path or topic -> channel id
+        self._topics: dict[str, str] = {}
+        self._closed = False
+        try:
+            self._mcap.start(schema.PROFILE, f"firmware-workbench {workbench.__version__}")
+            for name, data in (metadata or {}).items():
+                self._mcap.add_metadata(name, data)
+            self._own_channels()
+            self._flush()
+        except OSError as exc:
+            self._fail(exc)
+        self._thread = threading.Thread(target=self._run, name="recording-writer", daemon=True)
+        self._thread.start()
+
+    # ----- feeding (any thread) -----
+    @property
+    def failed(self) -> bool:
+        return self.error is not None
+
+    def add_variables(self, variables: Sequence[Variable]) -> None:
+        """Channels for these variables (those already recorded are kept as they are)."""
+        self._put(("vars", list(variables)))
+
+    def samples(self, path: str, times_s: np.ndarray, values: np.ndarray,
+                host_ns: int | None = None) -> None:
+        """A block of one variable's samples, all received at ``host_ns`` (now if None)."""
+        if len(times_s):
+            stamp = time.time_ns() if host_ns is None else host_ns
+            self._put(("samples", path, np.array(times_s), np.array(values), stamp),
+                      len(times_s))
+
+    def log(self, level: int, text: str, target_s: float, cycle: int | None = None,
+            host_ns: int | None = None) -> None:
+        self._put(("log", int(level), text, target_s, cycle, host_ns or time.time_ns()))
+
+    def event(self, kind: str, target_s: float | None = None, **fields: Any) -> None:
+        """An event at ``target_s`` (None: at the newest sample written so far)."""
+        self._put(("json", schema.EVENT_TOPIC, target_s, {"kind": kind, **fields},
+                   time.time_ns()))
+
+    def command(self, command: str, target_s: float | None = None, **fields: Any) -> None:
+        """A command sent to the target (a write, a parameter set, a motion command)."""
+        self._put(("json", schema.COMMAND_TOPIC, target_s, {"command": command, **fields},
+                   time.time_ns()))
+
+    def _put(self, item: tuple[Any, ...], samples: int = 0) -> None:
+        if self._closed or self.failed:
+            self.stats.dropped += samples
+            return
+        try:
+            self._queue.put_nowait(item)
+        except queue.Full:
+            self.stats.dropped += samples
+
+    def close(self) -> WriterStats:
+        """Write what is queued and the summary; ``RecordingError`` if the recording failed
+        (the file then holds everything up to the last flush)."""
+        if not self._closed:
+            self._closed = True
+            self._queue.put(_STOP)
+            self._thread.join()
+            sync = not self.failed
+            if sync:
+                try:
+                    self._mcap.finish()
+                    self._flush()
+                except OSError as exc:
+                    self._fail(exc)
+            self.stats.bytes_written = self._file.good
+            self._file.close(sync=not self.failed)
+        if self.error is not None:
+            raise RecordingError(self.error)
+        return self.stats
+
+    # ----- the writer thread -----
+    def _run(self) -> None:
+        last_flush = time.monotonic()
+        while True:
+            try:
+                item = self._queue.get(timeout=self.flush_s)
+            except queue.Empty:
+                item = None
+            if item is _STOP:
+                return
+            if self.failed:
+                if item is not None and item[0] == "samples":
+                    self.stats.dropped += len(item[2])
+                continue
+            try:
+                if item is not None:
+                    self._write(item)
+                if time.monotonic() - last_flush >= self.flush_s:
+                    self._flush()
+                    last_flush = time.monotonic()
+            except OSError as exc:
+                self._fail(exc)
+
+    def _flush(self) -> None:
+        self._mcap.flush()  # closes the chunk in progress and flushes the file
+        self.stats.bytes_written = self._file.good
+        self.flushed_target_s = self.last_target_s
+
+    def _fail(self, exc: OSError) -> None:
+        self._file.cut_back()
+        reason = exc.strerror or str(exc)
+        self.error = (f"{self.path}: {reason}; recording stopped, the file keeps everything "
+                      f"up to {self.flushed_target_s:.3f} s target time ({self._file.good} bytes)")
+
+    def _write(self, item: tuple[Any, ...]) -> None:
+        kind = item[0]
+        if kind == "samples":
+            _, path, times, values, host_ns = item
+            channel = self._channels.get(path)
+            if channel is None:
+                self.stats.dropped += len(times)
+                return
+            add = self._mcap.add_message
+            for log_ns, body in zip(schema.times_ns(times), schema.sample_bodies(values),
+                                    strict=True):
+                add(channel, log_ns, body, host_ns)
+            self.stats.samples += len(times)
+            self.stats.messages += len(times)
+            self.last_target_s = float(times[-1])
+        elif kind == "log":
+            _, level, text, target_s, cycle, host_ns = item
+            self._mcap.add_message(self._channels[schema.LOG_TOPIC], schema.time_ns(target_s),
+                                   schema.log_body(level, cycle, text, target_s), host_ns)
+            self.stats.messages += 1
+        elif kind == "json":
+            _, topic, target_s, fields, host_ns = item
+            at = self.last_target_s if target_s is None else target_s
+            self._mcap.add_message(self._channels[topic], schema.time_ns(at),
+                                   schema.json_body(fields), host_ns)
+            self.stats.messages += 1
+        elif kind == "vars":
+            self._register(item[1])
+
+    def _own_channels(self) -> None:
+        for topic, name, data in ((schema.LOG_TOPIC, "foxglove.Log", schema.LOG_SCHEMA),
+                                  (schema.EVENT_TOPIC, "workbench.Event", schema.EVENT_SCHEMA),
+                                  (schema.COMMAND_TOPIC, "workbench.Command",
+                                   schema.COMMAND_SCHEMA)):
+            sid = self._mcap.register_schema(name, schema.SCHEMA_ENCODING, data)
+            self._channels[topic] = self._mcap.register_channel(
+                topic, schema.MESSAGE_ENCODING, sid, {"workbench": topic.rsplit("/", 1)[1]})
+
+    def _register(self, variables: list[Variable]) -> None:
+        new = [v for v in variables if v.path not in self._channels]
+        topics = schema.unique_topics([v.path for v in new], self._topics.values())
+        for var in new:
+            topic = topics[var.path]
+            sid = self._mcap.register_schema(f"workbench.Variable {var.path} ({var.c_type})",
+                                             schema.SCHEMA_ENCODING,
+                                             schema.variable_schema(var))
+            self._channels[var.path] = self._mcap.register_channel(
+                topic, schema.MESSAGE_ENCODING, sid, schema.variable_metadata(var))
+            self._topics[var.path] = topic
