@@ -39,7 +39,7 @@ from workbench.introspect.program import IntrospectError
 from workbench.plots.analysis import write_csv
 from workbench.record.metadata import recording_metadata
 from workbench.record.schema import Variable
-from workbench.record.tap import RecordingStore, tap_log
+from workbench.record.tap import LogTap, RecordingStore
 from workbench.record.writer import RecordingError, RecordingWriter
 
 from .cmd_read import add_target_arguments, open_session
@@ -197,7 +197,7 @@ def _begin_segment(recorder: RecordingWriter, acquisition: Acquisition, session:
     recorder.event("segment", now, segment=index, mode=acquisition.mode,
                    url=getattr(session.target, "url", ""),
                    text="recording started" if index == 0 else "reconnected; recording on")
-    return tap_log(session.target, recorder, acquisition.cycle_period_s)
+    return LogTap(session.target, recorder, acquisition.cycle_period_s).stop
 
 
 def _watch(acquisition: Acquisition, store: SampleStore, session: Session, end: float,

@@ -6,14 +6,14 @@ arrival, so a recording grows as samples come while the rings stay as small as t
 With streams it also watches each channel's target times: a step longer than the divider's
 period is a sequence gap, samples the firmware took that never arrived, and it is recorded as
 a ``samples_lost`` event, once per stream (the channels of one divider share a stream).
-``tap_log`` subscribes a recording to the target's LOG messages, stamped in target time from
+``LogTap`` subscribes a recording to the target's LOG messages, stamped in target time from
 the cycle each one carries.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Hashable
 from typing import Any
 
 import numpy as np
@@ -72,18 +72,25 @@ class RecordingStore(SampleStore):
                                "never arrived (sequence gap)")
 
 
-def tap_log(target: Any, writer: RecordingWriter, cycle_period_s: float
-            ) -> Callable[[], None]:
-    """Record ``target``'s log messages from now on; returns the function that stops it.
-    A target without a log (a GDB server, an ELF) records none."""
-    subscribe = getattr(target, "subscribe", None)
-    if subscribe is None:
-        return lambda: None
+class LogTap:
+    """Records a target's log messages from construction until ``stop``; ``lines`` counts
+    them. A target without a log (a GDB server, an ELF) records none."""
 
-    def on_message(item: Any) -> None:
+    def __init__(self, target: Any, writer: RecordingWriter, cycle_period_s: float) -> None:
+        self.target = target
+        self.writer = writer
+        self.period_s = cycle_period_s
+        self.lines = 0
+        subscribe = getattr(target, "subscribe", None)
+        self._subscription = None if subscribe is None else \
+            subscribe(self._on_message, logs=True, status=False)
+
+    def _on_message(self, item: Any) -> None:
         if isinstance(item, LogMessage):
-            writer.log(int(item.level), item.text, item.cycle * cycle_period_s, item.cycle)
+            self.writer.log(int(item.level), item.text, item.cycle * self.period_s, item.cycle)
+            self.lines += 1
 
-    subscription = subscribe(on_message, logs=True, status=False)
-    return lambda: target.unsubscribe(subscription)
-
+    def stop(self) -> None:
+        if self._subscription is not None:
+            self.target.unsubscribe(self._subscription)
+            self._subscription = None
