@@ -154,6 +154,13 @@ class RecordingWriter:
         self._put(("json", schema.COMMAND_TOPIC, target_s, {"command": command, **fields},
                    time.time_ns()))
 
+    def sync(self, timeout: float = 10.0) -> bool:
+        """Flush everything handed over so far to the file; False if the writer did not get
+        to it within ``timeout`` (or the recording has failed)."""
+        done = threading.Event()
+        self._put(("sync", done))
+        return done.wait(timeout) and not self.failed
+
     def _put(self, item: tuple[Any, ...], samples: int = 0) -> None:
         if self._closed or self.failed:
             self.stats.dropped += samples
@@ -196,15 +203,21 @@ class RecordingWriter:
             if self.failed:
                 if item is not None and item[0] == "samples":
                     self.stats.dropped += len(item[2])
+                elif item is not None and item[0] == "sync":
+                    item[1].set()
                 continue
+            syncing = item is not None and item[0] == "sync"
             try:
-                if item is not None:
+                if item is not None and not syncing:
                     self._write(item)
-                if time.monotonic() - last_flush >= self.flush_s:
+                if syncing or time.monotonic() - last_flush >= self.flush_s:
                     self._flush()
                     last_flush = time.monotonic()
             except OSError as exc:
                 self._fail(exc)
+            finally:
+                if syncing:
+                    item[1].set()
 
     def _flush(self) -> None:
         self._mcap.flush()  # closes the chunk in progress and flushes the file
