@@ -20,8 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.exceptions import McapError
-from mcap.records import Channel, Footer, Message, Metadata
+from mcap.records import Channel, Footer, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
 from workbench.acquire.buffers import SampleStore
@@ -171,17 +170,16 @@ def open_recording(path: str | Path) -> Recording:
     with open(path, "rb") as handle:
         reader = StreamReader(handle, record_size_limit=1 << 30)
         records = reader.records
+        header = False
         try:
             for record in records:
+                header = header or isinstance(record, Header)
                 builder.add(record)
                 if isinstance(record, Footer):
                     complete = True
-        except McapError as exc:
-            if builder.messages == 0 and not builder.channels:
+        except Exception as exc:  # a torn last record: keep what came before it
+            if not header:
                 raise NotARecording(f"{path}: not an MCAP file ({exc})") from None
-        except Exception:  # a torn last record: keep what came before it
-            if handle.tell() <= 8:
-                raise NotARecording(f"{path}: not an MCAP file") from None
     variables = {v.path: v for v in builder.variables.values()}
     topics = {builder.variables[cid].path: ch.topic for cid, ch in builder.channels.items()
               if cid in builder.variables}
