@@ -12,6 +12,7 @@ import errno
 import os
 import shutil
 import struct
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -182,3 +183,37 @@ def test_not_a_recording(tmp_path: Path) -> None:
     shutil.copy(__file__, tmp_path / "y.mcap")
     with pytest.raises(NotARecording):
         open_recording(tmp_path / "y.mcap")
+
+
+class _StuckFile(_File):
+    """A file whose writes hang while ``gate`` is closed (a disk that stopped answering)."""
+
+    gate = threading.Event()
+    stuck = False
+
+    def _write(self, view: memoryview) -> int:
+        if _StuckFile.stuck:
+            _StuckFile.gate.wait(30)
+        return os.write(self.fd, view)
+
+
+def test_samples_faster_than_the_writer_are_counted_and_said(tmp_path: Path) -> None:
+    path = tmp_path / "slow.mcap"
+    writer = RecordingWriter(path, opener=_StuckFile, queue_max=3)
+    store = fed(writer, ["v"])
+    assert writer.sync()
+    _StuckFile.stuck = True
+    try:
+        store.append("v", block(0, 10), np.zeros(10))
+        assert not writer.sync(timeout=0.2)  # the writer thread hangs in the file's write
+        for k in range(1, 11):
+            store.append("v", block(10 * k, 10), np.zeros(10))
+    finally:
+        _StuckFile.stuck = False
+        _StuckFile.gate.set()
+    stats = writer.close()
+    assert stats.dropped == 70 and stats.samples == 40  # 3 blocks queued behind the first
+    rec = open_recording(path)
+    said = [e for e in rec.events if e.kind == "samples_not_written"]
+    assert len(said) == 1 and said[0].fields["count"] == stats.dropped
+    assert len(rec.column("v", 0)[0]) == stats.samples

@@ -127,6 +127,10 @@ def run(args: argparse.Namespace) -> int:
         rows = _write(args.output, segments, paths)
         return _report(segments, len(paths), rows)
     status = _report(segments, len(paths), recorder.stats.samples, recorder.path)
+    if recorder.stats.dropped:
+        print(f"capture: INCOMPLETE: {recorder.stats.dropped} sample(s) came faster than the "
+              "recording could take them and were not written", file=sys.stderr)
+        status = 1
     if failure is not None:
         print(f"capture: {failure}", file=sys.stderr)
         return 1

@@ -86,7 +86,7 @@ class _File:
 class WriterStats:
     messages: int = 0
     samples: int = 0
-    dropped: int = 0  # samples the writer thread could not take (queue full)
+    dropped: int = 0  # samples that came faster than the writer thread could take them
     bytes_written: int = 0
 
 
@@ -98,7 +98,7 @@ class RecordingWriter:
 
     def __init__(self, path: str | Path, *, metadata: dict[str, dict[str, str]] | None = None,
                  chunk_bytes: int = CHUNK_BYTES, flush_s: float = FLUSH_S,
-                 opener: Callable[[Path], _File] = _File) -> None:
+                 opener: Callable[[Path], _File] = _File, queue_max: int = QUEUE_MAX) -> None:
         self.path = Path(path)
         self.flush_s = flush_s
         self.stats = WriterStats()
@@ -108,7 +108,7 @@ class RecordingWriter:
         self._file = opener(self.path)
         self._mcap = Writer(self._file, chunk_size=chunk_bytes,  # type: ignore[arg-type]
                             compression=CompressionType.ZSTD)
-        self._queue: queue.Queue[Any] = queue.Queue(QUEUE_MAX)
+        self._queue: queue.Queue[Any] = queue.Queue(queue_max)
         self._channels: dict[str, int] = {}  # path or topic -> channel id
         self._topics: dict[str, str] = {}
         self._closed = False
@@ -163,8 +163,7 @@ class RecordingWriter:
 
     def _put(self, item: tuple[Any, ...], samples: int = 0) -> None:
         if self._closed or self.failed:
-            self.stats.dropped += samples
-            return
+            return  # the failure (or the close) says what is missing
         try:
             self._queue.put_nowait(item)
         except queue.Full:
@@ -180,6 +179,12 @@ class RecordingWriter:
             sync = not self.failed
             if sync:
                 try:
+                    if self.stats.dropped:  # the writer fell behind: say so in the file
+                        self._write(("json", schema.EVENT_TOPIC, None, {
+                            "kind": "samples_not_written", "count": self.stats.dropped,
+                            "text": f"{self.stats.dropped} sample(s) arrived faster than "
+                                    "they could be written and were dropped"},
+                            time.time_ns()))
                     self._mcap.finish()
                     self._flush()
                 except OSError as exc:
@@ -201,9 +206,7 @@ class RecordingWriter:
             if item is _STOP:
                 return
             if self.failed:
-                if item is not None and item[0] == "samples":
-                    self.stats.dropped += len(item[2])
-                elif item is not None and item[0] == "sync":
+                if item is not None and item[0] == "sync":
                     item[1].set()
                 continue
             syncing = item is not None and item[0] == "sync"
