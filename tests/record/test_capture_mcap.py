@@ -134,3 +134,11 @@ def test_a_lost_link_and_a_reconnect_are_events_between_two_segments(
     after_t, after_v = rec.column("sched_stats.cycle_counter", 1)
     assert len(after_t) >= 10
     np.testing.assert_allclose(after_t, after_v * 0.01, rtol=0, atol=1e-9)
+
+
+def test_a_refused_variable_leaves_no_recording(sim_url: str, tmp_path: Path) -> None:
+    out = tmp_path / "bad.mcap"
+    result = subprocess.run([*CLI, sim_url, "storage_path", "--seconds", "0.5", "-o", str(out)],
+                            cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1 and "storage_path is not a number" in result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()

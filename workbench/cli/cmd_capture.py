@@ -88,7 +88,6 @@ class _Segment:
     stats: AcquisitionStats
     lost: str | None  # why the link went, if it did before the end
     stalls: list[float] = field(default_factory=list)  # last sample time before each stall
-    disk_full: bool = False  # the recording stopped: its file cannot take more
 
 
 def run(args: argparse.Namespace) -> int:
@@ -121,6 +120,11 @@ def run(args: argparse.Namespace) -> int:
             if connection is not None:
                 print(f"capture: reconnected at {time.monotonic() - started:.2f} s; "
                       "recording on", file=sys.stderr)
+    except UserError:
+        if recorder is not None and recorder.stats.samples == 0:
+            _close_recorder(recorder)
+            recorder.path.unlink(missing_ok=True)  # a refused variable: no empty recording
+        raise
     finally:
         failure = _close_recorder(recorder)
     if recorder is None:
@@ -209,7 +213,6 @@ def _watch(acquisition: Acquisition, store: SampleStore, session: Session, end: 
     """The capture's loop: notices a lost link, a stall and a recording that failed."""
     paths = [c.path for c in acquisition.channels]
     lost: str | None = None
-    disk_full = False
     stalls: list[float] = []
     stalled = False
     rate = acquisition.stats().expected_hz
@@ -223,8 +226,7 @@ def _watch(acquisition: Acquisition, store: SampleStore, session: Session, end: 
                     recorder.event("link_lost", None, segment=index, text=lost)
                 break
             if recorder is not None and recorder.failed:
-                disk_full = True
-                break
+                break  # a full disk: said once the recording is closed
             idle = acquisition.engine.idle_s()
             if idle > stall_s and not stalled:
                 stalled = True
@@ -250,7 +252,7 @@ def _watch(acquisition: Acquisition, store: SampleStore, session: Session, end: 
                        lost=stats.lost, lost_in_gaps=gaps,
                        achieved_hz=stats.achieved_hz, expected_hz=stats.expected_hz,
                        poll_errors=stats.poll_errors)
-        return _Segment({}, stats, lost, stalls, disk_full)
+        return _Segment({}, stats, lost, stalls)
     return _Segment({p: store.view(p) for p in paths}, stats, lost, stalls)
 
 
