@@ -9,6 +9,7 @@ the recording with a message saying so, and still reads.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import shutil
 import struct
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.exceptions import McapError
-from mcap.reader import NonSeekingReader
+from mcap.reader import NonSeekingReader, make_reader
 
 from workbench.record import NotARecording, RecordingError, open_recording
 from workbench.record.schema import Variable, topic_of, unique_topics
@@ -217,3 +218,47 @@ def test_samples_faster_than_the_writer_are_counted_and_said(tmp_path: Path) -> 
     said = [e for e in rec.events if e.kind == "samples_not_written"]
     assert len(said) == 1 and said[0].fields["count"] == stats.dropped
     assert len(rec.column("v", 0)[0]) == stats.samples
+
+
+def _foxglove_reads(schema: dict, where: str) -> None:
+    """The subset of JSON Schema that Foxglove's reader (``parseJsonSchema`` of its MCAP
+    support) turns into datatypes; anything else makes it refuse the channel."""
+    assert schema.get("type") == "object", where
+    assert isinstance(schema.get("properties"), dict), where
+    for name, field in schema["properties"].items():
+        at = f"{where}.{name}"
+        kind = field.get("type")
+        if kind == "object":
+            _foxglove_reads(field, at)
+        elif kind == "array":
+            item = field["items"]
+            if item.get("type") == "object":
+                _foxglove_reads(item, at)
+            else:
+                assert item.get("type") in ("boolean", "string", "number", "integer"), at
+        else:
+            assert kind in ("boolean", "string", "number", "integer"), at
+            assert field.get("contentEncoding") in (None, "base64"), at
+
+
+def test_every_schema_is_one_foxglove_reads_without_plugins(tmp_path: Path) -> None:
+    writer = RecordingWriter(tmp_path / "fox.mcap")
+    store = fed(writer, ["a.b"])
+    store.append("a.b", block(0, 3), np.array([1.0, np.nan, 2.0]))
+    writer.log(1, "hello", 0.01, 1)
+    writer.event("segment", 0.0, segment=0)
+    writer.command("param_set", 0.02, args={"name": "x", "value": 1.5}, result=1.5)
+    writer.close()
+    with open(tmp_path / "fox.mcap", "rb") as handle:
+        summary = make_reader(handle).get_summary()
+    assert summary is not None and len(summary.schemas) == 4
+    for sch in summary.schemas.values():
+        assert sch.encoding == "jsonschema"
+        _foxglove_reads(json.loads(sch.data), sch.name)
+    names = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+    assert names["/workbench/log"] == "foxglove.Log"  # Foxglove's Log panel shows it
+    rec = open_recording(tmp_path / "fox.mcap")
+    assert rec.commands[0].fields == {"args": {"name": "x", "value": 1.5}, "result": 1.5,
+                                      "error": ""}
+    assert [(line.level, line.text, line.target_s) for line in rec.logs] == \
+        [("INFO", "hello", 0.01)]

@@ -145,8 +145,11 @@ class _Builder:
                 self.seen_segment = True
             self.events.append(Event(at, host, kind, self.segment, body))
         elif channel.topic == schema.COMMAND_TOPIC:
-            self.commands.append(Event(at, host, str(body.pop("command", "")), self.segment,
-                                       body))
+            fields = {"args": json.loads(body.get("args") or "{}"),
+                      "result": json.loads(body.get("result") or "null"),
+                      "error": str(body.get("error", ""))}
+            self.commands.append(Event(at, host, str(body.get("command", "")), self.segment,
+                                       fields))
 
     def columns(self) -> list[dict[str, Column]]:
         out = []

@@ -80,8 +80,10 @@ def variable_schema(var: Variable) -> bytes:
         "description": f"{var.path} ({var.c_type}) sampled on the target",
         "type": "object",
         "properties": {
-            "value": {"type": ["number", "null"],
-                      "description": f"raw value of {var.c_type} {var.path}"
+            # One plain type per field: Foxglove's JSON Schema reader takes no type lists.
+            "value": {"type": "number",
+                      "description": f"raw value of {var.c_type} {var.path} (null when not "
+                                     "finite, see nonfinite)"
                                      + (f"; x {var.scale:g} gives {var.unit}" if var.unit else "")},
             "nonfinite": {"type": "string", "enum": ["nan", "inf", "-inf"],
                           "description": "set when value is null: the float was not finite"},
@@ -126,10 +128,18 @@ EVENT_SCHEMA = json.dumps({
     "description": "Something that happened to the recording: a segment (connection) began, "
                    "samples were lost (sequence gap), the link was lost, samples stalled",
     "type": "object",
-    "properties": {"kind": {"type": "string"}, "segment": {"type": "integer"},
-                   "text": {"type": "string"}},
+    "properties": {
+        "kind": {"type": "string"}, "segment": {"type": "integer"}, "text": {"type": "string"},
+        "mode": {"type": "string"}, "url": {"type": "string"},
+        "count": {"type": "integer", "description": "samples lost or not written"},
+        "divider": {"type": "integer"},
+        "after_s": {"type": "number", "description": "last sample before a gap (target s)"},
+        "before_s": {"type": "number", "description": "first sample after a gap (target s)"},
+        "lost": {"type": "integer", "description": "a segment's samples lost (sequence gaps)"},
+        "lost_in_gaps": {"type": "integer"}, "poll_errors": {"type": "integer"},
+        "achieved_hz": {"type": "number"}, "expected_hz": {"type": "number"},
+    },
     "required": ["kind"],
-    "additionalProperties": True,
 }).encode()
 
 COMMAND_SCHEMA = json.dumps({
@@ -137,8 +147,10 @@ COMMAND_SCHEMA = json.dumps({
     "title": "workbench.Command",
     "description": "A command sent to the target: a write, a parameter set, a motion command",
     "type": "object",
-    "properties": {"command": {"type": "string"}, "args": {"type": "object"},
-                   "result": {}, "error": {"type": "string"}},
+    "properties": {"command": {"type": "string"},
+                   "args": {"type": "string", "description": "the arguments, as JSON text"},
+                   "result": {"type": "string", "description": "what came back, as JSON text"},
+                   "error": {"type": "string", "description": "why it failed, if it did"}},
     "required": ["command"],
 }).encode()
 
@@ -185,6 +197,13 @@ def log_body(level: int, cycle: int | None, text: str, target_s: float) -> bytes
     if cycle is not None:
         body["cycle"] = int(cycle)
     return json.dumps(body).encode()
+
+
+def command_body(command: str, args: dict[str, Any] | None, result: Any, error: str) -> bytes:
+    """A command's body: its arguments and result as JSON text, so that one flat schema
+    describes every command."""
+    return json_body({"command": command, "args": json.dumps(args or {}, default=str),
+                      "result": json.dumps(result, default=str), "error": error})
 
 
 def json_body(fields: dict[str, Any]) -> bytes:

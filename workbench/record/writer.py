@@ -149,10 +149,11 @@ class RecordingWriter:
         self._put(("json", schema.EVENT_TOPIC, target_s, {"kind": kind, **fields},
                    time.time_ns()))
 
-    def command(self, command: str, target_s: float | None = None, **fields: Any) -> None:
-        """A command sent to the target (a write, a parameter set, a motion command)."""
-        self._put(("json", schema.COMMAND_TOPIC, target_s, {"command": command, **fields},
-                   time.time_ns()))
+    def command(self, command: str, target_s: float | None = None, *,
+                args: dict[str, Any] | None = None, result: Any = None, error: str = "") -> None:
+        """A command sent to the target (a write, a parameter set, a motion command), with
+        its arguments, what came back and why it failed, if it did."""
+        self._put(("command", target_s, command, args, result, error, time.time_ns()))
 
     def sync(self, timeout: float = 10.0) -> bool:
         """Flush everything handed over so far to the file; False if the writer did not get
@@ -258,6 +259,12 @@ class RecordingWriter:
             at = self.last_target_s if target_s is None else target_s
             self._mcap.add_message(self._channels[topic], schema.time_ns(at),
                                    schema.json_body(fields), host_ns)
+            self.stats.messages += 1
+        elif kind == "command":
+            _, target_s, command, args, result, error, host_ns = item
+            at = self.last_target_s if target_s is None else target_s
+            self._mcap.add_message(self._channels[schema.COMMAND_TOPIC], schema.time_ns(at),
+                                   schema.command_body(command, args, result, error), host_ns)
             self.stats.messages += 1
         elif kind == "vars":
             self._register(item[1])
