@@ -35,7 +35,7 @@ from .schema import Variable
 
 FLUSH_S = 0.5  # the most a crash can take: the chunk in progress
 CHUNK_BYTES = 1 << 20
-QUEUE_MAX = 100_000  # blocks waiting for the writer thread; more means it cannot keep up
+QUEUE_MAX = 20_000  # blocks waiting for the writer thread (seconds of them); more are dropped
 
 
 class RecordingError(Exception):
@@ -191,7 +191,10 @@ class RecordingWriter:
                 except OSError as exc:
                     self._fail(exc)
             self.stats.bytes_written = self._file.good
-            self._file.close(sync=not self.failed)
+            try:
+                self._file.close(sync=not self.failed)
+            except OSError as exc:  # the last sync to disk failed: the data may not be there
+                self.error = self.error or f"{self.path}: {exc.strerror or exc}"
         if self.error is not None:
             raise RecordingError(self.error)
         return self.stats
