@@ -69,6 +69,11 @@ def test_a_walk_recorded_from_sim_reads_back_equal_to_the_live_samples(
         rt, rv = recording.column(path, 0)
         np.testing.assert_array_equal(rv, v)
         np.testing.assert_allclose(rt, t, rtol=0, atol=1e-9)
+    host = recording.segments[0][paths[0]].host
+    assert np.all(np.isfinite(host)) and np.all(np.diff(host) >= 0)
+    target_span = live[paths[0]][0][-1] - live[paths[0]][0][0]
+    # In real time the host's clock runs with the target's (slower if the sim lags, never ahead)
+    assert target_span - 0.2 <= host[-1] - host[0] <= target_span + 30
     counter_t, counter_v = recording.column("sched_stats.cycle_counter", 0)
     np.testing.assert_allclose(counter_t, counter_v * 0.01, rtol=0, atol=1e-9)
     assert [c.kind for c in recording.commands] == ["walk", "param_set"]
@@ -92,6 +97,8 @@ def test_a_walk_recorded_from_sim_reads_back_equal_to_the_live_samples(
             assert channel.message_encoding == "json" and schema is not None
             assert schema.encoding == "jsonschema"
             json.loads(message.data)
+            # Target time both ways: PlotJuggler plots by publish_time, Foxglove by log_time.
+            assert message.publish_time == message.log_time
             topics[channel.topic] += 1
         handle.seek(0)
         metadata = {m.name: m.metadata for m in make_reader(handle).iter_metadata()}

@@ -14,6 +14,7 @@ import os
 import shutil
 import struct
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,8 @@ def test_values_times_and_units_read_back_exactly(tmp_path: Path) -> None:
     assert rec.variables["arr[2].z"] == Variable("arr[2].z", "float", 1, "rad", 0.5)
     assert rec.topics == {"x.y": "/x/y", "arr[2].z": "/arr/2/z"}
     assert [(e.kind, e.fields["note"]) for e in rec.events] == [("mark", "nan")]
+    host = rec.segments[0]["x.y"].host
+    assert np.all(np.isfinite(host)) and abs(host[0] - time.time()) < 60  # arrival, Unix s
     store2 = rec.store(0)
     assert store2.count("x.y") == len(values) and store2.value_at("arr[2].z", 1.015) == 2.0
 
@@ -251,7 +254,7 @@ def test_every_schema_is_one_foxglove_reads_without_plugins(tmp_path: Path) -> N
     writer.close()
     with open(tmp_path / "fox.mcap", "rb") as handle:
         summary = make_reader(handle).get_summary()
-    assert summary is not None and len(summary.schemas) == 4
+    assert summary is not None and len(summary.schemas) == 5
     for sch in summary.schemas.values():
         assert sch.encoding == "jsonschema"
         _foxglove_reads(json.loads(sch.data), sch.name)

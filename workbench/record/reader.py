@@ -35,7 +35,8 @@ class NotARecording(Exception):
 
 @dataclass
 class Column:
-    """One variable's samples in one segment: target times, values, host receive times (s)."""
+    """One variable's samples in one segment: target times, values, and the host's wall clock
+    (Unix s) when each arrived, from ``/workbench/host_time`` (NaN without it)."""
 
     t: np.ndarray
     v: np.ndarray
@@ -101,7 +102,8 @@ class _Builder:
         self.variables: dict[int, Variable] = {}
         self.segment = 0
         self.seen_segment = False
-        self.parts: list[dict[str, tuple[list[int], list[bytes], list[int]]]] = [{}]
+        self.parts: list[dict[str, tuple[list[int], list[bytes]]]] = [{}]
+        self.host_times: list[tuple[list[int], list[float]]] = [([], [])]
         self.logs: list[LogLine] = []
         self.events: list[Event] = []
         self.commands: list[Event] = []
@@ -122,17 +124,19 @@ class _Builder:
     def _message(self, message: Message) -> None:
         var = self.variables.get(message.channel_id)
         if var is not None:
-            times, bodies, hosts = self.parts[self.segment].setdefault(var.path, ([], [], []))
+            times, bodies = self.parts[self.segment].setdefault(var.path, ([], []))
             times.append(message.log_time)
             bodies.append(message.data)
-            hosts.append(message.publish_time)
             return
         channel = self.channels.get(message.channel_id)
         if channel is None:
             return
         body = json.loads(message.data)
-        at, host = message.log_time / 1e9, message.publish_time / 1e9
-        if channel.topic == schema.LOG_TOPIC:
+        at, host = message.log_time / 1e9, float(body.pop("host_unix_s", "nan"))
+        if channel.topic == schema.HOST_TIME_TOPIC:
+            self.host_times[self.segment][0].append(message.log_time)
+            self.host_times[self.segment][1].append(host)
+        elif channel.topic == schema.LOG_TOPIC:
             self.logs.append(LogLine(at, host, str(body.get("firmware_level", "")),
                                      str(body.get("message", "")), self.segment))
         elif channel.topic == schema.EVENT_TOPIC:
@@ -142,6 +146,7 @@ class _Builder:
                 if self.seen_segment:
                     self.segment += 1
                     self.parts.append({})
+                    self.host_times.append(([], []))
                 self.seen_segment = True
             self.events.append(Event(at, host, kind, self.segment, body))
         elif channel.topic == schema.COMMAND_TOPIC:
@@ -153,14 +158,21 @@ class _Builder:
 
     def columns(self) -> list[dict[str, Column]]:
         out = []
-        for part in self.parts:
+        for part, (stamped, hosts) in zip(self.parts, self.host_times, strict=True):
+            order = np.argsort(stamped, kind="stable")
+            stamp_t = np.array(stamped, dtype=np.float64)[order] / 1e9
+            host_s = np.array(hosts, dtype=np.float64)[order]
             cols = {}
-            for path, (times, bodies, hosts) in part.items():
+            for path, (times, bodies) in part.items():
                 values = [schema.sample_value(b) for b in json.loads(
                     b"[" + b",".join(bodies) + b"]")]
-                cols[path] = Column(np.array(times, dtype=np.float64) / 1e9,
-                                    np.array(values, dtype=np.float64),
-                                    np.array(hosts, dtype=np.float64) / 1e9)
+                t = np.array(times, dtype=np.float64) / 1e9
+                # A block's samples all arrived with its last one: the next stamp at or after.
+                at = np.searchsorted(stamp_t, t - 1e-10, "left")
+                host = np.full(len(t), np.nan)
+                ok = at < len(stamp_t)
+                host[ok] = host_s[at[ok]]
+                cols[path] = Column(t, np.array(values, dtype=np.float64), host)
             out.append(cols)
         return out
 

@@ -9,8 +9,11 @@ The C path, C type, unit and scale travel in the schema (``x-workbench``) and in
 channel's metadata. The firmware's log is ``/workbench/log`` in Foxglove's ``foxglove.Log``
 layout (so its Log panel shows it) plus the firmware's own level and cycle; events (segments,
 lost samples, lost links, stalls) are ``/workbench/events``; commands sent to the target are
-``/workbench/commands``. Every message is stamped ``log_time`` = target time (cycle counter x
-cycle period) and ``publish_time`` = the host's wall clock when it was received.
+``/workbench/commands``. Every message is stamped with target time (cycle counter x cycle
+period) as both ``log_time`` and ``publish_time``, since PlotJuggler plots by ``publish_time``
+unless told otherwise and Foxglove by ``log_time``: both draw the target's time base. The
+host's wall clock when a block arrived is ``/workbench/host_time`` (one message per block,
+at the block's last sample); a log line, event or command carries it as ``host_unix_s``.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ SCHEMA_ENCODING = "jsonschema"
 LOG_TOPIC = "/workbench/log"
 EVENT_TOPIC = "/workbench/events"
 COMMAND_TOPIC = "/workbench/commands"
+HOST_TIME_TOPIC = "/workbench/host_time"
 RECORDING_METADATA = "workbench.recording"
 PARAMETER_METADATA = "workbench.parameters"
 
@@ -61,7 +65,7 @@ def topic_of(path: str) -> str:
 def unique_topics(paths: Iterable[str], used: Iterable[str] = ()) -> dict[str, str]:
     """Topics for paths, a suffix added where one would collide with another, with ``used``
     or with a reserved topic."""
-    taken = {LOG_TOPIC, EVENT_TOPIC, COMMAND_TOPIC, *used}
+    taken = {LOG_TOPIC, EVENT_TOPIC, COMMAND_TOPIC, HOST_TIME_TOPIC, *used}
     out: dict[str, str] = {}
     for path in paths:
         topic, n = topic_of(path), 1
@@ -119,6 +123,7 @@ LOG_SCHEMA = json.dumps({
         "line": {"type": "integer"},
         "firmware_level": {"type": "string"},
         "cycle": {"type": "integer"},
+        "host_unix_s": {"type": "number", "description": "when the host received it"},
     },
 }).encode()
 
@@ -138,6 +143,7 @@ EVENT_SCHEMA = json.dumps({
         "lost": {"type": "integer", "description": "a segment's samples lost (sequence gaps)"},
         "lost_in_gaps": {"type": "integer"}, "poll_errors": {"type": "integer"},
         "achieved_hz": {"type": "number"}, "expected_hz": {"type": "number"},
+        "host_unix_s": {"type": "number", "description": "the host's clock at the event"},
     },
     "required": ["kind"],
 }).encode()
@@ -150,8 +156,20 @@ COMMAND_SCHEMA = json.dumps({
     "properties": {"command": {"type": "string"},
                    "args": {"type": "string", "description": "the arguments, as JSON text"},
                    "result": {"type": "string", "description": "what came back, as JSON text"},
-                   "error": {"type": "string", "description": "why it failed, if it did"}},
+                   "error": {"type": "string", "description": "why it failed, if it did"},
+                   "host_unix_s": {"type": "number", "description": "when it was sent"}},
     "required": ["command"],
+}).encode()
+
+
+HOST_TIME_SCHEMA = json.dumps({
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "workbench.HostTime",
+    "description": "The host's wall clock when a block of samples arrived; log_time is the "
+                   "target time of the block's last sample",
+    "type": "object",
+    "properties": {"host_unix_s": {"type": "number"}},
+    "required": ["host_unix_s"],
 }).encode()
 
 
@@ -187,23 +205,27 @@ def sample_value(body: dict[str, Any]) -> float:
     return float(value)
 
 
-def log_body(level: int, cycle: int | None, text: str, target_s: float) -> bytes:
+def log_body(level: int, cycle: int | None, text: str, target_s: float, host_ns: int
+             ) -> bytes:
     ns = time_ns(target_s)
     body: dict[str, Any] = {
         "timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000},
         "level": FOXGLOVE_LEVEL.get(int(level), 0), "message": text, "name": "firmware",
         "file": "", "line": 0, "firmware_level": LEVEL_NAMES.get(int(level), str(level)),
+        "host_unix_s": host_ns / 1e9,
     }
     if cycle is not None:
         body["cycle"] = int(cycle)
     return json.dumps(body).encode()
 
 
-def command_body(command: str, args: dict[str, Any] | None, result: Any, error: str) -> bytes:
+def command_body(command: str, args: dict[str, Any] | None, result: Any, error: str,
+                 host_ns: int) -> bytes:
     """A command's body: its arguments and result as JSON text, so that one flat schema
     describes every command."""
     return json_body({"command": command, "args": json.dumps(args or {}, default=str),
-                      "result": json.dumps(result, default=str), "error": error})
+                      "result": json.dumps(result, default=str), "error": error,
+                      "host_unix_s": host_ns / 1e9})
 
 
 def json_body(fields: dict[str, Any]) -> bytes:

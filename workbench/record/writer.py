@@ -112,6 +112,7 @@ class RecordingWriter:
         self._channels: dict[str, int] = {}  # path or topic -> channel id
         self._topics: dict[str, str] = {}
         self._closed = False
+        self._host_stamped = -1  # target time (ns) of the last block given a host time
         try:
             self._mcap.start(schema.PROFILE, f"firmware-workbench {workbench.__version__}")
             for name, data in (metadata or {}).items():
@@ -246,28 +247,36 @@ class RecordingWriter:
                 self.stats.dropped += len(times)
                 return
             add = self._mcap.add_message
-            for log_ns, body in zip(schema.times_ns(times), schema.sample_bodies(values),
-                                    strict=True):
-                add(channel, log_ns, body, host_ns)
+            stamps = schema.times_ns(times)
+            for log_ns, body in zip(stamps, schema.sample_bodies(values), strict=True):
+                add(channel, log_ns, body, log_ns)
             self.stats.samples += len(times)
             self.stats.messages += len(times)
             self.last_target_s = float(times[-1])
+            if stamps[-1] != self._host_stamped:  # once per block, not per channel of it
+                self._host_stamped = stamps[-1]
+                add(self._channels[schema.HOST_TIME_TOPIC], stamps[-1],
+                    b'{"host_unix_s":%s}' % repr(host_ns / 1e9).encode(), stamps[-1])
+                self.stats.messages += 1
         elif kind == "log":
             _, level, text, target_s, cycle, host_ns = item
-            self._mcap.add_message(self._channels[schema.LOG_TOPIC], schema.time_ns(target_s),
-                                   schema.log_body(level, cycle, text, target_s), host_ns)
+            at_ns = schema.time_ns(target_s)
+            self._mcap.add_message(self._channels[schema.LOG_TOPIC], at_ns,
+                                   schema.log_body(level, cycle, text, target_s, host_ns), at_ns)
             self.stats.messages += 1
         elif kind == "json":
             _, topic, target_s, fields, host_ns = item
-            at = self.last_target_s if target_s is None else target_s
-            self._mcap.add_message(self._channels[topic], schema.time_ns(at),
-                                   schema.json_body(fields), host_ns)
+            at_ns = schema.time_ns(self.last_target_s if target_s is None else target_s)
+            self._mcap.add_message(self._channels[topic], at_ns,
+                                   schema.json_body({**fields, "host_unix_s": host_ns / 1e9}),
+                                   at_ns)
             self.stats.messages += 1
         elif kind == "command":
             _, target_s, command, args, result, error, host_ns = item
-            at = self.last_target_s if target_s is None else target_s
-            self._mcap.add_message(self._channels[schema.COMMAND_TOPIC], schema.time_ns(at),
-                                   schema.command_body(command, args, result, error), host_ns)
+            at_ns = schema.time_ns(self.last_target_s if target_s is None else target_s)
+            self._mcap.add_message(self._channels[schema.COMMAND_TOPIC], at_ns,
+                                   schema.command_body(command, args, result, error, host_ns),
+                                   at_ns)
             self.stats.messages += 1
         elif kind == "vars":
             self._register(item[1])
@@ -276,7 +285,9 @@ class RecordingWriter:
         for topic, name, data in ((schema.LOG_TOPIC, "foxglove.Log", schema.LOG_SCHEMA),
                                   (schema.EVENT_TOPIC, "workbench.Event", schema.EVENT_SCHEMA),
                                   (schema.COMMAND_TOPIC, "workbench.Command",
-                                   schema.COMMAND_SCHEMA)):
+                                   schema.COMMAND_SCHEMA),
+                                  (schema.HOST_TIME_TOPIC, "workbench.HostTime",
+                                   schema.HOST_TIME_SCHEMA)):
             sid = self._mcap.register_schema(name, schema.SCHEMA_ENCODING, data)
             self._channels[topic] = self._mcap.register_channel(
                 topic, schema.MESSAGE_ENCODING, sid, {"workbench": topic.rsplit("/", 1)[1]})
