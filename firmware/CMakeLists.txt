@@ -61,29 +61,13 @@ endif()
 
 # --- the agent: the protocol side, humanoid-free (framing, dispatch, memory, parameters, log,
 # status, streaming, the cycle scheduler) -------------------------------------------------------
-add_library(fw_agent STATIC
-  agent/agent.c
-  agent/crc16.c
-  agent/frame.c
-  agent/fw_platform.c
-  agent/log.c
-  agent/mem.c
-  agent/mem_cmd.c
-  agent/param.c
-  agent/param_cmd.c
-  agent/proto.c
-  agent/sched.c
-  agent/status.c
-  agent/stream.c
-)
-target_include_directories(fw_agent PUBLIC ${FW_AGENT_DIR})
-target_compile_options(fw_agent PRIVATE -Wpedantic)
+add_subdirectory(agent)
 
 # --- the humanoid's core on top of it: start-up, main loop, the core's own parameters ---------
-add_library(fw_core STATIC core/fw_main.c)
+add_library(fw_core STATIC core/fw_devices.c core/fw_main.c)
 target_include_directories(fw_core PUBLIC ${FW_CORE_INCLUDE_DIR})
 target_compile_options(fw_core PRIVATE -Wpedantic)
-# The agent's handshake sends fw_identity, which the firmware embedding it defines (fw_main.c).
+# The agent's handshake sends fw_identity, which fw_main.c defines for the humanoid.
 target_link_libraries(fw_core PUBLIC fw_agent)
 
 # Modules written alongside the core, each with its own CMakeLists (and tests).

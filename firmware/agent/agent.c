@@ -14,8 +14,11 @@
 #include "status.h"
 #include "stream.h"
 
-void agent_init(const fw_platform_t *platform)
+int agent_init(const fw_platform_t *platform)
 {
+    if (!fw_platform_usable(platform)) {
+        return -1;
+    }
     fw_platform_install(platform);
     sched_init();
     (void)mem_init();
@@ -27,6 +30,7 @@ void agent_init(const fw_platform_t *platform)
     log_init();
     status_init();
     stream_init();
+    return 0;
 }
 
 void agent_poll(void)
@@ -42,6 +46,17 @@ void agent_cycle_end(void)
     /* Not a sched hook: the firmware registers its hooks after agent_init(), and the samples
      * must see the values of this cycle's last hook, so they are taken here. */
     stream_cycle();
+}
+
+int agent_service(void)
+{
+    agent_poll();
+    if (!sched_cycle_due()) {
+        return 0;
+    }
+    sched_run_cycle();
+    agent_cycle_end();
+    return 1;
 }
 
 void agent_link_changed(void)

@@ -24,7 +24,10 @@ static size_t mem_count FW_PROTECTED;
 size_t mem_init(void)
 {
     size_t i;
-    mem_count = fw_platform()->mem_regions(mem_regions, FW_MEM_REGIONS_MAX);
+    const fw_platform_t *platform = fw_platform();
+    /* No mem_regions hook: no region, so every memory request is refused. */
+    mem_count = platform->mem_regions != 0 ? platform->mem_regions(mem_regions, FW_MEM_REGIONS_MAX)
+                                           : 0u;
     if (mem_count > FW_MEM_REGIONS_MAX) {
         mem_count = FW_MEM_REGIONS_MAX;
     }
@@ -142,7 +145,7 @@ fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)
         return write_refusal(addr, len);
     }
     dst = target_ptr(addr);
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     /* The source may be the RX buffer itself if the PC writes there; copy forwards or back. */
     if ((uintptr_t)data < (uintptr_t)addr) {
         for (i = len; i > 0; i--) {
@@ -153,7 +156,7 @@ fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)
             dst[i] = data[i];
         }
     }
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
     return FW_OK;
 }
 
@@ -166,11 +169,11 @@ fw_status_t mem_masked_write(uint64_t addr, const uint8_t *value, const uint8_t 
         return write_refusal(addr, width);
     }
     dst = target_ptr(addr);
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     for (i = 0; i < width; i++) {
         dst[i] = (uint8_t)((dst[i] & (uint8_t)~mask[i]) | (value[i] & mask[i]));
         out[i] = dst[i];
     }
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
     return FW_OK;
 }

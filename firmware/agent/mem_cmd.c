@@ -48,7 +48,6 @@ static void h_write_mem(const frame_t *req, proto_reply_t *r)
 static void h_read_many(const frame_t *req, proto_reply_t *r)
 {
     const size_t entry = ADDR_SIZE + 2u;
-    const fw_platform_t *platform = fw_platform();
     uint8_t count;
     uint32_t total = 0;
     size_t i;
@@ -85,14 +84,14 @@ static void h_read_many(const frame_t *req, proto_reply_t *r)
         return;
     }
     /* One locked pass, so the ranges form a consistent snapshot of one moment. */
-    platform->irq_lock();
+    fw_platform_lock();
     for (i = 0; i < count; i++) {
         const uint8_t *e = &req->data[1u + i * entry];
         uint16_t len = wire_get_u16(&e[ADDR_SIZE]);
         (void)mem_read(wire_get_uint(e, ADDR_SIZE), &r->payload[pos], len);
         pos += len;
     }
-    platform->irq_unlock();
+    fw_platform_unlock();
     r->len = pos;
 }
 

@@ -281,20 +281,20 @@ fw_status_t param_set(uint16_t id, const uint8_t *in)
     if (!acceptable(def, v)) {
         return FW_E_BAD_VALUE;
     }
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     store(def, v);
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
     return FW_OK;
 }
 
 void param_defaults(void)
 {
     uint16_t i;
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     for (i = 0; i < param_n; i++) {
         store(param_table[i], param_table[i]->def);
     }
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
 }
 
 /* FNV-1a over the persistent parameters' names and types: the layout of an image. */
@@ -342,6 +342,9 @@ fw_status_t param_save(void)
     }
     wire_put_u16(&param_image[pos], crc16_compute(param_image, pos));
     pos += 2u;
+    if (fw_platform()->storage_write == 0) {
+        return FW_E_STORAGE_ERROR; /* a firmware without storage: nothing to save to */
+    }
     return fw_platform()->storage_write(0, param_image, pos) == 0 ? FW_OK : FW_E_STORAGE_ERROR;
 }
 
@@ -354,7 +357,8 @@ fw_status_t param_load(void)
     size_t pos = IMAGE_HEADER_SIZE;
     uint16_t i;
 
-    if (fw_platform()->storage_read(0, param_image, IMAGE_HEADER_SIZE) != 0 ||
+    if (fw_platform()->storage_read == 0 ||
+        fw_platform()->storage_read(0, param_image, IMAGE_HEADER_SIZE) != 0 ||
         wire_get_u32(&param_image[0]) != PARAM_IMAGE_MAGIC ||
         wire_get_u16(&param_image[4]) != PARAM_IMAGE_VERSION ||
         wire_get_u16(&param_image[6]) != count || wire_get_u32(&param_image[8]) != hash) {
@@ -377,7 +381,7 @@ fw_status_t param_load(void)
         }
     }
     pos = IMAGE_HEADER_SIZE;
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     for (i = 0; i < param_n; i++) {
         const param_def_t *def = param_table[i];
         if (def->flags & PARAM_FLAG_PERSISTENT) {
@@ -385,6 +389,6 @@ fw_status_t param_load(void)
             pos += param_type_size(def->type);
         }
     }
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
     return FW_OK;
 }

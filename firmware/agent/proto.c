@@ -19,6 +19,11 @@
 #define RX_CHUNK 64u
 #define ANCHOR_SYMBOL "fw_identity"
 
+#if defined(__GNUC__)
+/* The default identity, for a firmware that does not name itself (see fw_identity.h). */
+__attribute__((weak)) FW_ANCHOR_VISIBLE const fw_identity_t fw_identity = {"firmware", "0"};
+#endif
+
 typedef struct {
     const proto_command_t *commands;
     size_t count;
@@ -158,7 +163,7 @@ static void h_hello(const frame_t *req, proto_reply_t *r)
         r->status = FW_E_BAD_LENGTH;
         return;
     }
-    id_len = fw_platform()->build_id(build_id, sizeof build_id);
+    id_len = fw_platform()->build_id != 0 ? fw_platform()->build_id(build_id, sizeof build_id) : 0u;
     if (id_len > sizeof build_id) {
         id_len = 0; /* a platform bug; better no build-id than a wrong one */
     }

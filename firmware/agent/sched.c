@@ -63,7 +63,7 @@ int sched_add_hook(sched_hook_t hook)
 
 void sched_run_cycle(void)
 {
-    uint32_t start = fw_platform()->clock_ns();
+    uint32_t start = fw_platform_clock_ns();
     uint32_t elapsed;
     unsigned i;
 
@@ -72,7 +72,7 @@ void sched_run_cycle(void)
         sched_hooks[i]();
     }
     /* Unsigned subtraction stays right across one wrap of the clock. */
-    elapsed = fw_platform()->clock_ns() - start;
+    elapsed = fw_platform_clock_ns() - start;
     sched_stats.last_cycle_ns = elapsed;
     if (elapsed > sched_stats.max_cycle_ns) {
         sched_stats.max_cycle_ns = elapsed;

@@ -287,7 +287,7 @@ static void stream_sample(stream_t *s)
     if (s->filled == 0) {
         s->first_cycle = sched_stats.cycle_counter;
     }
-    fw_platform()->irq_lock();
+    fw_platform_lock();
     for (r = 0; r < s->range_count; r++) {
         /* Checked at configuration; mem_read checks again, as regions are the platform's. */
         if (mem_read(s->ranges[r].addr, dst, s->ranges[r].len) != FW_OK) {
@@ -295,7 +295,7 @@ static void stream_sample(stream_t *s)
         }
         dst += s->ranges[r].len;
     }
-    fw_platform()->irq_unlock();
+    fw_platform_unlock();
     s->filled++;
     s->next_seq++;
 }

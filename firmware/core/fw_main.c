@@ -12,7 +12,7 @@
 #include "param.h"
 #include "sched.h"
 
-FW_ANCHOR_VISIBLE const fw_identity_t fw_identity = {"humanoid-core", "0.1.0"};
+FW_IDENTITY("humanoid-core", "0.1.0");
 
 volatile fw_flags_t fw_flags;
 volatile uint8_t fw_led_on;
@@ -39,12 +39,14 @@ static uint32_t fw_led_elapsed_us;
 static uint32_t fw_overruns_seen;
 static uint32_t fw_max_warned_ns;
 
-static int platform_complete(const fw_platform_t *p)
+/* The humanoid needs every hook, the agent's optional ones too (its ADC interrupt and
+ * its stored parameters depend on them). */
+static int platform_complete(const fw_platform_t *p, const fw_devices_t *d)
 {
     return p != 0 && p->time_us && p->clock_ns && p->pc_read && p->pc_write && p->pc_tx_space &&
-           p->bus_count && p->bus_write && p->bus_read && p->bus_busy && p->adc_read &&
            p->storage_read && p->storage_write && p->irq_lock && p->irq_unlock && p->build_id &&
-           p->mem_regions;
+           p->mem_regions && d != 0 && d->bus_count && d->bus_write && d->bus_read &&
+           d->bus_busy && d->adc_read;
 }
 
 /* The core's own share of the control cycle. */
@@ -77,9 +79,9 @@ static void fw_check_cycle_time(void)
     }
 }
 
-int fw_init(const fw_platform_t *platform)
+int fw_init(const fw_platform_t *platform, const fw_devices_t *devices)
 {
-    if (!platform_complete(platform)) {
+    if (!platform_complete(platform, devices)) {
         return -1;
     }
     fw_flags.torque_on = 0;
@@ -92,7 +94,8 @@ int fw_init(const fw_platform_t *platform)
     fw_overruns_seen = 0;
     fw_max_warned_ns = 0;
 
-    agent_init(platform);
+    fw_devices_install(devices);
+    (void)agent_init(platform); /* cannot fail: platform_complete() checked more */
     (void)PARAM_REGISTER_TABLE(fw_params);
     (void)sched_add_hook(fw_core_cycle);
     return 0;

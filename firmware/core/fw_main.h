@@ -1,7 +1,8 @@
 /*
  * fw_main.h - firmware start-up and the main loop's body.
  *
- * A platform calls fw_init() once with its hooks, fw_app_init() and fw_start(), then fw_poll() forever (and, from its timer
+ * A platform calls fw_init() once with its hooks (the agent's platform and the humanoid's
+ * devices), fw_app_init() and fw_start(), then fw_poll() forever (and, from its timer
  * interrupt, sched_timer_tick()). fw_init() sets every module's state explicitly, so calling it
  * again restarts the firmware from scratch; the simulator relies on that to run many fresh
  * robots in one process.
@@ -11,6 +12,7 @@
 
 #include <stdint.h>
 
+#include "fw_devices.h"
 #include "fw_identity.h"
 #include "fw_platform.h"
 #include "status.h"
@@ -32,8 +34,8 @@ extern volatile fw_flags_t fw_flags;
 /* Heartbeat LED state, toggled every core.led_blink_ms. */
 extern volatile uint8_t fw_led_on;
 
-/* Start (or restart) the core: 0 on success, -1 if the platform is incomplete. */
-int fw_init(const fw_platform_t *platform);
+/* Start (or restart) the core: 0 on success, -1 if the platform or devices are incomplete. */
+int fw_init(const fw_platform_t *platform, const fw_devices_t *devices);
 
 /*
  * Finish start-up once the application modules have registered their parameters

@@ -86,7 +86,7 @@ extern uint8_t robot_present_valid[JOINT_COUNT]; /* 1 once the servo has reporte
 extern uint32_t robot_adc_samples;         /* ADC samples filtered since start */
 
 /* Reset every robot global, register the parameters and set up the buses of the platform the
- * core was started with (fw_platform()); call after fw_init(). */
+ * core was started with (fw_platform(), fw_devices()); call after fw_init(). */
 void robot_init(void);
 
 /* The two control-cycle hooks (see above). */

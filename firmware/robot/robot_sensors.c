@@ -90,11 +90,11 @@ void robot_sensors_start_calibration(void)
 void robot_sensors_sample(void)
 {
     unsigned i;
-    if (fw_platform() == NULL) {
+    if (fw_platform() == NULL || fw_devices() == NULL) {
         return;
     }
     for (i = 0; i < ROBOT_ADC_CHANNELS; i++) {
-        uint16_t raw = fw_platform()->adc_read(i);
+        uint16_t raw = fw_devices()->adc_read(i);
         robot_adc_raw[i] = raw;
         robot_adc_filtered[i] = lpf_step(&filters[i], raw);
     }
@@ -127,7 +127,7 @@ void robot_sensors_update(void)
 {
     uint16_t counts[ROBOT_ADC_CHANNELS];
     unsigned i;
-    if (fw_platform() == NULL) {
+    if (fw_platform() == NULL || fw_devices() == NULL) {
         return;
     }
     fw_platform()->irq_lock(); /* a consistent set: the ADC interrupt writes these */

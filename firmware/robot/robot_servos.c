@@ -45,19 +45,19 @@ static const param_def_t servo_params[] = {
 static uint16_t port_write(void *ctx, const uint8_t *data, uint16_t len)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return (uint16_t)fw_platform()->bus_write(bus, data, len);
+    return (uint16_t)fw_devices()->bus_write(bus, data, len);
 }
 
 static uint16_t port_read(void *ctx, uint8_t *buf, uint16_t cap)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return (uint16_t)fw_platform()->bus_read(bus, buf, cap);
+    return (uint16_t)fw_devices()->bus_read(bus, buf, cap);
 }
 
 static bool port_tx_complete(void *ctx)
 {
     unsigned bus = (unsigned)(uintptr_t)ctx;
-    return fw_platform()->bus_busy(bus) == 0;
+    return fw_devices()->bus_busy(bus) == 0;
 }
 
 static uint32_t port_now_us(void *ctx)
@@ -122,7 +122,7 @@ void robot_servos_init(void)
     for (j = 0; j < JOINT_COUNT; j++) {
         robot_present_valid[j] = 0;
     }
-    if (fw_platform() != NULL) {
+    if (fw_platform() != NULL && fw_devices() != NULL) {
         wire_buses();
     }
 }
@@ -130,7 +130,7 @@ void robot_servos_init(void)
 void robot_servos_poll(void)
 {
     unsigned b;
-    if (fw_platform() == NULL) {
+    if (fw_platform() == NULL || fw_devices() == NULL) {
         return;
     }
     for (b = 0; b < ROBOT_BUS_COUNT; b++) {
@@ -142,7 +142,7 @@ void robot_servos_cycle_begin(void)
 {
     unsigned b, j;
     robot_bus_stats_t s = {0};
-    if (fw_platform() == NULL) {
+    if (fw_platform() == NULL || fw_devices() == NULL) {
         return;
     }
     fw_platform()->irq_lock();
@@ -205,7 +205,7 @@ void robot_servos_output(void)
         }
     }
     want = (uint8_t)(fw_flags.torque_on && !fw_flags.estop);
-    if (fw_platform() == NULL) {
+    if (fw_platform() == NULL || fw_devices() == NULL) {
         robot_torque_enabled = want;
         return;
     }

@@ -141,10 +141,14 @@ static size_t tp_mem_regions(fw_mem_region_t *out, size_t max)
 }
 
 static const fw_platform_t platform = {
-    tp_time,         tp_clock,        tp_pc_read,     tp_pc_write,      tp_pc_tx_space,
-    tp_bus_count,    tp_bus_write,    tp_bus_read,    tp_bus_busy,      tp_adc_read,
-    tp_storage_read, tp_storage_write, tp_irq_lock,   tp_irq_unlock,    tp_build_id,
+    tp_time,         tp_clock,         tp_pc_read,  tp_pc_write,   tp_pc_tx_space,
+    tp_storage_read, tp_storage_write, tp_irq_lock, tp_irq_unlock, tp_build_id,
     tp_mem_regions,
+};
+
+/* No servos, a silent ADC: the humanoid's devices the core's tests never use. */
+static const fw_devices_t devices = {
+    tp_bus_count, tp_bus_write, tp_bus_read, tp_bus_busy, tp_adc_read,
 };
 
 static void set_region(size_t i, void *start, size_t len, uint8_t flags, const char *name)
@@ -180,6 +184,11 @@ void tp_reset(void)
 const fw_platform_t *tp_platform(void)
 {
     return &platform;
+}
+
+const fw_devices_t *tp_devices(void)
+{
+    return &devices;
 }
 
 void tp_send(uint8_t cmd, uint8_t seq, const uint8_t *data, size_t len)
@@ -233,7 +242,7 @@ void tp_drain(void)
 void tp_start_firmware(void)
 {
     tp_reset();
-    assert_int_equal(fw_init(&platform), 0);
+    assert_int_equal(fw_init(&platform, &devices), 0);
     fw_start();
     fw_poll();
     tp_drain();

@@ -1,5 +1,5 @@
 /*
- * test_platform.h - an in-memory fw_platform_t for the unit tests.
+ * test_platform.h - an in-memory fw_platform_t (and idle fw_devices_t) for the unit tests.
  *
  * Time and the compute clock are plain variables the test sets; storage is a RAM array that
  * starts erased (0xFF) and can be told to fail; the PC link is two FIFOs; the memory regions
@@ -14,6 +14,7 @@
 #include <stdint.h>
 
 #include "frame.h"
+#include "fw_devices.h"
 #include "fw_platform.h"
 #include "host_ring.h"
 
@@ -58,6 +59,7 @@ typedef struct {
 /* Reset every fake to its default; the default regions are ram (RW) and rom (R). */
 void tp_reset(void);
 const fw_platform_t *tp_platform(void);
+const fw_devices_t *tp_devices(void);
 
 /* Put one encoded frame into the firmware's RX FIFO. */
 void tp_send(uint8_t cmd, uint8_t seq, const uint8_t *data, size_t len);

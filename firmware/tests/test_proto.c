@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 
+#include "agent.h"
 #include "fw_main.h"
 #include "mem.h"
 #include "param.h"
@@ -57,7 +58,7 @@ static void test_start_logs_firmware_started(void **state)
 {
     (void)state;
     tp_reset();
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     fw_start();
     assert_true(tp_recv(&reply));
     assert_int_equal(reply.cmd, PROTO_MSG_LOG);
@@ -153,7 +154,7 @@ static void test_read_largest_block(void **state)
     tp_regions[2].length = sizeof big;
     tp_regions[2].flags = FW_MEM_READABLE;
     tp_region_count = 3;
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     fw_start();
     tp_drain();
     n = put_addr(req, big);
@@ -318,7 +319,7 @@ static void test_masked_write_on_flag_bitfield(void **state)
     tp_regions[2].length = sizeof fw_flags;
     tp_regions[2].flags = FW_MEM_READABLE | FW_MEM_WRITABLE;
     tp_region_count = 3;
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     fw_start();
     tp_drain();
     fw_flags.estop = 1;
@@ -500,7 +501,7 @@ static void test_param_storage_commands(void **state)
     assert_int_equal(wire_get_u16(&reply.data[5]), 777);
 
     /* A restart loads the saved image by itself. */
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     fw_start();
     tp_drain();
     tp_request(PROTO_CMD_PARAM_GET, 8, req, 2, &reply);
@@ -713,7 +714,7 @@ static void test_command_tables(void **state)
     assert_int_equal(reply.dlen, 2);
 
     /* A restart forgets every table but the core's own. */
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     tp_request(0x51, 8, NULL, 0, &reply);
     assert_int_equal(status_of(&reply), FW_E_UNKNOWN_COMMAND);
     tp_request(PROTO_CMD_HELLO, 9, NULL, 0, &reply);
@@ -815,7 +816,7 @@ static void test_reinit_gives_fresh_state(void **state)
     sched_timer_tick();
     sched_timer_tick();
     fw_flags.estop = 1;
-    assert_int_equal(fw_init(tp_platform()), 0);
+    assert_int_equal(fw_init(tp_platform(), tp_devices()), 0);
     fw_start();
     assert_int_equal(sched_stats.cycle_counter, 0);
     assert_int_equal(sched_stats.overruns, 0);
@@ -848,16 +849,66 @@ static void test_link_reset_forgets_seq_and_partial_frame(void **state)
 static void test_incomplete_platform_refused(void **state)
 {
     fw_platform_t broken = *tp_platform();
+    fw_devices_t no_adc = *tp_devices();
     (void)state;
     broken.mem_regions = NULL;
-    assert_int_equal(fw_init(&broken), -1);
-    assert_int_equal(fw_init(NULL), -1);
+    assert_int_equal(fw_init(&broken, tp_devices()), -1);
+    assert_int_equal(fw_init(NULL, tp_devices()), -1);
+    no_adc.adc_read = NULL;
+    assert_int_equal(fw_init(tp_platform(), &no_adc), -1);
+    assert_int_equal(fw_init(tp_platform(), NULL), -1);
+}
+
+/* The agent alone on its four required hooks: it answers, and does without the rest. */
+static void test_agent_on_required_hooks_only(void **state)
+{
+    static fw_platform_t bare;
+    uint8_t req[16];
+    size_t n;
+    (void)state;
+    tp_reset();
+    bare = *tp_platform();
+    bare.clock_ns = NULL;
+    bare.storage_read = NULL;
+    bare.storage_write = NULL;
+    bare.irq_lock = NULL;
+    bare.irq_unlock = NULL;
+    bare.build_id = NULL;
+    bare.mem_regions = NULL;
+    assert_int_equal(agent_init(&bare), 0);
+    tp_request(PROTO_CMD_HELLO, 0, NULL, 0, &reply);
+    assert_int_equal(status_of(&reply), FW_OK);
+    assert_int_equal(wire_get_u32(&reply.data[2 + 10]), 0x7F); /* no MOTION: not registered */
+    assert_int_equal(reply.data[2 + 22], 0);                   /* no build-id */
+
+    n = put_addr(req, tp_ram);
+    wire_put_u16(&req[n], 4);
+    tp_request(PROTO_CMD_READ_MEM, 1, req, n + 2, &reply);
+    assert_int_equal(status_of(&reply), FW_E_OUT_OF_RANGE); /* no regions: nothing readable */
+
+    tp_request(PROTO_CMD_PARAM_SAVE, 2, NULL, 0, &reply);
+    assert_int_equal(status_of(&reply), FW_E_STORAGE_ERROR);
+    assert_int_equal(param_load(), FW_E_STORAGE_ERROR);
+
+    tp_locks_taken = 0;
+    sched_timer_tick();
+    agent_poll();
+    assert_true(sched_cycle_due());
+    sched_run_cycle(); /* timed with time_us in place of clock_ns */
+    agent_cycle_end();
+    assert_int_equal(sched_stats.cycle_counter, 1);
+    assert_int_equal(tp_locks_taken, 0);
+
+    bare.pc_tx_space = NULL;
+    assert_int_equal(agent_init(&bare), -1);
+    assert_int_equal(agent_init(NULL), -1);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_start_logs_firmware_started, setup),
+        cmocka_unit_test(test_agent_on_required_hooks_only),
         cmocka_unit_test_setup(test_hello, setup),
         cmocka_unit_test_setup(test_read_mem, setup),
         cmocka_unit_test_setup(test_read_largest_block, setup),

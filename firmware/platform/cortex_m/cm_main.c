@@ -143,10 +143,13 @@ static uint16_t cm_adc_read(unsigned channel)
 }
 
 static const fw_platform_t cm_platform = {
-    cm_timer_time_us, cm_timer_clock_ns, cm_pc_read,       cm_pc_write,
-    cm_pc_tx_space,   cm_bus_count,      cm_bus_write,     cm_bus_read,
-    cm_bus_busy,      cm_adc_read,       cm_storage_read,  cm_storage_write,
-    cm_irq_lock,      cm_irq_unlock,     cm_image_build_id, cm_image_regions,
+    cm_timer_time_us, cm_timer_clock_ns, cm_pc_read,    cm_pc_write,       cm_pc_tx_space,
+    cm_storage_read,  cm_storage_write,  cm_irq_lock,   cm_irq_unlock,     cm_image_build_id,
+    cm_image_regions,
+};
+
+static const fw_devices_t cm_devices = {
+    cm_bus_count, cm_bus_write, cm_bus_read, cm_bus_busy, cm_adc_read,
 };
 
 static const cm_uart_config_t cm_pc_uart_config = {
@@ -220,7 +223,7 @@ void cm_main(void)
         cm_servo_bus_init(&cm_servo_buses[bus], &cm_uarts[CM_UART_SERVO0 + bus], CM_SERVO_BAUD);
     }
     cm_timer_init();
-    if (fw_init(&cm_platform) != 0) {
+    if (fw_init(&cm_platform, &cm_devices) != 0) {
         for (;;) {
             /* The platform table is incomplete: a build error, nothing to run. */
         }

@@ -33,6 +33,21 @@ static void cm_fault_handler(void)
     }
 }
 
+/*
+ * An image defines the handlers of the devices it uses; the others default to the fault loop
+ * (an interrupt nobody enabled is a bug worth stopping at). Weak aliases keep this file free of
+ * any knowledge of which image it is linked into.
+ */
+#define CM_DEFAULT_HANDLER(name) void name(void) __attribute__((weak, alias("cm_fault_handler")))
+CM_DEFAULT_HANDLER(cm_systick_handler);
+CM_DEFAULT_HANDLER(cm_uart0_rx_handler);
+CM_DEFAULT_HANDLER(cm_uart0_tx_handler);
+CM_DEFAULT_HANDLER(cm_uart1_rx_handler);
+CM_DEFAULT_HANDLER(cm_uart1_tx_handler);
+CM_DEFAULT_HANDLER(cm_uart2_rx_handler);
+CM_DEFAULT_HANDLER(cm_uart2_tx_handler);
+CM_DEFAULT_HANDLER(cm_timer1_handler);
+
 void cm_reset_handler(void)
 {
     uint32_t *dst = __cm_data_start;

@@ -2,7 +2,8 @@
  * cm_vectors.h - the interrupt handlers the vector table (cm_startup.c) points at.
  *
  * cm_startup.c owns the table and the reset path; the board's handlers live with the code
- * that owns the device (cm_main.c), so the startup file needs no knowledge of the drivers.
+ * that owns the device (the image's main file), so the startup file needs no knowledge of the
+ * drivers. A handler an image does not define stops in the fault loop (a weak default).
  */
 #ifndef CM_VECTORS_H
 #define CM_VECTORS_H

@@ -195,3 +195,7 @@ uint16_t host_adc_read(unsigned channel)
 {
     return channel < HOST_ADC_CHANNELS ? adc_values[channel] : 0;
 }
+
+const fw_devices_t host_device_hooks = {
+    host_bus_count, host_bus_write, host_bus_read, host_bus_busy, host_adc_read,
+};

@@ -21,6 +21,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "fw_devices.h"
+
 #define HOST_BUS_COUNT 2u
 #define HOST_ADC_CHANNELS 8u
 /* 10 bits per byte (start, 8 data, stop) at 1 Mbaud. */
@@ -54,11 +56,12 @@ uint32_t host_bus_next_event_in(void);
 
 void host_adc_set(unsigned channel, uint16_t value);
 
-/* The fw_platform_t hooks. */
+/* The fw_devices_t hooks, and the table of them the host platforms hand to fw_init(). */
 unsigned host_bus_count(void);
 size_t host_bus_write(unsigned bus, const uint8_t *buf, size_t n);
 size_t host_bus_read(unsigned bus, uint8_t *buf, size_t max);
 int host_bus_busy(unsigned bus);
 uint16_t host_adc_read(unsigned channel);
+extern const fw_devices_t host_device_hooks;
 
 #endif /* HOST_DEVICES_H */

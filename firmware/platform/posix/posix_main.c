@@ -97,10 +97,9 @@ static size_t posix_pc_tx_space(void)
 
 
 static const fw_platform_t posix_platform = {
-    posix_time_us,     posix_clock_ns,    posix_pc_read,     posix_pc_write,
-    posix_pc_tx_space, host_bus_count,    host_bus_write,    host_bus_read,
-    host_bus_busy,     host_adc_read,     host_storage_read, host_storage_write,
-    host_irq_lock,     host_irq_unlock,   host_image_firmware_build_id, host_image_firmware_regions,
+    posix_time_us, posix_clock_ns, posix_pc_read, posix_pc_write, posix_pc_tx_space,
+    host_storage_read, host_storage_write, host_irq_lock, host_irq_unlock,
+    host_image_firmware_build_id, host_image_firmware_regions,
 };
 
 static void on_signal(int sig)
@@ -438,7 +437,7 @@ int main(int argc, char **argv)
     host_ring_init(&rx_ring, rx_storage, sizeof rx_storage);
     host_ring_init(&tx_ring, tx_storage, sizeof tx_storage);
     host_devices_init(posix_time_us);
-    if (fw_init(&posix_platform) != 0) {
+    if (fw_init(&posix_platform, &host_device_hooks) != 0) {
         fprintf(stderr, "humanoid_posix: firmware init failed\n");
         return 1;
     }

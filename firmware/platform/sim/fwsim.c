@@ -65,10 +65,9 @@ static size_t sim_pc_tx_space(void)
 
 
 static const fw_platform_t sim_platform = {
-    sim_time_us,      sim_clock_ns,       sim_pc_read,       sim_pc_write,
-    sim_pc_tx_space,  host_bus_count,     host_bus_write,    host_bus_read,
-    host_bus_busy,    host_adc_read,      host_storage_read, host_storage_write,
-    host_irq_lock,    host_irq_unlock,    host_image_firmware_build_id, host_image_firmware_regions,
+    sim_time_us, sim_clock_ns, sim_pc_read, sim_pc_write, sim_pc_tx_space,
+    host_storage_read, host_storage_write, host_irq_lock, host_irq_unlock,
+    host_image_firmware_build_id, host_image_firmware_regions,
 };
 
 /* The host_devices listener: hands the master's packet to the host's servos, in 64-bit time. */
@@ -95,7 +94,7 @@ int fwsim_init(const char *storage_path)
     sim_adc_count = 0;
     host_devices_init(sim_time_us);
     host_bus_set_listener(sim_bus_listener, NULL);
-    if (fw_init(&sim_platform) != 0) {
+    if (fw_init(&sim_platform, &host_device_hooks) != 0) {
         return -1;
     }
     fw_app_init();

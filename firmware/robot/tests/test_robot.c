@@ -36,9 +36,8 @@ static size_t t_build_id(uint8_t *o, size_t m) { (void)o; (void)m; return 0; }
 static size_t t_regions(fw_mem_region_t *o, size_t m) { (void)o; (void)m; return 0; }
 
 static const fw_platform_t platform = {
-    t_time_us,     t_clock_ns,     t_pc_read,       t_pc_write,       t_pc_tx_space,
-    host_bus_count, host_bus_write, host_bus_read,  host_bus_busy,    host_adc_read,
-    t_storage_read, t_storage_write, t_lock,        t_lock,           t_build_id,
+    t_time_us,      t_clock_ns,      t_pc_read, t_pc_write, t_pc_tx_space,
+    t_storage_read, t_storage_write, t_lock,    t_lock,     t_build_id,
     t_regions,
 };
 
@@ -98,7 +97,7 @@ static int setup(void **state)
     reads_answered = 0;
     host_devices_init(t_time_us);
     host_bus_set_listener(listener, NULL);
-    assert_int_equal(fw_init(&platform), 0);
+    assert_int_equal(fw_init(&platform, &host_device_hooks), 0);
     robot_init();
     return 0;
 }
