@@ -6,9 +6,11 @@ client, so no early output is lost) and ``-icount`` for deterministic timing, op
 the gdbstub on another port and the two servo UARTs on sockets of their own (see
 ``firmware_bridge.servo_bridge``). It returns once QEMU says it is waiting for the connection;
 ``url`` is then the ``socket://`` URL to open with ``firmware_bridge.schemes.open_target``, and
-``gdb_url`` the ``gdb://`` URL of the stub. A board
-is a context manager and ``stop()`` ends QEMU (terminate, then kill). ``build_image`` runs the
-CMake cross build (toolchain file ``firmware/platform/cortex_m/arm-none-eabi.cmake``).
+``gdb_url`` the ``gdb://`` URL of the stub. A board is a context manager and ``stop()`` ends
+QEMU (terminate, then kill). ``build_image`` runs the CMake cross build of the humanoid
+(toolchain file ``firmware/platform/cortex_m/arm-none-eabi.cmake``) and ``build_example`` that
+of an example in ``firmware/examples/`` (the agent alone on the same board, no servo buses);
+``build_named`` picks one of them by name (``BUNDLED_IMAGES``).
 """
 
 from __future__ import annotations
@@ -45,6 +47,10 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 FIRMWARE_DIR = REPO_ROOT / "firmware"
 TOOLCHAIN_FILE = FIRMWARE_DIR / "platform" / "cortex_m" / "arm-none-eabi.cmake"
 DEFAULT_BUILD_DIR = REPO_ROOT / "build" / "cortex_m"
+EXAMPLES_DIR = FIRMWARE_DIR / "examples"
+# The images the repository can build by name: the humanoid, and the examples of the agent.
+HUMANOID_IMAGE = "humanoid"
+BUNDLED_IMAGES = (HUMANOID_IMAGE, "minimal")
 
 # The boards the firmware is built for; the image is linked for one of them only.
 SUPPORTED_BOARDS = ("mps2-an385",)
@@ -63,8 +69,37 @@ class CortexMImage:
 
 
 def build_image(build_dir: str | Path = DEFAULT_BUILD_DIR, *, jobs: int = 2) -> CortexMImage:
-    """Configure (first time) and build the Cortex-M image; return its ELF and map."""
-    build_dir = Path(build_dir)
+    """Configure (first time) and build the humanoid's Cortex-M image; return its ELF and map."""
+    return _cmake_build(
+        FIRMWARE_DIR, Path(build_dir), ELF_NAME, MAP_NAME, jobs,
+        ["-DFW_PLATFORM=cortex_m", "-DCMAKE_BUILD_TYPE=RelWithDebInfo"],
+    )
+
+
+def build_example(
+    name: str = "minimal", build_dir: str | Path | None = None, *, jobs: int = 2
+) -> CortexMImage:
+    """Configure (first time) and build ``firmware/examples/NAME`` (default build directory
+    ``build/NAME``); its CMakeLists links ``NAME.elf`` and ``NAME.map``."""
+    source = EXAMPLES_DIR / name
+    if not (source / "CMakeLists.txt").is_file():
+        raise QemuError(f"no example {name!r} in {EXAMPLES_DIR}")
+    directory = Path(build_dir) if build_dir is not None else REPO_ROOT / "build" / name
+    return _cmake_build(source, directory, f"{name}.elf", f"{name}.map", jobs, [])
+
+
+def build_named(name: str, build_dir: str | Path | None = None, *, jobs: int = 2) -> CortexMImage:
+    """Build one of ``BUNDLED_IMAGES`` by name."""
+    if name not in BUNDLED_IMAGES:
+        raise QemuError(f"unknown image {name!r}: one of {', '.join(BUNDLED_IMAGES)}")
+    if name == HUMANOID_IMAGE:
+        return build_image(build_dir if build_dir is not None else DEFAULT_BUILD_DIR, jobs=jobs)
+    return build_example(name, build_dir, jobs=jobs)
+
+
+def _cmake_build(
+    source: Path, build_dir: Path, elf_name: str, map_name: str, jobs: int, options: list[str]
+) -> CortexMImage:
     for tool in ("cmake", "arm-none-eabi-gcc"):
         if shutil.which(tool) is None:
             raise QemuError(
@@ -73,9 +108,8 @@ def build_image(build_dir: str | Path = DEFAULT_BUILD_DIR, *, jobs: int = 2) -> 
     steps: list[list[str]] = []
     if not (build_dir / "CMakeCache.txt").is_file():
         steps.append([
-            "cmake", "-S", str(FIRMWARE_DIR), "-B", str(build_dir),
-            f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN_FILE}", "-DFW_PLATFORM=cortex_m",
-            "-DCMAKE_BUILD_TYPE=RelWithDebInfo",
+            "cmake", "-S", str(source), "-B", str(build_dir),
+            f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN_FILE}", *options,
         ])
     steps.append(["cmake", "--build", str(build_dir), f"-j{jobs}"])
     for command in steps:
@@ -83,7 +117,7 @@ def build_image(build_dir: str | Path = DEFAULT_BUILD_DIR, *, jobs: int = 2) -> 
         if result.returncode != 0:
             tail = "\n".join((result.stdout + result.stderr).strip().splitlines()[-20:])
             raise QemuError(f"Cortex-M build failed ({' '.join(command[:2])}):\n{tail}")
-    image = CortexMImage(build_dir / ELF_NAME, build_dir / MAP_NAME)
+    image = CortexMImage(build_dir / elf_name, build_dir / map_name)
     if not image.elf.is_file():
         raise QemuError(f"the build finished but {image.elf} is missing")
     return image

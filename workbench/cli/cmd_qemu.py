@@ -1,6 +1,8 @@
 """``workbench qemu``: run the firmware on an emulated Cortex-M board and print where to connect.
 
-Builds the Cortex-M image if no ``--elf`` is given (the CMake cross build, incremental), starts
+Builds the humanoid's Cortex-M image if no ``--elf`` is given (the CMake cross build,
+incremental); ``--elf minimal`` builds the agent's minimal example instead, and ``--elf PATH``
+runs any ELF linked for the board (one without servo buses too). It then starts
 ``qemu-system-arm`` with the PC UART on a local TCP socket and ``-icount`` for deterministic
 timing, prints the ``socket://`` URL (and with ``--gdb`` the ``gdb://`` URL of QEMU's gdbstub)
 and, without ``--no-gui``, opens the workbench window on the board (with the image's ELF and
@@ -20,13 +22,15 @@ from pathlib import Path
 from typing import Any
 
 from firmware_bridge.qemu import (
+    BUNDLED_IMAGES,
     DEFAULT_BOARD,
-    DEFAULT_BUILD_DIR,
     DEFAULT_ICOUNT,
+    HUMANOID_IMAGE,
     SUPPORTED_BOARDS,
+    CortexMImage,
     QemuBoard,
     QemuError,
-    build_image,
+    build_named,
 )
 from firmware_bridge.servo_bridge import ServoBridge
 
@@ -44,9 +48,12 @@ def register(subparsers: Any) -> None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--board", default=DEFAULT_BOARD, choices=SUPPORTED_BOARDS,
                         help=f"QEMU machine (default {DEFAULT_BOARD})")
-    parser.add_argument("--elf", help="firmware ELF to run (default: build the bundled one)")
-    parser.add_argument("--build-dir", default=str(DEFAULT_BUILD_DIR),
-                        help="where to build the image when --elf is not given")
+    parser.add_argument("--elf", default=HUMANOID_IMAGE, metavar="PATH|NAME",
+                        help="firmware ELF to run, or the name of an image to build: "
+                             f"{' or '.join(BUNDLED_IMAGES)} (default {HUMANOID_IMAGE})")
+    parser.add_argument("--build-dir",
+                        help="where to build a named image (default build/cortex_m for the "
+                             "humanoid, build/NAME for an example)")
     parser.add_argument("--port", type=int, default=0, help="TCP port of the PC UART (0: any)")
     parser.add_argument("--gdb", action="store_true", help="also open QEMU's gdbstub")
     parser.add_argument("--gdb-port", type=int, default=0, help="gdbstub port (0: any)")
@@ -89,11 +96,28 @@ def _servo_chardevs(values: list[str] | None) -> tuple[list[str], ServoBridge | 
     return bridge.chardevs, bridge
 
 
+def _image(choice: str, build_dir: str | None) -> CortexMImage:
+    """The image --elf names: a bundled one (built, incrementally) or an ELF on disk. A path
+    wins over a name, so an ELF file called "minimal" still runs as given."""
+    path = Path(choice)
+    if choice in BUNDLED_IMAGES and not path.is_file():
+        return build_named(choice, build_dir)
+    return CortexMImage(path, path.with_suffix(".map"))
+
+
+def _connect_hint(url: str, elf: Path, map_path: Path | None) -> str:
+    """The commands that attach to the board, for the terminal."""
+    map_option = f" --map {map_path}" if map_path is not None else ""
+    return (f"connect with: workbench info {url}   |   workbench read {url} NAME --elf {elf}"
+            f"{map_option}   |   workbench gui {url} --elf {elf}{map_option}"
+            "   (Ctrl-C stops QEMU)")
+
+
 def run(args: argparse.Namespace) -> int:
     gui = None if args.no_gui else _gui_runner()
     chardevs, bridge = _servo_chardevs(args.servo)
     try:
-        elf = Path(args.elf) if args.elf else build_image(args.build_dir).elf
+        elf = _image(args.elf, args.build_dir).elf
         board = QemuBoard.start(
             elf, board=args.board, port=args.port, gdb=args.gdb, gdb_port=args.gdb_port,
             servo=chardevs, icount=args.icount or None,
@@ -112,8 +136,7 @@ def run(args: argparse.Namespace) -> int:
             return int(gui(url=board.url, elf=str(elf),
                            map_path=str(board.map_path) if board.map_path else None,
                            quit_after=args.quit_after) or 0)
-        print(f"connect with: workbench info {board.url} --elf {elf}   (Ctrl-C stops QEMU)",
-              file=sys.stderr, flush=True)
+        print(_connect_hint(board.url, elf, board.map_path), file=sys.stderr, flush=True)
         code = board.process.wait()
         if code != 0:
             detail = board.stderr_text.strip().splitlines()
