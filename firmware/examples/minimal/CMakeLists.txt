@@ -23,6 +23,12 @@ endif()
 add_compile_options(-g -Wall -Wextra -Werror)
 
 add_subdirectory(${FW_DIR}/agent fw_agent)
+# The agent's sizes (fw_config.h) for this image, e.g. -DFW_CONFIG="FW_PARAM_MAX=32;FW_MAX_PAYLOAD=256";
+# PUBLIC, so the example and the board see the same values as the agent.
+set(FW_CONFIG "" CACHE STRING "fw_config.h overrides for the agent, as NAME=VALUE;...")
+if(FW_CONFIG)
+  target_compile_definitions(fw_agent PUBLIC ${FW_CONFIG})
+endif()
 include(${FW_DIR}/platform/cortex_m/board.cmake)
 
 add_executable(minimal main.c)

@@ -55,6 +55,7 @@ typedef struct {
     uint32_t cycle_pass_ns;     /* last agent_service() that ran a cycle */
     uint32_t agent_cycle_ns;    /* cycle_pass_ns less the hooks' time */
     uint32_t max_agent_cycle_ns;
+    uint32_t clock_read_ns;     /* what the two clock readings themselves cost, taken off */
 } demo_cost_t;
 
 demo_cost_t demo_cost;
@@ -190,11 +191,15 @@ void cm_main(void)
     if (param_load() != FW_OK) {
         log_printf(LOG_LEVEL_INFO, "minimal example started, default parameters");
     }
+    {
+        uint32_t start = cm_timer_clock_ns();
+        demo_cost.clock_read_ns = cm_timer_clock_ns() - start;
+    }
     cm_irq_unlock();
     for (;;) {
         uint32_t start = cm_timer_clock_ns();
         int cycle_ran = agent_service(); /* the agent's one call in the main loop */
-        uint32_t spent = cm_timer_clock_ns() - start;
+        uint32_t spent = cm_timer_clock_ns() - start - demo_cost.clock_read_ns;
         if (cycle_ran) {
             demo_cost.cycle_pass_ns = spent;
             demo_cost.agent_cycle_ns = spent - sched_stats.last_cycle_ns;
