@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from . import cache
-from .dwarf_scan import TypeDefinitions
+from .dwarf_type_index import TypeDefinitions
 from .symbols import Variable
 
 

@@ -17,17 +17,8 @@ from bisect import bisect_right
 from collections.abc import Iterator
 from typing import Any
 
-from .dwarf_scan import (
-    Abbrev,
-    DebugSections,
-    DwarfFormatError,
-    _parse_abbrevs,
-    _read_attrs,
-    _read_attrs_unit_die,
-    _uleb,
-    _Unit,
-    info_offset,
-)
+from .dwarf_forms import Abbrev, DebugSections, DwarfFormatError, _parse_abbrevs, _uleb
+from .dwarf_units import _read_attrs, _read_attrs_unit_die, _Unit, info_offset
 
 
 def _names(enum: dict[str, int]) -> dict[int, str]:

@@ -26,13 +26,9 @@ from typing import Any
 
 from . import access_path, cache
 from .cache_records import decode_definitions, decode_listing, decode_summaries
-from .dwarf_scan import (
-    DebugSections,
-    DwarfFormatError,
-    TypeDefinitions,
-    scan,
-    scan_type_definitions,
-)
+from .dwarf_forms import DebugSections, DwarfFormatError
+from .dwarf_scan import scan
+from .dwarf_type_index import TypeDefinitions, scan_type_definitions
 from .elf_file import ElfFile, ElfFormatError
 from .mapfile import MapFileError, cross_check, parse_map_file
 from .symbols import Section, Variable, build_variables, import_aliases, unique_aliases

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .dwarf_dies import DieReader
-    from .dwarf_scan import TypeDefinitions
+    from .dwarf_type_index import TypeDefinitions
 
 # DW_ATE_* encodings.
 ATE_ADDRESS = 0x01
@@ -194,7 +194,7 @@ class Member:
 
 _POINTER_TAGS = ("DW_TAG_pointer_type", "DW_TAG_reference_type", "DW_TAG_rvalue_reference_type")
 _REFERENCES = {"DW_TAG_reference_type": "&", "DW_TAG_rvalue_reference_type": "&&"}
-# DW_LANG_* of C++ (see dwarf_scan.CPP_LANGUAGES) and the DIEs that make a C++ scope.
+# DW_LANG_* of C++ (see dwarf_forms.CPP_LANGUAGES) and the DIEs that make a C++ scope.
 _CPP_LANGUAGES = frozenset({0x04, 0x19, 0x1A, 0x21, 0x2A, 0x2B})
 _SCOPE_TAGS = ("DW_TAG_namespace", "DW_TAG_structure_type", "DW_TAG_class_type",
                "DW_TAG_union_type")
