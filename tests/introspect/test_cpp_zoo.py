@@ -16,7 +16,8 @@ from cpp_builds import CPP_BUILD_NAMES, get_cpp_build
 from gdb_query import ask
 from test_gdb_oracle import run_vars
 
-from workbench.acquire.session import Session, open_url
+from firmware_bridge.schemes import open_target as open_url
+from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 
 
@@ -129,7 +130,7 @@ def test_every_cpp_leaf_agrees_with_gdb(cpp_build: Any, capsys, tmp_path: Path) 
     assert not mismatches, "\n".join(map(str, mismatches))
     assert len(leaves) > 40
     with open_url(f"elf://{cpp_build.elf}") as target:
-        session = Session(target.program, target)
+        session = Session(Program.load(target.elf_path), target)
         wrong = []
         for leaf, gdb in zip(leaves, answers, strict=True):
             if gdb.get("value") is None:
