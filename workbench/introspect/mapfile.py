@@ -16,6 +16,8 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .input_files import MAX_MAP_FILE_BYTES, InputFileError, read_bounded
+
 
 class MapFileError(ValueError):
     """The file is not a GNU ld map file (or not readable as one)."""
@@ -56,6 +58,7 @@ class MapFile:
     sections: list[OutputSection] = field(default_factory=list)
     symbols: dict[str, int] = field(default_factory=dict)
     skipped_lines: int = 0
+    warnings: list[str] = field(default_factory=list)  # e.g. the file looks cut short
 
     def region_of(self, address: int) -> MemoryRegion | None:
         for region in self.regions:
@@ -97,9 +100,9 @@ _SYMBOL = re.compile(rf"^\s+{_HEX}\s+([A-Za-z_.$][\w.$@]*)\s*$")
 def parse_map_file(path: str | Path) -> MapFile:
     """Read and parse a map file; raise ``MapFileError`` if it is not one."""
     try:
-        text = Path(path).read_bytes().decode("utf-8", "replace")
-    except OSError as exc:
-        raise MapFileError(f"cannot read map file {path}: {exc.strerror}") from None
+        text = read_bounded(path, MAX_MAP_FILE_BYTES, "map file").decode("utf-8", "replace")
+    except InputFileError as exc:
+        raise MapFileError(str(exc)) from None
     return parse_map_text(text, str(path))
 
 
@@ -195,6 +198,13 @@ def parse_map_text(text: str, origin: str = "<map>") -> MapFile:
             continue
     for section in result.sections:
         section.inputs.sort(key=lambda i: i.address)
+    # ld writes OUTPUT(...) after the last allocated output section, and ends the file with a
+    # newline: without either, the file was cut short and addresses past the cut are unknown.
+    if state == "preamble" or "\nOUTPUT(" not in text or not text.endswith("\n"):
+        result.warnings.append(
+            f"{origin} looks truncated (it does not end as a GNU ld map file does); "
+            "regions and objects past the cut are unknown"
+        )
     return result
 
 

@@ -28,6 +28,7 @@ from .dwarf_forms import DebugSections, DwarfFormatError
 from .dwarf_scan import scan
 from .dwarf_type_index import TypeDefinitions, scan_type_definitions
 from .elf_file import ElfFile, ElfFormatError
+from .input_files import InputFileError, open_regular
 from .mapfile import MapFileError, cross_check, parse_map_file
 from .navigation import Navigation
 from .node import IntrospectError, Node
@@ -79,6 +80,8 @@ class Program(Navigation):
         program.path = Path(path)
         try:
             program._content = _map_file(program.path)
+        except InputFileError as exc:
+            raise IntrospectError(str(exc)) from None
         except OSError as exc:
             raise IntrospectError(f"cannot read {path}: {exc.strerror}") from None
         try:
@@ -257,6 +260,7 @@ class Program(Navigation):
             self.warnings.append(f"map file ignored: {exc}")
             return
         self.map_path = map_path
+        self.warnings.extend(f"map file: {warning}" for warning in map_file.warnings)
         elf_sections = {s.name: (s.address, s.size) for s in self.sections}
         problems = cross_check(map_file, elf_sections, self.object_symbols)
         if problems:
@@ -418,9 +422,13 @@ def _reading_types(ctype: CType) -> Iterator[None]:
 
 
 def _map_file(path: Path) -> Any:
-    """The file's bytes, memory-mapped so that only the pages actually read are loaded."""
-    with open(path, "rb") as handle:
-        if os.fstat(handle.fileno()).st_size == 0:
+    """The file's bytes, memory-mapped so that only the pages actually read are loaded; a
+    file that is not a regular one (a FIFO would block, a device never end) is refused."""
+    fd = open_regular(path)
+    try:
+        if os.fstat(fd).st_size == 0:
             return b""
-        return mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+        return mmap.mmap(fd, 0, access=mmap.ACCESS_READ)
+    finally:
+        os.close(fd)  # the mapping keeps its own reference to the file
 
