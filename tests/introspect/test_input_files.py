@@ -1,11 +1,12 @@
 """Inputs that are not regular files, or not whole ones, give one clear line and never hang.
 
-A FIFO as ELF or map file, ``/dev/zero``, a directory, an oversized or half-truncated map file
-and a damaged build-id note, each through ``Program.load`` and through ``workbench vars`` as a
-user runs it. Nothing here can hang or exhaust the machine if a check is missing: the FIFO load
-runs in a thread (freed by opening the FIFO's write end) or a subprocess, both with a deadline
-of a multiple of the measured time of the same load on a regular file, and every subprocess
-runs under an address-space limit, so that reading ``/dev/zero`` ends in a ``MemoryError``.
+A FIFO as ELF or map file, ``/dev/zero``, a directory, an oversized or half-truncated map file,
+a damaged build-id note and a compressed section whose header lies, each through
+``Program.load`` and through ``workbench vars`` as a user runs it. Nothing here can hang or
+exhaust the machine if a check is missing: the FIFO load runs in a thread (freed by opening the
+FIFO's write end) or a subprocess, both with a deadline of a multiple of the measured time of
+the same load on a regular file, and every subprocess runs under an address-space limit, so
+that reading ``/dev/zero`` ends in a ``MemoryError``.
 """
 
 from __future__ import annotations
@@ -228,3 +229,40 @@ def test_a_damaged_build_id_note_is_no_crash(image: Build, tmp_path: Path,
         done = vars_cli(victim, timeout=cli_deadline)
         assert "Traceback" not in done.stderr, done.stderr
         assert done.returncode == 0 or str(victim) in one_clear_line(done.stderr)
+
+
+def _compressed_with_claim(elf: Path, tmp_path: Path, claim: int | None) -> Path:
+    """``elf`` with zlib-compressed debug sections; ``claim`` replaces the inflated size in
+    the compression header of ``.debug_info`` (None: left as objcopy wrote it)."""
+    compressed = tmp_path / f"compressed-{claim}.elf"
+    subprocess.run(["objcopy", "--compress-debug-sections=zlib", str(elf), str(compressed)],
+                   check=True)
+    if claim is not None:
+        data = bytearray(compressed.read_bytes())
+        parsed = ElfFile(bytes(data))
+        info = parsed.section_by_name(".debug_info")
+        assert info is not None and info.flags & 0x800  # SHF_COMPRESSED
+        order = "<" if parsed.little_endian else ">"
+        if parsed.elfclass == 64:
+            struct.pack_into(order + "Q", data, info.offset + 8, claim)
+        else:
+            struct.pack_into(order + "I", data, info.offset + 4, claim)
+        compressed.write_bytes(bytes(data))
+    return compressed
+
+
+def test_a_compressed_section_inflates_only_to_what_its_header_says(
+    image: Build, tmp_path: Path, cli_deadline: float
+) -> None:
+    honest = _compressed_with_claim(image.elf, tmp_path, None)
+    assert "g_robot" in Program.load(honest, use_cache=False).by_name
+    for claim, expected in ((64, "inflates to more bytes than its header's 64"),
+                            (1 << 40, "claims to inflate to 1,099,511,627,776 bytes")):
+        victim = _compressed_with_claim(image.elf, tmp_path, claim)
+        with pytest.raises(IntrospectError, match=expected) as caught:
+            Program.load(victim, use_cache=False)
+        assert str(victim) in str(caught.value)
+        done = vars_cli(victim, timeout=cli_deadline)
+        assert done.returncode == 1
+        line = one_clear_line(done.stderr)
+        assert expected in line and str(victim) in line

@@ -17,6 +17,8 @@ SHF_COMPRESSED = 0x800
 SHT_NOBITS = 8
 SHN_XINDEX = 0xFFFF
 ELFCOMPRESS_ZLIB = 1
+# Debug info of even a large firmware inflates to tens of MiB; far more is a zlib bomb.
+MAX_INFLATED_BYTES = 1 << 30
 
 
 class ElfFormatError(ValueError):
@@ -101,14 +103,29 @@ class ElfFile:
         raw = bytes(self._content[section.offset : section.offset + section.size])
         if not section.flags & SHF_COMPRESSED:
             return raw
-        header = "IIQQ" if self.elfclass == 64 else "III"
-        kind = struct.unpack_from(self._order + "I", raw, 0)[0]
+        header = self._order + ("IIQQ" if self.elfclass == 64 else "III")
+        if len(raw) < struct.calcsize(header):
+            raise ElfFormatError(f"section {section.name} is too short for its compression header")
+        fields = struct.unpack_from(header, raw, 0)
+        kind, inflated_size = fields[0], fields[2 if self.elfclass == 64 else 1]
         if kind != ELFCOMPRESS_ZLIB:
             raise ElfFormatError(f"section {section.name} uses compression {kind}, not zlib")
+        # Inflate no more than the header promises, and refuse a promise no firmware needs: a
+        # few bytes of zlib can otherwise claim gigabytes.
+        if inflated_size > MAX_INFLATED_BYTES:
+            raise ElfFormatError(f"section {section.name} claims to inflate to "
+                                 f"{inflated_size:,} bytes; refusing more than "
+                                 f"{MAX_INFLATED_BYTES:,}")
         try:
-            return zlib.decompress(raw[struct.calcsize(self._order + header):])
+            inflater = zlib.decompressobj()
+            data = inflater.decompress(raw[struct.calcsize(header):], inflated_size + 1)
         except zlib.error as exc:
             raise ElfFormatError(f"section {section.name} does not inflate: {exc}") from None
+        if len(data) != inflated_size:
+            raise ElfFormatError(f"section {section.name} inflates to "
+                                 f"{'more' if len(data) > inflated_size else 'fewer'} bytes "
+                                 f"than its header's {inflated_size:,}")
+        return data
 
     def build_id(self) -> bytes:
         """The GNU build-id note's bytes, or b"" without one."""
