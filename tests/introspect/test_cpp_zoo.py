@@ -160,21 +160,8 @@ def test_both_demanglers_agree() -> None:
 def test_fuzzed_cpp_elves_fail_cleanly(name: str, build_dir: Path, tmp_path: Path) -> None:
     """The C++ paths of the scan (namespaces, class bodies, imports) and the DIE reader on
     damaged input: an ``IntrospectError`` or a load, in bounded time, never a traceback."""
-    import random
-
-    from test_malformed import check
+    from test_malformed import fuzz_outcomes
 
     original = get_cpp_build(name, build_dir).elf.read_bytes()
-    rng = random.Random(4321)
-    outcomes = {"loaded": 0, "error": 0}
-    victim = tmp_path / "mutant.elf"
-    for i in range(60):
-        data = bytearray(original)
-        if i % 5 == 0:
-            data = data[: rng.randrange(len(data))]
-        else:
-            for _ in range(rng.choice((1, 4, 32))):
-                data[rng.randrange(len(data))] ^= 1 << rng.randrange(8)
-        victim.write_bytes(bytes(data))
-        outcomes[check(victim)] += 1
+    outcomes = fuzz_outcomes(original, tmp_path / "mutant.elf", seed=4321, count=60)
     assert outcomes["error"] > 0

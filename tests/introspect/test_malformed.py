@@ -41,14 +41,12 @@ def check(path: Path) -> str:
     return outcome
 
 
-@pytest.mark.timeout(240)
-@pytest.mark.parametrize("name", ["cortex-m3-dwarf4", "x86_64-dwarf5-O2", "sh-be-dwarf3"])
-def test_fuzzed_elves_fail_cleanly(name: str, build_dir: Path, tmp_path: Path) -> None:
-    original = get_build(name, build_dir).elf.read_bytes()
-    rng = random.Random(1234)
+def fuzz_outcomes(original: bytes, victim: Path, *, seed: int, count: int) -> dict[str, int]:
+    """Load ``count`` mutants of ``original`` (every fifth truncated, the others with 1, 4 or
+    32 bits flipped) and count how each ended: loaded, or a clean error (``check``)."""
+    rng = random.Random(seed)
     outcomes = {"loaded": 0, "error": 0}
-    victim = tmp_path / "mutant.elf"
-    for i in range(150):
+    for i in range(count):
         data = bytearray(original)
         if i % 5 == 0:
             data = data[: rng.randrange(len(data))]
@@ -57,6 +55,14 @@ def test_fuzzed_elves_fail_cleanly(name: str, build_dir: Path, tmp_path: Path) -
                 data[rng.randrange(len(data))] ^= 1 << rng.randrange(8)
         victim.write_bytes(bytes(data))
         outcomes[check(victim)] += 1
+    return outcomes
+
+
+@pytest.mark.timeout(240)
+@pytest.mark.parametrize("name", ["cortex-m3-dwarf4", "x86_64-dwarf5-O2", "sh-be-dwarf3"])
+def test_fuzzed_elves_fail_cleanly(name: str, build_dir: Path, tmp_path: Path) -> None:
+    original = get_build(name, build_dir).elf.read_bytes()
+    outcomes = fuzz_outcomes(original, tmp_path / "mutant.elf", seed=1234, count=150)
     assert outcomes["error"] > 0  # truncations must be detected, not silently accepted
 
 
