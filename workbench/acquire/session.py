@@ -6,15 +6,20 @@ it adds the load bias (``hello.anchor_address`` minus the anchor symbol's ELF va
 target whose build-id differs from the ELF's unless forced, reads any node (a struct or array
 comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
 first, read-only variables are refused before anything is sent, bitfields go out as a masked
-write, and every write is verified by reading it back. Paths may follow pointers
-(``p->x``, ``*p``, ``(*p).x``, ``p[3]``): the pointer is read from the target in its byte order
-and width, and its value, a run-time address, is used as it is (the load bias applies to ELF
-addresses only). ``follow`` does one such step for a tree that opens a pointer node.
+write, and every write is verified by reading it back. NaN and infinities are refused unless
+allowed, enum values that name no enumerator unless forced; a value the type cannot hold
+exactly, and a write into a variable that backs a registered parameter (found in the ELF's
+``param_def_t`` tables, see ``param_table``), are let through with a warning. Paths may
+follow pointers (``p->x``, ``*p``, ``(*p).x``, ``p[3]``): the pointer is read from the target
+in its byte order and width, and its value, a run-time address, is used as it is (the load bias
+applies to ELF addresses only). ``follow`` does one such step for a tree that opens a pointer node.
 """
 
 from __future__ import annotations
 
+import math
 from contextlib import AbstractContextManager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +28,8 @@ from firmware_bridge.errors import RemoteError
 from workbench.introspect.program import IntrospectError, Node, Program
 from workbench.introspect.values import Codec, ValueInputError, decode_string, encode_string
 
+from .param_table import BackedParameter, backed_parameters, overlapping
+
 
 class BuildMismatch(IntrospectError):
     """The running firmware is not the build the ELF describes."""
@@ -30,6 +37,14 @@ class BuildMismatch(IntrospectError):
 
 class WriteRefused(IntrospectError):
     """A write was refused before anything was sent (read-only, not a leaf, bad value)."""
+
+
+@dataclass(frozen=True)
+class WriteCheck:
+    """A value checked for a write: what will be encoded, and what the user should hear."""
+
+    value: Any  # the parsed scalar, or the encoded bytes of a string
+    warnings: list[str]
 
 
 class WriteNotVerified(IntrospectError):
@@ -91,6 +106,8 @@ class Session(AbstractContextManager):
         self.bias = load_bias(program, hello)
         order = getattr(target, "byte_order", program.byte_order)
         self.codec = Codec(order, program.codec.x87_long_double)
+        self._parameters: list[BackedParameter] | None = None  # read on the first write
+        self.last_warnings: list[str] = []  # of the last write
 
     def __exit__(self, *exc: object) -> None:
         return None
@@ -177,30 +194,96 @@ class Session(AbstractContextManager):
         return self.codec.format(node.type, value)
 
     # ----- writes -----
-    def write(self, path: str, text: str) -> Any:
-        """Parse, check, write and verify; return the value read back."""
-        return self.write_node(self.resolve(path), text)
+    def check(
+        self, node: Node, text: str, *, allow_nonfinite: bool = False, force: bool = False
+    ) -> WriteCheck:
+        """Parse and check ``text`` for ``node`` without sending anything.
 
-    def write_node(self, node: Node, text: str) -> Any:
-        """Like ``write`` for a node already resolved (e.g. one reached by ``follow``)."""
-        path = node.path
+        Raises ``WriteRefused`` for a read-only node, a value of the wrong kind or out of range,
+        NaN or an infinity (unless ``allow_nonfinite``) and an enum value that names no
+        enumerator (unless ``force``). Warns (in the result) when the type cannot hold the
+        value exactly and when the node shares bytes with a registered parameter's variable:
+        writing it directly sidesteps the parameter's range check.
+        """
         var = node.variable
         if var.read_only or self.program.type_of(var).is_read_only or node.type.is_read_only:
             raise WriteRefused(f"{node.path} is read-only ({var.section or 'const'}); not written")
-        address = self.runtime_address(node)
+        warnings = self._parameter_warnings(node)
         if self.codec.is_text_array(node.type):
             try:
-                data = encode_string(_unquote(text), node.size or 0)
+                return WriteCheck(encode_string(_unquote(text), node.size or 0), warnings)
             except ValueInputError as exc:
                 raise WriteRefused(f"{node.path}: {exc}; not written") from None
-            self.target.write_memory(address, data)
-            return self._verify(path, data, self.target.read_memory(address, len(data)))
-        if Codec.leaf_kind(node.type) == "other":
+        kind = Codec.leaf_kind(node.type)
+        if kind == "other":
             raise WriteRefused(f"{node.path} is a {node.type.spell()}; write one of its leaves")
         try:
             value = self.codec.parse(node.type, text, node.bit_size)
         except ValueInputError as exc:
             raise WriteRefused(f"{node.path}: {exc}; not written") from None
+        if kind == "float" and not math.isfinite(value) and not allow_nonfinite:
+            typed = text.strip().lower().lstrip("+-")
+            why = ("is not a finite number" if typed in ("nan", "inf", "infinity")
+                   else f"is out of range for {node.type.spell()}")
+            raise WriteRefused(
+                f"{node.path}: {text.strip()} {why}; not written "
+                "(--allow-nonfinite lets it through)"
+            )
+        if kind == "enum" and not force:
+            names = node.type.strip().enumerators
+            if value not in names:
+                raise WriteRefused(
+                    f"{node.path}: {value} is not a value of {node.type.spell()} "
+                    f"({', '.join(names.values()) or 'no enumerators'}); not written "
+                    "(--force writes it anyway)"
+                )
+        inexact = self.codec.inexact(node.type, text, value)
+        if inexact is not None:
+            warnings.append(f"{node.path}: {inexact}")
+        return WriteCheck(value, warnings)
+
+    def backing_parameters(self, node: Node) -> list[BackedParameter]:
+        """The registered parameters whose variable shares a byte with ``node``."""
+        if self._parameters is None:
+            self._parameters = backed_parameters(self.program)
+        if node.address is None:
+            return []
+        size = _bitfield_width(node) if node.is_bitfield else (node.size or 1)
+        return overlapping(self._parameters, node.address, size)
+
+    def _parameter_warnings(self, node: Node) -> list[str]:
+        found = self.backing_parameters(node)
+        if not found:
+            return []
+        names = ", ".join(p.name for p in found)
+        noun = "parameter" if len(found) == 1 else "parameters"
+        return [f"{node.path} backs the registered {noun} {names}: this write bypasses its "
+                "range check (`workbench params URL NAME=VALUE` checks it)"]
+
+    def write(
+        self, path: str, text: str, *, allow_nonfinite: bool = False, force: bool = False
+    ) -> Any:
+        """Parse, check, write and verify; return the value read back.
+
+        The check's warnings are left in ``last_warnings``.
+        """
+        return self.write_node(
+            self.resolve(path), text, allow_nonfinite=allow_nonfinite, force=force
+        )
+
+    def write_node(
+        self, node: Node, text: str, *, allow_nonfinite: bool = False, force: bool = False
+    ) -> Any:
+        """Like ``write`` for a node already resolved (e.g. one reached by ``follow``)."""
+        path = node.path
+        checked = self.check(node, text, allow_nonfinite=allow_nonfinite, force=force)
+        self.last_warnings = checked.warnings
+        address = self.runtime_address(node)
+        if self.codec.is_text_array(node.type):
+            data = checked.value
+            self.target.write_memory(address, data)
+            return self._verify(path, data, self.target.read_memory(address, len(data)))
+        value = checked.value
         if node.is_bitfield:
             width = _bitfield_width(node)
             if width > 8:

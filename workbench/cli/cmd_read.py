@@ -19,15 +19,17 @@ from .cmd_vars import load_program
 from .common import UserError, print_json
 
 
-def add_target_arguments(parser: argparse.ArgumentParser) -> None:
+def add_target_arguments(
+    parser: argparse.ArgumentParser,
+    force_help: str = "go on even if the target's build-id differs from the ELF's",
+) -> None:
     parser.add_argument(
         "url",
         help="target: elf://PATH, sim://, socket://HOST:PORT, gdb://HOST:PORT or a serial port",
     )
     parser.add_argument("--elf", help="ELF of the running firmware (not needed for elf:// or sim://)")
     parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
-    parser.add_argument("--force", action="store_true",
-                        help="go on even if the target's build-id differs from the ELF's")
+    parser.add_argument("--force", action="store_true", help=force_help)
     parser.add_argument("--timeout", type=float, default=1.0, help="request timeout (s)")
 
 

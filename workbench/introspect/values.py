@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
 
 from .types import (
     ATE_BOOLEAN,
@@ -214,6 +215,32 @@ class Codec:
             )
         return number
 
+    def inexact(self, ctype: CType, text: str, value: Scalar) -> str | None:
+        """Why a floating-point leaf cannot hold what was typed, naming what it will hold.
+
+        ``None`` when the type holds it as well as its precision allows: ``0.1`` into a
+        ``float`` is fine (rounded to the nearest float, as C does). Reported: an integer the
+        significand cannot hold (``16777217`` into a ``float``), and a value below the normal
+        range that underflows to zero or keeps fewer significant bits than the type's normal
+        precision (``1e-50`` into a ``float``); a ``long double`` is written through a double.
+        """
+        if self.leaf_kind(ctype) != "float" or not math.isfinite(float(value)):
+            return None
+        spelled = ctype.spell()
+        stored = float(self.decode(ctype, self.encode(ctype, value)))
+        typed = _exact_number(text)
+        if typed is None:
+            return None
+        if _is_integer_literal(text) and Decimal(stored) != typed:
+            return f"{text} is an integer {spelled} cannot hold exactly: it is stored as {stored!r}"
+        if typed != 0 and stored == 0:
+            return f"{text} underflows {spelled}: it is stored as {stored!r}"
+        precision = 24 if (ctype.byte_size or 0) == 4 else 53
+        if typed != 0 and abs((Decimal(stored) - typed) / typed) > Decimal(2) ** -precision:
+            return (f"{text} is below the normal range of {spelled} and loses precision: "
+                    f"it is stored as {stored!r}")
+        return None
+
     def format(self, ctype: CType, value: Scalar) -> str:
         kind = self.leaf_kind(ctype)
         t = ctype.strip()
@@ -244,6 +271,23 @@ def encode_string(text: str, size: int) -> bytes:
             f"string of {len(raw)} bytes does not fit in char[{size}] with its NUL"
         )
     return raw + bytes(size - len(raw))
+
+
+def _exact_number(text: str) -> Decimal | None:
+    """The decimal value as typed (not rounded to a double), or None if it is not one."""
+    try:
+        number = Decimal(text.strip().replace("_", ""))
+    except InvalidOperation:
+        return None
+    return number if number.is_finite() else None
+
+
+def _is_integer_literal(text: str) -> bool:
+    try:
+        int(text.strip().replace("_", ""), 10)
+    except ValueError:
+        return False
+    return True
 
 
 def _parse_int(text: str, spelled: str, names: list[str] | None = None) -> int:
