@@ -51,7 +51,7 @@ def test_an_overflowing_literal_says_out_of_range_not_nan(session: Session) -> N
 
 
 def test_enum_values_outside_the_enumeration_are_refused_unless_forced(session: Session) -> None:
-    with pytest.raises(WriteRefused, match="99 is not a value of .*FRAME_HUNT"):
+    with pytest.raises(WriteRefused, match=r"99 is not a value of .*FRAME_HUNT"):
         session.write(ENUM, "99")
     assert session.read(ENUM) == 0
     assert session.write(ENUM, "99", force=True) == 99
