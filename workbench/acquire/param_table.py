@@ -13,6 +13,7 @@ the check only adds a warning to a write.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 from workbench.introspect.program import IntrospectError, Program
@@ -23,6 +24,7 @@ TYPE_NAME = "param_def_t"
 _TYPE_SIZES = (1, 1, 1, 2, 2, 4, 4, 4)
 _RELATIVE = {"EM_X86_64": 8, "EM_AARCH64": 1027, "EM_RISCV": 3, "EM_386": 8, "EM_ARM": 23}
 _MAX_NAME = 256
+_FOUND: weakref.WeakKeyDictionary[Program, list[BackedParameter]] = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -34,11 +36,19 @@ class BackedParameter:
 
 
 def backed_parameters(program: Program) -> list[BackedParameter]:
-    """Every parameter entry found in the program's ``param_def_t`` tables."""
+    """Every parameter entry found in the program's ``param_def_t`` tables (read once)."""
+    found = _FOUND.get(program)
+    if found is None:
+        found = _FOUND[program] = _read_tables(program)
+    return found
+
+
+def _read_tables(program: Program) -> list[BackedParameter]:
     image = _Image(program)
     found: list[BackedParameter] = []
     for var in program.variables:
-        if var.address is None:
+        # A table is initialised data: never in a NOBITS section such as .bss.
+        if var.address is None or _nobits(program, var.address):
             continue
         try:
             ctype = program.type_of(var)
@@ -62,6 +72,10 @@ def backed_parameters(program: Program) -> list[BackedParameter]:
             if entry is not None:
                 found.append(entry)
     return found
+
+
+def _nobits(program: Program, address: int) -> bool:
+    return any(s.nobits and s.contains(address) for s in program.sections)
 
 
 def overlapping(params: list[BackedParameter], address: int, size: int) -> list[BackedParameter]:
