@@ -76,6 +76,10 @@ typedef struct {
     size_t (*build_id)(uint8_t *out, size_t max);
     /* Optional. Memory the PC may access: regions written to out, at most max. */
     size_t (*mem_regions)(fw_mem_region_t *out, size_t max);
+    /* Optional. 0 if [addr, addr + len) must not be touched although it lies inside a region
+     * (a sanitiser's poisoned redzones between globals in a host build); NULL: every byte
+     * inside a region may be read and written. */
+    int (*mem_accessible)(uintptr_t addr, size_t len);
 } fw_platform_t;
 
 /*

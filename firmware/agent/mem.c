@@ -110,11 +110,19 @@ static volatile uint8_t *target_ptr(uint64_t addr)
     return (volatile uint8_t *)(uintptr_t)addr;
 }
 
+/* Does the platform let [addr, addr + len) be touched (see fw_platform_t.mem_accessible)? */
+static int accessible(uint64_t addr, size_t len)
+{
+    const fw_platform_t *p = fw_platform();
+    return p == 0 || p->mem_accessible == 0 || len == 0 ||
+           p->mem_accessible((uintptr_t)addr, len) != 0;
+}
+
 fw_status_t mem_read(uint64_t addr, uint8_t *out, size_t len)
 {
     volatile const uint8_t *src;
     size_t i;
-    if (!mem_range_ok(addr, len, FW_MEM_READABLE)) {
+    if (!mem_range_ok(addr, len, FW_MEM_READABLE) || !accessible(addr, len)) {
         return FW_E_OUT_OF_RANGE;
     }
     src = target_ptr(addr);
@@ -128,13 +136,16 @@ fw_status_t mem_read(uint64_t addr, uint8_t *out, size_t len)
 static fw_status_t write_refusal(uint64_t addr, size_t len)
 {
     const fw_mem_region_t *r = find(addr, len);
+    if (!accessible(addr, len)) {
+        return FW_E_OUT_OF_RANGE;
+    }
     return r != 0 && (r->flags & FW_MEM_READABLE) ? FW_E_READ_ONLY : FW_E_OUT_OF_RANGE;
 }
 
 /* May the PC write [addr, addr + len)? Also never into the protocol's own state. */
 static int writable(uint64_t addr, size_t len, uint8_t need)
 {
-    return mem_range_ok(addr, len, need) && !mem_protected(addr, len);
+    return mem_range_ok(addr, len, need) && !mem_protected(addr, len) && accessible(addr, len);
 }
 
 fw_status_t mem_write(uint64_t addr, const uint8_t *data, size_t len)

@@ -106,6 +106,23 @@ static void test_read_copies_and_refuses(void **state)
     assert_int_equal(out[0], 9);
 }
 
+static void test_inaccessible_bytes_inside_a_region_are_refused(void **state)
+{
+    uint8_t out[4] = {0x55, 0x55, 0x55, 0x55};
+    uint8_t data[4] = {1, 2, 3, 4};
+    uint8_t mask[1] = {0xFF};
+    (void)state;
+    tp_hole_start = (uintptr_t)(tp_ram + 32);
+    tp_hole_length = 8;
+    assert_int_equal(mem_read(ram + 28, out, 4), FW_OK);       /* just before the hole */
+    assert_int_equal(mem_read(ram + 40, out, 4), FW_OK);       /* just after it */
+    assert_int_equal(mem_read(ram + 30, out, 4), FW_E_OUT_OF_RANGE); /* into it */
+    assert_int_equal(mem_read(ram + 36, out, 1), FW_E_OUT_OF_RANGE); /* inside it */
+    assert_int_equal(mem_write(ram + 38, data, 4), FW_E_OUT_OF_RANGE);
+    assert_int_equal(mem_masked_write(ram + 33, data, mask, 1, out), FW_E_OUT_OF_RANGE);
+    assert_int_equal(tp_ram[38], 0); /* nothing written */
+}
+
 static void test_write_respects_read_only(void **state)
 {
     (void)state;
@@ -173,6 +190,7 @@ int main(void)
         cmocka_unit_test_setup(test_wrap_around_refused, setup),
         cmocka_unit_test_setup(test_region_at_top_of_address_space, setup),
         cmocka_unit_test_setup(test_read_copies_and_refuses, setup),
+        cmocka_unit_test_setup(test_inaccessible_bytes_inside_a_region_are_refused, setup),
         cmocka_unit_test_setup(test_write_respects_read_only, setup),
         cmocka_unit_test_setup(test_overlapping_write_is_memmove, setup),
         cmocka_unit_test_setup(test_masked_write, setup),

@@ -23,6 +23,8 @@ unsigned tp_locks_taken;
 size_t tp_tx_limit;
 fw_mem_region_t tp_regions[FW_MEM_REGIONS_MAX];
 size_t tp_region_count;
+uintptr_t tp_hole_start;
+size_t tp_hole_length;
 tp_memory_t tp_mem;
 host_ring_t tp_rx;
 host_ring_t tp_tx;
@@ -140,10 +142,17 @@ static size_t tp_mem_regions(fw_mem_region_t *out, size_t max)
     return n;
 }
 
+/* A poisoned hole inside a region, as a sanitiser's redzone would be: bytes never touched. */
+static int tp_mem_accessible(uintptr_t addr, size_t len)
+{
+    return tp_hole_length == 0 || addr >= tp_hole_start + tp_hole_length ||
+           (addr < tp_hole_start && tp_hole_start - addr >= len);
+}
+
 static const fw_platform_t platform = {
     tp_time,         tp_clock,         tp_pc_read,  tp_pc_write,   tp_pc_tx_space,
     tp_storage_read, tp_storage_write, tp_irq_lock, tp_irq_unlock, tp_build_id,
-    tp_mem_regions,
+    tp_mem_regions,  tp_mem_accessible,
 };
 
 /* No servos, a silent ADC: the humanoid's devices the core's tests never use. */
@@ -176,6 +185,8 @@ void tp_reset(void)
     set_region(0, tp_ram, sizeof tp_ram, FW_MEM_READABLE | FW_MEM_WRITABLE, "ram");
     set_region(1, tp_rom, sizeof tp_rom, FW_MEM_READABLE, "rom");
     tp_region_count = 2;
+    tp_hole_start = 0;
+    tp_hole_length = 0;
     host_ring_init(&tp_rx, rx_storage, sizeof rx_storage);
     host_ring_init(&tp_tx, tx_storage, sizeof tx_storage);
     frame_decoder_init(&reply_decoder);

@@ -34,6 +34,8 @@ extern unsigned tp_locks_taken;
 extern size_t tp_tx_limit;          /* pc_tx_space() never reports more than this */
 extern fw_mem_region_t tp_regions[FW_MEM_REGIONS_MAX];
 extern size_t tp_region_count;
+extern uintptr_t tp_hole_start;  /* mem_accessible() refuses [start, start + length) */
+extern size_t tp_hole_length;
 /* The regions sit between guard bytes, so "just outside" is never another region. */
 typedef struct {
     uint8_t guard0[64];

@@ -145,7 +145,7 @@ static uint16_t cm_adc_read(unsigned channel)
 static const fw_platform_t cm_platform = {
     cm_timer_time_us, cm_timer_clock_ns, cm_pc_read,    cm_pc_write,       cm_pc_tx_space,
     cm_storage_read,  cm_storage_write,  cm_irq_lock,   cm_irq_unlock,     cm_image_build_id,
-    cm_image_regions,
+    cm_image_regions, 0, /* every byte of a region is real memory here */
 };
 
 static const fw_devices_t cm_devices = {

@@ -10,6 +10,17 @@
 
 #include "fw_main.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+#define HOST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HOST_ASAN 1
+#endif
+#endif
+#ifdef HOST_ASAN
+#include <sanitizer/asan_interface.h>
+#endif
+
 typedef struct {
     uintptr_t anchor;
     const struct dl_phdr_info *found; /* valid only inside the callback */
@@ -196,4 +207,15 @@ void host_irq_lock(void)
 
 void host_irq_unlock(void)
 {
+}
+
+int host_mem_accessible(uintptr_t addr, size_t len)
+{
+#ifdef HOST_ASAN
+    return __asan_region_is_poisoned((void *)addr, len) == 0;
+#else
+    (void)addr;
+    (void)len;
+    return 1;
+#endif
 }

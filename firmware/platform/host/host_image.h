@@ -26,6 +26,11 @@ size_t host_image_regions(const void *anchor, fw_mem_region_t *out, size_t max);
 size_t host_image_firmware_build_id(uint8_t *out, size_t max);
 size_t host_image_firmware_regions(fw_mem_region_t *out, size_t max);
 
+/* The platform's mem_accessible hook: in an AddressSanitizer build, 0 where ASan has poisoned
+ * a byte of [addr, addr + len) (a redzone between globals), so a READ_MEM past the end of one
+ * variable is refused instead of aborting the firmware; 1 in a plain build. */
+int host_mem_accessible(uintptr_t addr, size_t len);
+
 /* The host platforms raise ticks in the same thread between polls: nothing to hold off. */
 void host_irq_lock(void);
 void host_irq_unlock(void);

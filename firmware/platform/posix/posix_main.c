@@ -99,7 +99,7 @@ static size_t posix_pc_tx_space(void)
 static const fw_platform_t posix_platform = {
     posix_time_us, posix_clock_ns, posix_pc_read, posix_pc_write, posix_pc_tx_space,
     host_storage_read, host_storage_write, host_irq_lock, host_irq_unlock,
-    host_image_firmware_build_id, host_image_firmware_regions,
+    host_image_firmware_build_id, host_image_firmware_regions, host_mem_accessible,
 };
 
 static void on_signal(int sig)

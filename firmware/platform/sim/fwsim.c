@@ -95,7 +95,7 @@ static size_t sim_pc_tx_space(void)
 static const fw_platform_t sim_platform = {
     sim_time_us, sim_clock_ns, sim_pc_read, sim_pc_write, sim_pc_tx_space,
     host_storage_read, host_storage_write, host_irq_lock, host_irq_unlock,
-    host_image_firmware_build_id, host_image_firmware_regions,
+    host_image_firmware_build_id, host_image_firmware_regions, host_mem_accessible,
 };
 
 /* Round half to even of 0 <= x < 2^52 without libm (the default rounding mode does it). */

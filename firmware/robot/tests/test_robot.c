@@ -38,7 +38,7 @@ static size_t t_regions(fw_mem_region_t *o, size_t m) { (void)o; (void)m; return
 static const fw_platform_t platform = {
     t_time_us,      t_clock_ns,      t_pc_read, t_pc_write, t_pc_tx_space,
     t_storage_read, t_storage_write, t_lock,    t_lock,     t_build_id,
-    t_regions,
+    t_regions,      0,
 };
 
 /* --- an emulated bus: records what the master sent, answers READs of chosen servos ------- */
