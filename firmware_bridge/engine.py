@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import serial
 
 from .codec import Frame, FrameDecoder, encode_frame
-from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout
+from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout, TargetBusy
 from .links import close_link
 from .messages import Notification, Subscription
 from .protocol import (
@@ -109,6 +109,7 @@ class RequestEngine:
         self._rx_seq: int | None = None
         self._dead: LinkError | None = None
         self._closing = False
+        self._shaken = False  # HELLO answered: a BUSY refusal of HELLO no longer ends the link
         self._counts = dict.fromkeys(
             ("tx_bytes", "rx_bytes", "tx_frames", "lost_frames", "retries", "timeouts",
              "frame_errors", "unmatched_replies"),
@@ -134,6 +135,7 @@ class RequestEngine:
         except BaseException:
             self.close()
             raise
+        self._shaken = True
         self._decoder.max_payload = self.hello.max_payload
 
     # --- subscriptions and listeners -------------------------------------------------------
@@ -327,6 +329,12 @@ class RequestEngine:
         self._track_seq(frame.seq)
         if is_reply(frame.cmd):
             reply = parse_reply(frame.cmd, frame.data)
+            if (not self._shaken and reply.cmd == Command.HELLO
+                    and reply.status == Status.BUSY):
+                # The firmware serves another client and says so before closing (it may come
+                # before our HELLO has even left): say that, not "link lost" or "no answer".
+                self._fail("busy: another client is attached", TargetBusy)
+                return
             with self._lock:
                 pending = self._pending.get((reply.cmd, reply.reqseq))
                 if pending is None:
@@ -376,10 +384,10 @@ class RequestEngine:
         for sub in subscribers:
             sub.deliver(item)
 
-    def _fail(self, reason: str) -> LinkError:
+    def _fail(self, reason: str, kind: type[LinkError] = LinkError) -> LinkError:
         with self._lock:
             if self._dead is None:
-                self._dead = LinkError(f"{self.url}: {reason}")
+                self._dead = kind(f"{self.url}: {reason}")
             for pending in self._pending.values():
                 pending.error = self._dead
                 pending.cond.notify_all()

@@ -25,6 +25,21 @@ class ProtocolError(TargetError):
     """The peer sent something that does not follow the protocol (bad handshake, short reply)."""
 
 
+class BadReply(ProtocolError):
+    """A reply that contradicts its request or the handshake's limits (length, count, field).
+
+    ``command`` names the request it answered, so the message can say which one lied.
+    """
+
+    def __init__(self, command: str, message: str) -> None:
+        super().__init__(f"{command}: {message}")
+        self.command = command
+
+
+class TargetBusy(LinkError):
+    """The target serves another client and refused this one (POSIX firmware over TCP)."""
+
+
 class RemoteError(TargetError):
     """The firmware refused a request with a status code (see docs/protocol.md)."""
 

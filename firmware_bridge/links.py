@@ -4,7 +4,8 @@ All of them come back as pyserial ports (``serial.serial_for_url``), so the requ
 sees one interface. Whatever goes wrong while opening (refused connection, missing device,
 simulated robot busy) is turned into one ``LinkError`` that names the URL. Targets are opened
 through the URL registry (``firmware_bridge.schemes.open_target``), which uses this; a caller
-needs the bare port only to run something other than the request engine over it.
+needs the bare port only to run something other than the request engine over it. A serial
+device is opened exclusively (pyserial's ``exclusive``), so a second program cannot open it.
 """
 
 from __future__ import annotations
@@ -31,12 +32,18 @@ def open_link(
     if not url or not url.strip():
         raise LinkError("empty link URL (try sim://, socket://HOST:PORT or a serial device)")
     url = url.strip()
+    # A device is locked for us alone: two programs reading one port would each get some of
+    # its bytes, and both would see a corrupt stream. URL schemes have no such lock.
+    extra = {} if "://" in url else {"exclusive": True}
     try:
-        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout)
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, **extra)
     except ValueError as exc:
         # pyserial reports an unknown scheme (and bad settings) as ValueError.
         raise LinkError(f"cannot open {url}: {exc}") from exc
     except (serial.SerialException, OSError) as exc:
+        if "exclusively lock" in str(exc):
+            raise LinkError(f"cannot open {url}: busy: another program has the port open "
+                            "(it is opened exclusively)") from exc
         raise LinkError(f"cannot open {url}: {_short(exc)}") from exc
 
 

@@ -7,7 +7,9 @@
  * passed, the loop raises the timer tick (a tick found late while the cycle flag is still set
  * is an overrun, as on the robot) and runs the main loop. The servo buses have no servos on
  * them: the bus master sends into silence and its reply timeouts keep it going. TCP serves one client at a time and
- * goes back to accepting when it leaves; port 0 picks a free port. On start the program prints
+ * goes back to accepting when it leaves: a second client meanwhile gets an error reply to
+ * HELLO with status BUSY at once, and a client that sends no valid frame within 3 s of
+ * connecting is dropped; port 0 picks a free port. On start the program prints
  * exactly one line, "listening tcp HOST:PORT" or "listening pty /dev/pts/N", and flushes it so
  * a parent process can read where to connect; listening on anything but a loopback address
  * adds a warning on stderr, since whoever connects may read and write the robot's memory.
@@ -32,6 +34,7 @@
 #include "fw_app.h"
 #include "fw_config.h"
 #include "fw_main.h"
+#include "frame.h"
 #include "fw_platform.h"
 #include "host_devices.h"
 #include "host_image.h"
@@ -44,6 +47,14 @@
 /* Longest sleep of the loop: the silent buses' reply timeouts are noticed this promptly. */
 #define POSIX_BUS_POLL_US 1000u
 #define TX_BUFFER 65536u
+/* A TCP client that sends no valid frame this long after connecting is dropped, so an idle
+ * connection cannot keep the one client slot (and everyone else) locked out. */
+#define POSIX_FIRST_FRAME_US 3000000u
+/* How long a refused second client is kept (draining its bytes) so it reads the refusal. */
+#define POSIX_REFUSAL_LINGER_US 1000000u
+#define POSIX_STATUS_BUSY 6u
+#define POSIX_ERROR_REPLY 0xFFu
+#define POSIX_CMD_HELLO 0x01u
 
 static volatile sig_atomic_t stop_requested;
 
@@ -56,6 +67,13 @@ static host_ring_t tx_ring FW_PROTECTED;
 
 static int link_fd FW_PROTECTED = -1; /* the connected client socket, or the pty master */
 static int link_is_socket FW_PROTECTED;
+/* Until the client's first valid frame, its bytes also go through this decoder. */
+static frame_decoder_t first_frame FW_PROTECTED;
+static int client_proven FW_PROTECTED;
+static uint64_t client_since_us;
+static int refused_fd FW_PROTECTED = -1; /* a second client being told "busy" */
+static int refused_told FW_PROTECTED;
+static uint64_t refused_until_us;
 
 static uint64_t monotonic_us(void)
 {
@@ -324,7 +342,65 @@ static int fill_rx(void)
         return link_is_socket ? -1 : 0;
     }
     host_ring_put(&rx_ring, buf, (size_t)n);
+    if (!client_proven) {
+        frame_t frame;
+        ssize_t i;
+        for (i = 0; i < n && !client_proven; i++) {
+            client_proven = frame_decode_byte(&first_frame, buf[i], &frame) == FRAME_OK;
+        }
+    }
     return 0;
+}
+
+static void close_refused(void)
+{
+    if (refused_fd >= 0) {
+        close(refused_fd);
+        refused_fd = -1;
+    }
+}
+
+/*
+ * One client at a time: a second one is answered, as soon as it speaks (its HELLO), with an
+ * error reply to HELLO with status BUSY (the host says "busy: another client is attached")
+ * instead of waiting unanswered. Not at accept: a pyserial socket discards what arrives while
+ * it opens. The socket is then half-closed and drained for a moment rather than closed, since
+ * closing it with bytes unread would reset the connection and could discard the refusal.
+ */
+static void refuse_client(int listen_fd)
+{
+    int client = accept4(listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (client < 0) {
+        return;
+    }
+    close_refused();
+    refused_fd = client;
+    refused_told = 0;
+    refused_until_us = monotonic_us() + POSIX_REFUSAL_LINGER_US;
+}
+
+static void drain_refused(void)
+{
+    static const uint8_t busy[3] = {0u, POSIX_STATUS_BUSY, POSIX_CMD_HELLO};
+    uint8_t buf[256];
+    ssize_t n;
+    int got = 0;
+    do {
+        n = read(refused_fd, buf, sizeof buf);
+        got |= n > 0;
+    } while (n > 0);
+    if (got && !refused_told) {
+        uint8_t wire[FRAME_WIRE_SIZE(sizeof busy)];
+        size_t len = frame_encode(POSIX_ERROR_REPLY, 0u, busy, sizeof busy, wire, sizeof wire);
+        if (len > 0u) {
+            (void)send(refused_fd, wire, len, MSG_NOSIGNAL);
+        }
+        shutdown(refused_fd, SHUT_WR);
+        refused_told = 1;
+    }
+    if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+        close_refused();
+    }
 }
 
 static void usage(void)
@@ -341,8 +417,10 @@ static void run(int listen_fd)
 {
     uint64_t next_tick = monotonic_us() + FW_CYCLE_PERIOD_US;
     while (!stop_requested) {
-        struct pollfd pfd;
+        struct pollfd pfd[3];
         struct timespec timeout;
+        nfds_t nfds;
+        nfds_t i;
         uint64_t now = monotonic_us();
         uint64_t wait_us;
         int rc;
@@ -360,15 +438,34 @@ static void run(int listen_fd)
             drop_client();
         }
 
-        if (link_fd >= 0) {
-            pfd.fd = link_fd;
-            pfd.events = (short)((host_ring_space(&rx_ring) > 0 ? POLLIN : 0) |
-                                 (host_ring_count(&tx_ring) > 0 ? POLLOUT : 0));
-        } else {
-            pfd.fd = listen_fd;
-            pfd.events = POLLIN;
+        if (link_is_socket && link_fd >= 0 && !client_proven &&
+            monotonic_us() - client_since_us > POSIX_FIRST_FRAME_US) {
+            drop_client();
         }
-        pfd.revents = 0;
+        if (refused_fd >= 0 && monotonic_us() > refused_until_us) {
+            close_refused();
+        }
+
+        nfds = 0;
+        if (link_fd >= 0) {
+            pfd[nfds].fd = link_fd;
+            pfd[nfds].events = (short)((host_ring_space(&rx_ring) > 0 ? POLLIN : 0) |
+                                       (host_ring_count(&tx_ring) > 0 ? POLLOUT : 0));
+            nfds++;
+        }
+        if (listen_fd >= 0) {
+            pfd[nfds].fd = listen_fd;
+            pfd[nfds].events = POLLIN;
+            nfds++;
+        }
+        if (refused_fd >= 0) {
+            pfd[nfds].fd = refused_fd;
+            pfd[nfds].events = POLLIN;
+            nfds++;
+        }
+        for (i = 0; i < nfds; i++) {
+            pfd[i].revents = 0;
+        }
         now = monotonic_us();
         wait_us = next_tick > now ? next_tick - now : 0;
         if (wait_us > POSIX_BUS_POLL_US) {
@@ -376,26 +473,41 @@ static void run(int listen_fd)
         }
         timeout.tv_sec = (time_t)(wait_us / 1000000u);
         timeout.tv_nsec = (long)(wait_us % 1000000u) * 1000L;
-        rc = ppoll(&pfd, 1, &timeout, NULL);
+        rc = ppoll(pfd, nfds, &timeout, NULL);
         if (rc <= 0) {
             continue; /* timeout, or EINTR from a signal: the loop head handles both */
         }
-        if (link_fd < 0) {
-            int client = accept4(listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
-            if (client >= 0) {
-                int one = 1;
-                setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-                link_fd = client;
-                fw_link_changed(1);
+        for (i = 0; i < nfds; i++) {
+            short revents = pfd[i].revents;
+            if (revents == 0) {
+                continue;
             }
-            continue;
-        }
-        if ((pfd.revents & POLLIN) && fill_rx() != 0) {
-            drop_client();
-        } else if (link_is_socket && (pfd.revents & (POLLERR | POLLHUP | POLLNVAL))) {
-            drop_client();
-        } else if ((pfd.revents & POLLOUT) && flush_tx() != 0) {
-            drop_client();
+            if (pfd[i].fd == refused_fd) {
+                drain_refused();
+            } else if (pfd[i].fd == listen_fd) {
+                if (link_fd >= 0) {
+                    refuse_client(listen_fd);
+                    continue;
+                }
+                int client = accept4(listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+                if (client >= 0) {
+                    int one = 1;
+                    setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+                    link_fd = client;
+                    client_proven = 0;
+                    client_since_us = monotonic_us();
+                    frame_decoder_init(&first_frame);
+                    fw_link_changed(1);
+                }
+            } else if (pfd[i].fd == link_fd) {
+                if ((revents & POLLIN) && fill_rx() != 0) {
+                    drop_client();
+                } else if (link_is_socket && (revents & (POLLERR | POLLHUP | POLLNVAL))) {
+                    drop_client();
+                } else if ((revents & POLLOUT) && flush_tx() != 0) {
+                    drop_client();
+                }
+            }
         }
     }
 }
@@ -465,6 +577,7 @@ int main(int argc, char **argv)
     if (link_fd >= 0) {
         close(link_fd);
     }
+    close_refused();
     if (listen_fd >= 0) {
         close(listen_fd);
     }
