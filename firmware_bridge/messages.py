@@ -14,7 +14,7 @@ import queue
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from .errors import ProtocolError
+from .errors import BadReply
 from .protocol import Command, LogLevel, LogMessage, StatusRecord
 
 if TYPE_CHECKING:
@@ -84,7 +84,9 @@ class LogClient:
 
     def set_level(self, level: LogLevel | int | str) -> None:
         """Messages below ``level`` are not even sent (``ValueError`` for an unknown level)."""
-        self._engine.request(Command.SET_LOG_LEVEL, bytes([int(LogLevel.parse(level))]))
+        reply = self._engine.request(Command.SET_LOG_LEVEL, bytes([int(LogLevel.parse(level))]))
+        if reply:
+            raise BadReply("SET_LOG_LEVEL", f"reply carries {len(reply)} byte(s), expected none")
 
     def subscribe(self, callback: Callable[[LogMessage], None] | None = None, *,
                   maxsize: int = 10_000) -> Subscription:
@@ -115,7 +117,7 @@ class StatusClient:
             raise ValueError(f"status period {period_ms} ms out of range 0..65535")
         reply = self._engine.request(Command.SET_STATUS_PERIOD, period_ms.to_bytes(2, "little"))
         if len(reply) != 2:
-            raise ProtocolError(f"SET_STATUS_PERIOD reply of {len(reply)} bytes, expected 2")
+            raise BadReply("SET_STATUS_PERIOD", f"reply of {len(reply)} byte(s), expected 2")
         return int.from_bytes(reply, "little")
 
     def subscribe(self, callback: Callable[[StatusRecord], None] | None = None, *,

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .api import ParamKey, ParamScalar
-from .errors import ProtocolError, RemoteError
+from .errors import BadReply, RemoteError
 from .protocol import Command, PayloadReader, Status
 
 if TYPE_CHECKING:
@@ -104,7 +104,7 @@ class ParamInfo:
     def decode(cls, payload: bytes) -> ParamInfo:
         r = PayloadReader(payload, "PARAM_INFO")
         pid = r.u16()
-        ptype = _param_type(r.u8())
+        ptype = _param_type(r.u8(), "PARAM_INFO")
         flags = r.u8()
         value, minimum, maximum, default = (ptype.decode(r.take(ptype.size)) for _ in range(4))
         return cls(
@@ -116,10 +116,23 @@ class ParamInfo:
             minimum=minimum,
             maximum=maximum,
             default=default,
-            name=r.text8(),
+            name=_param_name(r),
             unit=r.text8(),
             description=r.text8(),
-        )
+        )._checked(r)
+
+    def _checked(self, r: PayloadReader) -> ParamInfo:
+        r.done()
+        if not self.name:
+            raise BadReply("PARAM_INFO", f"parameter {self.id} has an empty name")
+        return self
+
+
+def _param_name(r: PayloadReader) -> str:
+    name = r.text8()
+    if not name.isascii() or not name.isprintable():
+        raise BadReply("PARAM_INFO", f"parameter name {name!r} is not printable ASCII")
+    return name
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,18 +142,29 @@ class ParamValue:
     value: bool | int | float
 
     @classmethod
-    def decode(cls, payload: bytes) -> ParamValue:
-        r = PayloadReader(payload, "PARAM value")
+    def decode(cls, payload: bytes, command: str = "PARAM value") -> ParamValue:
+        r = PayloadReader(payload, command)
         pid = r.u16()
-        ptype = _param_type(r.u8())
-        return cls(pid, ptype, ptype.decode(r.take(ptype.size)))
+        ptype = _param_type(r.u8(), command)
+        value = cls(pid, ptype, ptype.decode(r.take(ptype.size)))
+        r.done()
+        return value
+
+    def expect(self, command: str, pid: int, ptype: ParamType | None) -> ParamValue:
+        """This value, if it answers a request about ``pid`` (of ``ptype``, where known)."""
+        if self.id != pid:
+            raise BadReply(command, f"reply about parameter {self.id}, asked about {pid}")
+        if ptype is not None and self.type is not ptype:
+            raise BadReply(command, f"parameter {pid} is of type {self.type.name.lower()} here, "
+                           f"{ptype.name.lower()} in its PARAM_INFO")
+        return self
 
 
-def _param_type(code: int) -> ParamType:
+def _param_type(code: int, command: str) -> ParamType:
     try:
         return ParamType(code)
     except ValueError:
-        raise ProtocolError(f"unknown parameter type {code}") from None
+        raise BadReply(command, f"unknown parameter type {code}") from None
 
 
 def encode_param_id(pid: int) -> bytes:
@@ -165,7 +189,7 @@ class ParamClient:
     def count(self) -> int:
         reply = self._engine.request(Command.PARAM_COUNT)
         if len(reply) != 2:
-            raise ProtocolError(f"PARAM_COUNT reply of {len(reply)} bytes, expected 2")
+            raise BadReply("PARAM_COUNT", f"reply of {len(reply)} byte(s), expected 2")
         return int.from_bytes(reply, "little")
 
     def info(self, key: ParamKey) -> ParamInfo:
@@ -173,14 +197,33 @@ class ParamClient:
         if isinstance(key, str):
             key = self._by_name_of(key).id
         info = ParamInfo.decode(self._engine.request(Command.PARAM_INFO, encode_param_id(key)))
+        if info.id != key:
+            raise BadReply("PARAM_INFO", f"reply about parameter {info.id}, asked about {key}")
         with self._lock:
             self._by_id[info.id] = info
         return info
 
     def list(self) -> list[ParamInfo]:
         count = self.count()
+        if count:
+            # Ask for the last ID first: a count the table does not have ends here, after one
+            # request, not after as many as the count claims.
+            try:
+                self.info(count - 1)
+            except RemoteError as exc:
+                if exc.status != Status.UNKNOWN_PARAM:
+                    raise
+                raise BadReply("PARAM_COUNT", f"the firmware counts {count} parameters but "
+                               f"has no parameter {count - 1}") from None
         requests = [(Command.PARAM_INFO, encode_param_id(i)) for i in range(count)]
         infos = [ParamInfo.decode(payload) for payload in self._engine.pipeline(requests)]
+        names: set[str] = set()
+        for pid, info in enumerate(infos):
+            if info.id != pid:
+                raise BadReply("PARAM_INFO", f"reply about parameter {info.id}, asked about {pid}")
+            if info.name in names:
+                raise BadReply("PARAM_INFO", f"two parameters are named {info.name!r}")
+            names.add(info.name)
         with self._lock:
             self._by_id = {info.id: info for info in infos}
             self._by_name = {info.name: info for info in infos}
@@ -189,7 +232,10 @@ class ParamClient:
     def get(self, key: ParamKey) -> ParamScalar:
         pid = self._id_of(key)
         reply = self._engine.request(Command.PARAM_GET, encode_param_id(pid))
-        return ParamValue.decode(reply).value
+        with self._lock:
+            info = self._by_id.get(pid)
+        known = info.type if info is not None else None
+        return ParamValue.decode(reply, "PARAM_GET").expect("PARAM_GET", pid, known).value
 
     def set(self, key: ParamKey, value: ParamScalar) -> ParamScalar:
         """Set a parameter; returns the value as stored. ``ValueError`` if it cannot be encoded."""
@@ -199,19 +245,20 @@ class ParamClient:
         if info is None:
             info = self.info(pid)
         payload = encode_param_set(pid, info.type, value)
-        return ParamValue.decode(self._engine.request(Command.PARAM_SET, payload)).value
+        reply = ParamValue.decode(self._engine.request(Command.PARAM_SET, payload), "PARAM_SET")
+        return reply.expect("PARAM_SET", pid, info.type).value
 
     def save(self) -> None:
         """Write the persistent parameters to the firmware's storage."""
-        self._engine.request(Command.PARAM_SAVE)
+        _expect_empty("PARAM_SAVE", self._engine.request(Command.PARAM_SAVE))
 
     def load(self) -> None:
         """Read the persistent parameters back from storage."""
-        self._engine.request(Command.PARAM_LOAD)
+        _expect_empty("PARAM_LOAD", self._engine.request(Command.PARAM_LOAD))
 
     def defaults(self) -> None:
         """Set every parameter to its default (storage is untouched until ``save``)."""
-        self._engine.request(Command.PARAM_DEFAULTS)
+        _expect_empty("PARAM_DEFAULTS", self._engine.request(Command.PARAM_DEFAULTS))
 
     def _id_of(self, key: ParamKey) -> int:
         return self._by_name_of(key).id if isinstance(key, str) else int(key)
@@ -224,3 +271,8 @@ class ParamClient:
             return self._by_name[name]
         except KeyError:
             raise RemoteError(Status.UNKNOWN_PARAM, f"no parameter named {name!r}") from None
+
+
+def _expect_empty(command: str, reply: bytes) -> None:
+    if reply:
+        raise BadReply(command, f"reply carries {len(reply)} byte(s), expected none")

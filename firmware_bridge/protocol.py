@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from .api import ByteOrder
-from .errors import ProtocolError
+from .errors import BadReply, ProtocolError
 
 PROTOCOL_VERSION = 1
 REPLY_FLAG = 0x80
@@ -130,9 +130,9 @@ class PayloadReader:
 
     def take(self, n: int) -> bytes:
         if n < 0 or self._pos + n > len(self._data):
-            raise ProtocolError(
-                f"{self._what}: payload too short ({len(self._data)} bytes, "
-                f"needed {self._pos + n})"
+            raise BadReply(
+                self._what,
+                f"payload too short ({len(self._data)} bytes, needed {self._pos + n})",
             )
         chunk = self._data[self._pos : self._pos + n]
         self._pos += n
@@ -161,10 +161,16 @@ class PayloadReader:
         try:
             return raw.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise ProtocolError(f"{self._what}: text field is not UTF-8: {raw!r}") from exc
+            raise BadReply(self._what, f"text field is not UTF-8: {raw!r}") from exc
 
     def rest(self) -> bytes:
         return self.take(self.remaining)
+
+    def done(self) -> None:
+        """Raise ``BadReply`` if bytes are left over: a field count or length was wrong."""
+        if self.remaining:
+            raise BadReply(self._what, f"{self.remaining} byte(s) left over after the last "
+                           f"field of a {len(self._data)}-byte payload")
 
 
 def encode_address(address: int, address_size: int) -> bytes:
@@ -384,12 +390,19 @@ class MemRegion:
 
 
 def decode_mem_regions(payload: bytes, address_size: int) -> list[MemRegion]:
+    """The region table; ``BadReply`` unless ``count`` entries fill the payload exactly and
+    every region lies inside the address space."""
     r = PayloadReader(payload, "MEM_REGIONS")
     regions = []
-    for _ in range(r.u8()):
+    count = r.u8()
+    for index in range(count):
         start = r.uint(address_size)
         length = r.uint(address_size)
         flags = r.u8()
         name = r.text8()
+        if start + length > 1 << (8 * address_size):
+            raise BadReply("MEM_REGIONS", f"region #{index} ({name!r}: {length:#x} bytes at "
+                           f"{start:#x}) runs past the end of a {address_size}-byte address space")
         regions.append(MemRegion(start, length, bool(flags & 1), bool(flags & 2), name))
+    r.done()
     return regions

@@ -27,13 +27,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .engine import RequestEngine
-from .errors import ProtocolError, RemoteError
+from .errors import BadReply, ProtocolError, RemoteError
 from .protocol import Capability, Command, Message, PayloadReader, Status, encode_address
 
 HEADER = struct.Struct("<BBBII")  # stream, tag, count, seq, cycle
 FRAME_OVERHEAD = 9  # SOF, LEN, CMD, SEQ, DLEN, CRC around a record's DATA (before stuffing)
 DEFAULT_LATENCY_S = 0.04  # how long a sample may wait in the firmware for its batch to fill
 CYCLE_WRAP = 1 << 32
+STREAMS_LIMIT = 8  # STREAM_START and STREAM_STOP name streams by the bits of one byte
+STREAM_STATES = 3  # free, configured, running
 
 #: ``sink(stream, target_times_s, samples)``: on the reader thread; samples is (n, size) uint8.
 Sink = Callable[["StreamHandle", np.ndarray, np.ndarray], None]
@@ -51,14 +53,28 @@ class StreamLimits:
     streams: list[StreamState]
 
     @classmethod
-    def decode(cls, payload: bytes) -> StreamLimits:
+    def decode(cls, payload: bytes, max_payload: int | None = None) -> StreamLimits:
+        """The limits; ``BadReply`` if they contradict the protocol or HELLO's ``max_payload``
+        or the payload does not hold exactly ``stream_max`` stream states."""
         r = PayloadReader(payload, "STREAM_INFO")
         stream_max, ranges_max, record_max = r.u8(), r.u8(), r.u16()
         budget, used = r.u32(), r.u32()
+        if stream_max > STREAMS_LIMIT:
+            raise BadReply("STREAM_INFO", f"{stream_max} streams; a stream mask has "
+                           f"{STREAMS_LIMIT} bits")
+        if stream_max and ranges_max < 1:
+            raise BadReply("STREAM_INFO", "streams of no ranges at all (ranges_max 0)")
+        if record_max <= HEADER.size or (max_payload is not None and record_max > max_payload):
+            raise BadReply("STREAM_INFO", f"record_max {record_max} is not between "
+                           f"{HEADER.size + 1} and max_payload {max_payload}")
         states = []
         for index in range(stream_max):
-            states.append(StreamState(index, r.u8(), r.u8(), r.u16(), r.u8(), r.u16(),
-                                      r.u32(), r.u32(), r.u32()))
+            state = StreamState(index, r.u8(), r.u8(), r.u16(), r.u8(), r.u16(),
+                                r.u32(), r.u32(), r.u32())
+            if state.state >= STREAM_STATES:
+                raise BadReply("STREAM_INFO", f"stream {index} in unknown state {state.state}")
+            states.append(state)
+        r.done()
         return cls(stream_max, ranges_max, record_max, budget, used, states)
 
 
@@ -190,7 +206,8 @@ class Streamer:
         target.listen(Message.STREAM_DATA, self._on_record)
 
     def info(self) -> StreamLimits:
-        return StreamLimits.decode(self.target.request(Command.STREAM_INFO))
+        return StreamLimits.decode(self.target.request(Command.STREAM_INFO),
+                                   self.target.hello.max_payload)
 
     def configure(self, index: int, ranges: Sequence[tuple[int, int]], *, divider: int = 1,
                   batch: int | None = None, sink: Sink | None = None,
@@ -226,9 +243,13 @@ class Streamer:
             raise
         r = PayloadReader(reply, "STREAM_CONFIG")
         sample_size, handle.record_bytes, handle.bytes_per_s = r.u16(), r.u16(), r.u32()
+        r.done()
         if sample_size != size:
-            raise ProtocolError(f"STREAM_CONFIG: firmware counts {sample_size} bytes per "
-                                f"sample, expected {size}")
+            raise BadReply("STREAM_CONFIG", f"firmware counts {sample_size} bytes per "
+                           f"sample, expected {size}")
+        if handle.record_bytes > self.limits.record_max:
+            raise BadReply("STREAM_CONFIG", f"records of {handle.record_bytes} bytes, more "
+                           f"than record_max {self.limits.record_max}")
         return handle
 
     def start(self, handles: Sequence[StreamHandle]) -> int:
@@ -240,7 +261,9 @@ class Streamer:
             h.stats = StreamStats(started_wall=now)
             h.running = True
         reply = self.target.request(Command.STREAM_START, bytes([mask]))
-        return int.from_bytes(reply[:4], "little")
+        if len(reply) != 4:
+            raise BadReply("STREAM_START", f"reply of {len(reply)} byte(s), expected 4")
+        return int.from_bytes(reply, "little")
 
     def stop(self, handles: Sequence[StreamHandle]) -> None:
         """Stop streams; their last partial records arrive before this returns."""
@@ -284,7 +307,7 @@ class Streamer:
             self.unknown_records += 1  # a record of this index's previous configuration
             return
         body = memoryview(data)[HEADER.size:]
-        if count == 0 or len(body) != count * handle.sample_size:
+        if not 0 < count <= handle.batch or len(body) != count * handle.sample_size:
             self.bad_records += 1
             return
         stats = handle.stats
@@ -311,7 +334,8 @@ class StreamService:
         self._engine = engine
 
     def info(self) -> StreamLimits:
-        return StreamLimits.decode(self._engine.request(Command.STREAM_INFO))
+        return StreamLimits.decode(self._engine.request(Command.STREAM_INFO),
+                                   self._engine.hello.max_payload)
 
     def open(self) -> Streamer:
         """A streamer of one's own (close it to stop its streams and stop listening)."""

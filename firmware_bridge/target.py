@@ -20,7 +20,7 @@ import serial
 
 from .api import ByteOrder
 from .engine import PIPELINE_WINDOW, READER_POLL_S, LinkStats, RequestEngine
-from .errors import ProtocolError, RemoteError
+from .errors import BadReply, RemoteError
 from .messages import LogClient, Notification, StatusClient, Subscription
 from .params import ParamClient
 from .protocol import (
@@ -105,11 +105,14 @@ class Target(RequestEngine):
             return b""
         chunk = self.max_payload - 2
         end = address + length
-        requests = [
-            (Command.READ_MEM, encode_read_mem(a, min(chunk, end - a), self.address_size))
-            for a in range(address, end, chunk)
-        ]
-        return b"".join(self.pipeline(requests))
+        spans = [(a, min(chunk, end - a)) for a in range(address, end, chunk)]
+        requests = [(Command.READ_MEM, encode_read_mem(a, n, self.address_size)) for a, n in spans]
+        payloads = self.pipeline(requests)
+        for (a, n), payload in zip(spans, payloads, strict=True):
+            if len(payload) != n:  # a short reply must not pass for the values asked for
+                raise BadReply("READ_MEM", f"reply of {len(payload)} byte(s) to a read of {n} "
+                               f"at {a:#x}")
+        return b"".join(payloads)
 
     def write_memory(self, address: int, data: bytes) -> None:
         data = bytes(data)
@@ -121,7 +124,9 @@ class Target(RequestEngine):
             (Command.WRITE_MEM, encode_write_mem(address + i, data[i : i + chunk], size))
             for i in range(0, len(data), chunk)
         ]
-        self.pipeline(requests)
+        for payload in self.pipeline(requests):
+            if payload:
+                raise BadReply("WRITE_MEM", f"reply carries {len(payload)} byte(s), expected none")
 
     def read_many(self, ranges: Sequence[tuple[int, int]]) -> list[bytes]:
         """Read ranges in as few READ_MANY requests as ``max_payload`` allows, in order."""
@@ -171,19 +176,22 @@ class Target(RequestEngine):
             index = exc.request_index
             if exc.status == Status.OUT_OF_RANGE and exc.detail and index is not None:
                 batch = multi[index]
-                bad = batch[exc.detail[0]] if exc.detail[0] < len(batch) else None
-                if bad is not None:
-                    address, length = ranges[bad]
-                    raise RemoteError(
-                        exc.status,
-                        f"read-many range #{bad} ({length} bytes at {address:#x}) is out of range",
-                        bytes([bad & 0xFF]),
-                    ) from None
+                if exc.detail[0] >= len(batch):
+                    raise BadReply("READ_MANY", f"OUT_OF_RANGE names range #{exc.detail[0]} "
+                                   f"of a request of {len(batch)}") from None
+                bad = batch[exc.detail[0]]
+                address, length = ranges[bad]
+                raise RemoteError(
+                    exc.status,
+                    f"read-many range #{bad} ({length} bytes at {address:#x}) is out of range",
+                    bytes([bad & 0xFF]),
+                ) from None
             raise
         for batch, payload in zip(multi, payloads, strict=True):
             expected = sum(ranges[i][1] for i in batch)
             if len(payload) != expected:
-                raise ProtocolError(f"READ_MANY reply of {len(payload)} bytes, expected {expected}")
+                raise BadReply("READ_MANY", f"reply of {len(payload)} byte(s) to {len(batch)} "
+                               f"range(s) of {expected} byte(s) in all")
             offset = 0
             for i in batch:
                 results[i] = payload[offset : offset + ranges[i][1]]
@@ -194,7 +202,7 @@ class Target(RequestEngine):
         data = encode_masked_write(address, bytes(value), bytes(mask), self.address_size)
         result = self.request(Command.MASKED_WRITE, data)
         if len(result) != len(value):
-            raise ProtocolError(f"MASKED_WRITE reply of {len(result)} bytes, expected {len(value)}")
+            raise BadReply("MASKED_WRITE", f"reply of {len(result)} byte(s), expected {len(value)}")
         return result
 
     def mem_regions(self) -> list[MemRegion]:
