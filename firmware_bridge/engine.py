@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import serial
 
 from .codec import Frame, FrameDecoder, encode_frame
-from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout, TargetBusy
+from .errors import BadReply, LinkError, ProtocolError, RemoteError, RequestTimeout, TargetBusy
 from .links import close_link
 from .messages import Notification, Subscription
 from .protocol import (
@@ -45,6 +45,7 @@ log = logging.getLogger(__name__)
 
 PIPELINE_WINDOW = 8  # requests one caller keeps in flight when splitting a large transfer
 READER_POLL_S = 0.05  # the reader's read timeout: how fast it notices close()
+MIN_MAX_PAYLOAD = 128  # docs/protocol.md: every firmware takes DATA of at least this much
 SEQ_RESTART_GAP = 128  # a SEQ jump this large means the peer restarted, not lost frames
 
 
@@ -409,8 +410,9 @@ class RequestEngine:
                 f"{self.url}: firmware speaks protocol version {hello.protocol_version}, "
                 f"this workbench version {PROTOCOL_VERSION}"
             )
-        if hello.max_payload < 16:
-            raise ProtocolError(f"{self.url}: HELLO max_payload {hello.max_payload} is too small")
+        if hello.max_payload < MIN_MAX_PAYLOAD:
+            raise BadReply("HELLO", f"max_payload {hello.max_payload} is below the protocol's "
+                           f"{MIN_MAX_PAYLOAD} ({self.url})")
         return hello
 
     @property

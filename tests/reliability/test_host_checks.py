@@ -127,23 +127,33 @@ class LyingPeer:
 @pytest.fixture
 def liar() -> Iterator[Callable[..., object]]:
     """``liar(COMMAND=handler, ...)``: a target opened on a peer that lies as told."""
-    opened: list[tuple[LyingPeer, object]] = []
+    peers: list[LyingPeer] = []
+    targets: list[object] = []
 
     def make(**overrides: Handler):
         peer = LyingPeer(**overrides)
+        peers.append(peer)  # closed even when the handshake fails
         target = open_target(peer.url, timeout=0.5, retries=1)
         target.peer = peer  # type: ignore[attr-defined]
-        opened.append((peer, target))
+        targets.append(target)
         return target
 
     yield make
-    for peer, target in opened:
+    for target in targets:
         target.close()  # type: ignore[attr-defined]
+    for peer in peers:
         peer.close()
 
 
 def _bad(command: str) -> pytest.RaisesContext:
     return pytest.raises(BadReply, match=rf"^{command}: ")
+
+
+def test_a_hello_below_the_protocols_smallest_max_payload_is_refused(liar) -> None:
+    small = struct.pack("<HH", 1, 64) + HELLO[4:]
+    with _bad("HELLO") as caught:
+        liar(HELLO=lambda p: (Status.OK, small))
+    assert "max_payload 64 is below the protocol's 128" in str(caught.value)
 
 
 # --- memory ------------------------------------------------------------------------------
