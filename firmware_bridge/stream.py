@@ -243,6 +243,7 @@ class Streamer:
             raise
         r = PayloadReader(reply, "STREAM_CONFIG")
         sample_size, handle.record_bytes, handle.bytes_per_s = r.u16(), r.u16(), r.u32()
+        r.u32(), r.u32()  # all streams' use and the budget: STREAM_INFO reports them too
         r.done()
         if sample_size != size:
             raise BadReply("STREAM_CONFIG", f"firmware counts {sample_size} bytes per "
@@ -269,7 +270,9 @@ class Streamer:
         """Stop streams; their last partial records arrive before this returns."""
         if not handles:
             return
-        self.target.request(Command.STREAM_STOP, bytes([self._mask(handles)]))
+        reply = self.target.request(Command.STREAM_STOP, bytes([self._mask(handles)]))
+        if reply:
+            raise BadReply("STREAM_STOP", f"reply carries {len(reply)} byte(s), expected none")
         with self._lock:
             for h in handles:
                 h.running = False

@@ -295,6 +295,22 @@ def test_stream_info_beyond_the_protocol_or_hello_is_refused(liar, body, why) ->
     assert why in str(caught.value)
 
 
+@pytest.mark.parametrize("body, why", [
+    (struct.pack("<HHIII", 4, MAX_PAYLOAD + 100, 10, 10, 100_000), "more than record_max"),
+    (struct.pack("<HHIII", 6, 20, 10, 10, 100_000), "6 bytes per sample, expected 4"),
+    (struct.pack("<HHI", 4, 20, 10), "too short"),
+])
+def test_a_stream_config_reply_that_does_not_fit_is_refused(liar, body, why) -> None:
+    target = liar(STREAM_CONFIG=lambda p: (Status.OK, body))
+    streamer = target.streams.open()
+    try:
+        with _bad("STREAM_CONFIG") as caught:
+            streamer.configure(0, [(BASE, 4)], batch=1)
+        assert why in str(caught.value)
+    finally:
+        target.unlisten(0xE2, streamer._on_record)
+
+
 def test_a_stream_start_reply_of_the_wrong_length_is_refused(liar) -> None:
     target = liar(STREAM_START=lambda p: (Status.OK, b"\x01\x02"))
     streamer = target.streams.open()
