@@ -7,7 +7,10 @@ transfer in flight. A request without a reply is resent after ``timeout`` (up to
 times), and at once when the firmware reports a dropped frame (FRAME_ERROR). Error replies
 raise ``RemoteError``; a dead port raises ``LinkError`` in every waiting caller at once. LOG
 and STATUS messages go to subscriptions (``messages.Subscription``), other unsolicited frames
-(stream records) to the listeners of their command. What the requests mean is the business
+(stream records) to the listeners of their command. A firmware that serves another client
+answers HELLO with BUSY (the POSIX one over TCP): that ends the link at once as ``TargetBusy``,
+"busy: another client is attached". What the requests mean, and checking each reply against
+its request (``errors.BadReply``), is the business
 of the parts built on it (``target``, ``params``, ``messages``, ``stream``, ``humanoid``).
 """
 

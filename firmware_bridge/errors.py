@@ -3,7 +3,10 @@
 Every failure a caller can meet while talking to a target is one of these, so that the CLI
 and the GUI can report it in one clear line: ``LinkError`` when the bytes cannot get through
 (port gone, process killed, no answer in time), ``RemoteError`` when the firmware answered with
-an error code, ``ProtocolError`` when what came back makes no sense.
+an error code, ``ProtocolError`` when what came back makes no sense. Two of them say more:
+``BadReply`` (a ``ProtocolError``) is a reply that contradicts its request or the handshake's
+limits and names the command ("READ_MEM: reply of 1 byte(s) to a read of 20 at 0x1000");
+``TargetBusy`` (a ``LinkError``) is a firmware that serves another client and said so.
 """
 
 from __future__ import annotations

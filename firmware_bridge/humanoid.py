@@ -16,7 +16,7 @@ import struct
 from dataclasses import dataclass
 
 from .engine import RequestEngine
-from .errors import ProtocolError
+from .errors import BadReply, ProtocolError
 from .protocol import Capability, PayloadReader
 
 
@@ -166,9 +166,17 @@ class HumanoidMotion:
     def _request(self, cmd: MotionCommand, data: bytes = b"") -> bytes:
         return self._engine.request(cmd, data)
 
+    def _sized(self, cmd: MotionCommand, size: int, data: bytes = b"") -> bytes:
+        """The reply to ``cmd``, which must be ``size`` bytes (else ``BadReply``)."""
+        reply = self._request(cmd, data)
+        if len(reply) != size:
+            raise BadReply(f"MOTION_{cmd.name}" if cmd.name in ("SELECT", "STOP", "STATE")
+                           else cmd.name, f"reply of {len(reply)} byte(s), expected {size}")
+        return reply
+
     def select(self, module: MotionModule | int) -> tuple[int, int]:
         """Request a motion module; returns (active, requested) after the request."""
-        reply = self._request(MotionCommand.SELECT, encode_select(module))
+        reply = self._sized(MotionCommand.SELECT, 2, encode_select(module))
         return reply[0], reply[1]
 
     def walk(self, vx: float, vy: float = 0.0, vyaw: float = 0.0) -> tuple[float, float, float]:
@@ -177,12 +185,12 @@ class HumanoidMotion:
 
     def stop(self) -> tuple[int, int]:
         """Stop walking and return to standing; returns (active, requested)."""
-        reply = self._request(MotionCommand.STOP)
+        reply = self._sized(MotionCommand.STOP, 2)
         return reply[0], reply[1]
 
     def special_action(self, action: int | str) -> int:
         """Play a built-in action by ID or name; returns its ID."""
-        return self._request(MotionCommand.SPECIAL_ACTION, encode_special_action(action))[0]
+        return self._sized(MotionCommand.SPECIAL_ACTION, 1, encode_special_action(action))[0]
 
     def special_action_info(self, action_id: int) -> SpecialActionInfo:
         return SpecialActionInfo.decode(
@@ -190,19 +198,19 @@ class HumanoidMotion:
 
     def head_path(self, path: HeadPath | int, pan_deg: float = 0.0, tilt_deg: float = 0.0,
                   time_ms: int = 500) -> int:
-        return self._request(MotionCommand.HEAD_PATH,
-                             encode_head_path(path, pan_deg, tilt_deg, time_ms))[0]
+        return self._sized(MotionCommand.HEAD_PATH, 1,
+                           encode_head_path(path, pan_deg, tilt_deg, time_ms))[0]
 
     def set_torque(self, on: bool) -> bool:
-        return bool(self._request(MotionCommand.TORQUE, bytes([1 if on else 0]))[0])
+        return bool(self._sized(MotionCommand.TORQUE, 1, bytes([1 if on else 0]))[0])
 
     def calibrate_gyro(self, cycles: int = 100) -> None:
         """Start a gyro zero-rate calibration over ``cycles`` control cycles (keep still)."""
-        self._request(MotionCommand.CALIBRATE_GYRO, encode_calibrate_gyro(cycles))
+        self._sized(MotionCommand.CALIBRATE_GYRO, 0, encode_calibrate_gyro(cycles))
 
     def emergency_stop(self) -> None:
         """Torque off at once and no motion module until ``set_torque(True)``."""
-        self._request(MotionCommand.EMERGENCY_STOP)
+        self._sized(MotionCommand.EMERGENCY_STOP, 0)
 
     def state(self) -> MotionState:
         return MotionState.decode(self._request(MotionCommand.STATE))

@@ -18,6 +18,7 @@ import pytest
 
 from firmware_bridge.codec import FrameDecoder, encode_frame
 from firmware_bridge.errors import BadReply, ProtocolError
+from firmware_bridge.humanoid import MotionCommand, motion_for
 from firmware_bridge.protocol import Command, Status
 from firmware_bridge.schemes import open_target
 from workbench.cli import main
@@ -33,7 +34,7 @@ def _text(s: str) -> bytes:
     return bytes([len(s)]) + s.encode()
 
 
-HELLO = (struct.pack("<HHBBIIQ", 1, MAX_PAYLOAD, 0, 4, 10000, 0x7F, BASE)
+HELLO = (struct.pack("<HHBBIIQ", 1, MAX_PAYLOAD, 0, 4, 10000, 0xFF, BASE)
          + bytes([0]) + _text("liar") + _text("1.0") + _text("anchor"))
 
 
@@ -319,6 +320,22 @@ def test_a_stream_start_reply_of_the_wrong_length_is_refused(liar) -> None:
             streamer.start([])
     finally:
         target.unlisten(0xE2, streamer._on_record)
+
+
+# --- the humanoid's motion commands -----------------------------------------------------
+
+@pytest.mark.parametrize("command, call", [
+    ("TORQUE", lambda motion: motion.set_torque(True)),
+    ("MOTION_SELECT", lambda motion: motion.select(1)),
+    ("EMERGENCY_STOP", lambda motion: motion.emergency_stop()),
+])
+def test_a_motion_reply_of_the_wrong_size_is_refused(liar, command, call) -> None:
+    wrong = {"TORQUE": b"", "MOTION_SELECT": b"\x01", "EMERGENCY_STOP": b"\x00"}[command]
+    name = command.removeprefix("MOTION_")
+    target = liar()  # motion commands are the humanoid's, not in Command: set them by number
+    target.peer.handlers[MotionCommand[name].value] = lambda p: (Status.OK, wrong)
+    with _bad(command):
+        call(motion_for(target))
 
 
 # --- as the user sees it -----------------------------------------------------------------
