@@ -7,7 +7,10 @@ transfer in flight. A request without a reply is resent after ``timeout`` (up to
 times), and at once when the firmware reports a dropped frame (FRAME_ERROR). Error replies
 raise ``RemoteError``; a dead port raises ``LinkError`` in every waiting caller at once. LOG
 and STATUS messages go to subscriptions (``messages.Subscription``), other unsolicited frames
-(stream records) to the listeners of their command. What the requests mean is the business
+(stream records) to the listeners of their command. A firmware that serves another client
+answers HELLO with BUSY (the POSIX one over TCP): that ends the link at once as ``TargetBusy``,
+"busy: another client is attached". What the requests mean, and checking each reply against
+its request (``errors.BadReply``), is the business
 of the parts built on it (``target``, ``params``, ``messages``, ``stream``, ``humanoid``).
 """
 
@@ -23,7 +26,7 @@ from dataclasses import dataclass
 import serial
 
 from .codec import Frame, FrameDecoder, encode_frame
-from .errors import LinkError, ProtocolError, RemoteError, RequestTimeout
+from .errors import BadReply, LinkError, ProtocolError, RemoteError, RequestTimeout, TargetBusy
 from .links import close_link
 from .messages import Notification, Subscription
 from .protocol import (
@@ -45,6 +48,7 @@ log = logging.getLogger(__name__)
 
 PIPELINE_WINDOW = 8  # requests one caller keeps in flight when splitting a large transfer
 READER_POLL_S = 0.05  # the reader's read timeout: how fast it notices close()
+MIN_MAX_PAYLOAD = 128  # docs/protocol.md: every firmware takes DATA of at least this much
 SEQ_RESTART_GAP = 128  # a SEQ jump this large means the peer restarted, not lost frames
 
 
@@ -109,6 +113,7 @@ class RequestEngine:
         self._rx_seq: int | None = None
         self._dead: LinkError | None = None
         self._closing = False
+        self._shaken = False  # HELLO answered: a BUSY refusal of HELLO no longer ends the link
         self._counts = dict.fromkeys(
             ("tx_bytes", "rx_bytes", "tx_frames", "lost_frames", "retries", "timeouts",
              "frame_errors", "unmatched_replies"),
@@ -134,6 +139,7 @@ class RequestEngine:
         except BaseException:
             self.close()
             raise
+        self._shaken = True
         self._decoder.max_payload = self.hello.max_payload
 
     # --- subscriptions and listeners -------------------------------------------------------
@@ -327,6 +333,12 @@ class RequestEngine:
         self._track_seq(frame.seq)
         if is_reply(frame.cmd):
             reply = parse_reply(frame.cmd, frame.data)
+            if (not self._shaken and reply.cmd == Command.HELLO
+                    and reply.status == Status.BUSY):
+                # The firmware serves another client and says so before closing (it may come
+                # before our HELLO has even left): say that, not "link lost" or "no answer".
+                self._fail("busy: another client is attached", TargetBusy)
+                return
             with self._lock:
                 pending = self._pending.get((reply.cmd, reply.reqseq))
                 if pending is None:
@@ -376,10 +388,10 @@ class RequestEngine:
         for sub in subscribers:
             sub.deliver(item)
 
-    def _fail(self, reason: str) -> LinkError:
+    def _fail(self, reason: str, kind: type[LinkError] = LinkError) -> LinkError:
         with self._lock:
             if self._dead is None:
-                self._dead = LinkError(f"{self.url}: {reason}")
+                self._dead = kind(f"{self.url}: {reason}")
             for pending in self._pending.values():
                 pending.error = self._dead
                 pending.cond.notify_all()
@@ -401,8 +413,9 @@ class RequestEngine:
                 f"{self.url}: firmware speaks protocol version {hello.protocol_version}, "
                 f"this workbench version {PROTOCOL_VERSION}"
             )
-        if hello.max_payload < 16:
-            raise ProtocolError(f"{self.url}: HELLO max_payload {hello.max_payload} is too small")
+        if hello.max_payload < MIN_MAX_PAYLOAD:
+            raise BadReply("HELLO", f"max_payload {hello.max_payload} is below the protocol's "
+                           f"{MIN_MAX_PAYLOAD} ({self.url})")
         return hello
 
     @property
