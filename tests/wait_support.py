@@ -19,3 +19,22 @@ def wait_for(probe: Callable[[], T], what: str, deadline_s: float = 10.0) -> T:
         if time.monotonic() > end:
             raise AssertionError(f"timed out after {deadline_s} s waiting for {what}")
         time.sleep(0.01)
+
+
+def wait_for_progress(progress: Callable[[], int], target: int, what: str,
+                      stall_s: float = 10.0) -> int:
+    """Wait until ``progress()`` reaches ``target``, for as long as it keeps moving: fail
+    naming ``what`` only when it has not moved for ``stall_s`` (a loaded machine is slow, a
+    stuck one is stuck), so the deadline follows measured progress, not a guess of the
+    whole run's length."""
+    last = progress()
+    moved = time.monotonic()
+    while last < target:
+        time.sleep(0.01)
+        now = progress()
+        if now != last:
+            last, moved = now, time.monotonic()
+        elif time.monotonic() - moved > stall_s:
+            raise AssertionError(f"{what}: stuck at {last} of {target} for {stall_s} s")
+    return last
+

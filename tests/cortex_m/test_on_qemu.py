@@ -12,7 +12,7 @@ import struct
 import time
 
 import pytest
-from wait_support import wait_for
+from wait_support import wait_for, wait_for_progress
 
 from firmware_bridge.codec import encode_frame
 from firmware_bridge.errors import LinkError, RemoteError
@@ -201,10 +201,16 @@ def test_a_burst_larger_than_the_rx_ring_loses_nothing(target, program) -> None:
     session = Session(program, target)
     before = target.status.get()
     sent_before = target.stats.tx_frames
+    unmatched_before = target.stats.unmatched_replies
     count = 2000  # about 18 KB of requests against a 4 KB receive ring
     burst = b"".join(encode_frame(Command.PARAM_COUNT, (200 + i) & 0xFF, b"")
                      for i in range(count))
     target.write_raw(burst)
+    # The burst's replies come back first (no request of ours waits for them): await them
+    # as long as they keep coming, so the STATUS requests below are not queued behind 2,000
+    # replies on a loaded machine (they timed out there, 3 tries of 1 s).
+    wait_for_progress(lambda: target.stats.unmatched_replies - unmatched_before, count,
+                      "the burst's replies")
     # Every frame the PC sent arrives: the burst plus the framed requests since (the STATUS
     # polls, and any retry of one that timed out while the firmware worked through the burst;
     # a retry may still be on its way when the first attempt's late reply comes back, so the
