@@ -55,6 +55,7 @@ class VariablePanel(QWidget):
         self.connection = bridge.connection
         self.model = VariableTreeModel(self)
         self._live_busy = False
+        self.live_reads = 0  # completed live refreshes, for tests
 
         self.search = QLineEdit()
         self.search.setPlaceholderText("search variables by path")
@@ -219,6 +220,7 @@ class VariablePanel(QWidget):
 
     def _live_done(self) -> None:
         self._live_busy = False
+        self.live_reads += 1
 
     def _live_toggled(self, on: bool) -> None:
         if on:

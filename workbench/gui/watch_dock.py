@@ -21,7 +21,6 @@ from PySide6.QtWidgets import (
     QLabel,
     QLineEdit,
     QPushButton,
-    QStyledItemDelegate,
     QTableView,
     QVBoxLayout,
     QWidget,
@@ -35,17 +34,18 @@ from workbench.model.watch import WatchList
 
 from .link_bridge import LinkBridge
 from .tree_dock import parse_for_write
-from .value_delegate import ValueDelegate
+from .value_delegate import KeepEditorDelegate, ValueDelegate
 from .watch_model import FORMAT, VALUE, WatchModel
 
 
-class FormatDelegate(QStyledItemDelegate):
+class FormatDelegate(KeepEditorDelegate):
     def createEditor(self, parent: QWidget, option: Any, index: Any) -> QWidget:
         box = QComboBox(parent)
         box.addItems(list(FORMATS))
+        self.commit_on_pick(box)
         return box
 
-    def setEditorData(self, editor: QWidget, index: Any) -> None:
+    def fill_editor(self, editor: QWidget, index: Any) -> None:
         assert isinstance(editor, QComboBox)
         editor.setCurrentText(str(index.data(Qt.ItemDataRole.EditRole)))
 
