@@ -237,7 +237,7 @@ class Connection:
                         history_s: float, done: Done | None) -> None:
         """Acquire exactly ``specs`` into ``store`` from now on (an empty list stops them),
         by streaming or polling; ``done`` gets the mode. A new connection (a new session)
-        gets a fresh acquisition, the old one is stopped first."""
+        gets a fresh acquisition and an emptied store, the old one is stopped first."""
         wanted = list(specs)
 
         def job(info: LinkInfo, target: Any) -> str:
@@ -249,6 +249,9 @@ class Connection:
                     or acquisition.store is not store:
                 if acquisition is not None:
                     _stop_quietly(acquisition)
+                # A new link's clock starts again: its samples must not land behind the old
+                # link's in the same rings (times out of order draw nothing, or old data).
+                store.clear()
                 acquisition = Acquisition(info.session, store, history_s=history_s)
                 with self._plots_lock:
                     self._plots = acquisition

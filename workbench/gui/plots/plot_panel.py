@@ -18,7 +18,6 @@ session file keeps it.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pyqtgraph as pg
@@ -37,8 +36,8 @@ from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
+from .panel_exports import PlotExports
 from .plot_controls import PlotToolBar, TriggerBar
-from .plot_export import ask_csv_export, ask_image_export, save_png, save_svg
 from .plot_view import DropZone, PlotView
 
 if TYPE_CHECKING:
@@ -51,7 +50,7 @@ READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 
 
-class PlotPanel(QWidget):
+class PlotPanel(PlotExports, QWidget):
     message = Signal(str)
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
@@ -70,6 +69,7 @@ class PlotPanel(QWidget):
         self.cursor_fractions = [0.25, 0.75]  # where A and B sit in the window while running
         self.trigger_armed_at: float | None = None
         self._drawn_generation = -1
+        self.drawn_paths: set[str] = set()  # the curves that showed samples at the last frame
         self._readout_at = 0.0
         self.curve_dialog: CurveDialog | None = None
         self._build()
@@ -426,9 +426,11 @@ class PlotPanel(QWidget):
 
     def _draw(self, t0: float, t1: float) -> None:
         """Give every curve on screen its data for [t0, t1]; plots off screen are skipped."""
+        drawn: set[str] = set()
         for view in self.views:
             if view.shown():
-                view.draw(self.store, t0, t1)
+                drawn |= view.draw(self.store, t0, t1)
+        self.drawn_paths = drawn
 
     def _settle_transforms(self) -> None:
         # pyqtgraph applies a range change to the view's transform when it paints, and that
@@ -441,7 +443,15 @@ class PlotPanel(QWidget):
         stats = self.connection.plot_stats() if self.connection is not None else None
         if stats is None:
             return
-        self.status.setText(readout.status_text(stats, self.paused))
+        text = readout.status_text(stats, self.paused)
+        # The acquisition's count is what the link delivers; what a user sees is the curves
+        # drawn: say so when some of them show nothing (hidden tabs are not counted).
+        shown = {c.path for v in self.views if v.shown() for c in v.state.curves if c.visible}
+        missing = sorted(shown - self.drawn_paths)
+        if missing and not self.paused:
+            text += f"; {len(shown) - len(missing)} of {len(shown)} curve(s) drawn, no " \
+                    f"samples for {', '.join(missing[:3])}{' …' if len(missing) > 3 else ''}"
+        self.status.setText(text)
 
     def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
         """Statistics of every curve: between the cursors when shown, else over [t0, t1]."""
@@ -454,37 +464,6 @@ class PlotPanel(QWidget):
             if window is not None:
                 t0, t1 = window
         self.readout.setText("\n".join(self.readout_rows(t0, t1)[:READOUT_ROWS]))
-
-    # ----- export -----
-    def export_csv(self, path: str | Path, *, visible_only: bool = True) -> int:
-        window = self.visible_window() if visible_only else None
-        return readout.export_csv(path, self.store, self.state, window)
-
-    def _shown_plots(self) -> QWidget:
-        return self.tabs if self.state.arrangement == "tabbed" else self.splitter
-
-    def export_png(self, path: str | Path) -> bool:
-        return save_png(self._shown_plots(), path)
-
-    def export_svg(self, path: str | Path) -> None:
-        save_svg(self._shown_plots(), path, "Firmware Workbench plots")
-
-    def _export_csv_dialog(self) -> None:
-        chosen = ask_csv_export(self)
-        if chosen is not None:
-            path, visible_only = chosen
-            rows = self.export_csv(path, visible_only=visible_only)
-            self.message.emit(f"{rows} rows written to {path}")
-
-    def _export_image_dialog(self) -> None:
-        path = ask_image_export(self)
-        if not path or not self.views:
-            return
-        if path.lower().endswith(".svg"):
-            self.export_svg(path)
-        else:
-            self.export_png(path)
-        self.message.emit(f"plot written to {path}")
 
     # ----- session -----
     def settings(self) -> dict[str, Any]:

@@ -64,12 +64,14 @@ class PlotView(pg.PlotWidget):
             self.getViewBox().disableAutoRange(axis="y")  # follow_range does it, more cheaply
         self.rebuild()
 
-    def draw(self, store: SampleStore, t0: float, t1: float) -> None:
+    def draw(self, store: SampleStore, t0: float, t1: float) -> set[str]:
         """Show the samples of [t0, t1]: reduced to the plot's pixel columns, the value axis
-        following them (an XY plot: each curve against the X variable)."""
+        following them (an XY plot: each curve against the X variable). Returns the paths
+        of the curves that show samples."""
         if self.state.xy:
             self._draw_xy(store, t0, t1)
-            return
+            return {c.path for c in self.state.curves if store.count(c.path)}
+        drawn: set[str] = set()
         box = self.getViewBox()
         if box.autoRangeEnabled()[1]:  # pyqtgraph's own "A" button or menu: ours instead
             box.disableAutoRange(axis="y")
@@ -85,6 +87,7 @@ class PlotView(pg.PlotWidget):
                 v = v * curve.scale + curve.offset
             finite = item.show_data(t, v)
             if finite.size:
+                drawn.add(curve.path)
                 lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
         if self.follow_y and lo <= hi:
             current = None if self.refit_y else box.viewRange()[1]
@@ -92,6 +95,7 @@ class PlotView(pg.PlotWidget):
             fitted = follow_range(current, lo, hi)
             if fitted is not None:
                 self.setYRange(*fitted, padding=0)
+        return drawn
 
     def _draw_xy(self, store: SampleStore, t0: float, t1: float) -> None:
         if self.state.x_path is None:
