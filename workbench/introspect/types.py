@@ -14,6 +14,7 @@ typedef that refers to it sees the complete type from then on.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -169,6 +170,10 @@ class TypeResolver:
         self._cache: dict[int, CType] = {}
         self._definitions_source = definitions
         self._definitions: TypeDefinitions | None = None
+        # The window resolves on its GUI thread while the link thread resolves the plots'
+        # channels: a node half built by one (registered before its children, for cycles) or
+        # pyelftools' shared stream must not be seen by the other.
+        self._lock = threading.RLock()
 
     def complete(self, ctype: CType) -> str | None:
         """Complete an incomplete struct, union or enum from its definition in another unit.
@@ -177,6 +182,10 @@ class TypeResolver:
         Several definitions of the same name with different sizes are ambiguous (C allows a
         file-local ``struct foo`` per unit), so none of them is taken.
         """
+        with self._lock:
+            return self._complete(ctype)
+
+    def _complete(self, ctype: CType) -> str | None:
         if not ctype.incomplete:
             return None
         spelled = ctype.spell()
@@ -207,16 +216,18 @@ class TypeResolver:
         index = bisect_right(self._unit_offsets, offset) - 1
         if index < 0:
             raise ValueError(f"no unit contains DIE offset 0x{offset:x}")
-        unit = self._dwarf.get_CU_at(self._unit_offsets[index])
-        return unit.get_DIE_from_refaddr(offset)
+        with self._lock:
+            unit = self._dwarf.get_CU_at(self._unit_offsets[index])
+            return unit.get_DIE_from_refaddr(offset)
 
     def get(self, offset: int | None) -> CType:
         if offset is None:
             return CType("void")
-        cached = self._cache.get(offset)
-        if cached is not None:
-            return cached
-        return self._build(self.die_at(offset))
+        with self._lock:
+            cached = self._cache.get(offset)
+            if cached is not None:
+                return cached
+            return self._build(self.die_at(offset))
 
     def _ref(self, die: Any, attribute: str = "DW_AT_type") -> CType:
         if attribute not in die.attributes:
