@@ -89,7 +89,7 @@ def test_dock_runs_a_live_step_and_a_live_push_on_the_connected_sim(qtbot, windo
     assert panel.table.item(0, 6).text() == "10"  # the pulse's peak, as recorded
     assert target_value_of(qtbot, window, "robot_joints[3].offset_units") == 0  # restored
 
-    panel.push_force.setValue(10.0)
+    panel.push_impulse.setValue(1.0)  # N·s: 10 N over the push's 0.1 s
     panel.push_at.setValue(0.3)
     assert panel.push_live.isChecked()
     qtbot.mouseClick(panel.run_button, Qt.MouseButton.LeftButton)

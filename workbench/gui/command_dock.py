@@ -31,7 +31,7 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.model import commands as cmd
-from workbench.model.commands import CommandSpec, PushSpec, WalkLimits, available
+from workbench.model.commands import DEFAULT_PUSH_NS, CommandSpec, PushSpec, WalkLimits, available
 from workbench.model.records import Capability, HeadPath
 
 from .link_bridge import LinkBridge
@@ -259,7 +259,8 @@ class CommandPanel(QWidget):
                                        "the robot's left")
         self.push_strength = QDoubleSpinBox()
         self.push_strength.setRange(0.0, 50.0)
-        self.push_strength.setValue(4.0)
+        self.push_strength.setSingleStep(0.5)
+        self.push_strength.setValue(DEFAULT_PUSH_NS)
         self.push_strength.setSuffix(" N·s")
         self.push_strength.setToolTip("impulse, delivered over the push's duration")
         self.push_duration = QDoubleSpinBox()

@@ -22,6 +22,7 @@ from workbench.model.body_view import (
     BodySnapshot,
     ShapeKind,
     View,
+    is_down,
     project,
     view_centre,
 )
@@ -110,8 +111,13 @@ class ProjectionCanvas(QWidget):
 
 def truth_text(truth: Any) -> str:
     x, y, _ = truth.torso_position
-    state = ("<b style='color:#b00020'>FALLEN</b>" if truth.fallen
-             else "<b style='color:#1b7f2a'>upright</b>")
+    if is_down(truth):
+        state = "<b style='color:#b00020'>FALLEN</b>"
+    elif truth.fallen and truth.impact_time_s is not None:
+        state = (f"<b style='color:#1b7f2a'>upright</b> (fell at "
+                 f"{truth.impact_time_s:.1f} s)")
+    else:
+        state = "<b style='color:#1b7f2a'>upright</b>"
     feet = "".join(mark for mark, on in (("L", truth.left_foot_contact),
                                          ("R", truth.right_foot_contact)) if on) or "none"
     return (f"{state}<br>t = {truth.time_s:.2f} s<br>tilt {truth.tilt_deg:.1f}°<br>"

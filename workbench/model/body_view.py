@@ -22,6 +22,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from firmware_bridge.simbody.world import FALLEN_TILT_DEG
+
 DEFAULT_RATE_HZ = 60.0
 
 
@@ -179,3 +181,11 @@ class BodySampler:
         self._stop.set()
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout)
+
+
+def is_down(truth: Any) -> bool:
+    """Whether the body lies fallen now. ``GroundTruth.fallen`` stays set from the first
+    ground contact until a reset (what an experiment's score needs); a body that got up
+    again is upright, so the window shows this instead: tilted past ``FALLEN_TILT_DEG``."""
+    return bool(truth.tilt_deg > FALLEN_TILT_DEG)
+

@@ -145,6 +145,11 @@ def head_path(path: HeadPath, pan_deg: float = 0.0, tilt_deg: float = 0.0,
     return lambda c, done: c.head_path(path, done, pan_deg, tilt_deg, time_ms)
 
 
+#: The window's default push, in N·s (the one unit of a push in the window): a shove the
+#: standing robot catches; 4 N·s over 0.1 s fells it.
+DEFAULT_PUSH_NS = 1.0
+
+
 @dataclass(frozen=True)
 class PushSpec:
     """A push of the simulated torso: ``direction_deg`` 0 from behind (towards the robot's

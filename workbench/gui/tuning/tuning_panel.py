@@ -33,6 +33,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from workbench.model.commands import DEFAULT_PUSH_NS
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
 from workbench.tuning import runs as run_text
@@ -46,6 +47,7 @@ from .gain_rows import GainGrid, GainRow, RowsScroll
 from .runs_view import RunsView
 from .tuning_compare import CompareDialog
 
+PUSH_S = 0.1  # the experiment's push lasts this long; the dock asks for its impulse
 STEP_SUGGESTIONS = ("balance.output_limit", "robot_joints[3].offset_units")
 
 
@@ -87,10 +89,14 @@ class TuningPanel(QWidget):
         self.gain_grid = GainGrid(self.gain_area, self.edit, self.set_linked)
 
         experiment = QHBoxLayout()
-        self.push_force = QDoubleSpinBox()
-        self.push_force.setRange(0.0, 200.0)
-        self.push_force.setValue(10.0)
-        self.push_force.setSuffix(" N")
+        # One unit for a push across the window: the impulse in N·s, as the command bar's
+        # (the experiment's force is that impulse over its 0.1 s).
+        self.push_impulse = QDoubleSpinBox()
+        self.push_impulse.setRange(0.0, 50.0)
+        self.push_impulse.setSingleStep(0.5)
+        self.push_impulse.setValue(DEFAULT_PUSH_NS)
+        self.push_impulse.setSuffix(" N·s")
+        self.push_impulse.setToolTip(f"impulse, delivered over {PUSH_S:g} s")
         self.push_direction = QDoubleSpinBox()
         self.push_direction.setRange(-360.0, 360.0)
         self.push_direction.setSuffix(" °")
@@ -107,7 +113,7 @@ class TuningPanel(QWidget):
         self.run_button.clicked.connect(self.run_push)
         export = QPushButton("Export runs…")
         export.clicked.connect(self._export_dialog)
-        for w in (QLabel("Push"), self.push_force, QLabel("dir"), self.push_direction,
+        for w in (QLabel("Push"), self.push_impulse, QLabel("dir"), self.push_direction,
                   QLabel("at"), self.push_at, self.walking, self.push_live, self.run_button,
                   export):
             experiment.addWidget(w)
@@ -300,7 +306,7 @@ class TuningPanel(QWidget):
         self.cancel_button.setEnabled(True)
 
     def run_push(self) -> None:
-        spec = PushSpec(self.push_force.value(), self.push_direction.value(), 0.1,
+        spec = PushSpec(self.push_impulse.value() / PUSH_S, self.push_direction.value(), PUSH_S,
                         self.push_at.value(), self.push_at.value() + 2.0,
                         self.walking.isChecked())
         info = self.bridge.info
