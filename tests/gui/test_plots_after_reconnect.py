@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from gui_helpers import ask, free_port, wait_connected
 
-from workbench.model.link_worker import LinkSettings, LinkState
+from workbench.model.link_worker import LinkSettings
 
 PATHS = ["sched_stats.cycle_counter", "fw_led_blink_ms"]
 
@@ -52,9 +52,9 @@ def test_plots_stream_again_after_a_refused_connect_then_the_simulation(
     qtbot.waitUntil(lambda: drawn_times(view, PATHS[1])[-1] > 4.0, timeout=20000)
     assert set(drawn_values(view, PATHS[1])) == {700.0}
 
-    window.connect_to(LinkSettings(f"socket://127.0.0.1:{free_port()}"))  # nobody listens
-    qtbot.waitUntil(lambda: window.bridge.state in (LinkState.DISCONNECTED,
-                                                    LinkState.RECONNECTING), timeout=15000)
+    refused = f"socket://127.0.0.1:{free_port()}"  # nobody listens there
+    window.connect_to(LinkSettings(refused))
+    qtbot.waitUntil(lambda: any(refused in w for w in window.warnings), timeout=15000)
     window.connect_to(LinkSettings(sim_url))  # a new simulation: the value is 500 again
     wait_connected(qtbot, window)
     wait_drawing(qtbot, window)

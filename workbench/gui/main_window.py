@@ -242,6 +242,15 @@ class MainWindow(QMainWindow):
 
     def _state_changed(self, state: LinkState, message: str) -> None:
         self.status_line.set_state(state, message)
+        kept = self.connection.settings
+        if state is LinkState.CONNECTED and self.bridge.info is not None and kept is not None \
+                and self.link_settings is not None and kept.url != self.link_settings.url:
+            # A connect elsewhere failed and the running link was kept: say so, show it.
+            self.link_settings = kept
+            self._show_target(self.bridge.info)
+            self.show_message(message)
+            self._set_warnings([message])
+            return
         if state is not LinkState.CONNECTED:
             self.robot_view.set_robot(None)
         if state is LinkState.DISCONNECTED:
@@ -269,11 +278,14 @@ class MainWindow(QMainWindow):
             self.params.set_unavailable("This target has no parameter registry on its link "
                                         "(memory access only).")
         self.set_firmware_level(self.log_panel.level)
+        self._show_target(info)
+        self.show_message(f"connected to {info.url}")
+
+    def _show_target(self, info: LinkInfo) -> None:
         hello = info.hello
         name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
                 else "GDB server, memory access only")
         self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
-        self.show_message(f"connected to {info.url}")
 
     def _set_warnings(self, warnings: list[str]) -> None:
         self.warnings = list(warnings)

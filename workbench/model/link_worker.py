@@ -8,6 +8,8 @@ coalesce (a periodic refresh never piles up behind a slow target). The state mac
 disconnected → connecting → connected, and from connected, when the link dies (a job raises
 ``LinkError`` or the reader thread reports the port gone), to reconnecting, where it reopens
 the same URL every ``retry_interval`` seconds until it succeeds or ``disconnect`` is called.
+Connecting elsewhere while connected opens the new target first and keeps the old link when
+that fails (the state stays connected, its message says why).
 The ELF and map are loaded once per path and kept across reconnects; a missing ELF, an
 unreadable map or a build-id mismatch becomes a warning, never an exception. Frames, firmware
 messages and the worker's own events go into a ``LogBuffer``. A ``gdb://`` URL opens a
@@ -208,6 +210,8 @@ class LinkWorker:
 
     def _handle(self, kind: str, value: Any) -> None:
         if kind == "connect":
+            if self._keeps_old_link(value):
+                return
             self._close_target()
             self._settings = value
             self._open(first=True)
@@ -217,6 +221,30 @@ class LinkWorker:
             self._set_state(LinkState.DISCONNECTED, "disconnected")
         elif kind == "job":
             self._run_job(value)
+
+    def _keeps_old_link(self, settings: LinkSettings) -> bool:
+        """Open ``settings``' target while the current link stays up; True when it failed and
+        the current link was kept (a mistyped URL must not end a running session). The same
+        URL again, or one simulation for another, replaces the old link first instead: both
+        cannot be open at once."""
+        old, old_settings = self._target, self._settings
+        if old is None or old_settings is None or self._state is not LinkState.CONNECTED \
+                or settings.url == old_settings.url \
+                or (settings.url.startswith("sim:") and old_settings.url.startswith("sim:")):
+            return False
+        self.log.append(KIND_EVENT, LogLevel.INFO, f"opening {settings.url}; "
+                                                   f"{old_settings.url} stays up meanwhile")
+        try:
+            target, robot = calls.open_target(settings, self._on_frame, self._on_message)
+        except TargetError as exc:
+            message = f"cannot connect to {settings.url}: {exc}; still on {old_settings.url}"
+            self.log.append(KIND_EVENT, LogLevel.ERROR, message)
+            self._set_state(LinkState.CONNECTED, message)
+            return True
+        self._close_target()
+        self._settings = settings
+        self._install(settings, target, robot)
+        return True
 
     def _run_job(self, job: _Job) -> None:
         target, info = self._target, self._info
@@ -269,6 +297,9 @@ class LinkWorker:
                 self._next_retry = time.monotonic() + self.retry_interval
                 self._set_state(LinkState.RECONNECTING, f"{exc}; retrying")
             return
+        self._install(settings, target, robot)
+
+    def _install(self, settings: LinkSettings, target: Any, robot: Any) -> None:
         info = self._describe(settings, target)
         info.robot = robot
         if robot is not None:  # the body is there whether or not the firmware announces it
