@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from firmware_bridge.errors import TargetError
+from workbench import __version__
 
 from .common import UserError
 
@@ -39,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="workbench",
         description="Firmware debugger and tuning workbench for robots.",
     )
+    parser.add_argument("--version", action="version", version=f"workbench {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
         module = importlib.import_module(f"{__name__}.cmd_{name}")
@@ -49,8 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     arguments = list(sys.argv[1:] if argv is None else argv)
-    # `workbench` alone opens the window on the simulated robot.
-    args = parser.parse_args(arguments or ["gui", "sim://"])
+    # `workbench` alone opens the window: the last session, or the simulated robot.
+    args = parser.parse_args(arguments or ["gui"])
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -1,13 +1,16 @@
 """``workbench gui [URL]``: the desktop window (also what ``workbench`` alone opens, on sim://).
 
 Qt is imported only when the window is started, so the other subcommands work without it.
-``--screenshot PNG --quit-after SECONDS`` saves a capture of the whole window (or of one dock
+Without ``--fresh`` (or ``--session FILE``) the last session comes back: its target (unless a
+URL is given), watch list, plots, layout and window size. ``--screenshot PNG --quit-after
+SECONDS`` saves a capture of the whole window (or of one dock
 with ``--screenshot-dock``) after that time and exits, for the docs and for smoke tests.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 from .common import UserError
@@ -28,7 +31,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
     parser.add_argument("--baud", type=int, help="serial baud rate (default 1000000)")
     parser.add_argument("--session", help="open this session file (JSON)")
-    parser.add_argument("--last", action="store_true", help="restore the last session")
+    parser.add_argument("--fresh", action="store_true",
+                        help="start afresh: do not restore the last session (its watch list, "
+                             "plots, layout and target)")
+    parser.add_argument("--last", action="store_true",
+                        help="restore the last session (the default; kept for old scripts)")
     parser.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
                         help="log priority shown and set on the firmware")
     parser.add_argument("--watch", action="append", default=[], metavar="PATH",
@@ -48,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--screenshot needs --quit-after SECONDS (when to take it)")
     if args.quit_after is not None and args.quit_after < 0:
         raise UserError("--quit-after must not be negative")
+    if args.session is not None and not Path(args.session).is_file():
+        raise UserError(f"session file {args.session} does not exist")
+    if args.fresh and (args.last or args.session):
+        raise UserError("--fresh starts without a session: not with --last or --session")
     try:
         from workbench.gui.app import GuiOptions
         from workbench.gui.app import run as run_gui
@@ -56,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
                         "`pip install PySide6-Essentials`") from None
     options = GuiOptions(
         url=args.url, elf=args.elf, map_path=args.map_path, baudrate=args.baud,
-        session=args.session, restore_last=args.last, screenshot=args.screenshot,
+        session=args.session, restore_last=not args.fresh, screenshot=args.screenshot,
         screenshot_dock=args.screenshot_dock, quit_after=args.quit_after,
         expand=list(args.expand), watch=list(args.watch), log_level=args.log_level,
         live=args.live,

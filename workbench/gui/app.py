@@ -29,7 +29,7 @@ class GuiOptions:
     map_path: str | None = None
     baudrate: int | None = None
     session: str | None = None
-    restore_last: bool = False
+    restore_last: bool = True  # the last session comes back unless asked not to
     screenshot: str | None = None
     screenshot_dock: str | None = None
     quit_after: float | None = None

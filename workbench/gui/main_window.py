@@ -163,6 +163,12 @@ class MainWindow(QMainWindow):
         open_elf.triggered.connect(self._open_elf_dialog)
         self.recent_menu = file_menu.addMenu("Recent ELF files")
         self.recent_menu.aboutToShow.connect(self._fill_recent)
+        self.recent_sessions_menu = file_menu.addMenu("Recent sessions")
+        self.recent_sessions_menu.aboutToShow.connect(self._fill_recent_sessions)
+        self.fresh_action = QAction("Start a &fresh session", self)
+        self.fresh_action.setToolTip("forget the watch list, the plots and the layout (the "
+                                     "window restores the last session when it opens)")
+        self.fresh_action.triggered.connect(self.fresh_session)
         open_session = QAction("&Open session…", self, shortcut=QKeySequence.StandardKey.Open)
         open_session.triggered.connect(self._open_session_dialog)
         save_session = QAction("&Save session…", self, shortcut=QKeySequence.StandardKey.Save)
@@ -174,7 +180,9 @@ class MainWindow(QMainWindow):
         file_menu.addMenu(self.recent_menu)
         file_menu.addSeparator()
         file_menu.addAction(open_session)
+        file_menu.addMenu(self.recent_sessions_menu)
         file_menu.addAction(save_session)
+        file_menu.addAction(self.fresh_action)
         file_menu.addSeparator()
         file_menu.addAction(quit_action)
 
@@ -235,10 +243,19 @@ class MainWindow(QMainWindow):
                                      current.timeout))
 
     def _fill_recent(self) -> None:
-        self.recent_menu.clear()
-        for path in self.recent.get("elf"):
-            action = self.recent_menu.addAction(path)
-            action.triggered.connect(lambda _=False, p=path: self.use_elf(p))
+        self._fill_menu(self.recent_menu, "elf", self.use_elf)
+
+    def _fill_recent_sessions(self) -> None:
+        self._fill_menu(self.recent_sessions_menu, "session", self.open_session)
+
+    def _fill_menu(self, menu: Any, kind: str, open_one: Any) -> None:
+        menu.clear()
+        paths = [p for p in self.recent.get(kind) if Path(p).is_file()]
+        for path in paths:
+            action = menu.addAction(path)
+            action.triggered.connect(lambda _=False, p=path: open_one(p))
+        if not paths:
+            menu.addAction("(none yet)").setEnabled(False)
 
     def _state_changed(self, state: LinkState, message: str) -> None:
         self.status_line.set_state(state, message)
@@ -266,6 +283,7 @@ class MainWindow(QMainWindow):
         # Warnings first: showing their bar re-lays out the window, cheaper before the tree
         # holds a big ELF's rows.
         self._set_warnings(info.warnings)
+        self.recent.add("elf", info.elf_path)  # also the ELF a target named itself (sim://)
         self.tree.set_program(info.program)
         self.tree.set_session(info.session)
         self.watch.set_session(info.session)
@@ -359,6 +377,7 @@ class MainWindow(QMainWindow):
             self.show_message(f"session not saved to {path}: {exc.strerror or exc}")
             return False
         self.session_path = str(path)
+        self.recent.add("session", str(Path(path).resolve()))
         self.show_message(f"session saved to {path}")
         return True
 
@@ -370,8 +389,18 @@ class MainWindow(QMainWindow):
             self._set_warnings([str(exc)])
             return False
         self.session_path = str(path)
+        if Path(path).resolve() != session_file.last_session_path().resolve():
+            self.recent.add("session", str(Path(path).resolve()))
         self.apply_session(state, connect=connect)
         return True
+
+    def fresh_session(self) -> None:
+        """Forget the watch list, the plots and the layout; the link stays as it is."""
+        self.watch.model.restore([])
+        self.plots.restore({})
+        self.reset_layout()
+        self.session_path = None
+        self.show_message("fresh session: watch list, plots and layout back to the start")
 
     def _open_session_dialog(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, "Open session", "",
