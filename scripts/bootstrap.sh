@@ -16,7 +16,7 @@ apt_packages=(cmake gcc g++ make python3-venv
 if [[ "${1:-}" == "--with-tests" ]]; then
     apt_packages+=(gdb gdb-multiarch gcc-arm-none-eabi libnewlib-arm-none-eabi
                    gcc-sh4-linux-gnu binutils-sh-elf libcmocka-dev
-                   qemu-system-arm)
+                   qemu-system-arm xvfb)
 fi
 
 missing=()
