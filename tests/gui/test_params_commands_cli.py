@@ -60,11 +60,13 @@ def test_log_filter_and_frame_description() -> None:
     shown = [e.text for e in buffer.entries() if LogFilter(LogLevel.INFO).accepts(e)]
     assert shown == ["bad thing"]
     debug = [e.text for e in buffer.entries() if LogFilter(LogLevel.DEBUG).accepts(e)]
-    assert debug[2] == "PC → FW  HELLO  seq=3  len=0"
+    assert debug[2].split() == ["PC", "→", "FW", "HELLO", "seq=3", "len=0"]
     no_frames = LogFilter(LogLevel.DEBUG, show_frames=False)
     assert [e.text for e in buffer.entries() if no_frames.accepts(e)] == debug[:2]
     reply = describe_frame("rx", Frame(Command.READ_MEM | 0x80, 9, bytes([3, 4])))
-    assert reply == "FW → PC  READ_MEM reply  seq=9  len=2  reqseq=3 status=OUT_OF_RANGE  [03 04]"
+    # In columns: direction, command, sequence, length, status, then the decoded data.
+    assert reply == ("FW → PC READ_MEM reply         seq=9    len=2     "
+                     "reqseq=3 status=OUT_OF_RANGE [03 04]")
     assert buffer.since(2)[0].kind == KIND_FRAME and buffer.since(99) == []
 
 

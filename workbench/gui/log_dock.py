@@ -3,7 +3,11 @@
 The view pulls new entries from the shared ``LogBuffer`` on a timer (a flood of frames costs
 one append per tick), shows those the ``LogFilter`` accepts and keeps at most ``MAX_LINES``
 lines. The level selector filters what is shown and also sets the firmware's own log level,
-so debug messages are only sent when someone looks at them.
+so debug messages are only sent when someone looks at them. Frames show in columns (time,
+direction, command, sequence, length, status, decoded fields); the frames the target sends by
+itself many times a second (``PERIODIC_COMMANDS``) are summarised once a second ("STREAM_DATA
+×100/s") unless *each frame* is ticked. New lines never move the view a user has scrolled
+away from the end, sideways or up.
 """
 
 from __future__ import annotations
@@ -23,11 +27,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from workbench.model.log_buffer import LogBuffer, LogFilter, save_entries
+from workbench.model.frame_tap import PERIODIC_COMMANDS, frame_direction_and_command
+from workbench.model.log_buffer import KIND_FRAME, LogBuffer, LogEntry, LogFilter, save_entries
 from workbench.model.records import LogLevel
 
 MAX_LINES = 5000
 PULL_INTERVAL_MS = 100
+SUMMARY_S = 1.0  # periodic frames: one line per command and direction this often
 LEVELS = (LogLevel.DEBUG, LogLevel.INFO, LogLevel.WARNING, LogLevel.ERROR)
 
 
@@ -41,6 +47,9 @@ class LogPanel(QWidget):
         self.filter = LogFilter()
         self._next_serial = 0
         self.paused = False
+        # Periodic frames counted since their last summary line: (direction, command) ->
+        # [count, first timestamp, the last entry].
+        self._periodic: dict[tuple[str, str], list] = {}
 
         self.level_box = QComboBox()
         for level in LEVELS:
@@ -50,7 +59,11 @@ class LogPanel(QWidget):
                                   "firmware's log level")
         self.frames_box = QCheckBox("frames")
         self.frames_box.setChecked(self.filter.show_frames)
-        self.frames_box.setToolTip("show the decoded frames exchanged with the target")
+        self.frames_box.setToolTip("show the decoded frames exchanged with the target "
+                                   "(at the debug level)")
+        self.each_box = QCheckBox("each frame")
+        self.each_box.setToolTip("show every periodic frame (STREAM_DATA, STATUS) instead of "
+                                 "one summary line a second")
         self.text_box = QLineEdit()
         self.text_box.setPlaceholderText("filter text")
         self.text_box.setClearButtonEnabled(True)
@@ -71,6 +84,7 @@ class LogPanel(QWidget):
         bar.addWidget(QLabel("Level"))
         bar.addWidget(self.level_box)
         bar.addWidget(self.frames_box)
+        bar.addWidget(self.each_box)
         bar.addWidget(self.text_box, 1)
         bar.addWidget(self.pause_button)
         bar.addWidget(clear_button)
@@ -82,6 +96,7 @@ class LogPanel(QWidget):
 
         self.level_box.currentIndexChanged.connect(self._level_changed)
         self.frames_box.toggled.connect(lambda _: self._filter_changed())
+        self.each_box.toggled.connect(lambda _: self._filter_changed())
         self.text_box.textChanged.connect(lambda _: self._filter_changed())
         self.pause_button.toggled.connect(self._pause)
         clear_button.clicked.connect(self.clear)
@@ -111,14 +126,55 @@ class LogPanel(QWidget):
         if not entries:
             return
         self._next_serial = entries[-1].serial + 1
-        lines = [e.format() for e in entries if self.filter.accepts(e)]
+        lines = self._lines(entries)
         if lines:
-            self.view.appendPlainText("\n".join(lines))
+            self._append_keeping_view("\n".join(lines))
+
+    def _lines(self, entries: list[LogEntry]) -> list[str]:
+        lines = []
+        for entry in entries:
+            if not self.filter.accepts(entry):
+                continue
+            if entry.kind == KIND_FRAME and not self.each_box.isChecked():
+                key = frame_direction_and_command(entry.text)
+                if key[1] in PERIODIC_COMMANDS:
+                    lines.extend(self._count_periodic(key, entry))
+                    continue
+            lines.append(entry.format())
+        return lines
+
+    def _count_periodic(self, key: tuple[str, str], entry: LogEntry) -> list[str]:
+        counted = self._periodic.setdefault(key, [0, entry.timestamp, entry])
+        counted[0] += 1
+        counted[2] = entry
+        elapsed = entry.timestamp - counted[1]
+        if elapsed < SUMMARY_S:
+            return []
+        del self._periodic[key]
+        rate = counted[0] / elapsed
+        direction, command = key
+        summary = LogEntry(entry.serial, entry.timestamp, entry.kind, entry.level,
+                           f"{direction} {command} ×{rate:.0f}/s  (latest: "
+                           f"{entry.text[len(direction) + 1:].strip()})")
+        return [summary.format()]
+
+    def _append_keeping_view(self, text: str) -> None:
+        vertical = self.view.verticalScrollBar()
+        horizontal = self.view.horizontalScrollBar()
+        at_end = vertical.value() >= vertical.maximum()
+        top, left = vertical.value(), horizontal.value()
+        self.view.appendPlainText(text)
+        # appendPlainText follows the end only when the view was there; whatever it does,
+        # the user's place stays: up in the history, and sideways always.
+        if not at_end:
+            vertical.setValue(top)
+        horizontal.setValue(left)
 
     def _rebuild(self) -> None:
         entries = self.buffer.entries()
         self._next_serial = entries[-1].serial + 1 if entries else self._next_serial
-        lines = [e.format() for e in entries if self.filter.accepts(e)][-MAX_LINES:]
+        self._periodic.clear()
+        lines = self._lines(entries)[-MAX_LINES:]
         self.view.setPlainText("\n".join(lines))
         self.view.moveCursor(self.view.textCursor().MoveOperation.End)
 

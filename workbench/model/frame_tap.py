@@ -90,21 +90,40 @@ def command_name(cmd: int) -> str:
     return f"command {cmd:#04x}"
 
 
+#: Widths of the frame line's columns: direction, command, sequence, length, status.
+FRAME_COLUMNS = (7, 22, 8, 9, 24)
+
+
 def describe_frame(direction: str, frame: Frame) -> str:
-    """One line: arrow, command name, SEQ, data length and the fields worth seeing."""
+    """One line in columns: direction, command, SEQ, data length, the reply's status, then
+    the decoded fields worth seeing (a log line's text, the first data bytes)."""
     arrow = "PC → FW" if direction == "tx" else "FW → PC"
-    head = f"{arrow}  {command_name(frame.cmd)}  seq={frame.seq}  len={len(frame.data)}"
     data = frame.data
+    status = ""
+    summary = ""
     if frame.cmd & REPLY_FLAG and frame.cmd < 0xE0 and len(data) >= 2:
-        head += f"  reqseq={data[0]} status={status_name(data[1])}"
+        status = f"reqseq={data[0]} status={status_name(data[1])}"
     elif frame.cmd == Message.LOG and len(data) >= 5:
         level = data[0]
         name = LogLevel(level).name.lower() if level <= LogLevel.OFF else str(level)
         text = data[5:].decode("utf-8", "replace")
-        head += f"  level={name} cycle={int.from_bytes(data[1:5], 'little')} {text!r}"
+        summary = f"level={name} cycle={int.from_bytes(data[1:5], 'little')} {text!r}"
     elif frame.cmd == Message.STATUS and len(data) >= 4:
-        head += f"  cycle={int.from_bytes(data[0:4], 'little')}"
+        summary = f"cycle={int.from_bytes(data[0:4], 'little')}"
     if len(data) and frame.cmd != Message.LOG:
         shown = data[:16].hex(" ")
-        head += f"  [{shown}{' …' if len(data) > 16 else ''}]"
-    return head
+        summary = (summary + "  " if summary else "") + f"[{shown}{' …' if len(data) > 16 else ''}]"
+    cells = (arrow, command_name(frame.cmd), f"seq={frame.seq}", f"len={len(data)}", status)
+    line = "".join(f"{cell:<{width}} " for cell, width in zip(cells, FRAME_COLUMNS, strict=True))
+    return (line + summary).rstrip()
+
+
+#: Frames the target sends by itself, many a second: the log summarises them per second.
+PERIODIC_COMMANDS = frozenset({"STREAM_DATA", "STATUS"})
+
+
+def frame_direction_and_command(line: str) -> tuple[str, str]:
+    """The direction and command columns of a ``describe_frame`` line."""
+    width = FRAME_COLUMNS[0] + 1
+    return line[:FRAME_COLUMNS[0]], line[width:width + FRAME_COLUMNS[1]].strip()
+
