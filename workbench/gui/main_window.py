@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QFileDialog,
     QLabel,
     QMainWindow,
+    QSizePolicy,
     QToolBar,
     QWidget,
 )
@@ -47,8 +48,11 @@ from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
 from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
+from .window_help import add_help_menu
 
 STATS_INTERVAL_MS = 500
+PAUSE_KEY = "Ctrl+P"
+ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
 
 
@@ -155,7 +159,7 @@ class MainWindow(QMainWindow):
         file_menu = self.menuBar().addMenu("&File")
         self.connect_action = QAction("&Connect…", self, shortcut=QKeySequence("Ctrl+K"))
         self.connect_action.triggered.connect(self.connect_dialog)
-        self.sim_action = QAction("Simulated robot", self)
+        self.sim_action = QAction("Simulated robot", self, shortcut=QKeySequence("Ctrl+Shift+K"))
         self.sim_action.triggered.connect(lambda: self.connect_to(LinkSettings("sim://")))
         self.disconnect_action = QAction("&Disconnect", self)
         self.disconnect_action.triggered.connect(self.disconnect)
@@ -202,8 +206,45 @@ class MainWindow(QMainWindow):
         toolbar.addAction(open_elf)
         self.target_label = QLabel("  not connected")
         toolbar.addWidget(self.target_label)
+        spacer = QWidget()
+        spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
+        toolbar.addWidget(spacer)
+        self.pause_action = QAction("Pause plots", self, shortcut=QKeySequence(PAUSE_KEY),
+                                    checkable=True)
+        self.pause_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
+        self.pause_action.toggled.connect(self.plots.set_paused)
+        self.plots.pause_action.toggled.connect(self.pause_action.setChecked)
+        self.estop_action = QAction("EMERGENCY STOP", self, shortcut=QKeySequence(ESTOP_KEY))
+        self.estop_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
+        self.estop_action.setToolTip(f"torque off at once ({ESTOP_KEY}); Torque on in the "
+                                     "command bar ends it")
+        self.estop_action.triggered.connect(self.emergency_stop)
+        self.addAction(self.pause_action)
+        toolbar.addAction(self.estop_action)
+        self.estop_button = toolbar.widgetForAction(self.estop_action)
+        self.estop_button.setObjectName("emergency-stop")
+        self.estop_button.setStyleSheet(
+            "QToolButton#emergency-stop { background: #c62828; color: white; font-weight: bold;"
+            " padding: 4px 14px; border: 2px solid #7f0000; border-radius: 4px; }")
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, toolbar)
         view_menu.addAction(toolbar.toggleViewAction())
+        view_menu.addAction(self.pause_action)
+        self.connection_toolbar = toolbar
+
+        self.help_actions = add_help_menu(self)
+
+    def emergency_stop(self) -> None:
+        """Torque off now, whatever has the focus; says so if the target cannot."""
+        info = self.bridge.info
+        if info is None or not info.capabilities & Capability.MOTION:
+            self.show_message("emergency stop: no robot with motion on this link")
+            return
+
+        def finished(_result: Any, error: BaseException | None) -> None:
+            self.show_message(f"emergency stop failed: {error}" if error is not None
+                              else "EMERGENCY STOP: torque off (Torque on ends it)")
+
+        self.connection.emergency_stop(finished)
 
     def _build_status_bar(self) -> None:
         self.status_line = LinkStatusLine()
