@@ -23,10 +23,13 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
+    QFrame,
     QLabel,
     QMainWindow,
+    QScrollArea,
     QSizePolicy,
     QToolBar,
+    QToolButton,
     QWidget,
 )
 
@@ -94,6 +97,7 @@ class MainWindow(QMainWindow):
         self._build_actions()
         self._build_status_bar()
         self._default_layout = self.saveState()
+        self._shown_once = False
 
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
@@ -107,10 +111,20 @@ class MainWindow(QMainWindow):
         self.stats_timer.start()
 
     # ----- construction -----
-    def _dock(self, name: str, title: str, widget: QWidget) -> QDockWidget:
+    def _dock(self, name: str, title: str, widget: QWidget, *,
+              scrolled: bool = True) -> QDockWidget:
         dock = QDockWidget(title, self)
         dock.setObjectName(f"dock-{name}")
-        dock.setWidget(widget)
+        if scrolled:
+            # A panel's minimum size must not decide the window's: on a small screen the
+            # dock gets scroll bars instead of pushing the window past the screen's edge.
+            area = QScrollArea()
+            area.setWidgetResizable(True)
+            area.setFrameShape(QFrame.Shape.NoFrame)
+            area.setWidget(widget)
+            dock.setWidget(area)
+        else:
+            dock.setWidget(widget)
         dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                          | QDockWidget.DockWidgetFeature.DockWidgetClosable
                          | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
@@ -121,28 +135,33 @@ class MainWindow(QMainWindow):
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
         vertical = Qt.Orientation.Vertical
-        commands = self._dock("commands", "Command bar", self.commands)
-        tree = self._dock("tree", "Variables", self.tree)
+        commands = self._dock("commands", "Command bar", self.commands, scrolled=False)
+        tree = self._dock("tree", "Variables", self.tree, scrolled=False)
         watch = self._dock("watch", "Watch list", self.watch)
         plots = self._dock("plots", "Plots", self.plots)
         params = self._dock("params", "Parameters", self.params)
         tuning = self._dock("tuning", "Tuning", self.tuning)
         log = self._dock("log", "Protocol log", self.log_panel)
         robot = self._dock("robot", "Robot view", self.robot_view)
-        # No central widget: every panel is a dock, so every panel can move.
+        # No central widget: every panel is a dock, so every panel can move. The plots are
+        # the work area: the largest place, right of the tree and the watch list, the log and
+        # the robot view under them; the command bar is a strip along the top.
+        top = Qt.DockWidgetArea.TopDockWidgetArea
+        horizontal = Qt.Orientation.Horizontal
         self.setCentralWidget(None)
-        self.addDockWidget(left, commands)
-        self.splitDockWidget(commands, tree, vertical)
+        self.addDockWidget(top, commands)
+        self.addDockWidget(left, tree)
         self.splitDockWidget(tree, watch, vertical)
-        self.addDockWidget(right, robot)
-        self.splitDockWidget(robot, plots, vertical)
+        self.addDockWidget(right, plots)
         self.splitDockWidget(plots, log, vertical)
+        self.splitDockWidget(log, robot, horizontal)
         self.tabifyDockWidget(plots, params)
         self.tabifyDockWidget(params, tuning)
         plots.raise_()
-        self.resizeDocks([commands, tree, watch], [370, 320, 250], vertical)
-        self.resizeDocks([robot, plots, log], [300, 340, 300], vertical)
-        self.resizeDocks([tree, robot], [830, 770], Qt.Orientation.Horizontal)
+        self.resizeDocks([tree, watch], [300, 200], vertical)
+        self.resizeDocks([plots, log], [420, 200], vertical)
+        self.resizeDocks([log, robot], [420, 380], horizontal)
+        self.resizeDocks([tree, plots], [440, 1160], horizontal)
 
         self.warning_bar = QToolBar("Warnings", self)
         self.warning_bar.setObjectName("toolbar-warnings")
@@ -205,10 +224,9 @@ class MainWindow(QMainWindow):
         toolbar.addAction(self.disconnect_action)
         toolbar.addAction(open_elf)
         self.target_label = QLabel("  not connected")
+        self.target_label.setMinimumWidth(120)
+        self.target_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         toolbar.addWidget(self.target_label)
-        spacer = QWidget()
-        spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
-        toolbar.addWidget(spacer)
         self.pause_action = QAction("Pause plots", self, shortcut=QKeySequence(PAUSE_KEY),
                                     checkable=True)
         self.pause_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
@@ -220,9 +238,12 @@ class MainWindow(QMainWindow):
                                      "command bar ends it")
         self.estop_action.triggered.connect(self.emergency_stop)
         self.addAction(self.pause_action)
-        toolbar.addAction(self.estop_action)
-        self.estop_button = toolbar.widgetForAction(self.estop_action)
+        self.addAction(self.estop_action)
+        # In the menu bar's corner: a toolbar can be hidden or overflow, the menu bar cannot.
+        self.estop_button = QToolButton()
+        self.estop_button.setDefaultAction(self.estop_action)
         self.estop_button.setObjectName("emergency-stop")
+        self.menuBar().setCornerWidget(self.estop_button, Qt.Corner.TopRightCorner)
         self.estop_button.setStyleSheet(
             "QToolButton#emergency-stop { background: #c62828; color: white; font-weight: bold;"
             " padding: 4px 14px; border: 2px solid #7f0000; border-radius: 4px; }")
@@ -344,7 +365,9 @@ class MainWindow(QMainWindow):
         hello = info.hello
         name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
                 else "GDB server, memory access only")
-        self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
+        text = f"  {info.url} — {name}  ELF {info.elf_path or '–'}"
+        self.target_label.setText(text)
+        self.target_label.setToolTip(text.strip())  # the label may be cut on a small screen
 
     def _set_warnings(self, warnings: list[str]) -> None:
         self.warnings = list(warnings)
@@ -378,6 +401,39 @@ class MainWindow(QMainWindow):
         for dock in self.docks.values():
             dock.setVisible(True)
         self.restoreState(self._default_layout)
+        self.fit_default_layout()
+
+    def fit_default_layout(self) -> None:
+        """Share the window's size out as the default layout means it, whatever the size:
+        the plots get most of the width and height, the tree and watch list a column."""
+        d = self.docks
+        width, height = self.width(), d["tree"].height() + d["watch"].height()
+        left = max(300, int(width * 0.27))
+        self.resizeDocks([d["tree"], d["plots"]], [left, width - left], Qt.Orientation.Horizontal)
+        self.resizeDocks([d["plots"], d["log"]], [int(height * 0.64), int(height * 0.36)],
+                         Qt.Orientation.Vertical)
+        self.resizeDocks([d["tree"], d["watch"]], [int(height * 0.58), int(height * 0.42)],
+                         Qt.Orientation.Vertical)
+
+    def fit_to_screen(self) -> None:
+        """Never larger than the screen's free area (status bar included)."""
+        screen = self.screen()
+        if screen is None:
+            return
+        free = screen.availableGeometry()
+        frame = self.frameGeometry().size() - self.size()  # the window manager's border
+        width = min(self.width(), free.width() - frame.width())
+        height = min(self.height(), free.height() - frame.height())
+        if (width, height) != (self.width(), self.height()):
+            self.resize(width, height)
+            self.move(max(free.left(), min(self.x(), free.right() - width)),
+                      max(free.top(), min(self.y(), free.bottom() - height)))
+
+    def showEvent(self, event: Any) -> None:
+        super().showEvent(event)
+        if not self._shown_once:  # a restored session's layout comes after, and wins
+            self._shown_once = True
+            self.fit_default_layout()
 
     def session_state(self) -> SessionState:
         settings = self.link_settings
@@ -398,6 +454,7 @@ class MainWindow(QMainWindow):
         """Restore layout, watch list and log level, then connect to the session's target."""
         if state.geometry:
             self.restoreGeometry(_unb64(state.geometry))
+            self.fit_to_screen()  # saved on a bigger screen than this one, perhaps
         if state.layout:
             self.restoreState(_unb64(state.layout))
         self.watch.model.restore(state.watch)
