@@ -4,7 +4,8 @@ Rows are grouped by module (the name up to its last dot: ``core.log_level`` is i
 and show value, type, unit, range, default, flags and description. Editing a value sets it on
 the target (out-of-range and read-only refusals come back as messages and the old value is
 shown again); the buttons save to or load from the target's storage and to or from a JSON
-file of name → value.
+file of name → value. The filter box keeps the rows whose full name or description contains
+its text (case-insensitive), and the groups that still have rows.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QHeaderView,
     QLabel,
+    QLineEdit,
     QPushButton,
     QTreeWidget,
     QTreeWidgetItem,
@@ -94,7 +96,11 @@ class ParamsPanel(QWidget):
             button.clicked.connect(slot)
             buttons.addWidget(button)
             self.action_buttons.append(button)
-        buttons.addStretch(1)
+        self.filter_box = QLineEdit()
+        self.filter_box.setPlaceholderText("filter parameters, e.g. kp")
+        self.filter_box.setClearButtonEnabled(True)
+        self.filter_box.textChanged.connect(self.apply_filter)
+        buttons.addWidget(self.filter_box, 1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
@@ -154,6 +160,20 @@ class ParamsPanel(QWidget):
             self.table.expandAll()
         finally:
             self._filling = False
+        self.apply_filter(self.filter_box.text())
+
+    def apply_filter(self, text: str) -> None:
+        """Show the rows whose name or description contains ``text``; the rest are hidden."""
+        needle = text.strip().lower()
+        for g in range(self.table.topLevelItemCount()):
+            group = self.table.topLevelItem(g)
+            shown = 0
+            for r in range(group.childCount()):
+                row = group.child(r)
+                hay = f"{row.toolTip(0)} {row.text(len(COLUMNS) - 1)}".lower()
+                row.setHidden(bool(needle) and needle not in hay)
+                shown += not row.isHidden()
+            group.setHidden(shown == 0 and bool(needle))
 
     def row_of(self, name: str) -> QTreeWidgetItem | None:
         for info in self.infos.values():
