@@ -29,6 +29,7 @@ def test_the_debug_log_summarises_stream_frames_and_keeps_its_place(
     assert re.search(r"PC → FW HELLO +seq=\d+ +len=\d+", frame)
 
     view = panel.view
+    assert view.horizontalScrollBar().value() == 0  # the time column in view, not cut
     for _ in range(3):  # pressed by the user: the view moves up and sideways
         QTest.keyClick(view, Qt.Key.Key_PageUp)
     bar, side = view.verticalScrollBar(), view.horizontalScrollBar()

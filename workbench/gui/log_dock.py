@@ -176,7 +176,10 @@ class LogPanel(QWidget):
         self._periodic.clear()
         lines = self._lines(entries)[-MAX_LINES:]
         self.view.setPlainText("\n".join(lines))
+        # To the last line, at its start: the end of a long line would scroll the view sideways.
         self.view.moveCursor(self.view.textCursor().MoveOperation.End)
+        self.view.moveCursor(self.view.textCursor().MoveOperation.StartOfLine)
+        self.view.horizontalScrollBar().setValue(0)
 
     def _filter_changed(self) -> None:
         self.filter = LogFilter(self.level, self.text_box.text(), self.frames_box.isChecked())
