@@ -13,12 +13,11 @@ failing.
 
 from __future__ import annotations
 
-import base64
 import sys
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -39,7 +38,6 @@ from workbench.model.connection import Connection
 from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
 from workbench.model.records import Capability, LogLevel
-from workbench.model.session_file import SessionError, SessionState
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
@@ -47,11 +45,13 @@ from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
 from .robot_view import RobotViewPanel
+from .row_menu import attach_row_menus
 from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
 from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
 from .window_help import add_help_menu
+from .window_sessions import WindowSessions
 
 STATS_INTERVAL_MS = 500
 PAUSE_KEY = "Ctrl+P"
@@ -59,18 +59,7 @@ ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
 
 
-def _b64(data: QByteArray) -> str:
-    return base64.b64encode(bytes(data.data())).decode("ascii")
-
-
-def _unb64(text: str) -> QByteArray:
-    try:
-        return QByteArray(base64.b64decode(text.encode("ascii"), validate=True))
-    except ValueError:
-        return QByteArray()
-
-
-class MainWindow(QMainWindow):
+class MainWindow(WindowSessions, QMainWindow):
     def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
         super().__init__()
         self.setWindowTitle("Firmware Workbench")
@@ -96,6 +85,7 @@ class MainWindow(QMainWindow):
         self._build_docks()
         self._build_actions()
         self._build_status_bar()
+        attach_row_menus(self)
         self._default_layout = self.saveState()
         self._shown_once = False
 
@@ -434,84 +424,6 @@ class MainWindow(QMainWindow):
         if not self._shown_once:  # a restored session's layout comes after, and wins
             self._shown_once = True
             self.fit_default_layout()
-
-    def session_state(self) -> SessionState:
-        settings = self.link_settings
-        return SessionState(
-            url=settings.url if settings else "sim://",
-            elf=settings.elf if settings else None,
-            map_path=settings.map_path if settings else None,
-            baudrate=settings.baudrate if settings else None,
-            watch=self.watch.model.watch.settings(),
-            plots=self.plots.settings(),
-            log_level=self.log_panel.level.name.lower(),
-            watch_rate_hz=self.watch.rate,
-            layout=_b64(self.saveState()),
-            geometry=_b64(self.saveGeometry()),
-        )
-
-    def apply_session(self, state: SessionState, *, connect: bool = True) -> None:
-        """Restore layout, watch list and log level, then connect to the session's target."""
-        if state.geometry:
-            self.restoreGeometry(_unb64(state.geometry))
-            self.fit_to_screen()  # saved on a bigger screen than this one, perhaps
-        if state.layout:
-            self.restoreState(_unb64(state.layout))
-        self.watch.model.restore(state.watch)
-        self.plots.restore(state.plots)
-        self.watch.set_rate(state.watch_rate_hz)
-        try:
-            self.log_panel.set_level(LogLevel.parse(state.log_level))
-        except ValueError:
-            self.show_message(f"session: unknown log level {state.log_level!r} ignored")
-        if connect:
-            self.connect_to(LinkSettings(state.url, state.elf, state.map_path,
-                                         state.baudrate or LinkSettings("").baudrate))
-
-    def save_session(self, path: str | Path) -> bool:
-        try:
-            session_file.save(self.session_state(), path)
-        except OSError as exc:
-            self.show_message(f"session not saved to {path}: {exc.strerror or exc}")
-            return False
-        self.session_path = str(path)
-        self.recent.add("session", str(Path(path).resolve()))
-        self.show_message(f"session saved to {path}")
-        return True
-
-    def open_session(self, path: str | Path, *, connect: bool = True) -> bool:
-        try:
-            state = session_file.load(path)
-        except SessionError as exc:
-            self.show_message(str(exc))
-            self._set_warnings([str(exc)])
-            return False
-        self.session_path = str(path)
-        if Path(path).resolve() != session_file.last_session_path().resolve():
-            self.recent.add("session", str(Path(path).resolve()))
-        self.apply_session(state, connect=connect)
-        return True
-
-    def fresh_session(self) -> None:
-        """Forget the watch list, the plots and the layout; the link stays as it is."""
-        self.watch.model.restore([])
-        self.plots.restore({})
-        self.reset_layout()
-        self.session_path = None
-        self.show_message("fresh session: watch list, plots and layout back to the start")
-
-    def _open_session_dialog(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "Open session", "",
-                                              "Sessions (*.json);;All files (*)")
-        if path:
-            self.open_session(path)
-
-    def _save_session_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save session",
-                                              self.session_path or "session.json",
-                                              "Sessions (*.json)")
-        if path:
-            self.save_session(path)
 
     def closeEvent(self, event: QCloseEvent) -> None:
         last = session_file.last_session_path()
