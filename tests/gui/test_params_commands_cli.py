@@ -81,7 +81,8 @@ def test_cli_opens_the_window_on_sim_and_saves_a_screenshot(tmp_path: Path) -> N
         cwd=REPO, env=env, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     image = QImage(str(shot))
-    assert image.width() >= 800 and image.height() >= 500
+    # The window opens no larger than the screen (offscreen: 800×800, less the frame).
+    assert image.width() >= 780 and image.height() >= 500
 
     refused = subprocess.run(
         [sys.executable, "-m", "workbench.cli", "gui", "--screenshot", str(shot)],
