@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from firmware_bridge.errors import TargetError
+from workbench import __version__
 
 from .common import UserError
 
@@ -40,6 +41,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         prog="workbench",
         description="Firmware debugger and tuning workbench for robots.",
     )
+    parser.add_argument("--version", action="version", version=f"workbench {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
         if only is not None and name != only:
@@ -53,8 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     arguments = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(arguments[0] if arguments and arguments[0] in SUBCOMMAND_MODULES
                           else None)
-    # `workbench` alone opens the window on the simulated robot.
-    args = parser.parse_args(arguments or ["gui", "sim://"])
+    # `workbench` alone opens the window: the last session, or the simulated robot.
+    args = parser.parse_args(arguments or ["gui"])
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -29,7 +29,7 @@ class GuiOptions:
     map_path: str | None = None
     baudrate: int | None = None
     session: str | None = None
-    restore_last: bool = False
+    restore_last: bool = True  # the last session comes back unless asked not to
     screenshot: str | None = None
     screenshot_dock: str | None = None
     quit_after: float | None = None
@@ -84,6 +84,7 @@ def run(options: GuiOptions) -> int:
     app.setApplicationName("Firmware Workbench")
     collect_in_gui_thread(app)  # worker threads must never run Qt destructors
     window = MainWindow()
+    window.fit_to_screen()
     window.show()
     start(window, options)
     if options.quit_after is not None:

@@ -13,19 +13,22 @@ failing.
 
 from __future__ import annotations
 
-import base64
 import sys
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
+    QFrame,
     QLabel,
     QMainWindow,
+    QScrollArea,
+    QSizePolicy,
     QToolBar,
+    QToolButton,
     QWidget,
 )
 
@@ -35,7 +38,6 @@ from workbench.model.connection import Connection
 from workbench.model.link_worker import LinkInfo, LinkSettings, LinkState
 from workbench.model.log_buffer import KIND_EVENT, LogBuffer
 from workbench.model.records import Capability, LogLevel
-from workbench.model.session_file import SessionError, SessionState
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
@@ -43,27 +45,21 @@ from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
 from .robot_view import RobotViewPanel
+from .row_menu import attach_row_menus
 from .status_line import LinkStatusLine
 from .tree_dock import VariablePanel
 from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
+from .window_help import add_help_menu
+from .window_sessions import WindowSessions
 
 STATS_INTERVAL_MS = 500
+PAUSE_KEY = "Ctrl+P"
+ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
 
 
-def _b64(data: QByteArray) -> str:
-    return base64.b64encode(bytes(data.data())).decode("ascii")
-
-
-def _unb64(text: str) -> QByteArray:
-    try:
-        return QByteArray(base64.b64decode(text.encode("ascii"), validate=True))
-    except ValueError:
-        return QByteArray()
-
-
-class MainWindow(QMainWindow):
+class MainWindow(WindowSessions, QMainWindow):
     def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
         super().__init__()
         self.setWindowTitle("Firmware Workbench")
@@ -89,7 +85,9 @@ class MainWindow(QMainWindow):
         self._build_docks()
         self._build_actions()
         self._build_status_bar()
+        attach_row_menus(self)
         self._default_layout = self.saveState()
+        self._shown_once = False
 
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
@@ -103,10 +101,20 @@ class MainWindow(QMainWindow):
         self.stats_timer.start()
 
     # ----- construction -----
-    def _dock(self, name: str, title: str, widget: QWidget) -> QDockWidget:
+    def _dock(self, name: str, title: str, widget: QWidget, *,
+              scrolled: bool = True) -> QDockWidget:
         dock = QDockWidget(title, self)
         dock.setObjectName(f"dock-{name}")
-        dock.setWidget(widget)
+        if scrolled:
+            # A panel's minimum size must not decide the window's: on a small screen the
+            # dock gets scroll bars instead of pushing the window past the screen's edge.
+            area = QScrollArea()
+            area.setWidgetResizable(True)
+            area.setFrameShape(QFrame.Shape.NoFrame)
+            area.setWidget(widget)
+            dock.setWidget(area)
+        else:
+            dock.setWidget(widget)
         dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                          | QDockWidget.DockWidgetFeature.DockWidgetClosable
                          | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
@@ -117,28 +125,33 @@ class MainWindow(QMainWindow):
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
         vertical = Qt.Orientation.Vertical
-        commands = self._dock("commands", "Command bar", self.commands)
-        tree = self._dock("tree", "Variables", self.tree)
+        commands = self._dock("commands", "Command bar", self.commands, scrolled=False)
+        tree = self._dock("tree", "Variables", self.tree, scrolled=False)
         watch = self._dock("watch", "Watch list", self.watch)
         plots = self._dock("plots", "Plots", self.plots)
         params = self._dock("params", "Parameters", self.params)
         tuning = self._dock("tuning", "Tuning", self.tuning)
         log = self._dock("log", "Protocol log", self.log_panel)
         robot = self._dock("robot", "Robot view", self.robot_view)
-        # No central widget: every panel is a dock, so every panel can move.
+        # No central widget: every panel is a dock, so every panel can move. The plots are
+        # the work area: the largest place, right of the tree and the watch list, the log and
+        # the robot view under them; the command bar is a strip along the top.
+        top = Qt.DockWidgetArea.TopDockWidgetArea
+        horizontal = Qt.Orientation.Horizontal
         self.setCentralWidget(None)
-        self.addDockWidget(left, commands)
-        self.splitDockWidget(commands, tree, vertical)
+        self.addDockWidget(top, commands)
+        self.addDockWidget(left, tree)
         self.splitDockWidget(tree, watch, vertical)
-        self.addDockWidget(right, robot)
-        self.splitDockWidget(robot, plots, vertical)
+        self.addDockWidget(right, plots)
         self.splitDockWidget(plots, log, vertical)
+        self.splitDockWidget(log, robot, horizontal)
         self.tabifyDockWidget(plots, params)
         self.tabifyDockWidget(params, tuning)
         plots.raise_()
-        self.resizeDocks([commands, tree, watch], [370, 320, 250], vertical)
-        self.resizeDocks([robot, plots, log], [300, 340, 300], vertical)
-        self.resizeDocks([tree, robot], [830, 770], Qt.Orientation.Horizontal)
+        self.resizeDocks([tree, watch], [300, 200], vertical)
+        self.resizeDocks([plots, log], [420, 200], vertical)
+        self.resizeDocks([log, robot], [420, 380], horizontal)
+        self.resizeDocks([tree, plots], [440, 1160], horizontal)
 
         self.warning_bar = QToolBar("Warnings", self)
         self.warning_bar.setObjectName("toolbar-warnings")
@@ -155,7 +168,7 @@ class MainWindow(QMainWindow):
         file_menu = self.menuBar().addMenu("&File")
         self.connect_action = QAction("&Connect…", self, shortcut=QKeySequence("Ctrl+K"))
         self.connect_action.triggered.connect(self.connect_dialog)
-        self.sim_action = QAction("Simulated robot", self)
+        self.sim_action = QAction("Simulated robot", self, shortcut=QKeySequence("Ctrl+Shift+K"))
         self.sim_action.triggered.connect(lambda: self.connect_to(LinkSettings("sim://")))
         self.disconnect_action = QAction("&Disconnect", self)
         self.disconnect_action.triggered.connect(self.disconnect)
@@ -163,6 +176,12 @@ class MainWindow(QMainWindow):
         open_elf.triggered.connect(self._open_elf_dialog)
         self.recent_menu = file_menu.addMenu("Recent ELF files")
         self.recent_menu.aboutToShow.connect(self._fill_recent)
+        self.recent_sessions_menu = file_menu.addMenu("Recent sessions")
+        self.recent_sessions_menu.aboutToShow.connect(self._fill_recent_sessions)
+        self.fresh_action = QAction("Start a &fresh session", self)
+        self.fresh_action.setToolTip("forget the watch list, the plots and the layout (the "
+                                     "window restores the last session when it opens)")
+        self.fresh_action.triggered.connect(self.fresh_session)
         open_session = QAction("&Open session…", self, shortcut=QKeySequence.StandardKey.Open)
         open_session.triggered.connect(self._open_session_dialog)
         save_session = QAction("&Save session…", self, shortcut=QKeySequence.StandardKey.Save)
@@ -174,7 +193,9 @@ class MainWindow(QMainWindow):
         file_menu.addMenu(self.recent_menu)
         file_menu.addSeparator()
         file_menu.addAction(open_session)
+        file_menu.addMenu(self.recent_sessions_menu)
         file_menu.addAction(save_session)
+        file_menu.addAction(self.fresh_action)
         file_menu.addSeparator()
         file_menu.addAction(quit_action)
 
@@ -193,9 +214,48 @@ class MainWindow(QMainWindow):
         toolbar.addAction(self.disconnect_action)
         toolbar.addAction(open_elf)
         self.target_label = QLabel("  not connected")
+        self.target_label.setMinimumWidth(120)
+        self.target_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         toolbar.addWidget(self.target_label)
+        self.pause_action = QAction("Pause plots", self, shortcut=QKeySequence(PAUSE_KEY),
+                                    checkable=True)
+        self.pause_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
+        self.pause_action.toggled.connect(self.plots.set_paused)
+        self.plots.pause_action.toggled.connect(self.pause_action.setChecked)
+        self.estop_action = QAction("EMERGENCY STOP", self, shortcut=QKeySequence(ESTOP_KEY))
+        self.estop_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
+        self.estop_action.setToolTip(f"torque off at once ({ESTOP_KEY}); Torque on in the "
+                                     "command bar ends it")
+        self.estop_action.triggered.connect(self.emergency_stop)
+        self.addAction(self.pause_action)
+        self.addAction(self.estop_action)
+        # In the menu bar's corner: a toolbar can be hidden or overflow, the menu bar cannot.
+        self.estop_button = QToolButton()
+        self.estop_button.setDefaultAction(self.estop_action)
+        self.estop_button.setObjectName("emergency-stop")
+        self.menuBar().setCornerWidget(self.estop_button, Qt.Corner.TopRightCorner)
+        self.estop_button.setStyleSheet(
+            "QToolButton#emergency-stop { background: #c62828; color: white; font-weight: bold;"
+            " padding: 4px 14px; border: 2px solid #7f0000; border-radius: 4px; }")
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, toolbar)
         view_menu.addAction(toolbar.toggleViewAction())
+        view_menu.addAction(self.pause_action)
+        self.connection_toolbar = toolbar
+
+        self.help_actions = add_help_menu(self)
+
+    def emergency_stop(self) -> None:
+        """Torque off now, whatever has the focus; says so if the target cannot."""
+        info = self.bridge.info
+        if info is None or not info.capabilities & Capability.MOTION:
+            self.show_message("emergency stop: no robot with motion on this link")
+            return
+
+        def finished(_result: Any, error: BaseException | None) -> None:
+            self.show_message(f"emergency stop failed: {error}" if error is not None
+                              else "EMERGENCY STOP: torque off (Torque on ends it)")
+
+        self.connection.emergency_stop(finished)
 
     def _build_status_bar(self) -> None:
         self.status_line = LinkStatusLine()
@@ -235,13 +295,31 @@ class MainWindow(QMainWindow):
                                      current.timeout))
 
     def _fill_recent(self) -> None:
-        self.recent_menu.clear()
-        for path in self.recent.get("elf"):
-            action = self.recent_menu.addAction(path)
-            action.triggered.connect(lambda _=False, p=path: self.use_elf(p))
+        self._fill_menu(self.recent_menu, "elf", self.use_elf)
+
+    def _fill_recent_sessions(self) -> None:
+        self._fill_menu(self.recent_sessions_menu, "session", self.open_session)
+
+    def _fill_menu(self, menu: Any, kind: str, open_one: Any) -> None:
+        menu.clear()
+        paths = [p for p in self.recent.get(kind) if Path(p).is_file()]
+        for path in paths:
+            action = menu.addAction(path)
+            action.triggered.connect(lambda _=False, p=path: open_one(p))
+        if not paths:
+            menu.addAction("(none yet)").setEnabled(False)
 
     def _state_changed(self, state: LinkState, message: str) -> None:
         self.status_line.set_state(state, message)
+        kept = self.connection.settings
+        if state is LinkState.CONNECTED and self.bridge.info is not None and kept is not None \
+                and self.link_settings is not None and kept.url != self.link_settings.url:
+            # A connect elsewhere failed and the running link was kept: say so, show it.
+            self.link_settings = kept
+            self._show_target(self.bridge.info)
+            self.show_message(message)
+            self._set_warnings([message])
+            return
         if state is not LinkState.CONNECTED:
             self.robot_view.set_robot(None)
         if state is LinkState.DISCONNECTED:
@@ -257,6 +335,7 @@ class MainWindow(QMainWindow):
         # Warnings first: showing their bar re-lays out the window, cheaper before the tree
         # holds a big ELF's rows.
         self._set_warnings(info.warnings)
+        self.recent.add("elf", info.elf_path)  # also the ELF a target named itself (sim://)
         self.tree.set_program(info.program)
         self.tree.set_session(info.session)
         self.watch.set_session(info.session)
@@ -269,11 +348,16 @@ class MainWindow(QMainWindow):
             self.params.set_unavailable("This target has no parameter registry on its link "
                                         "(memory access only).")
         self.set_firmware_level(self.log_panel.level)
+        self._show_target(info)
+        self.show_message(f"connected to {info.url}")
+
+    def _show_target(self, info: LinkInfo) -> None:
         hello = info.hello
         name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
                 else "GDB server, memory access only")
-        self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
-        self.show_message(f"connected to {info.url}")
+        text = f"  {info.url} — {name}  ELF {info.elf_path or '–'}"
+        self.target_label.setText(text)
+        self.target_label.setToolTip(text.strip())  # the label may be cut on a small screen
 
     def _set_warnings(self, warnings: list[str]) -> None:
         self.warnings = list(warnings)
@@ -307,72 +391,39 @@ class MainWindow(QMainWindow):
         for dock in self.docks.values():
             dock.setVisible(True)
         self.restoreState(self._default_layout)
+        self.fit_default_layout()
 
-    def session_state(self) -> SessionState:
-        settings = self.link_settings
-        return SessionState(
-            url=settings.url if settings else "sim://",
-            elf=settings.elf if settings else None,
-            map_path=settings.map_path if settings else None,
-            baudrate=settings.baudrate if settings else None,
-            watch=self.watch.model.watch.settings(),
-            plots=self.plots.settings(),
-            log_level=self.log_panel.level.name.lower(),
-            watch_rate_hz=self.watch.rate,
-            layout=_b64(self.saveState()),
-            geometry=_b64(self.saveGeometry()),
-        )
+    def fit_default_layout(self) -> None:
+        """Share the window's size out as the default layout means it, whatever the size:
+        the plots get most of the width and height, the tree and watch list a column."""
+        d = self.docks
+        width, height = self.width(), d["tree"].height() + d["watch"].height()
+        left = max(300, int(width * 0.27))
+        self.resizeDocks([d["tree"], d["plots"]], [left, width - left], Qt.Orientation.Horizontal)
+        self.resizeDocks([d["plots"], d["log"]], [int(height * 0.64), int(height * 0.36)],
+                         Qt.Orientation.Vertical)
+        self.resizeDocks([d["tree"], d["watch"]], [int(height * 0.58), int(height * 0.42)],
+                         Qt.Orientation.Vertical)
 
-    def apply_session(self, state: SessionState, *, connect: bool = True) -> None:
-        """Restore layout, watch list and log level, then connect to the session's target."""
-        if state.geometry:
-            self.restoreGeometry(_unb64(state.geometry))
-        if state.layout:
-            self.restoreState(_unb64(state.layout))
-        self.watch.model.restore(state.watch)
-        self.plots.restore(state.plots)
-        self.watch.set_rate(state.watch_rate_hz)
-        try:
-            self.log_panel.set_level(LogLevel.parse(state.log_level))
-        except ValueError:
-            self.show_message(f"session: unknown log level {state.log_level!r} ignored")
-        if connect:
-            self.connect_to(LinkSettings(state.url, state.elf, state.map_path,
-                                         state.baudrate or LinkSettings("").baudrate))
+    def fit_to_screen(self) -> None:
+        """Never larger than the screen's free area (status bar included)."""
+        screen = self.screen()
+        if screen is None:
+            return
+        free = screen.availableGeometry()
+        frame = self.frameGeometry().size() - self.size()  # the window manager's border
+        width = min(self.width(), free.width() - frame.width())
+        height = min(self.height(), free.height() - frame.height())
+        if (width, height) != (self.width(), self.height()):
+            self.resize(width, height)
+            self.move(max(free.left(), min(self.x(), free.right() - width)),
+                      max(free.top(), min(self.y(), free.bottom() - height)))
 
-    def save_session(self, path: str | Path) -> bool:
-        try:
-            session_file.save(self.session_state(), path)
-        except OSError as exc:
-            self.show_message(f"session not saved to {path}: {exc.strerror or exc}")
-            return False
-        self.session_path = str(path)
-        self.show_message(f"session saved to {path}")
-        return True
-
-    def open_session(self, path: str | Path, *, connect: bool = True) -> bool:
-        try:
-            state = session_file.load(path)
-        except SessionError as exc:
-            self.show_message(str(exc))
-            self._set_warnings([str(exc)])
-            return False
-        self.session_path = str(path)
-        self.apply_session(state, connect=connect)
-        return True
-
-    def _open_session_dialog(self) -> None:
-        path, _ = QFileDialog.getOpenFileName(self, "Open session", "",
-                                              "Sessions (*.json);;All files (*)")
-        if path:
-            self.open_session(path)
-
-    def _save_session_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save session",
-                                              self.session_path or "session.json",
-                                              "Sessions (*.json)")
-        if path:
-            self.save_session(path)
+    def showEvent(self, event: Any) -> None:
+        super().showEvent(event)
+        if not self._shown_once:  # a restored session's layout comes after, and wins
+            self._shown_once = True
+            self.fit_default_layout()
 
     def closeEvent(self, event: QCloseEvent) -> None:
         last = session_file.last_session_path()

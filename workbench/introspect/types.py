@@ -18,6 +18,7 @@ become members flagged ``is_base``, and static members take no room in the layou
 from __future__ import annotations
 
 import re
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -66,8 +67,12 @@ class CType:
     @property
     def members(self) -> list[Member]:
         if self.member_list is None:
-            loader, self.member_loader = self.member_loader, None
-            self.member_list = [] if loader is None else loader()
+            # Two threads may ask at once (the tree on the GUI thread, the plots on the link
+            # thread): the loader stays set until the list is there, so neither sees a struct
+            # without members; loading twice gives the same list.
+            loader = self.member_loader
+            members = [] if loader is None else loader()
+            self.member_list, self.member_loader = members, None
         return self.member_list
 
     @members.setter
@@ -219,6 +224,10 @@ class TypeResolver:
         self._definitions_source = definitions
         self._definitions: TypeDefinitions | None = None
         self._cpp_units: dict[int, bool] = {}
+        # The window resolves on its GUI thread while the link thread resolves the plots'
+        # channels: a node half built by one (registered before its children, for cycles) or
+        # pyelftools' shared stream must not be seen by the other.
+        self._lock = threading.RLock()
 
     def complete(self, ctype: CType) -> str | None:
         """Complete an incomplete struct, union or enum from its definition in another unit.
@@ -227,6 +236,10 @@ class TypeResolver:
         Several definitions of the same name with different sizes are ambiguous (C allows a
         file-local ``struct foo`` per unit), so none of them is taken.
         """
+        with self._lock:
+            return self._complete(ctype)
+
+    def _complete(self, ctype: CType) -> str | None:
         if not ctype.incomplete:
             return None
         spelled = ctype.spell()
@@ -252,15 +265,17 @@ class TypeResolver:
         return None
 
     def die_at(self, offset: int) -> Any:
-        return self._dies.die_at(offset)
+        with self._lock:
+            return self._dies.die_at(offset)
 
     def get(self, offset: int | None) -> CType:
         if offset is None:
             return CType("void")
-        cached = self._cache.get(offset)
-        if cached is not None:
-            return cached
-        return self._build(self.die_at(offset))
+        with self._lock:
+            cached = self._cache.get(offset)
+            if cached is not None:
+                return cached
+            return self._build(self.die_at(offset))
 
     def _ref(self, die: Any, attribute: str = "DW_AT_type") -> CType:
         if attribute not in die.attributes:
@@ -351,7 +366,7 @@ class TypeResolver:
         elif tag in ("DW_TAG_structure_type", "DW_TAG_union_type", "DW_TAG_class_type"):
             node.kind = "union" if tag == "DW_TAG_union_type" else "struct"
             node.incomplete = _attr_flag(attrs, "DW_AT_declaration") and size is None
-            node.member_loader = lambda: self._members(die, node)
+            node.member_loader = lambda: self._locked_members(die, node)
         elif tag == "DW_TAG_array_type":
             self._build_array(node, die)
         elif tag == "DW_TAG_subroutine_type":
@@ -370,6 +385,10 @@ class TypeResolver:
             node.kind = "void"
             node.name = node.name or f"<{tag}>"
         return node
+
+    def _locked_members(self, die: Any, node: CType) -> list[Member]:
+        with self._lock:
+            return self._members(die, node)
 
     def _members(self, die: Any, node: CType) -> list[Member]:
         members = []
