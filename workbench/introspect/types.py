@@ -67,9 +67,8 @@ class CType:
     @property
     def members(self) -> list[Member]:
         if self.member_list is None:
-            # Two threads may ask at once (the tree on the GUI thread, the plots on the link
-            # thread): the loader stays set until the list is there, so neither sees a struct
-            # without members; loading twice gives the same list.
+            # The loader stays set until the list is there: another thread asking meanwhile
+            # loads the same list rather than seeing a struct without members.
             loader = self.member_loader
             members = [] if loader is None else loader()
             self.member_list, self.member_loader = members, None
@@ -224,9 +223,8 @@ class TypeResolver:
         self._definitions_source = definitions
         self._definitions: TypeDefinitions | None = None
         self._cpp_units: dict[int, bool] = {}
-        # The window resolves on its GUI thread while the link thread resolves the plots'
-        # channels: a node half built by one (registered before its children, for cycles) or
-        # pyelftools' shared stream must not be seen by the other.
+        # The GUI thread (tree) and the link thread (plots) resolve at once: neither may see
+        # a node the other has half built (registered before its children, for cycles).
         self._lock = threading.RLock()
 
     def complete(self, ctype: CType) -> str | None:
