@@ -6,8 +6,7 @@ drops the walk's foot targets, the sway and the gyro rates onto plots and each f
 against its forward position onto XY plots, expands a struct in the variable tree, watches a
 few variables, and after some seconds of walking grabs the whole window and the docks the
 README shows (``window.png``, ``tree.png``, ``watch.png``, ``log.png``, ``robot.png``,
-``plots-stacked-xy.png``), at 1366×768, and the window once more at 1920×1080
-(``window-1920x1080.png``). Then, in a fresh window, the tuning dock runs live pushes with the
+``plots-stacked-xy.png``). Then, in a fresh window, the tuning dock runs live pushes with the
 default gains and with the ankle pitch controller's Kp at 0, and a joint-offset pulse, and is
 captured with their overlay (``tuning.png``). Nothing is staged: every curve and value is what
 the firmware produced in that run. Settings, sessions and gain sets go to a temporary folder.
@@ -46,8 +45,7 @@ WATCH = ["sched_stats.cycle_counter", "sched_stats.overruns", "walk_state.steps"
          "head_reflex_state.triggers"]
 DOCKS = {"tree": "tree.png", "watch": "watch.png", "log": "log.png", "robot": "robot.png",
          "plots": "plots-stacked-xy.png"}
-PUSH_NS = 1.1  # from behind: a clear sway the standing robot survives
-SIZES = {"window.png": (1366, 768), "window-1920x1080.png": (1920, 1080)}
+PUSH_N = 11.0  # for 0.1 s from behind: a clear sway the standing robot survives
 
 
 class Timeout(RuntimeError):
@@ -73,9 +71,9 @@ def save(widget: QWidget, path: Path, failures: list[str]) -> None:
         failures.append(path.name)
 
 
-def open_window(app: QApplication, size: tuple[int, int] = (1366, 768)) -> MainWindow:
+def open_window(app: QApplication) -> MainWindow:
     window = MainWindow(retry_interval=0.3)
-    window.resize(*size)
+    window.resize(1600, 1000)
     window.show()
     window.connect_to(LinkSettings("sim://"))  # its storage is under the XDG state folder
     spin_until(app, lambda: window.bridge.info is not None)
@@ -102,11 +100,6 @@ def capture_walking(app: QApplication, out: Path, failures: list[str]) -> None:
         save(window, out / "window.png", failures)
         for name, file in DOCKS.items():
             save(window.docks[name], out / file, failures)
-        # The same layout on a large screen: the plots take the room a bigger screen gives.
-        window.resize(*SIZES["window-1920x1080.png"])
-        window.fit_default_layout()
-        spin_for(app, 1.0)
-        save(window, out / "window-1920x1080.png", failures)
     finally:
         window.shutdown()
         window.close()
@@ -118,7 +111,7 @@ def capture_tuning(app: QApplication, out: Path, failures: list[str]) -> None:
         panel = window.tuning
         spin_until(app, lambda: "balance.ankle_pitch.kp" in panel.rows)
         panel.save_set("default")
-        panel.push_impulse.setValue(PUSH_NS)
+        panel.push_force.setValue(PUSH_N)
         panel.push_at.setValue(0.5)
         for runs, without_pitch in ((1, False), (2, True)):
             if without_pitch:

@@ -25,18 +25,13 @@ def read_on_target(qtbot, win, path: str) -> Any:
     return ask(qtbot, win, win.connection.read_path, path)
 
 
-def test_default_layout_gives_the_plots_the_work_area_and_docks_close_and_reopen(
-        window) -> None:
+def test_default_layout_follows_the_thesis_and_docks_close_and_reopen(window) -> None:
     areas = {name: window.dockWidgetArea(dock) for name, dock in window.docks.items()}
-    assert areas["commands"] == Qt.DockWidgetArea.TopDockWidgetArea  # a strip along the top
-    assert areas["tree"] == areas["watch"] == LEFT
-    assert areas["plots"] == areas["log"] == areas["robot"] == RIGHT
+    assert areas["commands"] == areas["tree"] == areas["watch"] == LEFT
+    assert areas["plots"] == areas["log"] == RIGHT
     top = {name: window.docks[name].geometry().top() for name in ("commands", "tree", "watch")}
     assert top["commands"] < top["tree"] < top["watch"]
     assert window.docks["plots"].geometry().top() < window.docks["log"].geometry().top()
-    sizes = {name: dock.width() * dock.height() for name, dock in window.docks.items()
-             if dock.isVisible() and not dock.visibleRegion().isEmpty()}
-    assert max(sizes, key=sizes.get) == "plots"
 
     toggle = window.docks["log"].toggleViewAction()
     toggle.trigger()

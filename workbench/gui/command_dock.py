@@ -36,8 +36,7 @@ from workbench.model.records import Capability, HeadPath
 
 from .link_bridge import LinkBridge
 
-COLUMNS = 12  # group boxes per row: the bar is a strip along the window, scrolled sideways
-STRIP_HEIGHT = 178  # fixed, so the boxes a target brings never resize the other docks
+COLUMNS = 3  # group boxes per row
 # Robot and motion first: they are what a user of the simulated robot reaches for.
 GROUP_ORDER = ("Robot", "Motion", "Walk", "Special action", "Head", "Simulated body",
                "Firmware", "Parameters")
@@ -71,7 +70,6 @@ class CommandPanel(QWidget):
         outer = QVBoxLayout(self)
         outer.setContentsMargins(0, 0, 0, 0)
         outer.addWidget(scroll)
-        self.setFixedHeight(STRIP_HEIGHT)
         self.inner = QWidget()
         scroll.setWidget(self.inner)
         self._grid = QGridLayout(self.inner)
@@ -283,16 +281,15 @@ class CommandPanel(QWidget):
         push.clicked.connect(self.push)
         self.buttons["Push"] = push
         form = QGridLayout()
-        # Two fields a row: the bar is a strip, its height is what is scarce.
         form.addWidget(QLabel("direction"), 0, 0)
         form.addWidget(self.push_direction, 0, 1)
-        form.addWidget(QLabel("strength"), 0, 2)
-        form.addWidget(self.push_strength, 0, 3)
-        form.addWidget(QLabel("lasts"), 1, 0)
-        form.addWidget(self.push_duration, 1, 1)
-        form.addWidget(QLabel("builds up"), 1, 2)
-        form.addWidget(self.push_rise, 1, 3)
-        form.addWidget(push, 2, 0, 1, 4)
+        form.addWidget(QLabel("strength"), 1, 0)
+        form.addWidget(self.push_strength, 1, 1)
+        form.addWidget(QLabel("lasts"), 2, 0)
+        form.addWidget(self.push_duration, 2, 1)
+        form.addWidget(QLabel("builds up"), 3, 0)
+        form.addWidget(self.push_rise, 3, 1)
+        form.addWidget(push, 4, 0, 1, 2)
         layout.addLayout(form, row, 0, 1, 2)
 
     # ----- actions -----

@@ -22,10 +22,8 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
-    QFrame,
     QLabel,
     QMainWindow,
-    QScrollArea,
     QSizePolicy,
     QToolBar,
     QToolButton,
@@ -87,7 +85,6 @@ class MainWindow(WindowSessions, QMainWindow):
         self._build_status_bar()
         attach_row_menus(self)
         self._default_layout = self.saveState()
-        self._shown_once = False
 
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
@@ -101,20 +98,10 @@ class MainWindow(WindowSessions, QMainWindow):
         self.stats_timer.start()
 
     # ----- construction -----
-    def _dock(self, name: str, title: str, widget: QWidget, *,
-              scrolled: bool = True) -> QDockWidget:
+    def _dock(self, name: str, title: str, widget: QWidget) -> QDockWidget:
         dock = QDockWidget(title, self)
         dock.setObjectName(f"dock-{name}")
-        if scrolled:
-            # A panel's minimum size must not decide the window's: on a small screen the
-            # dock gets scroll bars instead of pushing the window past the screen's edge.
-            area = QScrollArea()
-            area.setWidgetResizable(True)
-            area.setFrameShape(QFrame.Shape.NoFrame)
-            area.setWidget(widget)
-            dock.setWidget(area)
-        else:
-            dock.setWidget(widget)
+        dock.setWidget(widget)
         dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                          | QDockWidget.DockWidgetFeature.DockWidgetClosable
                          | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
@@ -125,33 +112,28 @@ class MainWindow(WindowSessions, QMainWindow):
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
         vertical = Qt.Orientation.Vertical
-        commands = self._dock("commands", "Command bar", self.commands, scrolled=False)
-        tree = self._dock("tree", "Variables", self.tree, scrolled=False)
+        commands = self._dock("commands", "Command bar", self.commands)
+        tree = self._dock("tree", "Variables", self.tree)
         watch = self._dock("watch", "Watch list", self.watch)
         plots = self._dock("plots", "Plots", self.plots)
         params = self._dock("params", "Parameters", self.params)
         tuning = self._dock("tuning", "Tuning", self.tuning)
         log = self._dock("log", "Protocol log", self.log_panel)
         robot = self._dock("robot", "Robot view", self.robot_view)
-        # No central widget: every panel is a dock, so every panel can move. The plots are
-        # the work area: the largest place, right of the tree and the watch list, the log and
-        # the robot view under them; the command bar is a strip along the top.
-        top = Qt.DockWidgetArea.TopDockWidgetArea
-        horizontal = Qt.Orientation.Horizontal
+        # No central widget: every panel is a dock, so every panel can move.
         self.setCentralWidget(None)
-        self.addDockWidget(top, commands)
-        self.addDockWidget(left, tree)
+        self.addDockWidget(left, commands)
+        self.splitDockWidget(commands, tree, vertical)
         self.splitDockWidget(tree, watch, vertical)
-        self.addDockWidget(right, plots)
+        self.addDockWidget(right, robot)
+        self.splitDockWidget(robot, plots, vertical)
         self.splitDockWidget(plots, log, vertical)
-        self.splitDockWidget(log, robot, horizontal)
         self.tabifyDockWidget(plots, params)
         self.tabifyDockWidget(params, tuning)
         plots.raise_()
-        self.resizeDocks([tree, watch], [300, 200], vertical)
-        self.resizeDocks([plots, log], [420, 200], vertical)
-        self.resizeDocks([log, robot], [420, 380], horizontal)
-        self.resizeDocks([tree, plots], [440, 1160], horizontal)
+        self.resizeDocks([commands, tree, watch], [370, 320, 250], vertical)
+        self.resizeDocks([robot, plots, log], [300, 340, 300], vertical)
+        self.resizeDocks([tree, robot], [830, 770], Qt.Orientation.Horizontal)
 
         self.warning_bar = QToolBar("Warnings", self)
         self.warning_bar.setObjectName("toolbar-warnings")
@@ -214,9 +196,10 @@ class MainWindow(WindowSessions, QMainWindow):
         toolbar.addAction(self.disconnect_action)
         toolbar.addAction(open_elf)
         self.target_label = QLabel("  not connected")
-        self.target_label.setMinimumWidth(120)
-        self.target_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         toolbar.addWidget(self.target_label)
+        spacer = QWidget()
+        spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
+        toolbar.addWidget(spacer)
         self.pause_action = QAction("Pause plots", self, shortcut=QKeySequence(PAUSE_KEY),
                                     checkable=True)
         self.pause_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
@@ -355,9 +338,7 @@ class MainWindow(WindowSessions, QMainWindow):
         hello = info.hello
         name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
                 else "GDB server, memory access only")
-        text = f"  {info.url} — {name}  ELF {info.elf_path or '–'}"
-        self.target_label.setText(text)
-        self.target_label.setToolTip(text.strip())  # the label may be cut on a small screen
+        self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
 
     def _set_warnings(self, warnings: list[str]) -> None:
         self.warnings = list(warnings)
@@ -387,24 +368,6 @@ class MainWindow(WindowSessions, QMainWindow):
         self.statusBar().showMessage(text, MESSAGE_MS)
 
     # ----- layout and sessions -----
-    def reset_layout(self) -> None:
-        for dock in self.docks.values():
-            dock.setVisible(True)
-        self.restoreState(self._default_layout)
-        self.fit_default_layout()
-
-    def fit_default_layout(self) -> None:
-        """Share the window's size out as the default layout means it, whatever the size:
-        the plots get most of the width and height, the tree and watch list a column."""
-        d = self.docks
-        width, height = self.width(), d["tree"].height() + d["watch"].height()
-        left = max(300, int(width * 0.27))
-        self.resizeDocks([d["tree"], d["plots"]], [left, width - left], Qt.Orientation.Horizontal)
-        self.resizeDocks([d["plots"], d["log"]], [int(height * 0.64), int(height * 0.36)],
-                         Qt.Orientation.Vertical)
-        self.resizeDocks([d["tree"], d["watch"]], [int(height * 0.58), int(height * 0.42)],
-                         Qt.Orientation.Vertical)
-
     def fit_to_screen(self) -> None:
         """Never larger than the screen's free area (status bar included)."""
         screen = self.screen()
@@ -419,11 +382,10 @@ class MainWindow(WindowSessions, QMainWindow):
             self.move(max(free.left(), min(self.x(), free.right() - width)),
                       max(free.top(), min(self.y(), free.bottom() - height)))
 
-    def showEvent(self, event: Any) -> None:
-        super().showEvent(event)
-        if not self._shown_once:  # a restored session's layout comes after, and wins
-            self._shown_once = True
-            self.fit_default_layout()
+    def reset_layout(self) -> None:
+        for dock in self.docks.values():
+            dock.setVisible(True)
+        self.restoreState(self._default_layout)
 
     def closeEvent(self, event: QCloseEvent) -> None:
         last = session_file.last_session_path()

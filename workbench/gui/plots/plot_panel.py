@@ -223,7 +223,6 @@ class PlotPanel(PlotExports, QWidget):
         self.splitter.setVisible(not tabbed)
         self.tabs.setVisible(tabbed)
         self.drop_zone.setMinimumHeight(34 if self.views else 120)
-        self.drop_zone.setMaximumHeight(34 if self.views else 16_777_215)  # room to the plots
 
     def _tab_changed(self, _index: int) -> None:
         self._redraw_now()  # hidden tabs are not drawn: the one coming into view needs its curves
