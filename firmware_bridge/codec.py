@@ -143,8 +143,11 @@ class FrameDecoder:
             self._content.append(_ESCAPED[byte])
             pos += 1
         elif byte == SOF:
-            self._drop()  # truncated: the next frame began before this one was complete
-            return pos
+            if self._content:
+                self._drop()  # truncated: the next frame began before this one was complete
+                return pos
+            self._begin()  # SOF right after SOF carries no frame: idle fill, as the C decoder says
+            return pos + 1
         elif byte == ESC:
             self._escape = True
             return pos + 1

@@ -120,7 +120,8 @@ def test_truncated_frame_is_dropped_and_next_survives(
     first: Frame, second: Frame, data: st.DataObject
 ) -> None:
     wire = encode_frame(first.cmd, first.seq, first.data)
-    cut = data.draw(st.integers(1, len(wire) - 1))
+    # From 2 bytes: a lone SOF followed by the next SOF is idle fill, not a frame (as in C).
+    cut = data.draw(st.integers(2, len(wire) - 1))
     decoder = FrameDecoder()
     out = decoder.feed(wire[:cut] + encode_frame(second.cmd, second.seq, second.data))
     assert out == [second]
@@ -156,6 +157,17 @@ def _unstuff(wire: bytes) -> bytes:
 
 def _stuff(content: bytes) -> bytes:
     return b"\x7e" + content.replace(b"\x7d", b"\x7d\x5d").replace(b"\x7e", b"\x7d\x5e")
+
+
+def test_idle_sof_fill_is_not_a_bad_frame() -> None:
+    # As the C decoder: a SOF right after a SOF carries no frame (a link may idle with them).
+    decoder = FrameDecoder()
+    good = encode_frame(0x81, 7, b"ok")
+    assert decoder.feed(b"\x7e\x7e\x7e" + good + b"\x7e\x7e") == [Frame(0x81, 7, b"ok")]
+    assert decoder.stats.bad_frames == 0
+    # A frame cut short by the next SOF still is one.
+    assert decoder.feed(good[:5] + good) == [Frame(0x81, 7, b"ok")]
+    assert decoder.stats.bad_frames == 1
 
 
 def test_oversized_length_is_dropped_at_once() -> None:
