@@ -1,19 +1,27 @@
-"""The auto-tuner: Nelder-Mead (``scipy.optimize.minimize``) over chosen gains, on the sim.
+"""The auto-tuner: CMA-ES or bounded Nelder-Mead over chosen gains, on the simulated robot.
 
-The search runs in scaled coordinates, one unit per gain being ``max(10 % of its start value,
-0.2 % of its registered range)``, within the registered ranges (bounded Nelder-Mead), so gains
-of very different sizes move alike. The seed fixes the simulated sensor noise and the signs of
-the first simplex's steps; with the same seed, budget and firmware a search repeats exactly.
-Every evaluation (the mean cost over the training disturbances, ``cost.py``) is counted against
+Two optimisers search within the registered ranges. ``nelder-mead`` (``scipy.optimize``)
+runs in scaled coordinates, one unit per gain being ``max(10 % of its start value, 0.2 % of
+its registered range)``, so gains of very different sizes move alike; the seed fixes the signs
+of the first simplex's steps, whose corners are evaluated together. ``cma`` (the ``cma``
+package, ``population.py``) samples a generation of candidates at a time in coordinates of a
+fraction of each range, bounded by the ranges, seeded. The seed also fixes the simulated
+sensor noise; with the same seed, budget, optimiser and firmware a search repeats exactly,
+whichever executor runs it. Evaluations (the mean cost over the training disturbances,
+``cost.py``) go through ``executor`` (``executors.py``: a process pool, a Dask client; none
+runs them here, one at a time), a batch at a time, and are recorded in submission order, so
+the history does not depend on which worker finishes first. Every evaluation counts against
 ``budget``; the start point is the first. ``progress`` hears each evaluation with the best set
-so far; ``cancel`` stops between disturbances, keeping the best set found. Afterwards the
-start and the best set are both evaluated on the held-out disturbances.
+so far; ``cancel`` stops the search (between disturbances here, between evaluations on an
+executor), keeping the best set found. Afterwards the start and the best set are both
+evaluated on the held-out disturbances.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,8 +31,11 @@ from scipy.optimize import minimize
 
 from . import cost as costs
 from .controllers import Gain
+from .executors import evaluate_task
 from .experiments import PushSpec
 from .simrun import Cancelled, CancelToken
+
+OPTIMIZERS = ("cma", "nelder-mead")
 
 
 @dataclass(frozen=True)
@@ -49,6 +60,7 @@ class TuneResult:
     elapsed_s: float
     cancelled: bool = False
     history: list[float] = field(default_factory=list)
+    optimizer: str = "nelder-mead"
 
     @property
     def evaluations_per_minute(self) -> float:
@@ -61,11 +73,81 @@ class TuneResult:
                 "start_gains": self.start_gains, "evaluations": self.evaluations,
                 "elapsed_s": round(self.elapsed_s, 3),
                 "evaluations_per_minute": round(self.evaluations_per_minute, 2),
-                "cancelled": self.cancelled, "history": self.history}
+                "cancelled": self.cancelled, "history": self.history,
+                "optimizer": self.optimizer}
 
 
-class _BudgetSpent(Exception):
+class BudgetSpent(Exception):
     pass
+
+
+class Evaluator:
+    """Runs batches of candidate gain sets, counts them against the budget, keeps the best."""
+
+    def __init__(self, names: Sequence[str], start: dict[str, float], budget: int, seed: int,
+                 training: Sequence[PushSpec], executor: Executor | None,
+                 library_path: Path | None, cancel: CancelToken | None,
+                 progress: Callable[[Progress], None] | None) -> None:
+        self.names = list(names)
+        self.budget = budget
+        self.seed = seed
+        self.training = tuple(training)
+        self.executor = executor
+        self.library_path = library_path
+        self.cancel = cancel
+        self.progress = progress
+        self.history: list[float] = []
+        self.best_cost = float("inf")
+        self.best_gains = dict(start)
+        self.t0 = time.perf_counter()
+
+    @property
+    def remaining(self) -> int:
+        return self.budget - len(self.history)
+
+    def costs(self, candidates: Sequence[dict[str, float]],
+              disturbances: Sequence[PushSpec] | None = None, count: bool = True
+              ) -> list[float]:
+        """The costs of ``candidates`` (cut to the budget left when counted), in order."""
+        todo = list(candidates)
+        if count:
+            if self.remaining <= 0:
+                raise BudgetSpent
+            todo = todo[:self.remaining]
+        specs = self.training if disturbances is None else tuple(disturbances)
+        if self.executor is None:
+            values = [costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
+                                     cancel=self.cancel).cost for c in todo]
+        else:
+            values = self._on_executor(todo, specs)
+        if count:
+            for candidate, value in zip(todo, values, strict=True):
+                self._record(candidate, value)
+        return values
+
+    def _on_executor(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
+                     ) -> list[float]:
+        assert self.executor is not None
+        path = None if self.library_path is None else str(self.library_path)
+        futures: list[Future] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
+                                 for c in todo]
+        pending = set(futures)
+        while pending:
+            if self.cancel is not None and self.cancel.cancelled:
+                for f in futures:
+                    f.cancel()
+                raise Cancelled("cancelled")
+            _, pending = wait(pending, timeout=0.2)
+        return [float(f.result().cost) for f in futures]
+
+    def _record(self, candidate: dict[str, float], value: float) -> None:
+        self.history.append(value)
+        if value < self.best_cost:
+            self.best_cost = value
+            self.best_gains = dict(candidate)
+        if self.progress is not None:
+            self.progress(Progress(len(self.history), self.budget, value, self.best_cost,
+                                   dict(self.best_gains), time.perf_counter() - self.t0))
 
 
 def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
@@ -73,14 +155,48 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
          training: Sequence[PushSpec] = costs.TRAINING,
          holdout: Sequence[PushSpec] | None = costs.HOLDOUT,
          progress: Callable[[Progress], None] | None = None,
-         cancel: CancelToken | None = None, library_path: Path | None = None) -> TuneResult:
+         cancel: CancelToken | None = None, library_path: Path | None = None,
+         executor: Executor | None = None, optimizer: str = "nelder-mead") -> TuneResult:
     """Search ``gains`` (from ``start``, default their registered defaults)."""
     if not gains:
         raise ValueError("nothing to tune: no gains chosen")
     if budget < 1:
         raise ValueError(f"the budget must be at least one evaluation, not {budget}")
+    if optimizer not in OPTIMIZERS:
+        raise ValueError(f"the optimizer must be one of {', '.join(OPTIMIZERS)}, "
+                         f"not {optimizer!r}")
+    if optimizer == "cma" and len(gains) < 2:
+        raise ValueError("CMA-ES needs at least two gains; use nelder-mead for one")
     names = [g.name for g in gains]
     x0 = np.array([g.clamp((start or {}).get(g.name, g.default)) for g in gains])
+    start_gains = {n: float(v) for n, v in zip(names, x0, strict=True)}
+    ev = Evaluator(names, start_gains, budget, seed, training, executor, library_path, cancel,
+                   progress)
+    cancelled = False
+    try:
+        if optimizer == "cma":
+            from .population import cma_search
+            cma_search(gains, x0, seed, ev)
+        else:
+            _nelder_mead(gains, x0, seed, ev)
+    except BudgetSpent:
+        pass
+    except Cancelled:
+        cancelled = True
+    elapsed = time.perf_counter() - ev.t0
+    if not ev.history:  # cancelled before the first evaluation finished
+        return TuneResult(start_gains, start_gains, float("nan"), float("nan"), None, None, 0,
+                          elapsed, True, [], optimizer)
+    default_holdout = tuned_holdout = None
+    if holdout and not cancelled:
+        default_holdout, tuned_holdout = ev.costs([start_gains, ev.best_gains], holdout,
+                                                  count=False)
+    return TuneResult(start_gains, dict(ev.best_gains), ev.history[0], float(ev.best_cost),
+                      default_holdout, tuned_holdout, len(ev.history), elapsed, cancelled,
+                      list(ev.history), optimizer)
+
+
+def _nelder_mead(gains: Sequence[Gain], x0: np.ndarray, seed: int, ev: Evaluator) -> None:
     scale = np.array([max(0.1 * abs(v), 0.002 * (g.maximum - g.minimum))
                       for v, g in zip(x0, gains, strict=True)])
     lower = np.array([g.minimum for g in gains])
@@ -92,48 +208,24 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
     signs = np.where(x0 + signs * scale < lower, 1.0, signs)
     simplex = np.vstack([np.zeros(len(gains)), np.diag(signs)])
     bounds = list(zip((lower - x0) / scale, (upper - x0) / scale, strict=True))
-    history: list[float] = []
-    best: dict[str, Any] = {"cost": np.inf, "gains": dict(zip(names, x0.tolist(), strict=True))}
-    t0 = time.perf_counter()
 
     def to_gains(z: np.ndarray) -> dict[str, float]:
         values = np.clip(x0 + np.asarray(z) * scale, lower, upper)
-        return {n: float(v) for n, v in zip(names, values, strict=True)}
+        return {n: float(v) for n, v in zip(ev.names, values, strict=True)}
+
+    # The simplex's corners do not depend on each other: evaluate them as one batch (in
+    # parallel on a pool), then answer the optimiser's first calls from these results.
+    known: dict[tuple[float, ...], float] = {}
+    corners = [to_gains(z) for z in simplex]
+    for z, value in zip(simplex, ev.costs(corners), strict=False):
+        known[tuple(to_gains(z).values())] = value
 
     def objective(z: np.ndarray) -> float:
-        if len(history) >= budget:
-            raise _BudgetSpent
-        candidate = to_gains(z)
-        value = costs.evaluate(candidate, training, seed=seed, library_path=library_path,
-                               cancel=cancel).cost
-        history.append(value)
-        if value < best["cost"]:
-            best.update(cost=value, gains=candidate)
-        if progress is not None:
-            progress(Progress(len(history), budget, value, best["cost"], dict(best["gains"]),
-                              time.perf_counter() - t0))
-        return value
+        key = tuple(to_gains(z).values())
+        if key in known:
+            return known.pop(key)
+        return ev.costs([to_gains(z)])[0]
 
-    cancelled = False
-    try:
-        minimize(objective, np.zeros(len(gains)), method="Nelder-Mead", bounds=bounds,
-                 options={"initial_simplex": simplex, "maxfev": budget, "xatol": 1e-3,
-                          "fatol": 1e-3})
-    except _BudgetSpent:
-        pass
-    except Cancelled:
-        cancelled = True
-    elapsed = time.perf_counter() - t0
-    start_gains = to_gains(np.zeros(len(gains)))
-    if not history:  # cancelled before the first evaluation finished
-        return TuneResult(start_gains, start_gains, float("nan"), float("nan"), None, None, 0,
-                          elapsed, True, history)
-    default_holdout = tuned_holdout = None
-    if holdout and not cancelled:
-        default_holdout = costs.evaluate(start_gains, holdout, seed=seed,
-                                         library_path=library_path, cancel=cancel).cost
-        tuned_holdout = costs.evaluate(best["gains"], holdout, seed=seed,
-                                       library_path=library_path, cancel=cancel).cost
-    return TuneResult(start_gains, dict(best["gains"]), history[0], float(best["cost"]),
-                      default_holdout, tuned_holdout, len(history), elapsed, cancelled,
-                      history)
+    minimize(objective, np.zeros(len(gains)), method="Nelder-Mead", bounds=bounds,
+             options={"initial_simplex": simplex, "maxfev": ev.budget,
+                      "xatol": 1e-3, "fatol": 1e-3})
