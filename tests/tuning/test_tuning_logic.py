@@ -124,3 +124,37 @@ def test_compare_sets_side_by_side_with_the_target() -> None:
     assert text[1].startswith("* x.kd") and text[2].startswith("  x.kp")
     exact = gainsets.compare_sets([a], now, tolerance=0.0)  # rows: what the saved set has
     assert {r.name for r in exact.differing} == {"x.kp", "x.kd"}
+
+
+def test_cma_stays_in_the_ranges_and_repeats_for_a_seed() -> None:
+    from workbench.tuning.autotune import Evaluator
+    from workbench.tuning.controllers import Gain
+    from workbench.tuning.population import cma_search
+
+    gains = [Gain("a.kp", "kp", -2.0, 2.0, 0.03, "", ""),
+             Gain("a.kd", "kd", -0.2, 0.2, 0.0, "", "")]
+
+    class Analytic(Evaluator):
+        """A cost whose optimum (kp 5, kd -1) lies outside both ranges."""
+
+        def __init__(self, budget: int) -> None:
+            super().__init__(["a.kp", "a.kd"], {}, budget, 0, (), None, None, None, None)
+            self.seen: list[dict[str, float]] = []
+
+        def _evaluate(self, todo, specs):
+            self.seen += todo
+            return [(c["a.kp"] - 5.0) ** 2 + 100 * (c["a.kd"] + 1.0) ** 2 for c in todo]
+
+    def search(seed: int) -> Analytic:
+        ev = Analytic(budget=100)
+        cma_search(gains, np.array([0.03, 0.0]), seed, ev)  # returns with the budget spent
+        return ev
+
+    first, again, other = search(4), search(4), search(5)
+    assert len(first.history) == 100 and first.history[0] == pytest.approx(4.97**2 + 100)
+    assert first.seen == again.seen and first.history == again.history
+    assert other.seen != first.seen
+    for c in first.seen + other.seen:
+        assert -2.0 <= c["a.kp"] <= 2.0 and -0.2 <= c["a.kd"] <= 0.2
+    # It heads for the corner nearest the optimum, not just anywhere in the box.
+    assert first.best_gains["a.kp"] > 1.5 and first.best_gains["a.kd"] < -0.15

@@ -1,8 +1,12 @@
 """``workbench tune``: auto-tune controller gains on the simulated robot, headless.
 
-``workbench tune [--controllers NAMES] [--terms kp,kd] [--budget EVALS] [--seed N] [--json]``
+``workbench tune [--controllers NAMES] [--terms kp,kd] [--budget EVALS] [--seed N]
+[--optimizer cma|nelder-mead] [--workers N | --scheduler tcp://HOST:PORT] [--json]``
 searches the gains of the named controllers (comma-separated, full or short names; all the
-firmware registers by default) with Nelder-Mead over the training pushes and prints the cost
+firmware registers by default) with CMA-ES (Nelder-Mead when one gain is searched, or when
+asked) over the training pushes, its evaluations on a local pool of ``--workers`` processes
+(default one per core; 1 runs them in this process) or on the Dask cluster whose scheduler
+``--scheduler`` names (the optional ``[cluster]`` extra), and prints the cost
 of the defaults and of the tuned gains on the training and on the held-out pushes, then the
 tuned gains. ``--json`` prints one object with ``default_cost``, ``tuned_cost``,
 ``default_holdout_cost``, ``tuned_holdout_cost`` and ``gains``. ``--save NAME`` stores the
@@ -18,6 +22,7 @@ from firmware_bridge.native import NativeBuildMissing
 from firmware_bridge.sim.library import SimLibraryError
 from firmware_bridge.sim.robot import SimRobotError
 from workbench.tuning import autotune
+from workbench.tuning.executors import ClusterUnavailable, open_executor
 from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
 from workbench.tuning.search import DEFAULT_TERMS, tunable_gains
 
@@ -33,6 +38,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--budget", type=int, default=40,
                         help="cost evaluations the search may spend (default 40)")
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise and simplex seed")
+    parser.add_argument("--optimizer", choices=autotune.OPTIMIZERS, default=None,
+                        help="cma (default for two gains or more) or nelder-mead")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="evaluations in parallel on a local process pool "
+                             "(default: one per core; 1: in this process)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                        help="evaluate on this Dask cluster instead (needs distributed)")
     parser.add_argument("--save", metavar="NAME", help="store the tuned gains as a gain set")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
@@ -43,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--budget must be in 1..100000, not {args.budget}")
     if args.seed < 0:
         raise UserError(f"--seed must be non-negative, not {args.seed}")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise UserError(f"--workers must be in 1..1024, not {args.workers}")
+    if args.scheduler and args.workers is not None:
+        raise UserError("--workers and --scheduler exclude each other")
     names = [n for n in args.controllers.split(",") if n.strip()]
     terms = [t.strip() for t in args.terms.split(",") if t.strip()]
     try:
@@ -53,18 +69,21 @@ def run(args: argparse.Namespace) -> int:
                 print(f"\revaluation {p.evaluations}/{p.budget}: cost {p.cost:.3f}, "
                       f"best {p.best_cost:.3f}", end="", file=sys.stderr, flush=True)
 
-        result = autotune.tune(gains, budget=args.budget, seed=args.seed, progress=show)
+        optimizer = args.optimizer or ("cma" if len(gains) >= 2 else "nelder-mead")
+        with open_executor(args.workers, args.scheduler) as executor:
+            result = autotune.tune(gains, budget=args.budget, seed=args.seed, progress=show,
+                                   executor=executor, optimizer=optimizer)
         if not args.json:
             print(file=sys.stderr)
     except (KeyError, ValueError) as exc:
         raise UserError(str(exc.args[0] if isinstance(exc, KeyError) else exc)) from exc
-    except (NativeBuildMissing, SimLibraryError, SimRobotError) as exc:
+    except (NativeBuildMissing, SimLibraryError, SimRobotError, ClusterUnavailable,
+            OSError) as exc:
         raise UserError(str(exc)) from exc
     if args.save:
         try:
-            path = GainSetStore().save(GainSet(args.save, result.gains,
-                                               f"workbench tune, budget {args.budget}, seed "
-                                               f"{args.seed}", result.as_json()))
+            note = f"workbench tune, {result.optimizer}, budget {args.budget}, seed {args.seed}"
+            path = GainSetStore().save(GainSet(args.save, result.gains, note, result.as_json()))
         except GainSetError as exc:
             raise UserError(str(exc)) from exc
         if not args.json:
@@ -72,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result.as_json())
         return 0
-    print(f"{result.evaluations} evaluations in {result.elapsed_s:.1f} s "
+    print(f"{result.optimizer}: {result.evaluations} evaluations in {result.elapsed_s:.1f} s "
           f"({result.evaluations_per_minute:.1f} per minute)")
     print(f"{'':10s} {'training':>10s} {'held-out':>10s}")
     print(f"{'default':10s} {result.default_cost:10.3f} {_num(result.default_holdout_cost)}")

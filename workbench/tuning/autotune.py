@@ -115,19 +115,17 @@ class Evaluator:
                 raise BudgetSpent
             todo = todo[:self.remaining]
         specs = self.training if disturbances is None else tuple(disturbances)
-        if self.executor is None:
-            values = [costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
-                                     cancel=self.cancel).cost for c in todo]
-        else:
-            values = self._on_executor(todo, specs)
+        values = self._evaluate(todo, specs)
         if count:
             for candidate, value in zip(todo, values, strict=True):
                 self._record(candidate, value)
         return values
 
-    def _on_executor(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
-                     ) -> list[float]:
-        assert self.executor is not None
+    def _evaluate(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
+                  ) -> list[float]:
+        if self.executor is None:
+            return [costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
+                                   cancel=self.cancel).cost for c in todo]
         path = None if self.library_path is None else str(self.library_path)
         futures: list[Future] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
                                  for c in todo]

@@ -26,6 +26,8 @@ from typing import Any
 from . import cost as costs
 from .experiments import PushSpec
 
+CONNECT_TIMEOUT_S = 15
+
 
 class InlineExecutor(Executor):
     """Runs each submitted call at once, in this process (the in-process reference)."""
@@ -68,7 +70,7 @@ def open_executor(workers: int | None = None, scheduler: str | None = None
             raise ClusterUnavailable(
                 "--scheduler needs the optional 'distributed' package: "
                 "pip install 'firmware-workbench[cluster]'") from exc
-        client = Client(scheduler)
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
         try:
             yield client
         finally:

@@ -1,0 +1,73 @@
+"""The tuner's evaluations give the same costs in-process, on a process pool and on Dask.
+
+Each evaluation builds its own simulated robot in whatever process runs it; these tests check
+that the same gains and seed cost exactly the same there as here (nothing global leaks from
+one evaluation into the next or from the caller into a worker), and that a whole search
+repeats exactly on a pool. Needs the native build; the Dask test needs the optional
+``distributed`` package (``pip install .[cluster]``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from firmware_bridge.native import SIM_LIBRARY
+from workbench.tuning import autotune
+from workbench.tuning.executors import InlineExecutor, evaluate_task, open_executor
+from workbench.tuning.experiments import PushSpec
+from workbench.tuning.search import tunable_gains
+
+PUSHES = (PushSpec(11.0, 0.0, 0.1, 0.5, 1.0), PushSpec(6.0, 90.0, 0.1, 0.5, 1.0, walking=True))
+GAIN_SETS = (
+    {"balance.ankle_pitch.kp": 0.03, "balance.ankle_pitch.kd": 0.0},
+    {"balance.ankle_pitch.kp": 0.4, "balance.ankle_pitch.kd": 0.01},
+    {"balance.ankle_pitch.kp": -0.2, "balance.ankle_pitch.kd": -0.05},  # falls, likely
+)
+
+
+@pytest.fixture
+def library(native_file) -> Path:
+    return native_file(SIM_LIBRARY)
+
+
+def costs_on(executor, library: Path, seed: int = 3) -> list[tuple[float, ...]]:
+    futures = [executor.submit(evaluate_task, g, PUSHES, seed, str(library)) for g in GAIN_SETS]
+    return [f.result().costs for f in futures]
+
+
+def test_a_process_pool_gives_the_in_process_costs(library: Path) -> None:
+    here = costs_on(InlineExecutor(), library)
+    # Not all alike: the comparison below would not notice a worker that ignores the gains.
+    assert len({c for c in here}) == len(GAIN_SETS)
+    with open_executor(2) as pool:
+        assert not isinstance(pool, InlineExecutor)
+        there = costs_on(pool, library)
+    assert there == here  # exactly, per disturbance
+    assert costs_on(InlineExecutor(), library) == here  # and again here, after those runs
+
+
+def test_a_search_repeats_exactly_on_a_pool(library: Path) -> None:
+    _, gains = tunable_gains(["ankle_pitch"], library_path=library)
+    kwargs = {"budget": 5, "seed": 1, "training": PUSHES[:1], "holdout": PUSHES[1:],
+              "library_path": library, "optimizer": "cma"}
+    here = autotune.tune(gains, **kwargs)
+    with open_executor(2) as pool:
+        there = autotune.tune(gains, executor=pool, **kwargs)
+    assert there.history == here.history and len(here.history) == 5
+    assert there.gains == here.gains
+    assert there.tuned_holdout_cost == here.tuned_holdout_cost
+    assert here.history[0] == here.default_cost
+
+
+def test_a_dask_cluster_gives_the_in_process_costs(library: Path) -> None:
+    distributed = pytest.importorskip(
+        "distributed", reason="the optional Dask extra is not installed: pip install .[cluster]")
+    here = costs_on(InlineExecutor(), library)
+    # One thread per worker: a process holds one simulated robot at a time.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            open_executor(scheduler=cluster.scheduler_address) as client:
+        assert isinstance(client, distributed.Client)
+        assert costs_on(client, library) == here
