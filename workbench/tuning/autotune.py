@@ -20,7 +20,7 @@ evaluated on the held-out disturbances.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -115,28 +115,37 @@ class Evaluator:
                 raise BudgetSpent
             todo = todo[:self.remaining]
         specs = self.training if disturbances is None else tuple(disturbances)
-        values = self._evaluate(todo, specs)
-        if count:
-            for candidate, value in zip(todo, values, strict=True):
+        values = []
+        # Recorded as each result arrives, in order: progress (and a cancel it triggers) sees
+        # every evaluation before the next one is recorded.
+        for candidate, value in zip(todo, self._evaluate(todo, specs), strict=False):
+            values.append(value)
+            if count:
                 self._record(candidate, value)
         return values
 
     def _evaluate(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
-                  ) -> list[float]:
+                  ) -> Iterator[float]:
         if self.executor is None:
-            return [costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
-                                   cancel=self.cancel).cost for c in todo]
+            for c in todo:
+                yield costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
+                                     cancel=self.cancel).cost
+            return
         path = None if self.library_path is None else str(self.library_path)
         futures: list[Future] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
                                  for c in todo]
-        pending = set(futures)
-        while pending:
-            if self.cancel is not None and self.cancel.cancelled:
-                for f in futures:
-                    f.cancel()
-                raise Cancelled("cancelled")
-            _, pending = wait(pending, timeout=0.2)
-        return [float(f.result().cost) for f in futures]
+        try:
+            for future in futures:
+                while True:
+                    if self.cancel is not None and self.cancel.cancelled:
+                        raise Cancelled("cancelled")
+                    done, _ = wait([future], timeout=0.2)
+                    if done:
+                        break
+                yield float(future.result().cost)
+        finally:
+            for f in futures:
+                f.cancel()
 
     def _record(self, candidate: dict[str, float], value: float) -> None:
         self.history.append(value)
