@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 
 import numpy as np
@@ -95,6 +96,8 @@ def main() -> None:
                     "tuned_holdout_cost": r.tuned_holdout_cost,
                     "holdout_ratio": None if ratio is None else round(ratio, 3),
                     "gains": r.gains, "load_average_1min": round(os.getloadavg()[0], 2)})
+                # Each search as it ends, on stderr: a long run stopped early keeps its figures.
+                print(json.dumps(out["searches"][-1]), file=sys.stderr, flush=True)
     print(json.dumps(out, indent=2))
 
 

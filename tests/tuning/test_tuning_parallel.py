@@ -9,6 +9,11 @@ repeats exactly on a pool. Needs the native build; the Dask test needs the optio
 
 from __future__ import annotations
 
+import functools
+import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -30,6 +35,36 @@ GAIN_SETS = (
 @pytest.fixture
 def library(native_file) -> Path:
     return native_file(SIM_LIBRARY)
+
+
+def cli_tune(library: Path, *extra: str) -> dict:
+    root = str(Path(__file__).resolve().parents[2])
+    proc = subprocess.run(
+        [sys.executable, "-m", "workbench.cli", "tune", "--controllers", "ankle_pitch",
+         "--budget", "2", "--seed", "2", "--json", *extra], capture_output=True, text=True,
+        timeout=400, env={**os.environ, "PYTHONPATH": root,
+                          "FIRMWARE_BRIDGE_NATIVE": str(library.parent)})
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+@functools.cache
+def _search(library: Path) -> autotune.TuneResult:
+    _, gains = tunable_gains(["ankle_pitch"], library_path=library)
+    return autotune.tune(gains, budget=2, seed=2, library_path=library, optimizer="cma")
+
+
+@pytest.fixture
+def in_process_search(library: Path) -> autotune.TuneResult:
+    """What ``cli_tune`` searches, here (once per session): CMA-ES (two gains), the
+    documented pushes."""
+    return _search(library)
+
+
+def same_search(out: dict, here: autotune.TuneResult) -> None:
+    assert out["optimizer"] == "cma"
+    assert out["history"] == here.history and out["gains"] == here.gains
+    assert out["tuned_holdout_cost"] == here.tuned_holdout_cost
 
 
 def costs_on(executor, library: Path, seed: int = 3) -> list[tuple[float, ...]]:
@@ -61,7 +96,11 @@ def test_a_search_repeats_exactly_on_a_pool(library: Path) -> None:
     assert here.history[0] == here.default_cost
 
 
-def test_a_dask_cluster_gives_the_in_process_costs(library: Path) -> None:
+def test_cli_on_two_workers_searches_as_in_process(library: Path, in_process_search) -> None:
+    same_search(cli_tune(library, "--workers", "2"), in_process_search)
+
+
+def test_a_dask_cluster_gives_the_in_process_costs(library: Path, in_process_search) -> None:
     distributed = pytest.importorskip(
         "distributed", reason="the optional Dask extra is not installed: pip install .[cluster]")
     here = costs_on(InlineExecutor(), library)
@@ -71,3 +110,5 @@ def test_a_dask_cluster_gives_the_in_process_costs(library: Path) -> None:
             open_executor(scheduler=cluster.scheduler_address) as client:
         assert isinstance(client, distributed.Client)
         assert costs_on(client, library) == here
+        same_search(cli_tune(library, "--scheduler", cluster.scheduler_address),
+                    in_process_search)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import Executor, Future, wait
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -132,20 +132,25 @@ class Evaluator:
                                      cancel=self.cancel).cost
             return
         path = None if self.library_path is None else str(self.library_path)
-        futures: list[Future] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
+        futures: list[Any] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
                                  for c in todo]
         try:
             for future in futures:
-                while True:
-                    if self.cancel is not None and self.cancel.cancelled:
-                        raise Cancelled("cancelled")
-                    done, _ = wait([future], timeout=0.2)
-                    if done:
-                        break
-                yield float(future.result().cost)
+                yield float(self._result(future).cost)
         finally:
             for f in futures:
                 f.cancel()
+
+    def _result(self, future: Any) -> costs.Evaluation:
+        # Polled with a timeout, not concurrent.futures.wait: a Dask future is not a
+        # concurrent.futures.Future, but both take result(timeout=...).
+        while True:
+            if self.cancel is not None and self.cancel.cancelled:
+                raise Cancelled("cancelled")
+            try:
+                return future.result(timeout=0.2)
+            except TimeoutError:
+                continue
 
     def _record(self, candidate: dict[str, float], value: float) -> None:
         self.history.append(value)
