@@ -39,6 +39,7 @@ if [[ ! -x .venv/bin/python ]]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip
 extras=""
-[[ "${1:-}" == "--with-tests" ]] && extras="[test]"
+# The tests also start a Dask cluster on loopback (the tuner's optional `cluster` extra).
+[[ "${1:-}" == "--with-tests" ]] && extras="[test,cluster]"
 echo "bootstrap: installing the workbench (builds the bundled firmware)"
 .venv/bin/python -m pip install -q -e ".${extras}"
