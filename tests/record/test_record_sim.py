@@ -18,6 +18,7 @@ import numpy as np
 from mcap.reader import make_reader
 from wait_support import wait_for
 
+from firmware_bridge.humanoid import HumanoidMotion
 from workbench.acquire.acquisition import Acquisition, ChannelSpec
 from workbench.cli.cmd_capture import expand
 from workbench.cli.cmd_read import open_session
@@ -42,16 +43,17 @@ def test_a_walk_recorded_from_sim_reads_back_equal_to_the_live_samples(
         store.watch_gaps(acquisition.cycle_period_s, streamed=True)
         writer.event("segment", 0.0, segment=0)
         tap = LogTap(target, writer, acquisition.cycle_period_s)
-        target.set_log_level("debug")
+        target.log.set_level("debug")
         acquisition.reconfigure([ChannelSpec(p) for p in paths])
         wait_for(lambda: store.count(paths[0]) >= 50, "samples while standing", 20)
         writer.command("walk", None, args={"vx": 0.15})
-        target.walk(0.15)
+        motion = HumanoidMotion(target)
+        motion.walk(0.15)
         wait_for(lambda: store.count(paths[0]) >= 300, "samples while walking", 30)
-        target.stop_motion()
+        motion.stop()
         # A parameter set makes the firmware log (at debug): the log is recorded too.
         writer.command("param_set", None, args={"name": "core.led_blink_ms", "value": 250})
-        target.param_set("core.led_blink_ms", 250)
+        target.params.set("core.led_blink_ms", 250)
         wait_for(lambda: tap.lines >= 1, "the firmware's log line", 10)
         acquisition.stop()
         tap.stop()

@@ -16,11 +16,10 @@ import hashlib
 import json
 import socket
 from pathlib import Path
-from typing import Any
 
 import workbench
+from firmware_bridge.api import LinkTarget
 from firmware_bridge.errors import TargetError
-from firmware_bridge.protocol import Capability
 from workbench.acquire.session import Session
 from workbench.acquire.timebase import cycle_period_s
 
@@ -37,9 +36,9 @@ def file_sha256(path: str | Path) -> str:
 
 def recording_metadata(session: Session, url: str, mode: str) -> dict[str, dict[str, str]]:
     """The metadata records of a recording of ``session``'s target at ``url``."""
-    target: Any = session.target
+    target: LinkTarget = session.target
     program = session.program
-    hello = getattr(target, "hello", None)
+    hello = target.hello
     build_id = bytes(getattr(hello, "build_id", b"") or b"") or program.build_id
     elf = Path(program.path) if str(program.path) not in ("", ".") else None
     info = {
@@ -65,14 +64,13 @@ def recording_metadata(session: Session, url: str, mode: str) -> dict[str, dict[
     return records
 
 
-def parameter_values(target: Any) -> dict[str, str]:
+def parameter_values(target: LinkTarget) -> dict[str, str]:
     """Every registered parameter as ``name -> {"value", "unit", "type"}`` (JSON text); none
     for a target without parameters or one that does not answer."""
-    hello = getattr(target, "hello", None)
-    if hello is None or not hello.capabilities & Capability.PARAMETERS:
+    if target.params is None:
         return {}
     with contextlib.suppress(TargetError):
         return {p.name: json.dumps({"value": p.value, "unit": p.unit,
                                     "type": p.type.name.lower()})
-                for p in target.param_list()}
+                for p in target.params.list()}
     return {}

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from firmware_bridge.api import LinkTarget
 from firmware_bridge.protocol import LogMessage
 from workbench.acquire.buffers import SampleStore
 
@@ -76,14 +77,14 @@ class LogTap:
     """Records a target's log messages from construction until ``stop``; ``lines`` counts
     them. A target without a log (a GDB server, an ELF) records none."""
 
-    def __init__(self, target: Any, writer: RecordingWriter, cycle_period_s: float) -> None:
+    def __init__(self, target: LinkTarget, writer: RecordingWriter,
+                 cycle_period_s: float) -> None:
         self.target = target
         self.writer = writer
         self.period_s = cycle_period_s
         self.lines = 0
-        subscribe = getattr(target, "subscribe", None)
-        self._subscription = None if subscribe is None else \
-            subscribe(self._on_message, logs=True, status=False)
+        self._subscription = None if target.log is None else \
+            target.log.subscribe(self._on_message)
 
     def _on_message(self, item: Any) -> None:
         if isinstance(item, LogMessage):
@@ -92,5 +93,5 @@ class LogTap:
 
     def stop(self) -> None:
         if self._subscription is not None:
-            self.target.unsubscribe(self._subscription)
+            self._subscription.close()
             self._subscription = None
