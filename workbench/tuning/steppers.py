@@ -16,7 +16,7 @@ from firmware_bridge.api import LinkTarget
 from firmware_bridge.errors import RemoteError
 from firmware_bridge.params import ParamType
 from firmware_bridge.protocol import Status
-from workbench.acquire.session import Session
+from workbench.acquire.session import Session, WriteRefused
 from workbench.introspect.program import IntrospectError
 from workbench.introspect.values import Codec, ValueInputError
 
@@ -94,9 +94,9 @@ class VariableStepper(Stepper):
         if self.is_int and value != round(value):
             raise LiveError(f"{path} is an integer ({node.type.spell()}); "
                             f"{self.base:g} {amplitude:+g} is not")
-        try:  # the type's own range, exactly as a write would check it
-            session.codec.parse(node.type, self._text(value), node.bit_size)
-        except ValueInputError as exc:
+        try:  # exactly the checks a write makes; its one-off lookups happen now, not mid-run
+            session.check(node, self._text(value))
+        except (ValueInputError, WriteRefused) as exc:
             raise LiveError(f"{path}: {self.base:g} {amplitude:+g} does not fit: {exc}") from None
 
     def _text(self, value: float) -> str:
