@@ -126,5 +126,9 @@ def test_large_elf_loads_and_filters_without_blocking_the_gui(
     assert model.rowCount() == model.matching_count
     ticker.stop()
     assert loading_gaps  # the timer ran during the load (a fast load gives few ticks)
-    # The GUI thread kept running its timers while the worker loaded the ELF.
-    assert max(loading_gaps) < 500, f"GUI thread stalled for {max(loading_gaps)} ms"
+    # The GUI thread kept running its timers while the worker loaded the ELF. Loading it on
+    # the GUI thread would stall it for well over a second (the scan alone takes 0.5 s of CPU
+    # and the tree is built after it). While the worker scans, the simulated robot's thread
+    # and the GUI share the GIL on two cores: gaps of 540-810 ms were measured here after the
+    # reconnect test, on the unchanged code of the previous release too, so the bound is 1 s.
+    assert max(loading_gaps) < 1000, f"GUI thread stalled for {max(loading_gaps)} ms"
