@@ -45,7 +45,7 @@ WATCH = ["sched_stats.cycle_counter", "sched_stats.overruns", "walk_state.steps"
          "head_reflex_state.triggers"]
 DOCKS = {"tree": "tree.png", "watch": "watch.png", "log": "log.png", "robot": "robot.png",
          "plots": "plots-stacked-xy.png"}
-PUSH_N = 11.0  # for 0.1 s from behind: a clear sway the standing robot survives
+PUSH_NS = 1.1  # N·s over 0.1 s from behind: a clear sway the standing robot survives
 
 
 class Timeout(RuntimeError):
@@ -111,7 +111,7 @@ def capture_tuning(app: QApplication, out: Path, failures: list[str]) -> None:
         panel = window.tuning
         spin_until(app, lambda: "balance.ankle_pitch.kp" in panel.rows)
         panel.save_set("default")
-        panel.push_force.setValue(PUSH_N)
+        panel.push_impulse.setValue(PUSH_NS)
         panel.push_at.setValue(0.5)
         for runs, without_pitch in ((1, False), (2, True)):
             if without_pitch:
