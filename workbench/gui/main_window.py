@@ -324,6 +324,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self.watch.set_session(info.session)
         self.commands.set_capabilities(info.capabilities)
         self.robot_view.set_robot(info.robot)
+        self._show_robot_docks(info)
         if info.capabilities & Capability.PARAMETERS:
             self.params.refresh()
             self.tuning.refresh()
@@ -333,6 +334,16 @@ class MainWindow(WindowSessions, QMainWindow):
         self.set_firmware_level(self.log_panel.level)
         self._show_target(info)
         self.show_message(f"connected to {info.url}")
+
+    def _show_robot_docks(self, info: LinkInfo) -> None:
+        """A firmware that says it is no humanoid (it has a handshake, but neither motion
+        commands nor a body: one that embeds only the agent) gets no robot view and no command
+        bar; a humanoid without a body, or a memory-only link, keeps them with their notes;
+        a robot brings them back."""
+        humanoid = bool(info.capabilities & Capability.MOTION) or info.robot is not None
+        shown = humanoid or info.memory_only
+        self.docks["robot"].setVisible(shown)
+        self.docks["commands"].setVisible(shown)
 
     def _show_target(self, info: LinkInfo) -> None:
         hello = info.hello
