@@ -88,8 +88,11 @@ def test_status_queries_counted_by_firmware_and_servos_agree(sim_link) -> None:
     wait_for(lambda: link.target.status.get().cycle_counter > 50, "50 cycles")
     per_cycle = firmware_queries()
     # The servo side: replies per cycle on both buses (only READs are answered at level 1).
+    # The counter and the replies are read one after the other while the robot runs as fast
+    # as it can (20 times real time and more): over 1,000 cycles the few that pass between the
+    # two reads no longer matter.
     c0, r0 = link.target.status.get().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
-    wait_for(lambda: link.target.status.get().cycle_counter > c0 + 100, "100 more cycles")
+    wait_for(lambda: link.target.status.get().cycle_counter > c0 + 1000, "1000 more cycles")
     c1, r1 = link.target.status.get().cycle_counter, sum(b.stats.replies for b in robot.world.buses)
     servo_rate = (r1 - r0) / (c1 - c0)
     assert 20 <= per_cycle <= 32
