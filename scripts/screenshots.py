@@ -4,9 +4,10 @@ Run with ``QT_QPA_PLATFORM=offscreen .venv/bin/python scripts/screenshots.py [OU
 it opens the main window on ``sim://``, starts the walk from the command bar's direction pad,
 drops the walk's foot targets, the sway and the gyro rates onto plots and each foot's lift
 against its forward position onto XY plots, expands a struct in the variable tree, watches a
-few variables, and after some seconds of walking grabs the whole window and the docks the
-README shows (``window.png``, ``tree.png``, ``watch.png``, ``log.png``, ``robot.png``,
-``plots-stacked-xy.png``). Then, in a fresh window, the tuning dock runs live pushes with the
+few variables, and after some seconds of walking grabs the whole window at 1920x1080 and the
+panels the README shows (``window.png``, ``tree.png``, ``watch.png``, ``log.png``,
+``robot.png``, ``plots-stacked-xy.png``); then the same at 1366x768
+(``window-1366x768.png``). Then, in a fresh window, the Tuning tab runs live pushes with the
 default gains and with the ankle pitch controller's Kp at 0, and a joint-offset pulse, and is
 captured with their overlay (``tuning.png``). Nothing is staged: every curve and value is what
 the firmware produced in that run. Settings, sessions and gain sets go to a temporary folder.
@@ -43,8 +44,9 @@ XY_PLOTS = (["walk_state.foot[0].x", "walk_state.foot[0].lift"],
 WATCH = ["sched_stats.cycle_counter", "sched_stats.overruns", "walk_state.steps",
          "walk_state.support", "attitude_state.roll", "attitude_state.pitch",
          "head_reflex_state.triggers"]
-DOCKS = {"tree": "tree.png", "watch": "watch.png", "log": "log.png", "robot": "robot.png",
-         "plots": "plots-stacked-xy.png"}
+DOCKS = {"tree": "tree.png", "watch": "watch.png", "log": "log.png", "robot": "robot.png"}
+# The whole window at the two screen sizes the README shows; the docks from the first.
+WINDOW_SIZES = {(1920, 1080): "window.png", (1366, 768): "window-1366x768.png"}
 PUSH_NS = 1.1  # N·s over 0.1 s from behind: a clear sway the standing robot survives
 
 
@@ -71,17 +73,18 @@ def save(widget: QWidget, path: Path, failures: list[str]) -> None:
         failures.append(path.name)
 
 
-def open_window(app: QApplication) -> MainWindow:
+def open_window(app: QApplication, size: tuple[int, int] = (1920, 1080)) -> MainWindow:
     window = MainWindow(retry_interval=0.3)
-    window.resize(1600, 1000)
+    window.resize(*size)
     window.show()
     window.connect_to(LinkSettings("sim://"))  # its storage is under the XDG state folder
     spin_until(app, lambda: window.bridge.info is not None)
     return window
 
 
-def capture_walking(app: QApplication, out: Path, failures: list[str]) -> None:
-    window = open_window(app)
+def capture_walking(app: QApplication, out: Path, failures: list[str],
+                    size: tuple[int, int], file_name: str, docks: bool) -> None:
+    window = open_window(app, size)
     try:
         window.log_panel.set_level(LogLevel.parse("debug"))
         window.watch.model.add_paths(WATCH)
@@ -97,9 +100,11 @@ def capture_walking(app: QApplication, out: Path, failures: list[str]) -> None:
         spin_for(app, WALK_SECONDS)
         window.plots.autoscale()
         spin_for(app, 0.3)
-        save(window, out / "window.png", failures)
-        for name, file in DOCKS.items():
-            save(window.docks[name], out / file, failures)
+        save(window, out / file_name, failures)
+        if docks:
+            for name, file in DOCKS.items():
+                save(window.docks[name], out / file, failures)
+            save(window.work_area, out / "plots-stacked-xy.png", failures)
     finally:
         window.shutdown()
         window.close()
@@ -132,11 +137,9 @@ def capture_tuning(app: QApplication, out: Path, failures: list[str]) -> None:
         panel.run_step()
         spin_until(app, lambda: len(panel.runs) == 3)
         panel.plot_channel.setCurrentText("truth.tilt_deg")
-        dock = window.docks["tuning"]
-        dock.setFloating(True)
-        dock.resize(1250, 900)
+        window.work_area.setCurrentWidget(window.work_area.widget(2))  # the Tuning tab
         spin_for(app, 0.5)
-        save(dock, out / "tuning.png", failures)
+        save(window.work_area, out / "tuning.png", failures)
     finally:
         window.shutdown()
         window.close()
@@ -148,7 +151,8 @@ def main(out: Path) -> int:
     collect_in_gui_thread(app)
     failures: list[str] = []
     try:
-        capture_walking(app, out, failures)
+        for index, (size, file_name) in enumerate(WINDOW_SIZES.items()):
+            capture_walking(app, out, failures, size, file_name, docks=index == 0)
         capture_tuning(app, out, failures)
     except Timeout as exc:
         print(f"screenshots: {exc}", file=sys.stderr)

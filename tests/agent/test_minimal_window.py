@@ -27,7 +27,7 @@ def test_the_window_works_on_the_minimal_example(qtbot, window, served) -> None:
                     and window.bridge.info is not None, timeout=CONNECT_MS)
     assert not window.docks["robot"].isVisible()
     assert not window.docks["commands"].isVisible()
-    assert window.docks["tree"].isVisible() and window.docks["plots"].isVisible()
+    assert window.docks["tree"].isVisible() and window.plots.isVisible()
     tree = window.tree.model
     qtbot.waitUntil(lambda: tree.index_of_path("demo_sine").isValid(), timeout=10_000)
     # Parameters: the example's three, listed from its registry.

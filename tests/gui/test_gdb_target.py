@@ -14,6 +14,7 @@ from collections.abc import Iterator
 import pytest
 from gdb_stub import MemoryStub
 from gui_helpers import wait_connected
+from PySide6.QtCore import Qt
 
 from firmware_bridge.protocol import Capability, LogLevel
 from workbench.gui.command_dock import MEMORY_ONLY_NOTE
@@ -54,6 +55,8 @@ def test_gdb_target_watch_reads_and_writes_and_panels_say_what_is_missing(
     written = bytes(stub.memory[node.address + i] for i in range(4))
     assert int.from_bytes(written, "little") == 1234
 
+    tabs = window.work_area.tabBar()  # the Parameters tab, opened as a user would
+    qtbot.mouseClick(tabs, Qt.MouseButton.LeftButton, pos=tabs.tabRect(1).center())
     assert window.params.note.isVisible() and "no parameter registry" in window.params.note.text()
     assert window.params.table.topLevelItemCount() == 0
     assert not any(button.isEnabled() for button in window.params.action_buttons)

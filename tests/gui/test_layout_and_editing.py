@@ -14,10 +14,12 @@ from workbench.gui.tree_model import TYPE as TREE_TYPE
 from workbench.gui.tree_model import VALUE as TREE_VALUE
 from workbench.gui.var_mime import PATHS_MIME
 from workbench.gui.watch_model import VALUE as WATCH_VALUE
+from workbench.gui.window_sessions import LAYOUT_VERSION
 from workbench.model.link_worker import LinkSettings
 
 LEFT = Qt.DockWidgetArea.LeftDockWidgetArea
-RIGHT = Qt.DockWidgetArea.RightDockWidgetArea
+TOP = Qt.DockWidgetArea.TopDockWidgetArea
+BOTTOM = Qt.DockWidgetArea.BottomDockWidgetArea
 
 
 def read_on_target(qtbot, win, path: str) -> Any:
@@ -25,13 +27,19 @@ def read_on_target(qtbot, win, path: str) -> Any:
     return ask(qtbot, win, win.connection.read_path, path)
 
 
-def test_default_layout_follows_the_thesis_and_docks_close_and_reopen(window) -> None:
+def test_default_layout_gives_the_plots_the_work_area_and_docks_close_and_reopen(
+        window) -> None:
     areas = {name: window.dockWidgetArea(dock) for name, dock in window.docks.items()}
-    assert areas["commands"] == areas["tree"] == areas["watch"] == LEFT
-    assert areas["plots"] == areas["log"] == RIGHT
+    assert areas["commands"] == TOP
+    assert areas["tree"] == areas["watch"] == LEFT
+    assert areas["log"] == areas["robot"] == BOTTOM
+    assert window.centralWidget() is window.work_area
+    assert window.work_area.currentWidget().widget() is window.plots
+    tabs = [window.work_area.tabText(i) for i in range(window.work_area.count())]
+    assert tabs == ["Plots", "Parameters", "Tuning"]
     top = {name: window.docks[name].geometry().top() for name in ("commands", "tree", "watch")}
     assert top["commands"] < top["tree"] < top["watch"]
-    assert window.docks["plots"].geometry().top() < window.docks["log"].geometry().top()
+    assert window.work_area.geometry().bottom() < window.docks["log"].geometry().top()
 
     toggle = window.docks["log"].toggleViewAction()
     toggle.trigger()
@@ -40,10 +48,10 @@ def test_default_layout_follows_the_thesis_and_docks_close_and_reopen(window) ->
     assert window.docks["log"].isVisible()
 
     window.addDockWidget(LEFT, window.docks["log"])
-    saved = window.saveState()
+    saved = window.saveState(LAYOUT_VERSION)
     window.reset_layout()
-    assert window.dockWidgetArea(window.docks["log"]) == RIGHT
-    window.restoreState(saved)
+    assert window.dockWidgetArea(window.docks["log"]) == BOTTOM
+    window.restoreState(saved, LAYOUT_VERSION)
     assert window.dockWidgetArea(window.docks["log"]) == LEFT
 
 

@@ -92,7 +92,7 @@ def test_session_round_trip(qtbot, sim_url, tmp_path: Path) -> None:
         first.watch.set_rate(12.0)
         first.log_panel.set_level(LogLevel.WARNING)
         first.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, first.docks["log"])
-        first.docks["params"].close()
+        first.docks["tree"].close()
         assert first.save_session(path)
     finally:
         first.shutdown()
@@ -113,7 +113,7 @@ def test_session_round_trip(qtbot, sim_url, tmp_path: Path) -> None:
         assert second.watch.rate == 12.0
         assert second.log_panel.level is LogLevel.WARNING
         assert second.dockWidgetArea(second.docks["log"]) == Qt.DockWidgetArea.LeftDockWidgetArea
-        assert not second.docks["params"].isVisible()
+        assert not second.docks["tree"].isVisible()
         assert second.link_settings is not None and second.link_settings.url == sim_url
         qtbot.waitUntil(lambda: entries[0].value is not None and entries[1].value is not None,
                         timeout=5000)

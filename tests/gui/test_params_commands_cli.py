@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from gui_helpers import ask, wait_connected
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QImage
 
 from firmware_bridge.codec import Frame
@@ -46,10 +47,19 @@ def test_parameter_table_groups_sets_and_refuses(qtbot, window, sim_url) -> None
     qtbot.waitUntil(lambda: target_value(qtbot, window, "core.led_blink_ms") == 750,
                     timeout=5000)
 
-    window.commands.buttons["Defaults"].click()
+    defaults = next(b for b in window.params.action_buttons if b.text() == "Defaults")
+    qtbot.mouseClick(defaults, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: target_value(qtbot, window, "core.led_blink_ms") == 500,
                     timeout=5000)
-    assert "Load from storage" in window.commands.buttons
+
+    def shown() -> str | None:  # the row as the table now holds it (Defaults reads it again)
+        current = params.row_of("core.led_blink_ms")
+        return None if current is None else current.text(VALUE)
+
+    qtbot.waitUntil(lambda: shown() == "500", timeout=5000)  # it showed 750 before
+    # The storage commands live on the Parameters tab, not in the command strip.
+    assert "Load from storage" not in window.commands.buttons
+    assert "Load from target" in {b.text() for b in window.params.action_buttons}
 
 
 def test_log_filter_and_frame_description() -> None:

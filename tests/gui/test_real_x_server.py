@@ -1,5 +1,6 @@
 """The window in a real X server: ``xserver/x_cases.py`` run under Xvfb with real mouse and
-key events (drag and drop, an editor under the live refresh), in a child pytest.
+key events (the window within the screen, drag and drop, an editor under the live refresh,
+a drop-down), in a child pytest.
 
 The suite runs on Qt's offscreen platform, which cannot be changed once the application
 exists, so this test starts Xvfb (Debian's ``xvfb``; ``scripts/bootstrap.sh --with-tests``
@@ -57,4 +58,4 @@ def test_the_window_works_with_real_input_in_an_x_server(xvfb: str, tmp_path: Pa
         cwd=REPO, env=env, capture_output=True, text=True, timeout=CASES_TIMEOUT_S)
     report = result.stdout[-6000:] + result.stderr[-2000:]
     assert result.returncode == 0, report
-    assert "2 passed" in result.stdout, report
+    assert "4 passed" in result.stdout, report

@@ -144,7 +144,8 @@ def test_a_target_without_a_body_gets_the_note_and_no_body_controls(
     assert view.sampler is None and not view.views.isVisible()
     assert "Push" not in window.commands.buttons
     assert "Reset standing" not in window.commands.buttons
-    assert "Emergency stop" in window.commands.buttons  # the firmware has motion commands
+    assert "Torque on" in window.commands.buttons  # the firmware has motion commands
+    assert window.estop_button.isVisible() and window.estop_action.isEnabled()
 
 
 def test_push_spec_refuses_a_negative_or_nan_strength() -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 from .common import UserError
 
-DOCKS = ("commands", "tree", "watch", "plots", "params", "log", "robot")
+DOCKS = ("commands", "tree", "watch", "log", "robot")
 
 
 def register(subparsers: Any) -> None:

@@ -84,7 +84,7 @@ def run(options: GuiOptions) -> int:
     app.setApplicationName("Firmware Workbench")
     collect_in_gui_thread(app)  # worker threads must never run Qt destructors
     window = MainWindow()
-    window.fit_to_screen()
+    window.size_to_screen()  # a restored session's own size replaces it
     window.show()
     start(window, options)
     if options.quit_after is not None:

@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QScrollArea,
+    QSizePolicy,
     QSlider,
     QSpinBox,
     QVBoxLayout,
@@ -36,22 +37,34 @@ from workbench.model.records import Capability, HeadPath
 
 from .link_bridge import LinkBridge
 
-COLUMNS = 3  # group boxes per row
+COLUMNS = 3  # group boxes per row in a side column; along the top they all share one row
+STRIP_ROWS = 3  # the tallest group's rows of controls when the bar is a strip
 # Robot and motion first: they are what a user of the simulated robot reaches for.
 GROUP_ORDER = ("Robot", "Motion", "Walk", "Special action", "Head", "Simulated body",
-               "Firmware", "Parameters")
+               "Firmware")
 MEMORY_ONLY_NOTE = ("Memory access only (GDB server): the variable tree, watch list and polled "
                     "plots work; parameters, the firmware log, status and streaming need the "
                     "firmware's own protocol link.")
 # (label, forward, left, turn) of the direction pad, row by row; None is the stop button.
+GROUP_MARGINS = (3, 1, 3, 3)
+GROUP_SPACING = 3
+PAD_BUTTON = (28, 26)
+PAD_SPACING = 2
+# Narrower buttons than the style's default: the strip has a 1366-pixel screen to fit.
+COMPACT_STYLE = "QPushButton { padding: 3px 8px; }"
+# Commands the window offers elsewhere, so the strip stays narrow enough for a 1366-pixel
+# screen: the emergency stop in the menu bar's corner (always visible), the parameters'
+# storage and defaults on the Parameters tab.
+OFFERED_ELSEWHERE = ("Emergency stop", "Save to storage", "Load from storage", "Defaults")
 PAD = ((("⟲", 0, 0, 1), ("↑", 1, 0, 0), ("⟳", 0, 0, -1)),
        (("←", 0, 1, 0), None, ("→", 0, -1, 0)),
        ((None, 0, 0, 0), ("↓", -1, 0, 0), (None, 0, 0, 0)))
 
 
-def _grid_buttons(layout: QGridLayout, start: int, buttons: list[QWidget]) -> None:
-    for offset, button in enumerate(buttons):
-        layout.addWidget(button, (start + offset) // 2, (start + offset) % 2)
+def _place_button(layout: QGridLayout, index: int, button: QWidget) -> None:
+    """Buttons fill a group column by column, ``STRIP_ROWS`` to a column: the strip stays
+    ``STRIP_ROWS`` rows high however many buttons a group has."""
+    layout.addWidget(button, index % STRIP_ROWS, index // STRIP_ROWS)
 
 
 class CommandPanel(QWidget):
@@ -64,20 +77,24 @@ class CommandPanel(QWidget):
         self.limits = WalkLimits()
         self.buttons: dict[str, QPushButton] = {}
         self.special_names: list[str] = []
+        self.strip = True
         scroll = QScrollArea()
         scroll.setWidgetResizable(True)
         scroll.setFrameShape(QFrame.Shape.NoFrame)
+        self.scroll = scroll
         outer = QVBoxLayout(self)
         outer.setContentsMargins(0, 0, 0, 0)
         outer.addWidget(scroll)
         self.inner = QWidget()
+        self.inner.setStyleSheet(COMPACT_STYLE)
         scroll.setWidget(self.inner)
         self._grid = QGridLayout(self.inner)
         self._grid.setContentsMargins(2, 2, 2, 2)
-        self._grid.setSpacing(4)
+        self._grid.setSpacing(3)
         self.placeholder = QLabel("Connect to a target to see its commands.")
         self._grid.addWidget(self.placeholder, 0, 0)
         self._boxes: list[QWidget] = []
+        self.set_strip(True)
         self.period_box = QSpinBox()
         self.period_box.setRange(0, 60000)
         self.period_box.setSingleStep(100)
@@ -109,7 +126,7 @@ class CommandPanel(QWidget):
         if capabilities is None:
             return
         caps = Capability(capabilities)
-        specs = available(caps)
+        specs = [spec for spec in available(caps) if spec.label not in OFFERED_ELSEWHERE]
         wanted = {spec.group for spec in specs}
         motion = bool(caps & Capability.MOTION)
         groups: dict[str, QGridLayout] = {}
@@ -130,36 +147,77 @@ class CommandPanel(QWidget):
                 button.setStyleSheet("QPushButton { background: #c62828; color: white; "
                                      "font-weight: bold; }")
             button.clicked.connect(lambda _=False, s=spec: self.run(s))
-            _grid_buttons(groups[spec.group], counts[spec.group], [button])
+            _place_button(groups[spec.group], counts[spec.group], button)
             counts[spec.group] += 1
             self.buttons[spec.label] = button
         if caps & Capability.STATUS and "Firmware" in groups:
             row = QHBoxLayout()
-            row.addWidget(QLabel("Status every"))
+            row.addWidget(QLabel("every"))
             row.addWidget(self.period_box)
-            groups["Firmware"].addLayout(row, (1 + counts["Firmware"]) // 2, 0, 1, 2)
+            groups["Firmware"].addLayout(row, counts["Firmware"], 0)
         if motion:
             self._fetch_special_actions()
         if "Simulated body" in groups:
-            self._push_controls(groups["Simulated body"], (1 + counts["Simulated body"]) // 2)
+            self._push_controls(groups["Simulated body"])
         if not caps & (Capability.LOG | Capability.PARAMETERS | Capability.STATUS):
             self._note(MEMORY_ONLY_NOTE)
         elif not motion:
             self._note("This firmware offers no motion or robot commands.")
         self._grid.setRowStretch(self._grid.rowCount(), 1)
-        self._grid.setColumnStretch(COLUMNS, 1)
+        self._grid.setColumnStretch(self._grid.columnCount(), 1)
 
     def _place(self, widget: QWidget) -> None:
-        index = len(self._boxes)
-        self._grid.addWidget(widget, index // COLUMNS, index % COLUMNS,
-                             Qt.AlignmentFlag.AlignTop)
         self._boxes.append(widget)
+        self._grid.addWidget(widget, *self._cell(len(self._boxes) - 1), Qt.AlignmentFlag.AlignTop)
+
+    def _cell(self, index: int) -> tuple[int, int]:
+        return (0, index) if self.strip else (index // COLUMNS, index % COLUMNS)
+
+    def set_strip(self, strip: bool) -> None:
+        """One row of groups at a fixed height (the bar along the top or bottom), or a grid
+        of ``COLUMNS`` (in a side column). The strip's height does not depend on what the
+        target offers, so connecting never moves the docks beside it."""
+        self.strip = strip
+        for index, box in enumerate(self._boxes):
+            self._grid.removeWidget(box)
+            self._grid.addWidget(box, *self._cell(index), Qt.AlignmentFlag.AlignTop)
+        policy = Qt.ScrollBarPolicy
+        self.scroll.setVerticalScrollBarPolicy(policy.ScrollBarAlwaysOff if strip
+                                               else policy.ScrollBarAsNeeded)
+        if strip:
+            self.setFixedHeight(self.strip_height())
+        else:
+            self.setMinimumHeight(0)
+            self.setMaximumHeight(16777215)
+
+    def strip_height(self) -> int:
+        """The height of a group of ``STRIP_ROWS`` rows of the tallest controls the bar
+        holds (measured on a sample, so fonts and style decide, not a guess), and the
+        scroll bar a narrow window needs."""
+        sample = QGroupBox("X")
+        sample.setStyleSheet(COMPACT_STYLE)
+        layout = QGridLayout(sample)
+        layout.setContentsMargins(*GROUP_MARGINS)
+        layout.setSpacing(GROUP_SPACING)
+        pad = QGridLayout()  # the walk's direction pad: STRIP_ROWS rows of fixed buttons
+        pad.setSpacing(PAD_SPACING)
+        for row in range(STRIP_ROWS):
+            for column, control in enumerate((QPushButton("X"), QSpinBox(), QComboBox(),
+                                              QSlider(Qt.Orientation.Horizontal))):
+                layout.addWidget(control, row, column)
+            button = QPushButton("X")
+            button.setFixedSize(*PAD_BUTTON)
+            pad.addWidget(button, row, 0)
+        layout.addLayout(pad, 0, 4, STRIP_ROWS, 1)
+        margins = self._grid.contentsMargins()
+        bar = self.scroll.horizontalScrollBar().sizeHint().height()
+        return sample.sizeHint().height() + margins.top() + margins.bottom() + bar
 
     def _group(self, title: str) -> QGridLayout:
         box = QGroupBox(title)
         layout = QGridLayout(box)
-        layout.setContentsMargins(4, 2, 4, 4)
-        layout.setSpacing(3)
+        layout.setContentsMargins(*GROUP_MARGINS)
+        layout.setSpacing(GROUP_SPACING)
         self._place(box)
         return layout
 
@@ -173,7 +231,7 @@ class CommandPanel(QWidget):
     def _walk_box(self) -> None:
         layout = self._group("Walk")
         pad = QGridLayout()
-        pad.setSpacing(2)
+        pad.setSpacing(PAD_SPACING)
         for r, row in enumerate(PAD):
             for c, entry in enumerate(row):
                 if entry is None:
@@ -189,7 +247,7 @@ class CommandPanel(QWidget):
                     button.setToolTip(f"walk: forward {forward}, left {left}, turn {turn}")
                     button.clicked.connect(lambda _=False, e=entry: self.pad(*e[1:]))
                     self.buttons[f"pad {label}"] = button
-                button.setFixedSize(30, 26)
+                button.setFixedSize(*PAD_BUTTON)
                 pad.addWidget(button, r, c)
         layout.addLayout(pad, 0, 0, 3, 1)
         for row, (name, limit, unit, scale) in enumerate((
@@ -197,28 +255,33 @@ class CommandPanel(QWidget):
                 ("vyaw", self.limits.vyaw, "rad/s", 1000))):
             slider = QSlider(Qt.Orientation.Horizontal)
             slider.setRange(-round(limit * scale), round(limit * scale))
-            slider.setMinimumWidth(90)
+            slider.setMinimumWidth(64)
             value = QLabel()
-            value.setMinimumWidth(70)
-            slider.valueChanged.connect(
-                lambda v, lab=value, u=unit: lab.setText(f"{v / 1000:+.2f} {u}"))
+            value.setMinimumWidth(36)
+            slider.valueChanged.connect(lambda v, lab=value: lab.setText(f"{v / 1000:+.2f}"))
             slider.sliderReleased.connect(self.walk_from_sliders)
             slider.setValue(0)
-            value.setText(f"+0.00 {unit}")
-            layout.addWidget(QLabel(name), row, 1)
+            value.setText("+0.00")
+            label = QLabel(name)
+            label.setToolTip(f"{name} in {unit}")
+            slider.setToolTip(f"{name} in {unit}")
+            layout.addWidget(label, row, 1)
             layout.addWidget(slider, row, 2)
             layout.addWidget(value, row, 3)
             self.sliders[name] = slider
         go = QPushButton("Walk")
         go.setToolTip("walk at the sliders' velocity")
         go.clicked.connect(self.walk_from_sliders)
-        layout.addWidget(go, 3, 1, 1, 3)
+        layout.addWidget(go, 0, 4, 3, 1)
+        go.setSizePolicy(go.sizePolicy().horizontalPolicy(), QSizePolicy.Policy.Expanding)
         self.buttons["Walk"] = go
 
     def _special_box(self) -> None:
         layout = self._group("Special action")
         self.special_box = QComboBox()
-        self.special_box.setMinimumWidth(120)
+        self.special_box.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.special_box.setMinimumContentsLength(10)
         self.special_box.addItem("(asking the firmware…)")
         self.special_box.setEnabled(False)
         play = QPushButton("Play")
@@ -235,11 +298,13 @@ class CommandPanel(QWidget):
             self.head_box.addItem(path.name.lower().replace("_", " "), path)
         self.pan_box = QDoubleSpinBox()
         self.pan_box.setRange(-120.0, 120.0)
+        self.pan_box.setDecimals(1)
         self.pan_box.setSuffix("°")
         self.tilt_box = QDoubleSpinBox()
         self.tilt_box.setRange(-40.0, 60.0)
+        self.tilt_box.setDecimals(1)
         self.tilt_box.setSuffix("°")
-        go = QPushButton("Head path")
+        go = QPushButton("Start")
         go.setToolTip("start the head path (look-at uses pan and tilt)")
         go.clicked.connect(self.start_head_path)
         self.buttons["Head path"] = go
@@ -248,9 +313,10 @@ class CommandPanel(QWidget):
         layout.addWidget(self.pan_box, 1, 1)
         layout.addWidget(QLabel("tilt"), 2, 0)
         layout.addWidget(self.tilt_box, 2, 1)
-        layout.addWidget(go, 3, 0, 1, 2)
+        layout.addWidget(go, 0, 2, STRIP_ROWS, 1)
+        go.setSizePolicy(go.sizePolicy().horizontalPolicy(), QSizePolicy.Policy.Expanding)
 
-    def _push_controls(self, layout: QGridLayout, row: int) -> None:
+    def _push_controls(self, layout: QGridLayout) -> None:
         self.push_direction = QSpinBox()
         self.push_direction.setRange(0, 359)
         self.push_direction.setWrapping(True)
@@ -281,16 +347,16 @@ class CommandPanel(QWidget):
         push.clicked.connect(self.push)
         self.buttons["Push"] = push
         form = QGridLayout()
-        form.addWidget(QLabel("direction"), 0, 0)
-        form.addWidget(self.push_direction, 0, 1)
-        form.addWidget(QLabel("strength"), 1, 0)
-        form.addWidget(self.push_strength, 1, 1)
-        form.addWidget(QLabel("lasts"), 2, 0)
-        form.addWidget(self.push_duration, 2, 1)
-        form.addWidget(QLabel("builds up"), 3, 0)
-        form.addWidget(self.push_rise, 3, 1)
-        form.addWidget(push, 4, 0, 1, 2)
-        layout.addLayout(form, row, 0, 1, 2)
+        form.addWidget(QLabel("push"), 0, 0)
+        form.addWidget(self.push_strength, 0, 1)
+        form.addWidget(QLabel("dir"), 0, 2)
+        form.addWidget(self.push_direction, 0, 3)
+        form.addWidget(QLabel("lasts"), 1, 0)
+        form.addWidget(self.push_duration, 1, 1)
+        form.addWidget(QLabel("rise"), 1, 2)
+        form.addWidget(self.push_rise, 1, 3)
+        form.addWidget(push, 2, 0, 1, 4)
+        layout.addLayout(form, 0, 1, STRIP_ROWS, 1)  # beside the body's column of buttons
 
     # ----- actions -----
     def _submit(self, label: str, action: cmd.Action, done: str) -> None:

@@ -19,7 +19,6 @@ from PySide6.QtWidgets import (
     QComboBox,
     QFileDialog,
     QHBoxLayout,
-    QLabel,
     QLineEdit,
     QPlainTextEdit,
     QPushButton,
@@ -61,11 +60,12 @@ class LogPanel(QWidget):
         self.frames_box.setChecked(self.filter.show_frames)
         self.frames_box.setToolTip("show the decoded frames exchanged with the target "
                                    "(at the debug level)")
-        self.each_box = QCheckBox("each frame")
+        self.each_box = QCheckBox("each")
         self.each_box.setToolTip("show every periodic frame (STREAM_DATA, STATUS) instead of "
                                  "one summary line a second")
         self.text_box = QLineEdit()
         self.text_box.setPlaceholderText("filter text")
+        self.text_box.setMinimumWidth(60)
         self.text_box.setClearButtonEnabled(True)
         self.pause_button = QPushButton("Pause")
         self.pause_button.setCheckable(True)
@@ -81,8 +81,7 @@ class LogPanel(QWidget):
         self.view.setFont(font)
 
         bar = QHBoxLayout()
-        bar.addWidget(QLabel("Level"))
-        bar.addWidget(self.level_box)
+        bar.addWidget(self.level_box)  # its tooltip names it: a label would cost the width
         bar.addWidget(self.frames_box)
         bar.addWidget(self.each_box)
         bar.addWidget(self.text_box, 1)

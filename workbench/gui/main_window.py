@@ -1,9 +1,12 @@
-"""The workbench's main window: docks, menus, toolbar, status bar, sessions.
+"""The workbench's main window: work area, docks, menus, status bar, sessions.
 
-The default layout follows the thesis's debugger: command bar top left, variable tree middle
-left, watch list bottom left, plots middle right, protocol log bottom right (parameters tabbed
-with the plots); the robot view of the simulated body sits top right. Every dock can be moved,
-tabbed, closed and reopened from the View menu; the layout is part of the session. The window
+The plots are the work area: the central widget, with the parameters and the tuning panel
+as tabs beside them, so whatever the window's size the plots get most of it. Around it, made
+to fit a 1366x768 screen with nothing cut: the command bar as a fixed-height strip along the
+top, the variable tree over the watch list on the left, the protocol log and the robot view of
+the simulated body under the work area; the link's actions and the emergency stop share the
+menu bar's row. Every dock can be moved, tabbed, closed and reopened from the View menu; the
+layout is part of the session. The window
 owns one ``Connection`` (bound to Qt by ``LinkBridge``); it reacts to its events (connected,
 lost, reconnected) by rebinding the panels, so a link that comes back keeps the watch list,
 the tree and the layout as they were. A memory-only target (gdb://) gets the tree, watch list
@@ -22,9 +25,12 @@ from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
+    QFrame,
+    QHBoxLayout,
     QLabel,
     QMainWindow,
-    QSizePolicy,
+    QScrollArea,
+    QTabWidget,
     QToolBar,
     QToolButton,
     QWidget,
@@ -49,19 +55,36 @@ from .tree_dock import VariablePanel
 from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
 from .window_help import add_help_menu
-from .window_sessions import WindowSessions
+from .window_sessions import LAYOUT_VERSION, WindowSessions
 
 STATS_INTERVAL_MS = 500
 PAUSE_KEY = "Ctrl+P"
 ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
+# The default layout in pixels, sized for the smallest screen it must fit (1366x768): the
+# work area takes what a bigger window adds.
+LEFT_COLUMN_PX = 380
+LOG_HEIGHT_PX = 190
+ROBOT_WIDTH_PX = 430
+DEFAULT_SIZE = (1600, 1000)
+BIG_SCREEN_SHARE = 0.9  # of a screen bigger than the default size
+
+
+def _scrolled(panel: QWidget) -> QScrollArea:
+    """A panel whose minimum size must not decide the window's: on a small screen it gets
+    scroll bars instead of pushing the window past the screen's edge."""
+    area = QScrollArea()
+    area.setWidgetResizable(True)
+    area.setFrameShape(QFrame.Shape.NoFrame)
+    area.setWidget(panel)
+    return area
 
 
 class MainWindow(WindowSessions, QMainWindow):
     def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
         super().__init__()
         self.setWindowTitle("Firmware Workbench")
-        self.resize(1600, 1000)
+        self.resize(*DEFAULT_SIZE)
         self.setDockNestingEnabled(True)
         self.recent = RecentFiles()
         self.log = LogBuffer(log_capacity)
@@ -70,6 +93,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self.link_settings: LinkSettings | None = None
         self.session_path: str | None = None
         self.warnings: list[str] = []
+        self._hidden_for_target: set[str] = set()  # docks hidden because a target lacks them
 
         self.commands = CommandPanel(self.bridge)
         self.tree = VariablePanel(self.bridge)
@@ -84,7 +108,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self._build_actions()
         self._build_status_bar()
         attach_row_menus(self)
-        self._default_layout = self.saveState()
+        self._default_layout = self.saveState(LAYOUT_VERSION)
 
         self.bridge.stateChanged.connect(self._state_changed)
         self.bridge.connected.connect(self._connected)
@@ -111,29 +135,37 @@ class MainWindow(WindowSessions, QMainWindow):
     def _build_docks(self) -> None:
         left = Qt.DockWidgetArea.LeftDockWidgetArea
         right = Qt.DockWidgetArea.RightDockWidgetArea
+        top = Qt.DockWidgetArea.TopDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
         vertical = Qt.Orientation.Vertical
+        horizontal = Qt.Orientation.Horizontal
+        # The plots are the work area: the central widget, which takes whatever the docks
+        # leave, so a window of any size gives the plots the most room. The parameters and the
+        # tuning panel are tabs beside them: both need room as the plots do.
+        self.work_area = QTabWidget()
+        self.work_area.setObjectName("work-area")
+        self.work_area.setDocumentMode(True)
+        for title, panel in (("Plots", self.plots), ("Parameters", self.params),
+                             ("Tuning", self.tuning)):
+            self.work_area.addTab(_scrolled(panel), title)
+        self.setCentralWidget(self.work_area)
         commands = self._dock("commands", "Command bar", self.commands)
         tree = self._dock("tree", "Variables", self.tree)
         watch = self._dock("watch", "Watch list", self.watch)
-        plots = self._dock("plots", "Plots", self.plots)
-        params = self._dock("params", "Parameters", self.params)
-        tuning = self._dock("tuning", "Tuning", self.tuning)
         log = self._dock("log", "Protocol log", self.log_panel)
         robot = self._dock("robot", "Robot view", self.robot_view)
-        # No central widget: every panel is a dock, so every panel can move.
-        self.setCentralWidget(None)
-        self.addDockWidget(left, commands)
-        self.splitDockWidget(commands, tree, vertical)
+        # The tree and the watch list run the window's whole height; the log and the robot
+        # view sit under the work area only; the command bar is a strip across the top.
+        self.setCorner(Qt.Corner.BottomLeftCorner, left)
+        self.setCorner(Qt.Corner.BottomRightCorner, right)
+        self.addDockWidget(top, commands)
+        commands.dockLocationChanged.connect(self._command_bar_moved)
+        self._command_bar_moved(top)
+        self.addDockWidget(left, tree)
         self.splitDockWidget(tree, watch, vertical)
-        self.addDockWidget(right, robot)
-        self.splitDockWidget(robot, plots, vertical)
-        self.splitDockWidget(plots, log, vertical)
-        self.tabifyDockWidget(plots, params)
-        self.tabifyDockWidget(params, tuning)
-        plots.raise_()
-        self.resizeDocks([commands, tree, watch], [370, 320, 250], vertical)
-        self.resizeDocks([robot, plots, log], [300, 340, 300], vertical)
-        self.resizeDocks([tree, robot], [830, 770], Qt.Orientation.Horizontal)
+        self.addDockWidget(bottom, log)
+        self.splitDockWidget(log, robot, horizontal)
+        self._size_default_layout()
 
         self.warning_bar = QToolBar("Warnings", self)
         self.warning_bar.setObjectName("toolbar-warnings")
@@ -145,6 +177,22 @@ class MainWindow(WindowSessions, QMainWindow):
         self.addToolBarBreak()
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.warning_bar)
         self.warning_bar.setVisible(False)
+
+    def _size_default_layout(self) -> None:
+        docks = self.docks
+        self.resizeDocks([docks["tree"]], [LEFT_COLUMN_PX], Qt.Orientation.Horizontal)
+        self.resizeDocks([docks["tree"], docks["watch"]], [330, 290], Qt.Orientation.Vertical)
+        self.resizeDocks([docks["log"]], [LOG_HEIGHT_PX], Qt.Orientation.Vertical)
+        self.resizeDocks([docks["robot"]], [ROBOT_WIDTH_PX], Qt.Orientation.Horizontal)
+
+    def _command_bar_moved(self, area: Qt.DockWidgetArea) -> None:
+        strip = area in (Qt.DockWidgetArea.TopDockWidgetArea,
+                         Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.commands.set_strip(strip)
+        # A strip's title stands at its side: a title row would cost the plots height.
+        dock = self.docks["commands"]
+        vertical = QDockWidget.DockWidgetFeature.DockWidgetVerticalTitleBar
+        dock.setFeatures(dock.features() | vertical if strip else dock.features() & ~vertical)
 
     def _build_actions(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
@@ -182,6 +230,12 @@ class MainWindow(WindowSessions, QMainWindow):
         file_menu.addAction(quit_action)
 
         view_menu = self.menuBar().addMenu("&View")
+        for index in range(self.work_area.count()):
+            show_tab = QAction(self.work_area.tabText(index), self,
+                               shortcut=QKeySequence(f"Alt+{index + 1}"))
+            show_tab.triggered.connect(lambda _=False, i=index: self.work_area.setCurrentIndex(i))
+            view_menu.addAction(show_tab)
+        view_menu.addSeparator()
         for dock in self.docks.values():
             view_menu.addAction(dock.toggleViewAction())
         view_menu.addSeparator()
@@ -189,17 +243,13 @@ class MainWindow(WindowSessions, QMainWindow):
         reset.triggered.connect(self.reset_layout)
         view_menu.addAction(reset)
 
-        toolbar = QToolBar("Connection", self)
-        toolbar.setObjectName("toolbar-connection")
-        toolbar.addAction(self.connect_action)
-        toolbar.addAction(self.sim_action)
-        toolbar.addAction(self.disconnect_action)
-        toolbar.addAction(open_elf)
+        link_buttons = []
+        for action in (self.connect_action, self.sim_action, self.disconnect_action, open_elf):
+            button = QToolButton()
+            button.setDefaultAction(action)
+            button.setAutoRaise(True)
+            link_buttons.append(button)
         self.target_label = QLabel("  not connected")
-        toolbar.addWidget(self.target_label)
-        spacer = QWidget()
-        spacer.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
-        toolbar.addWidget(spacer)
         self.pause_action = QAction("Pause plots", self, shortcut=QKeySequence(PAUSE_KEY),
                                     checkable=True)
         self.pause_action.setShortcutContext(Qt.ShortcutContext.ApplicationShortcut)
@@ -216,14 +266,22 @@ class MainWindow(WindowSessions, QMainWindow):
         self.estop_button = QToolButton()
         self.estop_button.setDefaultAction(self.estop_action)
         self.estop_button.setObjectName("emergency-stop")
-        self.menuBar().setCornerWidget(self.estop_button, Qt.Corner.TopRightCorner)
         self.estop_button.setStyleSheet(
             "QToolButton#emergency-stop { background: #c62828; color: white; font-weight: bold;"
             " padding: 4px 14px; border: 2px solid #7f0000; border-radius: 4px; }")
-        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, toolbar)
-        view_menu.addAction(toolbar.toggleViewAction())
+        # The link's actions share the menu bar's row with the emergency stop: on a 768-pixel
+        # screen a toolbar row of its own is height the plots need.
+        corner = self.menu_corner = QWidget()  # held: the menu bar does not own it
+        row = QHBoxLayout(corner)
+        row.setContentsMargins(0, 0, 4, 0)
+        row.setSpacing(6)
+        for button in link_buttons:
+            row.addWidget(button)
+        row.addWidget(self.target_label)
+        row.addSpacing(12)
+        row.addWidget(self.estop_button)
+        self.menuBar().setCornerWidget(corner, Qt.Corner.TopRightCorner)
         view_menu.addAction(self.pause_action)
-        self.connection_toolbar = toolbar
 
         self.help_actions = add_help_menu(self)
 
@@ -251,7 +309,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self.recent.add("url", settings.url)
         self.recent.add("elf", settings.elf)
         self.recent.add("map", settings.map_path)
-        self.target_label.setText(f"  {settings.url}")
+        self._set_target_text(f"  {settings.url}")
         self.connection.connect(settings)
 
     def disconnect(self) -> None:
@@ -307,7 +365,7 @@ class MainWindow(WindowSessions, QMainWindow):
             self.robot_view.set_robot(None)
         if state is LinkState.DISCONNECTED:
             self.commands.set_capabilities(None)
-            self.target_label.setText("  not connected")
+            self._set_target_text("  not connected")
             if message and message not in ("disconnected", "stopped"):
                 self.show_message(message)
                 self._set_warnings([message])
@@ -342,14 +400,28 @@ class MainWindow(WindowSessions, QMainWindow):
         a robot brings them back."""
         humanoid = bool(info.capabilities & Capability.MOTION) or info.robot is not None
         shown = humanoid or info.memory_only
-        self.docks["robot"].setVisible(shown)
-        self.docks["commands"].setVisible(shown)
+        for name in ("robot", "commands"):
+            dock = self.docks[name]
+            if not shown and dock.isVisible():
+                dock.hide()
+                self._hidden_for_target.add(name)
+            elif shown and name in self._hidden_for_target:
+                dock.show()  # only what was hidden for a target: a dock the user closed stays
+                self._hidden_for_target.discard(name)
 
     def _show_target(self, info: LinkInfo) -> None:
         hello = info.hello
         name = (f"{hello.firmware_name} {hello.firmware_version}" if hello is not None
                 else "GDB server, memory access only")
-        self.target_label.setText(f"  {info.url} — {name}  ELF {info.elf_path or '–'}")
+        elf = Path(info.elf_path).name if info.elf_path else "–"
+        self._set_target_text(f"  {info.url} — {name}  ELF {elf}")
+        self.target_label.setToolTip(f"{info.url} — {name}\nELF {info.elf_path or '–'}")
+
+    def _set_target_text(self, text: str) -> None:
+        self.target_label.setText(text)
+        # The menu bar sizes its corner only when the corner is set: set it again, so the
+        # longer text gets its room.
+        self.menuBar().setCornerWidget(self.menu_corner, Qt.Corner.TopRightCorner)
 
     def _set_warnings(self, warnings: list[str]) -> None:
         self.warnings = list(warnings)
@@ -379,6 +451,19 @@ class MainWindow(WindowSessions, QMainWindow):
         self.statusBar().showMessage(text, MESSAGE_MS)
 
     # ----- layout and sessions -----
+    def size_to_screen(self) -> None:
+        """A first open (no saved size): the default size, or more on a big screen (most
+        of it, for the plots), never more than the screen's free area."""
+        screen = self.screen()
+        if screen is not None:
+            free = screen.availableGeometry()
+            width = max(DEFAULT_SIZE[0], int(free.width() * BIG_SCREEN_SHARE))
+            height = max(DEFAULT_SIZE[1], int(free.height() * BIG_SCREEN_SHARE))
+            self.resize(width, height)
+            self.move(free.left() + max(0, (free.width() - width) // 2),
+                      free.top() + max(0, (free.height() - height) // 2))
+        self.fit_to_screen()
+
     def fit_to_screen(self) -> None:
         """Never larger than the screen's free area (status bar included)."""
         screen = self.screen()
@@ -396,7 +481,8 @@ class MainWindow(WindowSessions, QMainWindow):
     def reset_layout(self) -> None:
         for dock in self.docks.values():
             dock.setVisible(True)
-        self.restoreState(self._default_layout)
+        self.restoreState(self._default_layout, LAYOUT_VERSION)
+        self.work_area.setCurrentIndex(0)
 
     def closeEvent(self, event: QCloseEvent) -> None:
         last = session_file.last_session_path()

@@ -90,6 +90,7 @@ class ParamsPanel(QWidget):
         buttons = QHBoxLayout()
         for label, slot in (("Refresh", self.refresh), ("Save to target", self.save_target),
                             ("Load from target", self.load_target),
+                            ("Defaults", self.load_defaults),
                             ("Save file…", self._save_file_dialog),
                             ("Load file…", self._load_file_dialog)):
             button = QPushButton(label)
@@ -227,6 +228,10 @@ class ParamsPanel(QWidget):
 
     def load_target(self) -> None:
         self._simple(Connection.load_params, "parameters loaded from the target's storage",
+                     then=self.refresh)
+
+    def load_defaults(self) -> None:
+        self._simple(Connection.default_params, "parameters reset to defaults",
                      then=self.refresh)
 
     def _simple(self, action: Any, done: str, then: Any = None) -> None:

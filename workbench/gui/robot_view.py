@@ -47,7 +47,7 @@ class ProjectionCanvas(QWidget):
         self.geometry_: BodyGeometry | None = None
         self.snapshot: BodySnapshot | None = None
         self.frames_painted = 0
-        self.setMinimumSize(160, 160)
+        self.setMinimumSize(140, 140)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
 
     def show_snapshot(self, geometry: BodyGeometry | None, snapshot: BodySnapshot | None) -> None:
@@ -138,7 +138,7 @@ class RobotViewPanel(QWidget):
         self.truth_label = QLabel()
         self.truth_label.setTextFormat(Qt.TextFormat.RichText)
         self.truth_label.setAlignment(Qt.AlignmentFlag.AlignTop | Qt.AlignmentFlag.AlignLeft)
-        self.truth_label.setMinimumWidth(130)
+        self.truth_label.setMinimumWidth(120)
         self.note = QLabel(NO_BODY_NOTE)
         self.note.setWordWrap(True)
         self.note.setStyleSheet("color: #666; padding: 8px")

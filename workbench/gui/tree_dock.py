@@ -82,9 +82,9 @@ class VariablePanel(QWidget):
         self.view.setItemDelegateForColumn(VALUE, ValueDelegate(self._node_for, self.view))
         header = self.view.header()
         header.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
-        header.resizeSection(0, 200)
-        header.resizeSection(1, 140)
-        header.resizeSection(2, 110)
+        header.resizeSection(0, 160)
+        header.resizeSection(1, 95)
+        header.resizeSection(2, 95)
 
         bar = QHBoxLayout()
         bar.addWidget(self.search, 1)

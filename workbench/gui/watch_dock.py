@@ -100,8 +100,8 @@ class WatchPanel(QWidget):
         self.view.setItemDelegateForColumn(FORMAT, FormatDelegate(self.view))
         header = self.view.horizontalHeader()
         header.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
-        header.resizeSection(0, 190)
-        header.resizeSection(1, 100)
+        header.resizeSection(0, 170)
+        header.resizeSection(1, 90)
         for column, width in ((2, 64), (3, 50), (4, 50), (5, 44), (6, 64), (7, 64)):
             header.resizeSection(column, width)
         header.setStretchLastSection(True)

@@ -16,6 +16,10 @@ from workbench.model.link_worker import LinkSettings
 from workbench.model.records import LogLevel
 from workbench.model.session_file import SessionError, SessionState
 
+# Bumped when the docks change: a layout saved by an older window is not applied to this one
+# (it would put the panels where they no longer belong); the default layout stays instead.
+LAYOUT_VERSION = 2
+
 
 def _b64(data: QByteArray) -> str:
     return base64.b64encode(bytes(data.data())).decode("ascii")
@@ -49,7 +53,7 @@ class WindowSessions:
             plots=self.plots.settings(),
             log_level=self.log_panel.level.name.lower(),
             watch_rate_hz=self.watch.rate,
-            layout=_b64(self.saveState()),
+            layout=_b64(self.saveState(LAYOUT_VERSION)),
             geometry=_b64(self.saveGeometry()),
         )
 
@@ -59,7 +63,7 @@ class WindowSessions:
             self.restoreGeometry(_unb64(state.geometry))
             self.fit_to_screen()  # saved on a bigger screen than this one, perhaps
         if state.layout:
-            self.restoreState(_unb64(state.layout))
+            self.restoreState(_unb64(state.layout), LAYOUT_VERSION)
         self.watch.model.restore(state.watch)
         self.plots.restore(state.plots)
         self.watch.set_rate(state.watch_rate_hz)

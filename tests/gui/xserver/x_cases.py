@@ -1,7 +1,8 @@
-"""Real mouse and keys in a real X server: a drag from the tree onto the plots draws samples,
-an edit with the live refresh on is written and read back, a watch format is picked from its
-drop-down. Run by ``tests/gui/test_real_x_server.py`` (not collected on its own: the name
-does not start with ``test_``)."""
+"""Real mouse and keys in a real X server: the window opens within the 1366x768 screen with
+its status bar on it, a drag from the tree onto the plots draws samples, an edit with the
+live refresh on is written and read back, a watch format is picked from its drop-down. Run by
+``tests/gui/test_real_x_server.py`` (not collected on its own: the name does not start with
+``test_``)."""
 
 from __future__ import annotations
 
@@ -12,15 +13,15 @@ from gui_helpers import wait_connected
 from PySide6.QtCore import QPoint, Qt, QTimer
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-
-# The same cases, now with a real X server. The watch-format pick runs offscreen only for now:
-# under Xvfb its click on "hex" in the open popup did not land within 3 s in 3 of 3 runs of the
-# whole suite, while it passed every time with tests/gui alone; the cause is not found yet.
-from test_edits_under_refresh import test_a_tree_edit_survives_the_live_refresh_and_is_written
+from test_edits_under_refresh import (  # the same cases, now with a real X server
+    test_a_tree_edit_survives_the_live_refresh_and_is_written,
+    test_a_watch_format_is_picked_with_the_mouse,
+)
 
 from workbench.model.link_worker import LinkSettings
 
-__all__ = ["test_a_tree_edit_survives_the_live_refresh_and_is_written"]
+__all__ = ["test_a_tree_edit_survives_the_live_refresh_and_is_written",
+           "test_a_watch_format_is_picked_with_the_mouse"]
 
 LEFT = Qt.MouseButton.LeftButton
 
@@ -29,6 +30,27 @@ LEFT = Qt.MouseButton.LeftButton
 def _in_x_server() -> None:
     assert os.environ.get("WORKBENCH_X_DISPLAY"), "run by tests/gui/test_real_x_server.py"
     assert QApplication.platformName() == "xcb"
+
+
+@pytest.fixture
+def window(window):
+    """The suite's window, sized to the screen as ``workbench gui`` sizes it."""
+    window.size_to_screen()
+    QTest.qWaitForWindowExposed(window)
+    return window
+
+
+def test_the_window_opens_within_the_screen(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    wait_connected(qtbot, window)
+    screen = window.screen().availableGeometry()
+    assert (screen.width(), screen.height()) == (1366, 768)
+    assert screen.contains(window.frameGeometry())
+    bar = window.statusBar()
+    corner = bar.mapToGlobal(bar.rect().bottomRight())
+    assert bar.isVisible() and screen.contains(corner)
+    assert window.estop_button.isVisible()
+    assert screen.contains(window.estop_button.mapToGlobal(window.estop_button.rect().center()))
 
 
 def test_a_tree_row_dragged_onto_the_plots_is_drawn(qtbot, window, sim_url) -> None:

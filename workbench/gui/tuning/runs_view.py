@@ -50,6 +50,7 @@ class RunsView(QSplitter):
         self.addWidget(plot_box)
         self.addWidget(self.table)
         self.setStretchFactor(0, 2)  # the overlay gets most of the room below the rows
+        self.setSizes([2, 1])  # from the start, not only of what a resize adds
         # What is left below the rows, whatever the overlay's own wish (a plot asks for 480 px).
         self.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Ignored)
         self.setMinimumHeight(self.minimumSizeHint().height())

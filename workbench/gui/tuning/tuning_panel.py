@@ -29,6 +29,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSpinBox,
+    QSplitter,
     QVBoxLayout,
     QWidget,
 )
@@ -48,6 +49,7 @@ from .runs_view import RunsView
 from .tuning_compare import CompareDialog
 
 PUSH_S = 0.1  # the experiment's push lasts this long; the dock asks for its impulse
+GAINS_SHARE = (2, 3)  # the gain rows' and the runs' parts of the panel's height at first
 STEP_SUGGESTIONS = ("balance.output_limit", "robot_joints[3].offset_units")
 
 
@@ -168,18 +170,24 @@ class TuningPanel(QWidget):
         self.plot, self.plot_channel = self.runs_view.plot, self.runs_view.channel
         self.table, self.run_status = self.runs_view.table, self.runs_view.status
         self.plot_channel.currentTextChanged.connect(lambda _t: self._redraw())
-        # The gain rows take the height they need where there is room and scroll where there
-        # is not: as many as the firmware has controllers, they must not raise the dock's
-        # minimum height (it shares a column with the robot view and the log).
+        # The gain rows scroll: as many as the firmware has controllers, they must not take
+        # the height the runs' plot and metrics need. A splitter shares the height between
+        # them (the runs get the larger part) and lets the user move the border.
         self.gain_scroll = gain_scroll = RowsScroll(self.gain_area)
+        self.splitter = QSplitter(Qt.Orientation.Vertical)
+        self.splitter.setChildrenCollapsible(False)
+        self.splitter.addWidget(gain_scroll)
+        self.splitter.addWidget(self.runs_view)
+        self.splitter.setStretchFactor(0, GAINS_SHARE[0])
+        self.splitter.setStretchFactor(1, GAINS_SHARE[1])
+        self.splitter.setSizes(list(GAINS_SHARE))  # scaled to the splitter's height
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addLayout(buttons)
         layout.addLayout(experiment)
         layout.addLayout(step)
         layout.addLayout(tune)
-        layout.addWidget(gain_scroll)
-        layout.addWidget(self.runs_view, 1)
+        layout.addWidget(self.splitter, 1)
 
     # ----- controllers -----
     def refresh(self) -> None:
