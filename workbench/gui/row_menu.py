@@ -88,8 +88,9 @@ def _ask_value(window: Any, view: QAbstractItemView, path: str) -> None:
 
 
 def show_in_tree(window: Any, path: str) -> None:
-    """Show the variable's top-level row in the tree, selected (the search finds it)."""
-    name = path.split(".", 1)[0].split("[", 1)[0].split("->", 1)[0].strip("(*)")
+    """Show the object's own row in the tree, selected: the search at any depth finds a
+    member or element as it finds a variable."""
+    name = path.strip("(*)")
     window.docks["tree"].raise_()
     window.tree.search.setText(name)
     window.tree.model.set_filter(name)  # at once, not after the search box's delay

@@ -55,11 +55,17 @@ class VariablePanel(QWidget):
         self.connection = bridge.connection
         self.model = VariableTreeModel(self)
         self._live_busy = False
+        self._read_again = False  # rows were asked for while a read was out
         self.live_reads = 0  # completed live refreshes, for tests
 
         self.search = QLineEdit()
-        self.search.setPlaceholderText("search variables by path")
+        self.search.setPlaceholderText("search, e.g. kp or walk_state.foot")
+        self.search.setToolTip("matches names at any depth (members and elements too); a path "
+                               "with . or [ matches whole paths; * and ? are wildcards")
         self.search.setClearButtonEnabled(True)
+        self.found = QLabel()
+        self.found.setStyleSheet("color: #666")
+        self.found.setVisible(False)
         self.live_box = QCheckBox("live")
         self.live_box.setToolTip("refresh the visible rows periodically")
         self.rate_box = QDoubleSpinBox()
@@ -88,6 +94,7 @@ class VariablePanel(QWidget):
 
         bar = QHBoxLayout()
         bar.addWidget(self.search, 1)
+        bar.addWidget(self.found)
         bar.addWidget(self.live_box)
         bar.addWidget(self.rate_box)
         layout = QVBoxLayout(self)
@@ -116,7 +123,16 @@ class VariablePanel(QWidget):
         self.view.expanded.connect(self._expanded)
         self.view.collapsed.connect(self.model.forget_pointee)
         self.model.followRequested.connect(self._follow)
+        self.model.searchProgress.connect(self._show_found)
+        self.model.modelReset.connect(lambda: self.found.setVisible(False))
         self.model.editRequested.connect(self.write)
+
+    def _show_found(self, rows: int, going_on: bool) -> None:
+        more = "+" if going_on else ""
+        self.found.setText(f"{rows}{more} found" if rows or not going_on else "searching…")
+        self.found.setToolTip("scroll down for more" if going_on and rows else "")
+        self.found.setVisible(True)
+        self._visible_timer.start()  # read the values of the rows the search brought
 
     # ----- program and session -----
     def set_program(self, program: Program | None) -> None:
@@ -209,9 +225,12 @@ class VariablePanel(QWidget):
         return result
 
     def refresh_visible(self) -> None:
-        """Read the rows a user can see (one read-many), unless a read is still out."""
+        """Read the rows a user can see (one read-many); while a read is still out, once
+        more when it is back (the rows may have changed meanwhile: a search, a scroll)."""
         if self._live_busy:
+            self._read_again = True
             return
+        self._read_again = False
         items = self.visible_items()
         if not items:
             return
@@ -221,6 +240,8 @@ class VariablePanel(QWidget):
     def _live_done(self) -> None:
         self._live_busy = False
         self.live_reads += 1
+        if self._read_again:
+            self._visible_timer.start()
 
     def _live_toggled(self, on: bool) -> None:
         if on:

@@ -5,16 +5,29 @@ created only when the view expands it (``canFetchMore``/``fetchMore``), arrays i
 ``PAGE`` elements, so an array of thousands of elements or a program of many thousands of
 variables opens at once. Types are resolved when a row is first shown. Values are read on the
 link worker: ``leaves_to_read`` names the rows to refresh and ``apply_values`` fills them in.
-Editing the value column hands the text to ``editRequested``; the window writes it. A pointer
+Editing the value column hands the text to ``editRequested``; the window writes it. A search
+(``set_filter``) reaches members and elements at any depth (``introspect.search``: ``kp`` finds
+``balance_state.pid[0].kp``): its hits become the top-level rows, named by their whole path,
+pulled from the lazy search a page at a time and in slices of a few milliseconds, so the
+window stays responsive on a program of tens of thousands of variables. A pointer
 whose target type is known has one child, the object it points to: expanding it asks the dock
 (``followRequested``) to read the pointer on the target, and collapsing it forgets the answer.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Iterator
 from typing import Any
 
-from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt, Signal
+from PySide6.QtCore import (
+    QAbstractItemModel,
+    QModelIndex,
+    QPersistentModelIndex,
+    Qt,
+    QTimer,
+    Signal,
+)
 from PySide6.QtGui import QBrush, QColor
 
 from workbench.acquire.session import Session
@@ -27,8 +40,10 @@ from workbench.introspect.leaf_values import (
     read_length,
 )
 from workbench.introspect.program import IntrospectError, Node, Program
+from workbench.introspect.search import search
 from workbench.introspect.symbols import Variable
 
+from .tree_item import TreeItem, is_pointer
 from .var_mime import paths_to_mime
 
 _NO_FLAGS = Qt.ItemFlag.NoItemFlags
@@ -40,62 +55,11 @@ COLUMNS = ("Name", "Type", "Value", "Address", "Section")
 NAME, TYPE, VALUE, ADDRESS, SECTION = range(5)
 ROOT_PAGE = 500  # top-level rows made per fetch
 PAGE = 256  # array elements created per fetch
+SEARCH_SLICE_S = 0.02  # the GUI thread searches this long at a time, then lets events in
+SEARCH_MAX_ELEMENTS = 256  # elements searched per array, as ``vars --filter`` does
 
 AnyIndex = QModelIndex | QPersistentModelIndex
 _ROOT = QModelIndex()
-
-
-class TreeItem:
-    __slots__ = ("_node", "children", "error", "following", "label", "parent", "program", "row",
-                 "text", "total", "variable")
-
-    def __init__(self, program: Program, parent: TreeItem | None, row: int,
-                 variable: Variable | None = None, node: Node | None = None,
-                 label: str = "") -> None:
-        self.program = program
-        self.parent = parent
-        self.row = row
-        self.variable = variable
-        self._node = node
-        self.label = label
-        self.children: list[TreeItem] | None = None  # None: not fetched yet
-        self.total = -1  # number of children there will be (-1: not known yet)
-        self.text = ""
-        self.error: str | None = None
-        self.following = False  # a pointer whose target is being looked up on the target
-
-    @property
-    def node(self) -> Node | None:
-        if self._node is None and self.variable is not None and self.error is None:
-            try:
-                self._node = self.program.node(self.variable)
-            except IntrospectError as exc:
-                self.error = str(exc)
-        return self._node
-
-    def child_count(self) -> int:
-        if self.total < 0:
-            node = self.node
-            if node is None:
-                self.total = 0
-            else:
-                stripped = node.type.strip()
-                if stripped.kind == "pointer" and self.program.followable(node):
-                    self.total = 1  # the object it points to, found on the target
-                elif is_leaf(node):
-                    self.total = 0
-                elif stripped.kind in ("struct", "union"):
-                    self.total = len(self.program.children(node))
-                elif stripped.kind == "array" and stripped.count:
-                    self.total = stripped.count
-                else:
-                    self.total = 0
-        return self.total
-
-
-def is_pointer(item: TreeItem) -> bool:
-    node = item.node
-    return node is not None and node.type.strip().kind == "pointer"
 
 
 class VariableTreeModel(QAbstractItemModel):
@@ -103,6 +67,7 @@ class VariableTreeModel(QAbstractItemModel):
     # A pointer row was expanded: its target must be read to know what it points to. The
     # dock asks the link and answers with ``add_pointee`` (the model never waits on a link).
     followRequested = Signal(object)  # TreeItem
+    searchProgress = Signal(int, bool)  # rows a search has found so far, whether it goes on
 
     def __init__(self, parent: Any = None) -> None:
         super().__init__(parent)
@@ -115,6 +80,12 @@ class VariableTreeModel(QAbstractItemModel):
         self._matching: list[Variable] = []
         self._roots: list[TreeItem] = []
         self.filter_text = ""
+        # A search's hits not yet pulled (None: no search, or every hit is a row already).
+        self._hits: Iterator[Node] | None = None
+        self._search_timer = QTimer(self)
+        self._search_timer.setSingleShot(True)
+        self._search_timer.setInterval(0)
+        self._search_timer.timeout.connect(self._pull_hits)
 
     # ----- content -----
     def set_program(self, program: Program | None) -> None:
@@ -139,19 +110,27 @@ class VariableTreeModel(QAbstractItemModel):
         return node.address + (self.session.bias if self.session is not None else 0)
 
     def set_filter(self, text: str) -> None:
-        """Show only variables whose path contains ``text`` (case-insensitive)."""
+        """Show the variables, members and elements whose path matches ``text`` (see
+        ``introspect.search``; empty: every variable)."""
         self.beginResetModel()
         self.filter_text = text.strip()
         self._roots = self._make_roots()
         self.endResetModel()
+        if self._hits is not None:
+            self._pull_hits()
 
     def _make_roots(self) -> list[TreeItem]:
+        self._hits = None
+        self._search_timer.stop()
         if self.program is None:
             self._matching = []
             return []
-        needle = self.filter_text.lower()
-        head = needle.split(".", 1)[0].split("[", 1)[0]
-        self._matching = [v for v in self._all if head in v.name.lower()] if needle else self._all
+        if self.filter_text:
+            self._matching = []
+            self._hits = search(self.program, self.filter_text, SEARCH_MAX_ELEMENTS,
+                                descend_into_matches=False)
+            return []
+        self._matching = self._all
         return self._root_items(0, min(len(self._matching), ROOT_PAGE))
 
     def _root_items(self, start: int, end: int) -> list[TreeItem]:
@@ -160,9 +139,38 @@ class VariableTreeModel(QAbstractItemModel):
         return [TreeItem(program, None, i, variable=self._matching[i]) for i in range(start, end)]
 
     @property
+    def searching(self) -> bool:
+        """Whether a search has hits still to be pulled."""
+        return self._hits is not None
+
+    def _pull_hits(self, limit: int = ROOT_PAGE) -> None:
+        """Add up to ``limit`` of the search's hits as rows, searching for no longer than a
+        slice; until the first page is full, go on after the events queued meanwhile."""
+        hits, program = self._hits, self.program
+        if hits is None or program is None:
+            return
+        found: list[Node] = []
+        deadline = time.monotonic() + SEARCH_SLICE_S
+        while len(found) < limit and time.monotonic() < deadline:
+            try:
+                found.append(next(hits))
+            except StopIteration:
+                self._hits = None
+                break
+        if found:
+            start = len(self._roots)
+            self.beginInsertRows(QModelIndex(), start, start + len(found) - 1)
+            self._roots.extend(TreeItem(program, None, start + i, node=node, label=node.path)
+                               for i, node in enumerate(found))
+            self.endInsertRows()
+        if self._hits is not None and len(self._roots) < ROOT_PAGE:
+            self._search_timer.start()
+        self.searchProgress.emit(len(self._roots), self._hits is not None)
+
+    @property
     def matching_count(self) -> int:
-        """How many top-level variables the filter lets through (fetched or not yet)."""
-        return len(self._matching)
+        """How many top-level rows there are (fetched or not yet; a search's so far)."""
+        return len(self._matching) if not self.filter_text else len(self._roots)
 
     def fetch_all_roots(self) -> None:
         """Make every top-level row now (for a caller that needs them all, such as a test)."""
@@ -174,7 +182,7 @@ class VariableTreeModel(QAbstractItemModel):
 
     def index_of_path(self, path: str) -> QModelIndex:
         """The index of a top-level variable or an already fetched row, or an invalid one."""
-        for position, variable in enumerate(self._matching):
+        for position, variable in enumerate(self._matching):  # empty while searching
             if variable.name == path:
                 while len(self._roots) <= position:
                     self.fetchMore(QModelIndex())
@@ -221,13 +229,13 @@ class VariableTreeModel(QAbstractItemModel):
     def hasChildren(self, parent: AnyIndex = _ROOT) -> bool:
         item = self.item(parent)
         if item is None:
-            return bool(self._matching)
+            return bool(self._matching) or bool(self._roots) or self._hits is not None
         return item.child_count() > 0
 
     def canFetchMore(self, parent: AnyIndex) -> bool:
         item = self.item(parent)
         if item is None:
-            return len(self._roots) < len(self._matching)
+            return len(self._roots) < len(self._matching) or self._hits is not None
         if is_pointer(item) and item.following:
             return False
         fetched = len(item.children) if item.children is not None else 0
@@ -235,6 +243,9 @@ class VariableTreeModel(QAbstractItemModel):
 
     def fetchMore(self, parent: AnyIndex) -> None:
         item = self.item(parent)
+        if item is None and self._hits is not None:
+            self._pull_hits()
+            return
         if item is None:
             start = len(self._roots)
             end = min(len(self._matching), start + ROOT_PAGE)

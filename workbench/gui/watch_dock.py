@@ -27,8 +27,9 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.acquire.session import Session
+from workbench.introspect.completion import completions
 from workbench.introspect.leaf_values import FORMATS
-from workbench.introspect.program import IntrospectError
+from workbench.introspect.program import IntrospectError, Program
 from workbench.introspect.values import ValueInputError
 from workbench.model.watch import WatchList
 
@@ -36,6 +37,8 @@ from .link_bridge import LinkBridge
 from .tree_dock import parse_for_write
 from .value_delegate import KeepEditorDelegate, ValueDelegate
 from .watch_model import FORMAT, VALUE, WatchModel
+
+COMPLETE_DELAY_MS = 120
 
 
 class FormatDelegate(KeepEditorDelegate):
@@ -69,10 +72,19 @@ class WatchPanel(QWidget):
         self.path_box = QLineEdit()
         self.path_box.setPlaceholderText("add variable by path, e.g. sched_stats.overruns")
         self._names = QStringListModel(self)
-        completer = QCompleter(self._names, self)
+        self.program: Program | None = None
+        self.completer = completer = QCompleter(self._names, self)
         completer.setCaseSensitivity(Qt.CaseSensitivity.CaseInsensitive)
         completer.setFilterMode(Qt.MatchFlag.MatchContains)
+        completer.setMaxVisibleItems(15)
         self.path_box.setCompleter(completer)
+        # The list follows what is typed (members after a ".", matches at any depth), made
+        # once typing pauses rather than per keystroke.
+        self._complete_timer = QTimer(self)
+        self._complete_timer.setSingleShot(True)
+        self._complete_timer.setInterval(COMPLETE_DELAY_MS)
+        self._complete_timer.timeout.connect(self._update_completions)
+        self.path_box.textEdited.connect(lambda _text: self._complete_timer.start())
         add_button = QPushButton("Add")
         self.rate_box = QDoubleSpinBox()
         self.rate_box.setRange(0.2, 50.0)
@@ -142,8 +154,16 @@ class WatchPanel(QWidget):
 
     def set_session(self, session: Session | None) -> None:
         self.model.set_session(session)
-        program = session.program if session is not None else None
-        self._names.setStringList(sorted(v.name for v in program.variables) if program else [])
+        self.program = session.program if session is not None else None
+        self._names.setStringList([])
+
+    def _update_completions(self) -> None:
+        text = self.path_box.text()
+        found = completions(self.program, text) if self.program is not None else []
+        self._names.setStringList(found)
+        if found and self.path_box.hasFocus():
+            self.completer.setCompletionPrefix(text)
+            self.completer.complete()
 
     def set_rate(self, hz: float) -> None:
         self.rate_box.setValue(hz)
