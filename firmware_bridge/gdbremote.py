@@ -14,6 +14,8 @@ running, and a read-many or masked write sees one consistent, halted snapshot. R
 (OpenOCD, pyOCD, J-Link in background mode) read Cortex-M memory through the debug port while
 the core runs; with ``gdb://HOST:PORT?halt=0`` the target is never halted or resumed, and
 accesses go straight out. ``close()`` detaches (``D``), which leaves the target running.
+Opened with the ELF, the target also learns its ``load_bias`` (``gdb_offsets``): non-zero for a
+position-independent host process under ``gdbserver``, 0 for a firmware at its link addresses.
 """
 
 from __future__ import annotations
@@ -224,6 +226,9 @@ class GdbRemoteTarget(MemoryOnlyTarget):
         self.stop_reason = b""
         self.elf_path: Path | None = None
         self.map_path: Path | None = None
+        self.features: set[bytes] = set()  # what qSupported announced ("qXfer:auxv:read+")
+        # Added to ELF addresses: where the server's process was loaded (``load_offsets``).
+        self.load_bias = 0
         try:
             self._negotiate()
         except BaseException:
@@ -235,6 +240,7 @@ class GdbRemoteTarget(MemoryOnlyTarget):
         # _reply steps over such stop replies.
         reply = self._reply(b"qSupported:swbreak+;hwbreak+")
         for feature in reply.split(b";"):
+            self.features.add(feature)
             if feature.startswith(b"PacketSize="):
                 try:
                     self.packet_size = int(feature.split(b"=", 1)[1], 16)
@@ -298,6 +304,11 @@ class GdbRemoteTarget(MemoryOnlyTarget):
             new = bytes((o & ~m & 0xFF) | (v & m) for o, v, m in zip(old, value, mask, strict=True))
             self._write(address, new)
             return self._read(address, len(value))
+
+    def query(self, request: bytes) -> bytes:
+        """One request packet and its (decoded) reply, with the target halted as for a read."""
+        with self._access():
+            return self._reply(request)
 
     # --- halting around accesses ---------------------------------------------------------
 
@@ -448,7 +459,14 @@ def open_gdb_target(
         halt=halt, url=url,
     )
     if elf is not None:
+        from .gdb_offsets import load_bias
+
         target.elf_path = Path(elf)
+        try:
+            target.load_bias = load_bias(target, elf)
+        except BaseException:
+            target.close()
+            raise
         candidate = Path(elf).with_suffix(".map")
         target.map_path = candidate if candidate.is_file() else None
     return target

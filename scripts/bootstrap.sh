@@ -14,7 +14,7 @@ apt_packages=(cmake gcc g++ make python3-venv
               libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-shape0 libxcb-xinerama0
               libxcb-randr0 libxcb-render-util0 libxcb-image0)
 if [[ "${1:-}" == "--with-tests" ]]; then
-    apt_packages+=(gdb gdb-multiarch gcc-arm-none-eabi libnewlib-arm-none-eabi
+    apt_packages+=(gdb gdbserver gdb-multiarch gcc-arm-none-eabi libnewlib-arm-none-eabi
                    gcc-sh4-linux-gnu binutils-sh-elf libcmocka-dev
                    qemu-system-arm clang lld g++-sh4-linux-gnu xvfb)
 fi

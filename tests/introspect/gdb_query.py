@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +26,19 @@ def gdb_expression(path: str) -> str:
     return f"'{scope}'::{rest}"
 
 
-def ask(build: Any, query: list[dict], tmp_path: Path) -> list[dict]:
-    """gdb's answer for each ``{"expr": ...}`` (plus ``parent``/``member`` for a bitfield)."""
+def ask(build: Any, query: list[dict], tmp_path: Path, *, before: Sequence[str] = (),
+        after: Sequence[str] = ()) -> list[dict]:
+    """gdb's answer for each ``{"expr": ...}`` (plus ``parent``/``member`` for a bitfield).
+
+    ``before`` and ``after`` are gdb commands run around the oracle (``target remote``, then
+    ``continue``, ... ``disconnect`` to ask a live process instead of the file).
+    """
     (tmp_path / "in.json").write_text(json.dumps(query))
     env = dict(os.environ, ORACLE_IN=str(tmp_path / "in.json"),
                ORACLE_OUT=str(tmp_path / "out.json"))
-    done = subprocess.run([build.gdb, "-batch", "-nx", "-x", str(ORACLE), str(build.elf)],
+    commands = [part for command in before for part in ("-ex", command)]
+    commands += ["-x", str(ORACLE)] + [part for command in after for part in ("-ex", command)]
+    done = subprocess.run([build.gdb, "-batch", "-nx", *commands, str(build.elf)],
                           env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     answers = json.loads((tmp_path / "out.json").read_text())

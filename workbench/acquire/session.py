@@ -2,7 +2,7 @@
 
 ``Session`` joins a ``Program`` to a ``MemoryTarget`` (opened by URL with
 ``firmware_bridge.schemes.open_target``): it adds the load bias (``hello.anchor_address``
-minus the anchor symbol's ELF value), refuses a target whose build-id differs from the ELF's
+minus the anchor symbol's ELF value, or a memory-only target's ``load_bias``), refuses a target whose build-id differs from the ELF's
 unless forced, reads any node (a struct or array
 comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
 first, read-only variables are refused before anything is sent, bitfields go out as a masked
@@ -75,7 +75,9 @@ class Session(AbstractContextManager):
                 f"target runs build {build_id.hex()}, the ELF is build {program.build_id.hex()}; "
                 "use --force to go on anyway"
             )
-        self.bias = load_bias(program, hello)
+        # Without a handshake's anchor, a memory-only link may know it (gdbserver's auxv).
+        self.bias = load_bias(program, hello) if hello is not None else getattr(
+            target, "load_bias", 0)
         order = getattr(target, "byte_order", program.byte_order)
         self.codec = Codec(order, program.codec.x87_long_double)
         self._parameters: list[BackedParameter] | None = None  # read on the first write
