@@ -2,8 +2,8 @@
 
 ``Session`` joins a ``Program`` to a ``MemoryTarget`` (opened by URL with
 ``firmware_bridge.schemes.open_target``): it adds the load bias (``hello.anchor_address``
-minus the anchor symbol's ELF value, or a memory-only target's ``load_bias``), refuses a target whose build-id differs from the ELF's
-unless forced, reads any node (a struct or array
+minus the anchor symbol's ELF value, or a memory-only target's ``load_bias``), refuses a
+target whose build-id differs from the ELF's unless forced, reads any node (a struct or array
 comes back as a nested dict or list), and writes leaves: the value is parsed and range-checked
 first, read-only variables are refused before anything is sent, bitfields go out as a masked
 write, and every write is verified by reading it back. NaN and infinities are refused unless
