@@ -1,4 +1,5 @@
-"""The ELF container read with ``struct``: header, section table, section contents, build-id.
+"""The ELF container read with ``struct``: header, section and program header tables (the
+loadable segments' address ranges), section contents, build-id.
 
 This is all the introspection needs of an ELF file; reading it directly keeps pyelftools (and the
 quarter of a second its import takes) out of a warm listing, which otherwise only reads the cache.
@@ -16,6 +17,7 @@ from typing import Any
 SHF_COMPRESSED = 0x800
 SHT_NOBITS = 8
 SHN_XINDEX = 0xFFFF
+PT_LOAD = 1
 ELFCOMPRESS_ZLIB = 1
 # Debug info of even a large firmware inflates to tens of MiB; far more is a zlib bomb.
 MAX_INFLATED_BYTES = 1 << 30
@@ -59,13 +61,16 @@ class ElfFile:
         self._order = order
         if self.elfclass == 64:
             fields = struct.unpack_from(order + "HHIQQQIHHHHHH", data, 16)
-            (_, machine, _, _, _, shoff, _, _, _, _, shentsize, shnum, shstrndx) = fields
+            (_, machine, _, _, phoff, shoff, _, _, phentsize, phnum, shentsize, shnum,
+             shstrndx) = fields
             section_format, minimum = order + "IIQQQQIIQQ", 64
         else:
             fields = struct.unpack_from(order + "HHIIIIIHHHHHH", data, 16)
-            (_, machine, _, _, _, shoff, _, _, _, _, shentsize, shnum, shstrndx) = fields
+            (_, machine, _, _, phoff, shoff, _, _, phentsize, phnum, shentsize, shnum,
+             shstrndx) = fields
             section_format, minimum = order + "IIIIIIIIII", 40
         self.machine = machine
+        self.load_segments = self._load_segments(phoff, phentsize, phnum)
         self.sections: list[ElfSection] = []
         if shoff == 0:
             return
@@ -90,6 +95,25 @@ class ElfFile:
             end = names.find(b"\0", name_offset)
             name = names[name_offset : end if end >= 0 else None].decode("utf-8", "replace")
             self.sections.append(ElfSection(name, kind, flags, address, offset, size, link))
+
+    def _load_segments(self, phoff: int, phentsize: int, phnum: int) -> list[tuple[int, int]]:
+        """(address, memory size) of each ``PT_LOAD`` segment. The program headers are only a
+        hint to the introspection (where memory exists), so damaged ones are none at all."""
+        if self.elfclass == 64:
+            # p_type, p_flags, p_offset, p_vaddr, p_paddr, p_filesz, p_memsz, p_align
+            fmt, kind_at, address_at, size_at = self._order + "IIQQQQQQ", 0, 3, 6
+        else:
+            # p_type, p_offset, p_vaddr, p_paddr, p_filesz, p_memsz, p_flags, p_align
+            fmt, kind_at, address_at, size_at = self._order + "IIIIIIII", 0, 2, 5
+        if (phoff == 0 or phentsize < struct.calcsize(fmt) or phnum > 65535
+                or phoff + phnum * phentsize > len(self._content)):
+            return []
+        segments = []
+        for index in range(phnum):
+            header = struct.unpack_from(fmt, self._content, phoff + index * phentsize)
+            if header[kind_at] == PT_LOAD and header[size_at] > 0:
+                segments.append((header[address_at], header[size_at]))
+        return segments
 
     def section_by_name(self, name: str) -> ElfSection | None:
         return next((s for s in self.sections if s.name == name), None)

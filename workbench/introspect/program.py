@@ -14,6 +14,7 @@ Every problem with the input files is an ``IntrospectError`` with a one-line mes
 
 from __future__ import annotations
 
+import bisect
 import mmap
 import os
 import struct
@@ -29,10 +30,17 @@ from .dwarf_scan import scan
 from .dwarf_type_index import TypeDefinitions, scan_type_definitions
 from .elf_file import ElfFile, ElfFormatError
 from .input_files import InputFileError, open_regular
-from .mapfile import MapFileError, cross_check, parse_map_file
+from .mapfile import MapFileError, MemoryRegion, cross_check, parse_map_file
 from .navigation import Navigation
 from .node import IntrospectError, Node
-from .symbols import Section, Variable, build_variables, import_aliases, unique_aliases
+from .symbols import (
+    Section,
+    Variable,
+    build_variables,
+    discard_unplaced,
+    import_aliases,
+    unique_aliases,
+)
 from .types import CType, TypeResolver
 from .values import Codec
 
@@ -108,9 +116,9 @@ class Program(Navigation):
                         "imports": sorted(program.imported_names.items()),
                     },
                 )
+        regions = program._attach_map(Path(map_path)) if map_path is not None else []
+        program._discard_unplaced(regions)
         program.by_name = {v.name: v for v in program.variables}
-        if map_path is not None:
-            program._attach_map(Path(map_path))
         return program
 
     def _read_headers(self) -> None:
@@ -253,12 +261,13 @@ class Program(Navigation):
             value = value.decode("utf-8", "replace")
         return value, type_offset
 
-    def _attach_map(self, map_path: Path) -> None:
+    def _attach_map(self, map_path: Path) -> list[MemoryRegion]:
+        """Regions, sections and input files from the map file; its memory regions."""
         try:
             map_file = parse_map_file(map_path)
         except MapFileError as exc:
             self.warnings.append(f"map file ignored: {exc}")
-            return
+            return []
         self.map_path = map_path
         self.warnings.extend(f"map file: {warning}" for warning in map_file.warnings)
         elf_sections = {s.name: (s.address, s.size) for s in self.sections}
@@ -278,6 +287,38 @@ class Program(Navigation):
             if var.section is None:
                 section = map_file.section_of(var.address)
                 var.section = section.name if section else None
+        return [r for r in map_file.regions if r.name != "*default*"]
+
+    def _discard_unplaced(self, regions: list[MemoryRegion]) -> None:
+        """The discard rule's second half (``symbols.discard_unplaced``): nothing of the ELF
+        or the map holds the address and no symbol sits there."""
+        spans = sorted([(s.address, s.address + s.size) for s in self.sections]
+                       + [(a, a + n) for a, n in self._elf.load_segments]
+                       + [(r.origin, r.origin + r.length) for r in regions])
+        merged: list[list[int]] = []
+        for low, high in spans:
+            if merged and low <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], high)
+            else:
+                merged.append([low, high])
+        starts = [low for low, _ in merged]
+
+        def placed(address: int) -> bool:
+            index = bisect.bisect_right(starts, address) - 1
+            return index >= 0 and address < merged[index][1]
+
+        values: set[int] | None = None
+
+        def symbol_at(address: int) -> bool:
+            nonlocal values
+            if values is None:
+                # ARM's mapping symbols ($d, $t, $a.12) mark every piece of data, dead or not.
+                named = self.names_at or {v: [n] for n, v in self.symbols.items()}
+                values = {a for a, names in named.items()
+                          if any(not n.startswith("$") for n in names)}
+            return address in values
+
+        discard_unplaced(self.variables, placed, symbol_at)
 
     # ----- memory image -----
     def section_bytes(self, section: Section) -> bytes:

@@ -6,7 +6,9 @@ its own, more complete type; declarations that some unit defines are dropped, th
 defines stay as variables without storage (or take their address from the symbol table);
 storage comes from the DWARF address alone (a memory-mapped register with no symbol is real),
 except that a linker's tombstone address (``--gc-sections`` leaves ``DW_OP_addr 0`` behind, and
-0 is real memory on many MCUs) with no symbol of the variable there means it was dropped;
+0 is real memory on many MCUs) with no symbol of the variable there means it was dropped, and so
+does an address outside every loadable segment and every memory region the map file names with
+no symbol there (``discard_unplaced``, applied at each load since the map is not cached);
 function statics are named ``function::name``; and when names still collide, a global keeps its
 plain name while the file statics that share it are prefixed with their file, ``file.c::name``
 (then with the unit's full path, then its DIE, should that not be enough). Names therefore
@@ -279,6 +281,33 @@ def _dropped(
     if names_at is None:
         return not _inside(address, starts, allocated)
     return not any(name and _named_at(names_at, address, name) for name in names)
+
+
+def discard_unplaced(
+    variables: Iterable[Variable],
+    placed: Callable[[int], bool],
+    symbol_at: Callable[[int], bool],
+) -> list[Variable]:
+    """Call discarded the variables whose DWARF address is nowhere memory is known to be.
+
+    ``placed(address)`` says whether an address lies in a loadable segment or section of the
+    ELF or in a memory region of the map file; ``symbol_at`` whether the symbol table has a
+    symbol there (asked only for the unplaced few, so a warm load of a normal build never reads
+    the symbol table). An unplaced address with no symbol is a stale one (a dropped object); a
+    memory-mapped register outside the image is real as long as the map's MEMORY names it.
+    Returns the variables it changed.
+    """
+    changed = []
+    for var in variables:
+        if var.storage != "static" or var.address is None:
+            continue
+        if placed(var.address) or symbol_at(var.address):
+            continue
+        var.storage, var.address = "discarded", None
+        var.section = var.region = var.input_object = None
+        var.read_only = False
+        changed.append(var)
+    return changed
 
 
 def _named_at(names_at: dict[int, list[str]], address: int, name: str) -> bool:
