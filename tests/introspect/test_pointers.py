@@ -203,7 +203,8 @@ def test_type_index_is_cached(build_dir: Path, tmp_path: Path) -> None:
     assert first.node(first.by_name["linker_opaque"]).size == 24
     second = Program.load(elf)
     assert second.from_cache
-    import workbench.introspect.program as program_module
+    # Program imports the scanner when it first needs it, from its own module.
+    import workbench.introspect.dwarf_type_index as program_module
 
     def no_scan(_sections: object) -> None:
         raise AssertionError("the type index must come from the cache")

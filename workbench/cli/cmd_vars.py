@@ -124,9 +124,9 @@ def json_text(records: list[dict[str, Any]]) -> str:
     records: with ``indent`` the json module encodes in Python, value by value, so this lets
     its C encoder write the compact form with separators that cannot occur inside it, and
     turns those into the indented layout."""
+    scalar = _SCALARS.__contains__
     flat = bool(records) and all(
-        record and all(type(value) in _SCALARS for value in record.values())
-        for record in records
+        record and all(map(scalar, map(type, record.values()))) for record in records
     )
     if not flat:
         return json.dumps(records, indent=2)

@@ -11,10 +11,8 @@ caller to show), and is rewritten, never trusted.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -35,7 +33,11 @@ def cache_dir() -> Path:
 
 
 def cache_key(path: Path, content: bytes, build_id: bytes | None) -> str:
-    digest = hashlib.blake2b(digest_size=16)
+    try:  # hashlib itself loads OpenSSL, a good share of a warm start, for no use here
+        from _blake2 import blake2b
+    except ImportError:
+        from hashlib import blake2b
+    digest = blake2b(digest_size=16)
     digest.update(f"v{FORMAT_VERSION}:{__version__}".encode())
     if build_id:
         stat = path.stat()
@@ -88,6 +90,8 @@ def store(key: str, data: Any) -> None:
                "data": data}
     try:
         directory.mkdir(parents=True, exist_ok=True)
+        import tempfile  # only a miss writes: a warm start does without it
+
         fd, temp = tempfile.mkstemp(dir=directory, suffix=".tmp")
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as handle:

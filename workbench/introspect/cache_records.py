@@ -6,11 +6,13 @@ on anything else, so that a damaged or planted entry is a cache miss, never a wr
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import cache
-from .dwarf_type_index import TypeDefinitions
 from .symbols import Variable
+
+if TYPE_CHECKING:
+    from .dwarf_type_index import TypeDefinitions
 
 
 def decode_listing(data: Any) -> tuple[list[int], list[Variable], dict[str, str]]:
@@ -30,12 +32,13 @@ def decode_listing(data: Any) -> tuple[list[int], list[Variable], dict[str, str]
 
 def decode_summaries(data: Any) -> list[tuple[str, int | None, bool]]:
     cache.expect(isinstance(data, list), "type summaries")
-    result = []
-    for spelled, size, read_only in data:
-        cache.expect(isinstance(spelled, str) and (size is None or type(size) is int)
-                     and isinstance(read_only, bool), "type summary")
-        result.append((spelled, size, read_only))
-    return result
+    shapes = _SUMMARY_SHAPES
+    cache.expect(all(type(s) is list and tuple(map(type, s)) in shapes for s in data),
+                 "type summary")
+    return [(spelled, size, read_only) for spelled, size, read_only in data]
+
+
+_SUMMARY_SHAPES = frozenset({(str, int, bool), (str, type(None), bool)})
 
 
 def decode_definitions(data: Any) -> TypeDefinitions:

@@ -10,7 +10,6 @@ Compressed sections (``SHF_COMPRESSED``, zlib) are inflated on read. Anything ma
 from __future__ import annotations
 
 import struct
-import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -140,6 +139,8 @@ class ElfFile:
             raise ElfFormatError(f"section {section.name} claims to inflate to "
                                  f"{inflated_size:,} bytes; refusing more than "
                                  f"{MAX_INFLATED_BYTES:,}")
+        import zlib  # rare in firmware builds: not imported by every load
+
         try:
             inflater = zlib.decompressobj()
             data = inflater.decompress(raw[struct.calcsize(header):], inflated_size + 1)

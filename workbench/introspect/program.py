@@ -21,16 +21,12 @@ import struct
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import cache
 from .cache_records import decode_definitions, decode_listing, decode_summaries
-from .dwarf_forms import DebugSections, DwarfFormatError
-from .dwarf_scan import scan
-from .dwarf_type_index import TypeDefinitions, scan_type_definitions
 from .elf_file import ElfFile, ElfFormatError
 from .input_files import InputFileError, open_regular
-from .mapfile import MapFileError, MemoryRegion, cross_check, parse_map_file
 from .navigation import Navigation
 from .node import IntrospectError, Node
 from .symbols import (
@@ -43,6 +39,11 @@ from .symbols import (
 )
 from .types import CType, TypeResolver
 from .values import Codec
+
+if TYPE_CHECKING:  # the DWARF readers and the map parser are imported when first needed
+    from .dwarf_forms import DebugSections
+    from .dwarf_type_index import TypeDefinitions
+    from .mapfile import MemoryRegion
 
 SHF_WRITE = 0x1
 SHF_ALLOC = 0x2
@@ -207,6 +208,8 @@ class Program(Navigation):
         return self._dwarf_sections
 
     def _read_debug_sections(self) -> DebugSections:
+        from .dwarf_forms import DebugSections
+
         elf = self._elf
 
         def data(name: str) -> bytes:
@@ -229,6 +232,9 @@ class Program(Navigation):
         )
 
     def _scan(self) -> None:
+        from .dwarf_forms import DwarfFormatError
+        from .dwarf_scan import scan
+
         try:
             sections = self._debug_sections()
         except IntrospectError:
@@ -263,6 +269,8 @@ class Program(Navigation):
 
     def _attach_map(self, map_path: Path) -> list[MemoryRegion]:
         """Regions, sections and input files from the map file; its memory regions."""
+        from .mapfile import MapFileError, cross_check, parse_map_file
+
         try:
             map_file = parse_map_file(map_path)
         except MapFileError as exc:
@@ -347,6 +355,9 @@ class Program(Navigation):
 
     def _type_definitions(self) -> TypeDefinitions:
         """The index of struct/union/enum definitions, from the cache or one scan."""
+        from .dwarf_forms import DwarfFormatError
+        from .dwarf_type_index import scan_type_definitions
+
         key = None if self._cache_key is None else f"{self._cache_key}-types"
         if key is not None:
             cached, warning = cache.load(key, decode_definitions)

@@ -20,13 +20,16 @@ from the namespaces and classes DWARF nests the DIE in.
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .cache import expect
-from .demangle import demangle_all
-from .dwarf_scan import RawVariable, ScanResult
+
+if TYPE_CHECKING:  # a listing from the cache needs neither the scanner nor the demangler
+    from .dwarf_scan import RawVariable, ScanResult
 
 # Addresses a linker writes into DWARF for an object it dropped: GNU ld and lld write 0, some
 # tools all-ones (-1) or all-ones minus one (-2, for ranges); masked to the address width below.
@@ -73,19 +76,18 @@ class Variable:
     @classmethod
     def from_tuple(cls, t: tuple | list) -> Variable:
         """The inverse of ``to_tuple``; ``CacheShapeError`` if ``t`` does not have its shape."""
-        expect(type(t) in (list, tuple) and len(t) == len(_RECORD_TYPES), "variable record")
-        for value, allowed in zip(t, _RECORD_TYPES, strict=True):
-            if type(value) not in allowed:
-                expect(False, "variable record field")
+        # One set lookup of the fields' types (a warm load checks thousands of records).
+        expect(type(t) in (list, tuple) and tuple(map(type, t)) in _RECORD_SHAPES,
+               "variable record")
         return cls(*t)
 
 
-_OPT_STR = frozenset({str, type(None)})
-_OPT_INT = frozenset({int, type(None)})
+_OPT_STR = (str, type(None))
+_OPT_INT = (int, type(None))
 # The type of each field of ``to_tuple``, checked when a record comes back from the cache.
-_RECORD_TYPES = (frozenset({str}), frozenset({str}), _OPT_INT, _OPT_INT, frozenset({int}),
-                 frozenset({str}), frozenset({str}), frozenset({bool}), _OPT_STR, _OPT_STR,
-                 frozenset({bool}))
+_RECORD_TYPES = ((str,), (str,), _OPT_INT, _OPT_INT, (int,), (str,), (str,), (bool,), _OPT_STR,
+                 _OPT_STR, (bool,))
+_RECORD_SHAPES = frozenset(itertools.product(*_RECORD_TYPES))
 
 
 NameLookup = Callable[[int], tuple[str | None, int | None]]
@@ -109,6 +111,8 @@ def build_variables(
     """
     allocated = sorted((s for s in sections if s.size > 0), key=lambda s: s.address)
     starts = [s.address for s in allocated]
+    from .demangle import demangle_all
+
     units = scan.units
     demangled = demangle_all(_linkage_names(scan))
     defined_names: set[str] = set()

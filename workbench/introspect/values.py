@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
-from decimal import Decimal, InvalidOperation
+from typing import TYPE_CHECKING
 
 from .types import (
     ATE_BOOLEAN,
@@ -25,6 +25,9 @@ from .types import (
     SIGNED_ENCODINGS,
     CType,
 )
+
+if TYPE_CHECKING:
+    from decimal import Decimal
 
 Scalar = int | float | bool | str
 
@@ -226,6 +229,8 @@ class Codec:
         """
         if self.leaf_kind(ctype) != "float" or not math.isfinite(float(value)):
             return None
+        from decimal import Decimal  # for writes only: a listing does without it
+
         spelled = ctype.spell()
         stored = float(self.decode(ctype, self.encode(ctype, value)))
         typed = _exact_number(text)
@@ -275,6 +280,8 @@ def encode_string(text: str, size: int) -> bytes:
 
 def _exact_number(text: str) -> Decimal | None:
     """The decimal value as typed (not rounded to a double), or None if it is not one."""
+    from decimal import Decimal, InvalidOperation
+
     try:
         number = Decimal(text.strip().replace("_", ""))
     except InvalidOperation:
