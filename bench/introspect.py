@@ -3,9 +3,11 @@
 Measures, each in a fresh child process (wall time and peak RSS from ``wait4``):
 gdb's ``info variables -n``; the whole ``workbench vars ELF --json`` process as a user runs it,
 cold (empty cache) and warm (second run); ``Program.load`` alone, cold and warm; and, inside a
-warm child, the time to expand single variables' types on demand. Prints the ratios to gdb side
-by side. The default ELF is a libpython with DWARF 5 debug info; pass another path as the first
-argument. A missing file is reported as skipped, not as a failure.
+warm child, the time to expand single variables' types on demand; and the window (offscreen,
+warm cache): the time from opening the ELF as ``elf://`` to the first tree rows, in the model
+and painted. Prints the ratios to gdb side by side, and the load average. The default ELF is a
+libpython with DWARF 5 debug info; pass another path as the first argument. A missing file is
+reported as skipped, not as a failure.
 
     .venv/bin/python bench/introspect.py [ELF]
 """
@@ -57,6 +59,39 @@ if sys.argv[2] == "expand":
 print(json.dumps(result))
 """
 
+# The window, offscreen: construct it, show it, open the ELF as ``elf://`` (the link worker
+# loads the Program, the tree model gets it) and time the first rows in the tree's model and
+# the first paint of its viewport with them (the view lays out the page and asks each row
+# whether it has children, which builds the struct types of the first page).
+WINDOW = r"""
+import json, sys, time
+t0 = time.perf_counter()
+from PySide6.QtWidgets import QApplication
+from workbench.gui.main_window import MainWindow
+from workbench.model.link_worker import LinkSettings
+elf = sys.argv[1]
+app = QApplication([])
+t_imported = time.perf_counter()
+window = MainWindow()
+window.show()
+app.processEvents()
+window.repaint()  # the first paint of the empty window is not part of opening the ELF
+t_open = time.perf_counter()
+window.connect_to(LinkSettings(f"elf://{elf}", elf))
+model = window.tree.model
+while model.rowCount() == 0 and time.perf_counter() < t_open + 300:
+    app.processEvents()
+    time.sleep(0.001)
+t_rows = time.perf_counter()
+window.tree.view.viewport().repaint()
+t_painted = time.perf_counter()
+rows = model.rowCount()
+window.connection.stop()
+print(json.dumps({"start_s": t_imported - t0, "window_s": t_open - t_imported,
+                  "rows_s": t_rows - t_open, "painted_s": t_painted - t_open,
+                  "total_s": t_painted - t0, "rows": rows}))
+"""
+
 
 CPU: dict[int, float] = {}  # CPU seconds (user + system) of each measured run, by its wall time id
 
@@ -95,7 +130,8 @@ def main() -> int:
         return 0
     venv = ROOT / ".venv" / "bin" / "python"
     python = str(venv) if venv.exists() else sys.executable
-    print(f"ELF: {elf} ({elf.stat().st_size / 1e6:.1f} MB)")
+    print(f"ELF: {elf} ({elf.stat().st_size / 1e6:.1f} MB); load average at the start: "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as pycache:
         # Compiled bytecode as an installed package has it (pip writes it at install time),
         # kept out of the source tree; compiled once before anything is measured.
@@ -115,6 +151,7 @@ def main() -> int:
         warm_s, warm_mb, warm_out = measure([python, "-c", CHILD, str(elf), "list"], env)
         _, _, expand_out = measure([python, "-c", CHILD, str(elf), "expand"], env)
         bare_s, _, _ = measure([python, "-c", "pass"], env)
+        window = open_in_window(python, elf, env)
     cold, warm, expand = json.loads(cold_out), json.loads(warm_out), json.loads(expand_out)
     assert not cold["from_cache"] and warm["from_cache"]
     rows = [
@@ -141,7 +178,32 @@ def main() -> int:
     print(f"type expansion: first (opens DWARF) {expand['first_expand_s'] * 1000:.1f} ms; "
           f"worst of 200 variables {expand['worst_expand_s'] * 1000:.1f} ms "
           f"({expand['worst_expand_name']}; target < 50 ms)")
+    if window is None:
+        print("window: skipped (PySide6 cannot start here)")
+    else:
+        print(f"window, warm, opening the ELF as elf://: first {window['rows']} tree rows in the "
+              f"model after {window['rows_s']:.2f} s, painted after {window['painted_s']:.2f} s "
+              f"(target <= 1 s); the process started, imported Qt and the window "
+              f"({window['start_s']:.2f} s) and built it ({window['window_s']:.2f} s) first, "
+              f"{window['total_s']:.2f} s in all")
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
+
+
+def open_in_window(python: str, elf: Path, env: dict[str, str]) -> dict | None:
+    """The window's figures (``WINDOW``), warm: the best of two runs, as the tree's speed is
+    what is measured, not the other agents' load; ``None`` where Qt cannot start."""
+    with tempfile.TemporaryDirectory() as config:
+        window_env = dict(env, XDG_CONFIG_HOME=config)  # the user's window settings untouched
+        window_env.setdefault("QT_QPA_PLATFORM", "offscreen")
+        runs = []
+        for _ in range(2):
+            try:
+                _, _, out = measure([python, "-c", WINDOW, str(elf)], window_env)
+            except RuntimeError:
+                return None
+            runs.append(json.loads(out))
+    return min(runs, key=lambda run: run["painted_s"])
 
 
 if __name__ == "__main__":
