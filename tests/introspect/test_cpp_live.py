@@ -139,3 +139,33 @@ def test_live_cpp_values_agree_with_gdb(name: str, build_dir: Path, capsys,
             vptr = next(leaf["path"] for leaf in leaves if leaf["path"].startswith(
                 "g_square._vptr"))  # g++ spells it _vptr.Shape, clang++ _vptr$Shape
             assert session.read(vptr) != 0  # relocated at load time
+
+
+def test_the_load_bias_from_an_auxiliary_vector(build_dir: Path) -> None:
+    """``AT_ENTRY`` minus the ELF's entry, in the server's word size and byte order, read in
+    ``qXfer`` chunks; a server that announces no auxiliary vector runs the image unrelocated."""
+    from firmware_bridge import gdb_offsets
+
+    elf = get_cpp_build("g++-sh-be-dwarf4-O1", build_dir).elf  # 32-bit, big-endian
+    entry = gdb_offsets.elf_entry(elf)
+    words = [3, 0x1000, 9, entry + 0x4000, 0, 0]  # AT_PHDR, AT_ENTRY, AT_NULL
+    auxv = b"".join(w.to_bytes(4, "big") for w in words)
+
+    class Server:
+        url, byte_order, address_size = "gdb://test", "big", 4
+
+        def __init__(self) -> None:
+            self.features = {gdb_offsets.AUXV_FEATURE}
+            self.asked: list[bytes] = []
+
+        def query(self, request: bytes) -> bytes:
+            self.asked.append(request)
+            start = int(request.rsplit(b":", 1)[1].split(b",")[0], 16)
+            part = auxv[start : start + 8]  # a stub with small packets: 8 bytes a reply
+            return (b"l" if start + 8 >= len(auxv) else b"m") + part
+
+    server = Server()
+    assert gdb_offsets.load_bias(server, elf) == 0x4000
+    assert len(server.asked) == 3
+    server.features = set()
+    assert gdb_offsets.load_bias(server, elf) == 0
