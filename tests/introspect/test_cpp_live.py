@@ -43,6 +43,7 @@ class Served:
     """A program started under ``gdbserver``: its port, its pid, what the server said."""
 
     def __init__(self, elf: Path) -> None:
+        self.elf = elf
         self.server = subprocess.Popen(
             ["gdbserver", "127.0.0.1:0", str(elf)], stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -74,6 +75,8 @@ class Served:
         with contextlib.suppress(OSError):
             self.server.stdin.close()
         try:
+            # After the workbench's detach the server ends by itself; if a failure came first
+            # it still holds the program and waits for another debugger: stopped below.
             self.server.wait(timeout=30)
         except subprocess.TimeoutExpired:
             self.server.kill()
@@ -83,9 +86,21 @@ class Served:
         self.server.stderr.close()
         if self.pid:
             # Detached from the server, the program ends on its closed input; one still there
-            # (the server was killed holding it) is ours to end.
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.pid, signal.SIGKILL)
+            # (the server was killed holding it, stopped) is ours to end, and only that one.
+            with contextlib.suppress(AssertionError):
+                wait_for(lambda: not self._program_alive(), "the program to end", deadline_s=30)
+            if self._program_alive():
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(self.pid, signal.SIGKILL)
+
+    def _program_alive(self) -> bool:
+        """Whether our program still runs under its pid (not ended, not a zombie, not reused)."""
+        try:
+            state = Path(f"/proc/{self.pid}/stat").read_text().rpartition(")")[2].split()[0]
+            running = Path(f"/proc/{self.pid}/exe").resolve() == self.elf.resolve()
+        except OSError:
+            return False
+        return state != "Z" and running
 
 
 @contextlib.contextmanager
