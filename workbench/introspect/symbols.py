@@ -6,7 +6,9 @@ its own, more complete type; declarations that some unit defines are dropped, th
 defines stay as variables without storage (or take their address from the symbol table);
 storage comes from the DWARF address alone (a memory-mapped register with no symbol is real),
 except that a linker's tombstone address (``--gc-sections`` leaves ``DW_OP_addr 0`` behind, and
-0 is real memory on many MCUs) with no symbol of the variable there means it was dropped;
+0 is real memory on many MCUs) with no symbol of the variable there means it was dropped, and so
+does an address outside every loadable segment and every memory region the map file names with
+no symbol there (``discard_unplaced``, applied at each load since the map is not cached);
 function statics are named ``function::name``; and when names still collide, a global keeps its
 plain name while the file statics that share it are prefixed with their file, ``file.c::name``
 (then with the unit's full path, then its DIE, should that not be enough). Names therefore
@@ -18,13 +20,16 @@ from the namespaces and classes DWARF nests the DIE in.
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .cache import expect
-from .demangle import demangle_all
-from .dwarf_scan import RawVariable, ScanResult
+
+if TYPE_CHECKING:  # a listing from the cache needs neither the scanner nor the demangler
+    from .dwarf_scan import RawVariable, ScanResult
 
 # Addresses a linker writes into DWARF for an object it dropped: GNU ld and lld write 0, some
 # tools all-ones (-1) or all-ones minus one (-2, for ranges); masked to the address width below.
@@ -71,19 +76,18 @@ class Variable:
     @classmethod
     def from_tuple(cls, t: tuple | list) -> Variable:
         """The inverse of ``to_tuple``; ``CacheShapeError`` if ``t`` does not have its shape."""
-        expect(type(t) in (list, tuple) and len(t) == len(_RECORD_TYPES), "variable record")
-        for value, allowed in zip(t, _RECORD_TYPES, strict=True):
-            if type(value) not in allowed:
-                expect(False, "variable record field")
+        # One set lookup of the fields' types (a warm load checks thousands of records).
+        expect(type(t) in (list, tuple) and tuple(map(type, t)) in _RECORD_SHAPES,
+               "variable record")
         return cls(*t)
 
 
-_OPT_STR = frozenset({str, type(None)})
-_OPT_INT = frozenset({int, type(None)})
+_OPT_STR = (str, type(None))
+_OPT_INT = (int, type(None))
 # The type of each field of ``to_tuple``, checked when a record comes back from the cache.
-_RECORD_TYPES = (frozenset({str}), frozenset({str}), _OPT_INT, _OPT_INT, frozenset({int}),
-                 frozenset({str}), frozenset({str}), frozenset({bool}), _OPT_STR, _OPT_STR,
-                 frozenset({bool}))
+_RECORD_TYPES = ((str,), (str,), _OPT_INT, _OPT_INT, (int,), (str,), (str,), (bool,), _OPT_STR,
+                 _OPT_STR, (bool,))
+_RECORD_SHAPES = frozenset(itertools.product(*_RECORD_TYPES))
 
 
 NameLookup = Callable[[int], tuple[str | None, int | None]]
@@ -107,6 +111,8 @@ def build_variables(
     """
     allocated = sorted((s for s in sections if s.size > 0), key=lambda s: s.address)
     starts = [s.address for s in allocated]
+    from .demangle import demangle_all
+
     units = scan.units
     demangled = demangle_all(_linkage_names(scan))
     defined_names: set[str] = set()
@@ -279,6 +285,33 @@ def _dropped(
     if names_at is None:
         return not _inside(address, starts, allocated)
     return not any(name and _named_at(names_at, address, name) for name in names)
+
+
+def discard_unplaced(
+    variables: Iterable[Variable],
+    placed: Callable[[int], bool],
+    symbol_at: Callable[[int], bool],
+) -> list[Variable]:
+    """Call discarded the variables whose DWARF address is nowhere memory is known to be.
+
+    ``placed(address)`` says whether an address lies in a loadable segment or section of the
+    ELF or in a memory region of the map file; ``symbol_at`` whether the symbol table has a
+    symbol there (asked only for the unplaced few, so a warm load of a normal build never reads
+    the symbol table). An unplaced address with no symbol is a stale one (a dropped object); a
+    memory-mapped register outside the image is real as long as the map's MEMORY names it.
+    Returns the variables it changed.
+    """
+    changed = []
+    for var in variables:
+        if var.storage != "static" or var.address is None:
+            continue
+        if placed(var.address) or symbol_at(var.address):
+            continue
+        var.storage, var.address = "discarded", None
+        var.section = var.region = var.input_object = None
+        var.read_only = False
+        changed.append(var)
+    return changed
 
 
 def _named_at(names_at: dict[int, list[str]], address: int, name: str) -> bool:
