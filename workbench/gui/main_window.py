@@ -39,6 +39,7 @@ from workbench.model.records import Capability, LogLevel
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
+from .edit_menu import add_edit_menu
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
@@ -84,6 +85,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self._build_actions()
         self._build_status_bar()
         attach_row_menus(self)
+        self.edit_menu = add_edit_menu(self)
         self._default_layout = self.saveState()
 
         self.bridge.stateChanged.connect(self._state_changed)

@@ -36,6 +36,7 @@ from .link_worker import (
 )
 from .log_buffer import LogBuffer
 from .records import HeadPath, LinkStats, LogLevel, MotionModule, StatusRecord
+from .value_undo import ValueWrite
 
 Done = Callable[[Any, BaseException | None], None]
 Deliver = Callable[[Done, Any, BaseException | None], None]
@@ -64,6 +65,7 @@ class Connection:
         self._deliver: Deliver = deliver or _call
         self._plots_lock = threading.Lock()
         self._plots: Acquisition | None = None
+        self._write_listeners: list[Callable[[ValueWrite], None]] = []
         self._worker = LinkWorker(self, log, retry_interval=retry_interval,
                                  load_program=load_program, log_frames=log_frames)
         self.log = self._worker.log  # frames, firmware messages, its own events
@@ -136,8 +138,32 @@ class Connection:
         self._submit(lambda info, target: calls.read_path(info, path), done)
 
     def write_path(self, path: str, text: str, done: Done | None) -> None:
-        """Parse ``text``, write it into ``path``, read it back: ``done`` gets the value."""
-        self._submit(lambda info, target: calls.write_path(info, path, text), done)
+        """Parse ``text``, write it into ``path``, read it back: ``done`` gets the value.
+        With write listeners (``add_write_listener``) the value before is read first, and
+        each listener gets the ``ValueWrite`` (through ``deliver``, before ``done``)."""
+        if not self._write_listeners:
+            self._submit(lambda info, target: calls.write_path(info, path, text), done)
+            return
+
+        def job(info: LinkInfo, target: Any) -> Any:
+            after, written = calls.write_path_recorded(info, path, text)
+            for listener in list(self._write_listeners):
+                self._deliver(lambda step, _error, heard=listener: heard(step), written, None)
+            return after
+
+        self._submit(job, done)
+
+    def restore_path(self, path: str, text: str, done: Done | None) -> None:
+        """Write a value back (an undo or redo): like ``write_path``, never recorded."""
+        self._submit(lambda info, target: calls.restore_path(info, path, text), done)
+
+    def add_write_listener(self, listener: Callable[[ValueWrite], None]) -> None:
+        """``listener`` hears of every ``write_path`` that succeeds (the window's undo)."""
+        self._write_listeners.append(listener)
+
+    def remove_write_listener(self, listener: Callable[[ValueWrite], None]) -> None:
+        with contextlib.suppress(ValueError):
+            self._write_listeners.remove(listener)
 
     def follow(self, node: Any, done: Done | None, index: int = 0) -> None:
         """Look up on the target what a pointer node points to: ``done`` gets its node."""

@@ -36,6 +36,7 @@ from workbench.tuning import live
 from workbench.tuning.experiments import Spec
 
 from .frame_tap import FrameCallback, TappedPort
+from .value_undo import ValueWrite, value_text
 
 if TYPE_CHECKING:
     from .link_worker import LinkInfo, LinkSettings
@@ -134,6 +135,22 @@ def read_path(info: LinkInfo, path: str) -> Any:
 
 def write_path(info: LinkInfo, path: str, text: str) -> Any:
     return _session(info).write(path, text)
+
+
+def write_path_recorded(info: LinkInfo, path: str, text: str) -> tuple[Any, ValueWrite]:
+    """Read ``path``, write ``text`` into it, read it back: (value back, the step to undo)."""
+    session = _session(info)
+    node = session.resolve(path)
+    before = session.read_node(node)
+    after = session.write_node(node, text)
+    return after, ValueWrite(node.path, value_text(session.codec, node, before),
+                             value_text(session.codec, node, after))
+
+
+def restore_path(info: LinkInfo, path: str, text: str) -> Any:
+    """Write back a value the variable held (an undo): NaN, or an enum value without an
+    enumerator, is let through, as the target held it."""
+    return _session(info).write(path, text, allow_nonfinite=True, force=True)
 
 
 def follow(info: LinkInfo, node: Any, index: int = 0) -> Any:
