@@ -5,10 +5,10 @@ the tree, one in the watch list and a "Set value…" of a row's menu are each un
 from __future__ import annotations
 
 from gui_helpers import ask, wait_connected
-from PySide6.QtCore import Qt, QTimer
+from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from PySide6.QtWidgets import QApplication, QLineEdit
 from test_edits_under_refresh import open_editor
+from test_plot_row_menus import answer_dialog
 from test_row_menus import right_click
 
 from workbench.gui.tree_model import VALUE as TREE_VALUE
@@ -71,13 +71,7 @@ def test_watch_edits_and_set_value_are_undone_in_turn(qtbot, window, sim_url) ->
 
     actions = right_click(qtbot, window, watch.view, watch.model.index(0, 0))
 
-    def answer() -> None:  # the dialog "Set value…" opens, typed into as a user does
-        dialog = QApplication.activeModalWidget()
-        box = dialog.findChild(QLineEdit)
-        QTest.keyClicks(box, "720")
-        QTest.keyClick(box, Qt.Key.Key_Return)
-
-    QTimer.singleShot(200, answer)
+    answer_dialog(window, "720")  # the dialog "Set value…" opens, typed into as a user does
     actions["Set value…"].trigger()
     wait_value(qtbot, window, "fw_led_blink_ms", 720)
     qtbot.waitUntil(lambda: "back to 650" in window.edit_menu.undo_action.text(),

@@ -56,15 +56,22 @@ def readout_rows(store: SampleStore, state: PlotsState, cursors: tuple[float, fl
                  t0: float | None, t1: float | None) -> list[str]:
     """Statistics of every curve: between the cursors when given, else over [t0, t1]; with
     cursors, a first row of A, B, Δt and 1/Δt and a Δy column."""
-    rows = []
+    return [text for _path, text in readout_table(store, state, cursors, t0, t1)]
+
+
+def readout_table(store: SampleStore, state: PlotsState, cursors: tuple[float, float] | None,
+                  t0: float | None, t1: float | None) -> list[tuple[str | None, str]]:
+    """``readout_rows`` with the path of each row's curve (``None`` for the heading rows):
+    the rows name a long path by its end only, the right-click menu needs all of it."""
+    rows: list[tuple[str | None, str]] = []
     if cursors is not None:
         a, b = cursors
-        rows.append(f"A = {a:.4f} s   B = {b:.4f} s   Δt = {b - a:.4f} s"
-                    f"   (1/Δt = {1 / (b - a):.3f} Hz)" if b != a else
-                    f"A = {a:.4f} s   B = {b:.4f} s   Δt = 0")
+        rows.append((None, f"A = {a:.4f} s   B = {b:.4f} s   Δt = {b - a:.4f} s"
+                     f"   (1/Δt = {1 / (b - a):.3f} Hz)" if b != a else
+                     f"A = {a:.4f} s   B = {b:.4f} s   Δt = 0"))
         t0, t1 = min(a, b), max(a, b)
-    rows.append(f"{'curve':{CURVE_WIDTH}} {'min':>10} {'max':>10} {'mean':>10} {'std':>10} "
-                f"{'rms':>10}" + (f" {'Δy':>10}" if cursors else ""))
+    rows.append((None, f"{'curve':{CURVE_WIDTH}} {'min':>10} {'max':>10} {'mean':>10} "
+                 f"{'std':>10} {'rms':>10}" + (f" {'Δy':>10}" if cursors else "")))
     shown: set[tuple[str, float, float]] = set()
     for plot in state.plots:
         for curve in plot.curves:
@@ -74,7 +81,7 @@ def readout_rows(store: SampleStore, state: PlotsState, cursors: tuple[float, fl
             shown.add(key)
             row = _curve_row(store, curve, cursors, t0, t1)
             if row is not None:
-                rows.append(row)
+                rows.append((curve.path, row))
     return rows
 
 

@@ -52,6 +52,9 @@ DEFAULT_SPAN_S = 10.0
 
 class PlotPanel(PlotExports, QWidget):
     message = Signal(str)
+    # A right click on a curve's legend row (its PlotView) or statistics row (None): path,
+    # global position. The window's row menus answer it.
+    curve_menu_requested = Signal(object, str, object)
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -119,6 +122,10 @@ class PlotPanel(PlotExports, QWidget):
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.readout.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.readout.setWordWrap(False)
+        self.readout.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
+        self.readout.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.readout.customContextMenuRequested.connect(self._readout_menu)
+        self.readout_paths: list[str | None] = []  # the curve of each row shown
         self.readout.setMaximumHeight(self.readout.fontMetrics().lineSpacing() * READOUT_ROWS + 4)
         layout.addWidget(self.readout)
         self.status = QLabel("not connected")
@@ -192,6 +199,7 @@ class PlotPanel(PlotExports, QWidget):
         view.dropped.connect(self.add_to_plot)
         view.interacted.connect(lambda _v: self.pause_action.setChecked(True))
         view.legend_double_clicked.connect(self.edit_curve)
+        view.legend_menu_requested.connect(self.curve_menu_requested)
         for line in view.cursors:
             line.sigPositionChanged.connect(self._cursor_moved)
             line.sigDragged.connect(self._cursor_dragged)
@@ -463,7 +471,26 @@ class PlotPanel(PlotExports, QWidget):
             window = self.visible_window()
             if window is not None:
                 t0, t1 = window
-        self.readout.setText("\n".join(self.readout_rows(t0, t1)[:READOUT_ROWS]))
+        cursors = self.cursor_positions() if self.cursors_on else None
+        table = readout.readout_table(self.store, self.state, cursors, t0, t1)[:READOUT_ROWS]
+        self.readout_paths = [path for path, _text in table]
+        self.readout.setText("\n".join(text for _path, text in table))
+
+    def readout_row_at(self, y: int) -> str | None:
+        """The path of the curve whose statistics row is at height ``y`` of the table."""
+        row = (y - self.readout.contentsRect().top()) // self.readout.fontMetrics().lineSpacing()
+        return self.readout_paths[row] if 0 <= row < len(self.readout_paths) else None
+
+    def _readout_menu(self, pos: Any) -> None:
+        path = self.readout_row_at(pos.y())
+        if path is not None:
+            self.curve_menu_requested.emit(None, path, self.readout.mapToGlobal(pos))
+
+    def remove_path(self, path: str, view: PlotView | None = None) -> None:
+        """Take the curves of ``path`` off ``view`` (off every plot with ``None``)."""
+        for each in [view] if view is not None else list(self.views):
+            for curve in [c for c in each.state.curves if c.path == path]:
+                self._remove_curve(each, curve)
 
     # ----- session -----
     def settings(self) -> dict[str, Any]:

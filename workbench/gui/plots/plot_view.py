@@ -2,10 +2,10 @@
 
 ``PlotView`` is a pyqtgraph plot of one ``PlotState``: one ``LiveCurve`` per curve, A/B cursor
 lines, a legend spread over as many columns as it takes to fit the plot's height (a
-double-click on a row asks the dock to edit that curve), and variables dropped on it become
-its curves. Zooming or panning it by hand stops its value axis from following the data and
-tells the dock (which pauses). ``DropZone`` is the empty area below: a drop there makes a
-new plot.
+double-click on a row asks the dock to edit that curve, a right click asks for its menu), and
+variables dropped on it become its curves. Zooming or panning it by hand stops its value
+axis from following the data and tells the dock (which pauses). ``DropZone`` is the empty
+area below: a drop there makes a new plot.
 """
 
 from __future__ import annotations
@@ -16,7 +16,13 @@ from typing import Any
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QDragEnterEvent, QDragMoveEvent, QDropEvent, QMouseEvent
+from PySide6.QtGui import (
+    QContextMenuEvent,
+    QDragEnterEvent,
+    QDragMoveEvent,
+    QDropEvent,
+    QMouseEvent,
+)
 from PySide6.QtWidgets import QLabel, QWidget
 
 from workbench.acquire.buffers import SampleStore
@@ -38,6 +44,7 @@ class PlotView(pg.PlotWidget):
     dropped = Signal(object, list)  # PlotView, paths
     interacted = Signal(object)
     legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
+    legend_menu_requested = Signal(object, str, object)  # PlotView, path, global QPoint
 
     def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -211,6 +218,32 @@ class PlotView(pg.PlotWidget):
             return
         event.accept()
         self.legend_double_clicked.emit(self, path)
+
+    def _legend_right_click(self, event: QMouseEvent) -> bool:
+        return event.button() == Qt.MouseButton.RightButton and self.legend_row_at(
+            self.mapToScene(event.position().toPoint())) is not None
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        # A right button on a legend row is the curve's menu (the context-menu event that
+        # follows opens it), not the plot area's: kept from the scene and its view box menu.
+        if self._legend_right_click(event):
+            event.accept()
+            return
+        super().mousePressEvent(event)
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        if self._legend_right_click(event):
+            event.accept()
+            return
+        super().mouseReleaseEvent(event)
+
+    def contextMenuEvent(self, event: QContextMenuEvent) -> None:
+        path = self.legend_row_at(self.mapToScene(event.pos()))
+        if path is None:
+            super().contextMenuEvent(event)
+            return
+        event.accept()
+        self.legend_menu_requested.emit(self, path, event.globalPos())
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
         accept_paths_drag(event)
