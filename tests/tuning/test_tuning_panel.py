@@ -85,8 +85,8 @@ def test_dock_runs_a_live_step_and_a_live_push_on_the_connected_sim(qtbot, windo
     assert run.summary["target_mode"] == "stream" and run.summary["lost_samples"] == 0
     assert panel.plot_channel.currentText() == "truth.tilt_deg"  # the body's truth came along
     panel.plot_channel.setCurrentText("robot_joints[3].offset_units")
-    assert panel.table.item(0, 5).text() == "robot_joints[3].offset_units"
-    assert panel.table.item(0, 6).text() == "10"  # the pulse's peak, as recorded
+    assert panel.table.item(0, 4).text() == "robot_joints[3].offset_units"
+    assert panel.table.item(0, 5).text() == "10"  # the pulse's peak, as recorded
     assert target_value_of(qtbot, window, "robot_joints[3].offset_units") == 0  # restored
 
     panel.push_impulse.setValue(1.0)  # N·s: 10 N over the push's 0.1 s

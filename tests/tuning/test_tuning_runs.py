@@ -38,13 +38,22 @@ def test_table_cells_and_legend_name_the_gain_set_or_the_gains() -> None:
     assert len(cells) == len(runs.RUN_COLUMNS)
     assert cells[0] == f"1: {run.label}"
     assert cells[1] == "ankle_pitch.kp=0.4, ankle_roll.kp=0.3"
-    assert cells[2:] == ("no", "4.57", "–", TILT, "4.57", "12.3", "0.8", "0.05")
+    assert cells[2:] == ("no", "–", TILT, "4.57", "12.3", "0.8", "0.05")
+    assert runs.RUN_COLUMNS.count("peak") == 1 and not any(
+        "peak" in column and column != "peak" for column in runs.RUN_COLUMNS)  # one peak
     other = runs.table_row(1, run, "elsewhere")  # not measured on that channel
-    assert other[5:] == ("–",) * 5
+    assert other[4:] == ("–",) * 5
     run.summary["gain_set"] = "soft"
     assert runs.legend_name(2, run) == f"3: {run.label} [soft]"
     del run.summary["fell"]
     assert runs.table_row(0, run, TILT)[2] == "–"
+
+
+def test_a_push_is_named_by_its_impulse_in_newton_seconds() -> None:
+    assert PushSpec(10.0).label == "push 1 N·s (10 N over 0.1 s) at 0°, standing"
+    walking = PushSpec(6.0, 90.0, duration_s=0.25, walking=True)
+    assert walking.label == "push 1.5 N·s (6 N over 0.25 s) at 90°, walking"
+    assert "×" not in walking.label
 
 
 def test_a_push_run_from_a_child_process_json() -> None:

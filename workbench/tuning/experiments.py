@@ -51,8 +51,9 @@ class PushSpec:
     @property
     def label(self) -> str:
         mode = "walking" if self.walking else "standing"
-        return (f"push {self.force_n:g} N × {self.duration_s:g} s at {self.direction_deg:g}°, "
-                f"{mode}")
+        # The impulse in N·s first, the unit the command bar and the tuning dock push in.
+        return (f"push {self.force_n * self.duration_s:.3g} N·s ({self.force_n:g} N over "
+                f"{self.duration_s:g} s) at {self.direction_deg:g}°, {mode}")
 
 
 @dataclass(frozen=True)

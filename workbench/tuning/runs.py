@@ -15,8 +15,10 @@ import numpy as np
 
 from .experiments import TILT, PushSpec, Run, StepSpec, compute_metrics, gains_label
 
-RUN_COLUMNS = ("run", "gains", "fell", "peak tilt °", "recovery s", "channel", "peak",
-               "overshoot %", "settling s", "RMS")
+# One peak: the chosen channel's (for the tilt, what the summary calls the peak tilt less the
+# tilt before the push); a second "peak tilt" column showed the same peak twice, differently.
+RUN_COLUMNS = ("run", "gains", "fell", "recovery s", "channel", "peak", "overshoot %",
+               "settling s", "RMS")
 
 
 def num(value: Any) -> str:
@@ -50,7 +52,7 @@ def table_row(k: int, run: Run, channel: str) -> tuple[str, ...]:
     fell = s.get("fell")
     return (f"{k + 1}: {run.label}", gains_of(run),
             "–" if fell is None else "yes" if fell else "no",
-            num(s.get("peak_tilt_deg")), num(s.get("recovery_time_s")),
+            num(s.get("recovery_time_s")),
             channel if m is not None else "–",
             num(m.peak if m else None), num(m.overshoot_pct if m else None),
             num(m.settling_time_s if m else None), num(m.rms if m else None))
