@@ -74,8 +74,10 @@ static void fw_check_cycle_time(void)
     float limit_ns = fw_cycle_warn_fraction * (float)FW_CYCLE_PERIOD_US * 1000.0f;
     if (max_ns > fw_max_warned_ns && (float)max_ns > limit_ns) {
         fw_max_warned_ns = max_ns;
-        log_printf(LOG_LEVEL_WARNING, "slowest cycle so far: %lu ns of %lu us",
-                   (unsigned long)max_ns, (unsigned long)FW_CYCLE_PERIOD_US);
+        /* One unit: the compute time in microseconds to the nanosecond, beside the period. */
+        log_printf(LOG_LEVEL_WARNING, "slowest cycle so far: %lu.%03lu us of %lu us",
+                   (unsigned long)(max_ns / 1000u), (unsigned long)(max_ns % 1000u),
+                   (unsigned long)FW_CYCLE_PERIOD_US);
     }
 }
 
