@@ -45,6 +45,11 @@ if TYPE_CHECKING:
     from workbench.model.link_worker import LinkInfo
 
 FRAME_HZ = 40
+# The plots' share of the GUI thread at most: when drawing and painting a frame takes longer
+# than this share of the frame period, frames come less often (down to MIN_FRAME_HZ), so that
+# input, the tree, the watch list and the log still get their turn on a slow or busy machine.
+PLOT_SHARE = 0.5
+MIN_FRAME_HZ = 8
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
@@ -78,6 +83,8 @@ class PlotPanel(PlotExports, QWidget):
         self._build()
         self.timer = QTimer(self)
         self.timer.setInterval(int(1000 / FRAME_HZ))
+        self.frame_cost_s = 0.0  # drawing and painting one frame, smoothed
+        self._draw_s = 0.0
         self.timer.timeout.connect(self.refresh)
         self.timer.start()
         if bridge is not None:
@@ -420,7 +427,10 @@ class PlotPanel(PlotExports, QWidget):
         if self.paused:
             return
         t0 = t_end - self.span_s
+        self._pace()
+        started = time.perf_counter()
         self._draw(t0, t_end)
+        self._draw_s = time.perf_counter() - started
         for view in self.views:
             if not view.state.xy:
                 view.setXRange(t0, t_end, padding=0)
@@ -431,6 +441,19 @@ class PlotPanel(PlotExports, QWidget):
         if now - self._readout_at >= READOUT_INTERVAL_S:
             self._readout_at = now
             self._update_readout(t0, t_end)
+
+    def _pace(self) -> None:
+        """Space the frames by what the last one cost (its drawing here and its painting
+        since), smoothed: at most ``PLOT_SHARE`` of the GUI thread goes to the plots."""
+        painted = sum(view.paint_s for view in self.views)
+        for view in self.views:
+            view.paint_s = 0.0
+        cost = self._draw_s + painted
+        self.frame_cost_s += 0.3 * (cost - self.frame_cost_s)
+        wanted_ms = self.frame_cost_s / PLOT_SHARE * 1000.0
+        interval = int(min(max(wanted_ms, 1000.0 / FRAME_HZ), 1000.0 / MIN_FRAME_HZ))
+        if interval != self.timer.interval():
+            self.timer.setInterval(interval)
 
     def _draw(self, t0: float, t1: float) -> None:
         """Give every curve on screen its data for [t0, t1]; plots off screen are skipped."""

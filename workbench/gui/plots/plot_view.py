@@ -11,6 +11,7 @@ area below: a drop there makes a new plot.
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -54,6 +55,7 @@ class PlotView(pg.PlotWidget):
         self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
                                      brush=(255, 255, 255, 200))
         self.items: dict[str, LiveCurve] = {}
+        self.paint_s = 0.0  # GUI-thread time spent painting, summed until the dock reads it
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
         self.refit_y = False  # fit the value axis to the data next frame, however it fits now
         self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
@@ -153,21 +155,50 @@ class PlotView(pg.PlotWidget):
         return self.isVisible() and self.width() > 0 and self.height() > 0
 
     def rebuild(self) -> None:
-        for item in self.items.values():
-            self.removeItem(item)
-        self.legend.clear()
-        self.items = {}
+        """Match the curves to the state: new ones added, gone ones removed, the others kept
+        with their pen, label and visibility brought up to date. Only what changed is touched:
+        every curve added or removed re-lays out the legend, so dropping one variable on a
+        plot of thirty used to cost the GUI thread thirty removals and thirty additions."""
+        wanted = [curve.path for curve in self.state.curves]
+        kept = [path for path in self.items if path in wanted]
+        if kept != [path for path in wanted if path in self.items]:
+            kept = []  # the order changed: the legend must follow it, so start again
+        for path in [p for p in self.items if p not in kept]:
+            self.removeItem(self.items.pop(path))
+        rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
+        items: dict[str, LiveCurve] = {}
         for curve in self.state.curves:
-            pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
-            # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
-            # frame, what the ring buffer's decimation already did.
-            item = LiveCurve(pen=pen, name=self._label(curve))
-            self.addItem(item)
+            item = self.items.get(curve.path)
+            if item is None:
+                # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
+                # frame, what the ring buffer's decimation already did.
+                item = LiveCurve(pen=self._pen(curve), name=self._label(curve))
+                self.addItem(item)
+            else:
+                self._update_item(item, curve, rows.get(id(item)))
             item.setVisible(curve.visible)
-            self.items[curve.path] = item
+            items[curve.path] = item
+        self.items = items
         if self.state.xy:
             self.setLabel("bottom", self.state.x_path or "drop the X variable first")
         self.fit_legend()
+
+    @staticmethod
+    def _pen(curve: CurveState) -> Any:
+        return pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
+
+    def _update_item(self, item: LiveCurve, curve: CurveState, row: Any) -> None:
+        """A kept curve's pen and legend label after an edit of its colour, scale or offset."""
+        pen = self._pen(curve)
+        if item.opts["pen"] != pen:
+            item.setPen(pen)
+            if row is not None:
+                row[0].update()  # the legend's sample is drawn with the item's pen
+        name = self._label(curve)
+        if item.opts.get("name") != name:
+            item.opts["name"] = name
+            if row is not None:
+                row[1].setText(name)
 
     def fit_legend(self) -> None:
         """As many legend columns as it takes for every row to fit the plot's height: in a
@@ -193,6 +224,11 @@ class PlotView(pg.PlotWidget):
     def resizeEvent(self, event: Any) -> None:
         super().resizeEvent(event)
         self.fit_legend()
+
+    def paintEvent(self, event: Any) -> None:
+        started = time.perf_counter()
+        super().paintEvent(event)
+        self.paint_s += time.perf_counter() - started  # the dock paces its frames by it
 
     @staticmethod
     def _label(curve: CurveState) -> str:

@@ -1,0 +1,315 @@
+"""GUI responsiveness: how long the window's GUI thread stalls while it works, against idle.
+
+The real ``MainWindow`` opens offscreen. First it sits idle, not connected (the baseline);
+then, on ``sim://``, it goes through what a user does in the first minute: connect, drop
+variables onto plots (several streamed curves), open structs in the tree with its live
+refresh on, fill the watch list, set the protocol log to debug (every frame logged), start a
+live push run in the tuning dock, and keep streaming. A 5 ms ``QTimer`` heartbeat on the GUI
+thread records, tick by tick, how late it came (its gap less 5 ms): any event a user causes
+waits that long at worst. Per phase, and over the whole busy run, it prints the maximum and
+the 99th percentile stall, the number of stalls over 50 ms (the issue's bound), and the ratio
+of the busy run's figures to the idle baseline's measured in the same invocation. A watchdog
+thread samples the GUI thread's Python stack whenever a tick is over 30 ms late and prints
+the functions the stalls were spent in (``--top``), which is where to look first. The load
+average is printed with the figures, since other work on the machine stretches them; the
+share of a core the GUI thread itself used in each phase is printed too, which it does not.
+
+    QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/gui_responsiveness.py \
+        [--seconds 20] [--idle 4] [--top 12] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import cProfile
+import os
+import pstats
+import sys
+import tempfile
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import numpy as np
+from PySide6.QtCore import QCoreApplication, QEventLoop, QStandardPaths, Qt, QTimer
+from PySide6.QtWidgets import QApplication
+
+HEARTBEAT_MS = 5
+BOUND_MS = 50.0  # the issue's bound on one action of the GUI thread
+SAMPLE_AFTER_S = 0.030  # the watchdog samples the GUI thread's stack past this lateness
+PLOTTED = (["attitude_state", "robot_gyro_rad_s"],
+           ["sched_stats.cycle_counter", "sched_stats.max_cycle_ns"])
+OPENED = ("balance_state", "attitude_state", "sched_stats")
+WATCHED = ["fw_led_blink_ms", "fw_cycle_warn_fraction", "sched_stats.cycle_counter",
+           "attitude_state", "robot_gyro_rad_s[0]"]
+
+
+@dataclass
+class Phase:
+    name: str
+    stalls_ms: list[float] = field(default_factory=list)
+    # Wall and GUI-thread CPU time at the start, then spent: the share of a core the GUI
+    # thread used, which the machine's load does not stretch as it stretches the stalls.
+    wall_s: float = field(default_factory=time.perf_counter)
+    cpu_s: float = field(default_factory=time.thread_time)
+
+    def close(self) -> None:
+        self.wall_s = time.perf_counter() - self.wall_s
+        self.cpu_s = time.thread_time() - self.cpu_s
+
+    @property
+    def cpu_share(self) -> float:
+        return self.cpu_s / self.wall_s if self.wall_s > 0 else 0.0
+
+    def figures(self) -> tuple[float, float, int, int]:
+        """(max, p99, ticks, stalls over the bound)."""
+        if not self.stalls_ms:
+            return 0.0, 0.0, 0, 0
+        values = np.array(self.stalls_ms)
+        return (float(values.max()), float(np.percentile(values, 99)), len(values),
+                int((values > BOUND_MS).sum()))
+
+
+class Heartbeat:
+    """A 5 ms timer on the GUI thread; each tick's lateness goes to the current phase."""
+
+    def __init__(self) -> None:
+        self.phases: list[Phase] = []
+        self.last = time.perf_counter()
+        self.timer = QTimer()
+        self.timer.setTimerType(Qt.TimerType.PreciseTimer)
+        self.timer.setInterval(HEARTBEAT_MS)
+        self.timer.timeout.connect(self._tick)
+
+    def start(self, name: str) -> None:
+        if self.phases:
+            self.phases[-1].close()
+        self.phases.append(Phase(name))
+        self.last = time.perf_counter()
+        if not self.timer.isActive():
+            self.timer.start()
+
+    def _tick(self) -> None:
+        now = time.perf_counter()
+        self.phases[-1].stalls_ms.append(max(0.0, (now - self.last) * 1000.0 - HEARTBEAT_MS))
+        self.last = now
+
+
+class Watchdog(threading.Thread):
+    """Samples the GUI thread's stack while the heartbeat is late: where the stalls go."""
+
+    def __init__(self, beat: Heartbeat, main_id: int) -> None:
+        super().__init__(daemon=True, name="stall-watchdog")
+        self.beat, self.main_id = beat, main_id
+        self.sites: collections.Counter[str] = collections.Counter()
+        # The longest stalls: (length ms, phase, the workbench frames seen in most samples).
+        self.episodes: list[tuple[float, str, collections.Counter[str]]] = []
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        episode_of: float | None = None
+        chains: collections.Counter[str] = collections.Counter()
+        while not self.stop.wait(0.005):
+            late = time.perf_counter() - self.beat.last
+            if late < SAMPLE_AFTER_S:
+                if episode_of is not None and self.beat.last != episode_of:
+                    self.episodes.append((self.beat.phases[-1].stalls_ms[-1]
+                                          if self.beat.phases[-1].stalls_ms else 0.0,
+                                          self.beat.phases[-1].name, chains))
+                    episode_of, chains = None, collections.Counter()
+                continue
+            if episode_of != self.beat.last:
+                episode_of, chains = self.beat.last, collections.Counter()
+            frame = sys._current_frames().get(self.main_id)
+            if frame is None:
+                continue
+            stack = traceback.extract_stack(frame)
+            chains[" < ".join(f"{_short(f.filename)}:{f.lineno} {f.name}" for f in
+                              reversed([f for f in stack if "/workbench/" in f.filename][-3:]))
+                   or "(outside the workbench)"] += 1
+            # The innermost frame of the workbench (the code to fix), and what it was in.
+            ours = [f for f in stack if "/workbench/" in f.filename]
+            inner = stack[-1]
+            if ours:
+                site = ours[-1]
+                where = f"{_short(site.filename)}:{site.lineno} {site.name}"
+                if inner is not site:
+                    where += f"  (in {_short(inner.filename)} {inner.name})"
+            else:
+                where = f"{_short(inner.filename)}:{inner.lineno} {inner.name}"
+            self.sites[where] += 1
+
+
+def _short(path: str) -> str:
+    for marker in ("/workbench/", "/site-packages/", "/firmware_bridge/"):
+        if marker in path:
+            return marker.strip("/") + "/" + path.split(marker, 1)[1]
+    return os.path.basename(path)
+
+
+def spin(seconds: float, until: Callable[[], bool] | None = None) -> bool:
+    """Run the real event loop for ``seconds`` (or until ``until()`` holds, checked every
+    20 ms); True if it held (always, without ``until``)."""
+    loop = QEventLoop()
+    held = [until is None]
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    check = QTimer()
+    if until is not None:
+        def test() -> None:
+            if until():
+                held[0] = True
+                loop.quit()
+
+        check.timeout.connect(test)
+        check.start(20)
+    loop.exec()
+    check.stop()
+    return held[0]
+
+
+def run(seconds: float, idle_s: float, profiler: Any = None
+        ) -> tuple[list[Phase], Watchdog, dict[str, str]]:
+    QStandardPaths.setTestModeEnabled(True)  # no settings or last session of the user's
+    QCoreApplication.setOrganizationName("workbench-bench")
+    app = QApplication.instance() or QApplication([])
+    from workbench.gui.main_window import MainWindow
+    from workbench.model.link_worker import LinkSettings, LinkState
+    from workbench.model.records import LogLevel
+
+    window = MainWindow(retry_interval=0.5)
+    window.resize(1366, 768)
+    window.show()
+    beat = Heartbeat()
+    watchdog = Watchdog(beat, threading.main_thread().ident or 0)
+    notes: dict[str, str] = {}
+    spin(0.5)  # the first layout and paint: not part of any figure
+
+    beat.start("idle window (baseline)")
+    watchdog.start()
+    spin(idle_s)
+
+    storage = os.path.join(tempfile.mkdtemp(prefix="gui-bench-"), "params.bin")
+    if profiler is not None:
+        profiler.enable()  # the GUI thread only: where its own time goes
+    beat.start("connect to sim://")
+    started = time.perf_counter()
+    window.connect_to(LinkSettings(f"sim://?storage={storage}"))
+    if not spin(30.0, lambda: window.bridge.state is LinkState.CONNECTED
+                and window.bridge.info is not None):
+        raise SystemExit("sim:// did not connect within 30 s")
+    notes["connect"] = f"{time.perf_counter() - started:.2f} s to connected"
+    spin(1.0)
+    share = max(seconds, 8.0) / 8.0
+
+    beat.start("drop variables onto plots")
+    window.plots.add_plot(PLOTTED[0])
+    spin(share / 2)
+    window.plots.add_to_plot(window.plots.views[0], PLOTTED[1][:1])
+    window.plots.add_plot(PLOTTED[1][1:])
+    spin(share)
+    notes["curves"] = str(sum(len(v.state.curves) for v in window.plots.views))
+
+    beat.start("tree: live on, structs opened")
+    tree = window.tree
+    tree.live_box.setChecked(True)
+    for name in OPENED:
+        index = tree.model.index_of_path(name)
+        if index.isValid():
+            tree.view.expand(index)
+            tree.view.scrollTo(index)
+        spin(share / len(OPENED))
+
+    beat.start("watch list filled")
+    window.watch.model.add_paths(WATCHED)
+    spin(share)
+
+    beat.start("protocol log at debug")
+    window.log_panel.set_level(LogLevel.DEBUG)
+    spin(share)
+
+    beat.start("tuning: live push run")
+    tuning = window.tuning
+    tuning.push_at.setValue(0.5)
+    before = len(tuning.runs)
+    tuning.run_push()
+    finished = spin(20.0, lambda: len(tuning.runs) > before and tuning.live_token is None)
+    notes["push run"] = "finished" if finished else "not finished within 20 s"
+
+    beat.start("everything streaming")
+    spin(max(share * 2, 2.0))
+    beat.timer.stop()
+    beat.phases[-1].close()
+    if profiler is not None:
+        profiler.disable()
+    watchdog.stop.set()
+    watchdog.join(1.0)
+    notes["stream"] = window.plots.status.text()
+    window.shutdown()
+    window.deleteLater()
+    app.processEvents()
+    return beat.phases, watchdog, notes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=20.0,
+                        help="rough length of the busy part (the push run takes what it takes)")
+    parser.add_argument("--idle", type=float, default=4.0, help="seconds of idle baseline")
+    parser.add_argument("--top", type=int, default=12, help="stall sites listed")
+    parser.add_argument("--switch-ms", type=float, default=None,
+                        help="the interpreter's thread switch interval for this run (an "
+                             "experiment: the default is 5 ms)")
+    parser.add_argument("--profile", action="store_true",
+                        help="also profile the GUI thread over the busy phases (cProfile)")
+    args = parser.parse_args()
+    profiler = cProfile.Profile() if args.profile else None
+    if args.switch_ms is not None:
+        sys.setswitchinterval(args.switch_ms / 1000.0)
+    load_before = os.getloadavg()
+    phases, watchdog, notes = run(args.seconds, args.idle, profiler)
+    load_after = os.getloadavg()
+
+    print(f"load average before {load_before[0]:.2f} / after {load_after[0]:.2f} "
+          f"(1 min) on {os.cpu_count()} CPUs")
+    print(f"{'phase':34} {'max ms':>8} {'p99 ms':>8} {'ticks':>6} {'>50 ms':>7} "
+          f"{'GUI CPU':>8}")
+    for phase in phases:
+        peak, p99, ticks, over = phase.figures()
+        print(f"{phase.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
+              f"{phase.cpu_share:7.0%}")
+    idle = phases[0]
+    busy = Phase("all busy phases", [s for p in phases[1:] for s in p.stalls_ms],
+                 sum(p.wall_s for p in phases[1:]), sum(p.cpu_s for p in phases[1:]))
+    peak, p99, ticks, over = busy.figures()
+    idle_peak, idle_p99, _, _ = idle.figures()
+    print(f"{busy.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
+          f"{busy.cpu_share:7.0%}")
+    print(f"busy / idle: max {peak / max(idle_peak, 0.1):.1f}×, "
+          f"p99 {p99 / max(idle_p99, 0.1):.1f}× (idle max {idle_peak:.1f} ms, "
+          f"p99 {idle_p99:.1f} ms)")
+    for key, value in notes.items():
+        print(f"{key}: {value}")
+    if watchdog.sites:
+        total = sum(watchdog.sites.values())
+        print(f"GUI thread in stalls over {SAMPLE_AFTER_S * 1000:.0f} ms, {total} samples "
+              "of 5 ms, by site:")
+        for site, count in watchdog.sites.most_common(args.top):
+            print(f"  {count * 5:6d} ms  {site}")
+    print("the longest stalls, with the workbench's frames (innermost first) sampled in them:")
+    for length, phase, chains in sorted(watchdog.episodes, key=lambda e: -e[0])[:5]:
+        print(f"  {length:6.0f} ms in {phase}:")
+        for chain, count in chains.most_common(3):
+            print(f"      {count * 5:5d} ms  {chain}")
+    if profiler is not None:
+        print("GUI thread over the busy phases, by own time:")
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(args.top)
+
+
+if __name__ == "__main__":
+    main()
