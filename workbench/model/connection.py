@@ -147,7 +147,7 @@ class Connection:
 
         def job(info: LinkInfo, target: Any) -> Any:
             after, written = calls.write_path_recorded(info, path, text)
-            for listener in list(self._write_listeners):
+            for listener in list(self._write_listeners) if written is not None else []:
                 self._deliver(lambda step, _error, heard=listener: heard(step), written, None)
             return after
 

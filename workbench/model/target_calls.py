@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from firmware_bridge.api import LinkTarget, LogControl, Parameters, StatusControl
 from firmware_bridge.engine import LinkStats
-from firmware_bridge.errors import TargetError
+from firmware_bridge.errors import RemoteError, TargetError
 from firmware_bridge.humanoid import (
     HeadPath,
     HumanoidMotion,
@@ -31,7 +31,7 @@ from firmware_bridge.params import ParamInfo
 from firmware_bridge.protocol import Capability, Hello, LogLevel, StatusRecord
 from firmware_bridge.schemes import open_target as open_url
 from workbench.acquire.session import Session
-from workbench.introspect.program import Program
+from workbench.introspect.program import IntrospectError, Program
 from workbench.tuning import live
 from workbench.tuning.experiments import Spec
 
@@ -137,12 +137,19 @@ def write_path(info: LinkInfo, path: str, text: str) -> Any:
     return _session(info).write(path, text)
 
 
-def write_path_recorded(info: LinkInfo, path: str, text: str) -> tuple[Any, ValueWrite]:
-    """Read ``path``, write ``text`` into it, read it back: (value back, the step to undo)."""
+def write_path_recorded(info: LinkInfo, path: str, text: str
+                        ) -> tuple[Any, ValueWrite | None]:
+    """Read ``path``, write ``text`` into it, read it back: (value back, the step to undo,
+    ``None`` when the value before could not be read: the write goes ahead, not undoable)."""
     session = _session(info)
     node = session.resolve(path)
-    before = session.read_node(node)
+    try:
+        before: Any = session.read_node(node)
+    except (RemoteError, IntrospectError):
+        before = None
     after = session.write_node(node, text)
+    if before is None:
+        return after, None
     return after, ValueWrite(node.path, value_text(session.codec, node, before),
                              value_text(session.codec, node, after))
 
