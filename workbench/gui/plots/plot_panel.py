@@ -48,7 +48,7 @@ FRAME_HZ = 40
 # The plots' share of the GUI thread at most: when drawing and painting a frame takes longer
 # than this share of the frame period, frames come less often (down to MIN_FRAME_HZ), so that
 # input, the tree, the watch list and the log still get their turn on a slow or busy machine.
-PLOT_SHARE = 0.5
+PLOT_SHARE = 0.6
 MIN_FRAME_HZ = 8
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
