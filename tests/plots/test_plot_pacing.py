@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.gui.plots import plot_panel
+from workbench.gui.plots import frame_pacer
 from workbench.gui.plots.plot_panel import PlotPanel
 
 
@@ -48,15 +48,14 @@ def test_adding_and_editing_curves_keeps_the_other_curves_items(qtbot) -> None:
 def test_costly_frames_come_less_often(qtbot) -> None:
     panel = filled_panel(qtbot, ["a"])
     view = panel.add_plot(["a"])
-    fastest = int(1000 / plot_panel.FRAME_HZ)
+    fastest = int(1000 / frame_pacer.FRAME_HZ)
     assert panel.timer.interval() == fastest
     for _ in range(30):  # every frame's painting took 60 ms: the plots would take it all
         view.paint_s = 0.060
-        panel._pace()
-    assert panel.timer.interval() >= 0.9 * 60 / plot_panel.PLOT_SHARE
-    assert panel.timer.interval() <= 1000 / plot_panel.MIN_FRAME_HZ
+        panel.pacer.pace(panel.views)
+    assert panel.timer.interval() >= 0.9 * 60 / frame_pacer.PLOT_SHARE
+    assert panel.timer.interval() <= 1000 / frame_pacer.MIN_FRAME_HZ
     for _ in range(30):  # cheap again: back to the full rate
         view.paint_s = 0.001
-        panel._draw_s = 0.0
-        panel._pace()
+        panel.pacer.pace(panel.views)
     assert panel.timer.interval() == fastest

@@ -36,7 +36,10 @@ from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
+from .frame_pacer import FRAME_HZ as FRAME_HZ  # where the benches and tests look for it
+from .frame_pacer import FramePacer
 from .panel_exports import PlotExports
+from .panel_rows import PlotRows
 from .plot_controls import PlotToolBar, TriggerBar
 from .plot_view import DropZone, PlotView
 
@@ -44,22 +47,14 @@ if TYPE_CHECKING:
     from workbench.gui.link_bridge import LinkBridge
     from workbench.model.link_worker import LinkInfo
 
-FRAME_HZ = 40
-# The plots' share of the GUI thread at most: when drawing and painting a frame takes longer
-# than this share of the frame period, frames come less often (down to MIN_FRAME_HZ), so that
-# input, the tree, the watch list and the log still get their turn on a slow or busy machine.
-PLOT_SHARE = 0.6
-MIN_FRAME_HZ = 8
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 
 
-class PlotPanel(PlotExports, QWidget):
+class PlotPanel(PlotRows, PlotExports, QWidget):
     message = Signal(str)
-    # A right click on a curve's legend row (its PlotView) or statistics row (None): path,
-    # global position. The window's row menus answer it.
-    curve_menu_requested = Signal(object, str, object)
+    curve_menu_requested = Signal(object, str, object)  # see PlotRows
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -82,9 +77,7 @@ class PlotPanel(PlotExports, QWidget):
         self.curve_dialog: CurveDialog | None = None
         self._build()
         self.timer = QTimer(self)
-        self.timer.setInterval(int(1000 / FRAME_HZ))
-        self.frame_cost_s = 0.0  # drawing and painting one frame, smoothed
-        self._draw_s = 0.0
+        self.pacer = FramePacer(self.timer)  # FRAME_HZ, less when frames cost too much
         self.timer.timeout.connect(self.refresh)
         self.timer.start()
         if bridge is not None:
@@ -129,10 +122,7 @@ class PlotPanel(PlotExports, QWidget):
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.readout.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.readout.setWordWrap(False)
-        self.readout.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
-        self.readout.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
-        self.readout.customContextMenuRequested.connect(self._readout_menu)
-        self.readout_paths: list[str | None] = []  # the curve of each row shown
+        self._build_row_menu()
         self.readout.setMaximumHeight(self.readout.fontMetrics().lineSpacing() * READOUT_ROWS + 4)
         layout.addWidget(self.readout)
         self.status = QLabel("not connected")
@@ -427,10 +417,8 @@ class PlotPanel(PlotExports, QWidget):
         if self.paused:
             return
         t0 = t_end - self.span_s
-        self._pace()
-        started = time.perf_counter()
-        self._draw(t0, t_end)
-        self._draw_s = time.perf_counter() - started
+        self.pacer.pace(self.views)
+        self.pacer.timed(self._draw, t0, t_end)
         for view in self.views:
             if not view.state.xy:
                 view.setXRange(t0, t_end, padding=0)
@@ -441,19 +429,6 @@ class PlotPanel(PlotExports, QWidget):
         if now - self._readout_at >= READOUT_INTERVAL_S:
             self._readout_at = now
             self._update_readout(t0, t_end)
-
-    def _pace(self) -> None:
-        """Space the frames by what the last one cost (its drawing here and its painting
-        since), smoothed: at most ``PLOT_SHARE`` of the GUI thread goes to the plots."""
-        painted = sum(view.paint_s for view in self.views)
-        for view in self.views:
-            view.paint_s = 0.0
-        cost = self._draw_s + painted
-        self.frame_cost_s += 0.3 * (cost - self.frame_cost_s)
-        wanted_ms = self.frame_cost_s / PLOT_SHARE * 1000.0
-        interval = int(min(max(wanted_ms, 1000.0 / FRAME_HZ), 1000.0 / MIN_FRAME_HZ))
-        if interval != self.timer.interval():
-            self.timer.setInterval(interval)
 
     def _draw(self, t0: float, t1: float) -> None:
         """Give every curve on screen its data for [t0, t1]; plots off screen are skipped."""
@@ -498,22 +473,6 @@ class PlotPanel(PlotExports, QWidget):
         table = readout.readout_table(self.store, self.state, cursors, t0, t1)[:READOUT_ROWS]
         self.readout_paths = [path for path, _text in table]
         self.readout.setText("\n".join(text for _path, text in table))
-
-    def readout_row_at(self, y: int) -> str | None:
-        """The path of the curve whose statistics row is at height ``y`` of the table."""
-        row = (y - self.readout.contentsRect().top()) // self.readout.fontMetrics().lineSpacing()
-        return self.readout_paths[row] if 0 <= row < len(self.readout_paths) else None
-
-    def _readout_menu(self, pos: Any) -> None:
-        path = self.readout_row_at(pos.y())
-        if path is not None:
-            self.curve_menu_requested.emit(None, path, self.readout.mapToGlobal(pos))
-
-    def remove_path(self, path: str, view: PlotView | None = None) -> None:
-        """Take the curves of ``path`` off ``view`` (off every plot with ``None``)."""
-        for each in [view] if view is not None else list(self.views):
-            for curve in [c for c in each.state.curves if c.path == path]:
-                self._remove_curve(each, curve)
 
     # ----- session -----
     def settings(self) -> dict[str, Any]:
