@@ -45,6 +45,7 @@ from workbench.model.records import Capability, LogLevel
 
 from .command_dock import CommandPanel
 from .connect_dialog import ConnectDialog, RecentFiles
+from .edit_menu import add_edit_menu
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
@@ -55,21 +56,13 @@ from .tree_dock import VariablePanel
 from .tuning.tuning_panel import TuningPanel
 from .watch_dock import WatchPanel
 from .window_help import add_help_menu
+from .window_layout import DEFAULT_SIZE, WindowLayout
 from .window_sessions import LAYOUT_VERSION, WindowSessions
 
 STATS_INTERVAL_MS = 500
 PAUSE_KEY = "Ctrl+P"
 ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
-# The default layout in pixels, sized for the smallest screen it must fit (1366x768): the
-# work area takes what a bigger window adds.
-LEFT_COLUMN_PX = 380
-LOG_HEIGHT_PX = 190
-ROBOT_WIDTH_PX = 430
-DEFAULT_SIZE = (1600, 1000)
-BIG_SCREEN_SHARE = 0.9  # of a screen bigger than the default size
-
-
 def _scrolled(panel: QWidget) -> QScrollArea:
     """A panel whose minimum size must not decide the window's: on a small screen it gets
     scroll bars instead of pushing the window past the screen's edge."""
@@ -80,7 +73,7 @@ def _scrolled(panel: QWidget) -> QScrollArea:
     return area
 
 
-class MainWindow(WindowSessions, QMainWindow):
+class MainWindow(WindowLayout, WindowSessions, QMainWindow):
     def __init__(self, *, retry_interval: float = 1.0, log_capacity: int = 20_000) -> None:
         super().__init__()
         self.setWindowTitle("Firmware Workbench")
@@ -108,6 +101,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self._build_actions()
         self._build_status_bar()
         attach_row_menus(self)
+        self.edit_menu = add_edit_menu(self)
         self._default_layout = self.saveState(LAYOUT_VERSION)
 
         self.bridge.stateChanged.connect(self._state_changed)
@@ -177,22 +171,6 @@ class MainWindow(WindowSessions, QMainWindow):
         self.addToolBarBreak()
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.warning_bar)
         self.warning_bar.setVisible(False)
-
-    def _size_default_layout(self) -> None:
-        docks = self.docks
-        self.resizeDocks([docks["tree"]], [LEFT_COLUMN_PX], Qt.Orientation.Horizontal)
-        self.resizeDocks([docks["tree"], docks["watch"]], [330, 290], Qt.Orientation.Vertical)
-        self.resizeDocks([docks["log"]], [LOG_HEIGHT_PX], Qt.Orientation.Vertical)
-        self.resizeDocks([docks["robot"]], [ROBOT_WIDTH_PX], Qt.Orientation.Horizontal)
-
-    def _command_bar_moved(self, area: Qt.DockWidgetArea) -> None:
-        strip = area in (Qt.DockWidgetArea.TopDockWidgetArea,
-                         Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.commands.set_strip(strip)
-        # A strip's title stands at its side: a title row would cost the plots height.
-        dock = self.docks["commands"]
-        vertical = QDockWidget.DockWidgetFeature.DockWidgetVerticalTitleBar
-        dock.setFeatures(dock.features() | vertical if strip else dock.features() & ~vertical)
 
     def _build_actions(self) -> None:
         file_menu = self.menuBar().addMenu("&File")
@@ -451,39 +429,6 @@ class MainWindow(WindowSessions, QMainWindow):
         self.statusBar().showMessage(text, MESSAGE_MS)
 
     # ----- layout and sessions -----
-    def size_to_screen(self) -> None:
-        """A first open (no saved size): the default size, or more on a big screen (most
-        of it, for the plots), never more than the screen's free area."""
-        screen = self.screen()
-        if screen is not None:
-            free = screen.availableGeometry()
-            width = max(DEFAULT_SIZE[0], int(free.width() * BIG_SCREEN_SHARE))
-            height = max(DEFAULT_SIZE[1], int(free.height() * BIG_SCREEN_SHARE))
-            self.resize(width, height)
-            self.move(free.left() + max(0, (free.width() - width) // 2),
-                      free.top() + max(0, (free.height() - height) // 2))
-        self.fit_to_screen()
-
-    def fit_to_screen(self) -> None:
-        """Never larger than the screen's free area (status bar included)."""
-        screen = self.screen()
-        if screen is None:
-            return
-        free = screen.availableGeometry()
-        frame = self.frameGeometry().size() - self.size()  # the window manager's border
-        width = min(self.width(), free.width() - frame.width())
-        height = min(self.height(), free.height() - frame.height())
-        if (width, height) != (self.width(), self.height()):
-            self.resize(width, height)
-            self.move(max(free.left(), min(self.x(), free.right() - width)),
-                      max(free.top(), min(self.y(), free.bottom() - height)))
-
-    def reset_layout(self) -> None:
-        for dock in self.docks.values():
-            dock.setVisible(True)
-        self.restoreState(self._default_layout, LAYOUT_VERSION)
-        self.work_area.setCurrentIndex(0)
-
     def closeEvent(self, event: QCloseEvent) -> None:
         last = session_file.last_session_path()
         try:

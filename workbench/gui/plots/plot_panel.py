@@ -36,7 +36,10 @@ from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
+from .frame_pacer import FRAME_HZ as FRAME_HZ  # where the benches and tests look for it
+from .frame_pacer import FramePacer
 from .panel_exports import PlotExports
+from .panel_rows import PlotRows
 from .plot_controls import PlotToolBar, TriggerBar
 from .plot_view import DropZone, PlotView
 
@@ -44,14 +47,14 @@ if TYPE_CHECKING:
     from workbench.gui.link_bridge import LinkBridge
     from workbench.model.link_worker import LinkInfo
 
-FRAME_HZ = 40
 READOUT_INTERVAL_S = 0.25  # statistics text: a few updates a second is all anyone reads
 READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 
 
-class PlotPanel(PlotExports, QWidget):
+class PlotPanel(PlotRows, PlotExports, QWidget):
     message = Signal(str)
+    curve_menu_requested = Signal(object, str, object)  # see PlotRows
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -74,7 +77,7 @@ class PlotPanel(PlotExports, QWidget):
         self.curve_dialog: CurveDialog | None = None
         self._build()
         self.timer = QTimer(self)
-        self.timer.setInterval(int(1000 / FRAME_HZ))
+        self.pacer = FramePacer(self.timer)  # FRAME_HZ, less when frames cost too much
         self.timer.timeout.connect(self.refresh)
         self.timer.start()
         if bridge is not None:
@@ -119,6 +122,7 @@ class PlotPanel(PlotExports, QWidget):
         self.readout.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
         self.readout.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.readout.setWordWrap(False)
+        self._build_row_menu()
         self.readout.setMaximumHeight(self.readout.fontMetrics().lineSpacing() * READOUT_ROWS + 4)
         layout.addWidget(self.readout)
         self.status = QLabel("not connected")
@@ -192,6 +196,7 @@ class PlotPanel(PlotExports, QWidget):
         view.dropped.connect(self.add_to_plot)
         view.interacted.connect(lambda _v: self.pause_action.setChecked(True))
         view.legend_double_clicked.connect(self.edit_curve)
+        view.legend_menu_requested.connect(self.curve_menu_requested)
         for line in view.cursors:
             line.sigPositionChanged.connect(self._cursor_moved)
             line.sigDragged.connect(self._cursor_dragged)
@@ -412,7 +417,8 @@ class PlotPanel(PlotExports, QWidget):
         if self.paused:
             return
         t0 = t_end - self.span_s
-        self._draw(t0, t_end)
+        self.pacer.pace(self.views)
+        self.pacer.timed(self._draw, t0, t_end)
         for view in self.views:
             if not view.state.xy:
                 view.setXRange(t0, t_end, padding=0)
@@ -463,7 +469,10 @@ class PlotPanel(PlotExports, QWidget):
             window = self.visible_window()
             if window is not None:
                 t0, t1 = window
-        self.readout.setText("\n".join(self.readout_rows(t0, t1)[:READOUT_ROWS]))
+        cursors = self.cursor_positions() if self.cursors_on else None
+        table = readout.readout_table(self.store, self.state, cursors, t0, t1)[:READOUT_ROWS]
+        self.readout_paths = [path for path, _text in table]
+        self.readout.setText("\n".join(text for _path, text in table))
 
     # ----- session -----
     def settings(self) -> dict[str, Any]:

@@ -2,21 +2,28 @@
 
 ``PlotView`` is a pyqtgraph plot of one ``PlotState``: one ``LiveCurve`` per curve, A/B cursor
 lines, a legend spread over as many columns as it takes to fit the plot's height (a
-double-click on a row asks the dock to edit that curve), and variables dropped on it become
-its curves. Zooming or panning it by hand stops its value axis from following the data and
-tells the dock (which pauses). ``DropZone`` is the empty area below: a drop there makes a
-new plot.
+double-click on a row asks the dock to edit that curve, a right click asks for its menu), and
+variables dropped on it become its curves. Zooming or panning it by hand stops its value
+axis from following the data and tells the dock (which pauses). ``DropZone`` is the empty
+area below: a drop there makes a new plot.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QDragEnterEvent, QDragMoveEvent, QDropEvent, QMouseEvent
+from PySide6.QtGui import (
+    QContextMenuEvent,
+    QDragEnterEvent,
+    QDragMoveEvent,
+    QDropEvent,
+    QMouseEvent,
+)
 from PySide6.QtWidgets import QLabel, QWidget
 
 from workbench.acquire.buffers import SampleStore
@@ -38,6 +45,7 @@ class PlotView(pg.PlotWidget):
     dropped = Signal(object, list)  # PlotView, paths
     interacted = Signal(object)
     legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
+    legend_menu_requested = Signal(object, str, object)  # PlotView, path, global QPoint
 
     def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -47,6 +55,7 @@ class PlotView(pg.PlotWidget):
         self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
                                      brush=(255, 255, 255, 200))
         self.items: dict[str, LiveCurve] = {}
+        self.paint_s = 0.0  # GUI-thread time spent painting, summed until the dock reads it
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
         self.refit_y = False  # fit the value axis to the data next frame, however it fits now
         self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
@@ -146,21 +155,50 @@ class PlotView(pg.PlotWidget):
         return self.isVisible() and self.width() > 0 and self.height() > 0
 
     def rebuild(self) -> None:
-        for item in self.items.values():
-            self.removeItem(item)
-        self.legend.clear()
-        self.items = {}
+        """Match the curves to the state: new ones added, gone ones removed, the others kept
+        with their pen, label and visibility brought up to date. Only what changed is touched:
+        every curve added or removed re-lays out the legend, so dropping one variable on a
+        plot of thirty used to cost the GUI thread thirty removals and thirty additions."""
+        wanted = [curve.path for curve in self.state.curves]
+        kept = [path for path in self.items if path in wanted]
+        if kept != [path for path in wanted if path in self.items]:
+            kept = []  # the order changed: the legend must follow it, so start again
+        for path in [p for p in self.items if p not in kept]:
+            self.removeItem(self.items.pop(path))
+        rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
+        items: dict[str, LiveCurve] = {}
         for curve in self.state.curves:
-            pen = pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
-            # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
-            # frame, what the ring buffer's decimation already did.
-            item = LiveCurve(pen=pen, name=self._label(curve))
-            self.addItem(item)
+            item = self.items.get(curve.path)
+            if item is None:
+                # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
+                # frame, what the ring buffer's decimation already did.
+                item = LiveCurve(pen=self._pen(curve), name=self._label(curve))
+                self.addItem(item)
+            else:
+                self._update_item(item, curve, rows.get(id(item)))
             item.setVisible(curve.visible)
-            self.items[curve.path] = item
+            items[curve.path] = item
+        self.items = items
         if self.state.xy:
             self.setLabel("bottom", self.state.x_path or "drop the X variable first")
         self.fit_legend()
+
+    @staticmethod
+    def _pen(curve: CurveState) -> Any:
+        return pg.mkPen(curve.color, width=1)  # wider pens are stroked, many times slower
+
+    def _update_item(self, item: LiveCurve, curve: CurveState, row: Any) -> None:
+        """A kept curve's pen and legend label after an edit of its colour, scale or offset."""
+        pen = self._pen(curve)
+        if item.opts["pen"] != pen:
+            item.setPen(pen)
+            if row is not None:
+                row[0].update()  # the legend's sample is drawn with the item's pen
+        name = self._label(curve)
+        if item.opts.get("name") != name:
+            item.opts["name"] = name
+            if row is not None:
+                row[1].setText(name)
 
     def fit_legend(self) -> None:
         """As many legend columns as it takes for every row to fit the plot's height: in a
@@ -187,6 +225,11 @@ class PlotView(pg.PlotWidget):
         super().resizeEvent(event)
         self.fit_legend()
 
+    def paintEvent(self, event: Any) -> None:
+        started = time.perf_counter()
+        super().paintEvent(event)
+        self.paint_s += time.perf_counter() - started  # the dock paces its frames by it
+
     @staticmethod
     def _label(curve: CurveState) -> str:
         extra = f" ×{curve.scale:g}" if curve.scale != 1.0 else ""
@@ -211,6 +254,32 @@ class PlotView(pg.PlotWidget):
             return
         event.accept()
         self.legend_double_clicked.emit(self, path)
+
+    def _legend_right_click(self, event: QMouseEvent) -> bool:
+        return event.button() == Qt.MouseButton.RightButton and self.legend_row_at(
+            self.mapToScene(event.position().toPoint())) is not None
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        # A right button on a legend row is the curve's menu (the context-menu event that
+        # follows opens it), not the plot area's: kept from the scene and its view box menu.
+        if self._legend_right_click(event):
+            event.accept()
+            return
+        super().mousePressEvent(event)
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        if self._legend_right_click(event):
+            event.accept()
+            return
+        super().mouseReleaseEvent(event)
+
+    def contextMenuEvent(self, event: QContextMenuEvent) -> None:
+        path = self.legend_row_at(self.mapToScene(event.pos()))
+        if path is None:
+            super().contextMenuEvent(event)
+            return
+        event.accept()
+        self.legend_menu_requested.emit(self, path, event.globalPos())
 
     def dragEnterEvent(self, event: QDragEnterEvent) -> None:
         accept_paths_drag(event)
