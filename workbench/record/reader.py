@@ -14,6 +14,7 @@ its SHA-256, URL, parameters), ``logs`` the firmware's log lines and ``events`` 
 
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +26,7 @@ from mcap.stream_reader import StreamReader
 
 from workbench.acquire.buffers import SampleStore
 
-from . import schema
+from . import columns, schema
 from .schema import Variable
 
 
@@ -33,14 +34,29 @@ class NotARecording(Exception):
     """The file is not an MCAP file (or not one this reader can open)."""
 
 
-@dataclass
 class Column:
-    """One variable's samples in one segment: target times, values, and the host's wall clock
-    (Unix s) when each arrived, from ``/workbench/host_time`` (NaN without it)."""
+    """One variable's samples in one segment: target times, values, and ``host``, the host's
+    wall clock (Unix s) when each arrived, from ``/workbench/host_time`` (NaN without it),
+    worked out when first asked for (a long recording opens without it)."""
 
-    t: np.ndarray
-    v: np.ndarray
-    host: np.ndarray
+    def __init__(self, t: np.ndarray, v: np.ndarray,
+                 stamps: tuple[np.ndarray, np.ndarray]) -> None:
+        self.t = t
+        self.v = v
+        self._stamps = stamps
+        self._host: np.ndarray | None = None
+
+    @property
+    def host(self) -> np.ndarray:
+        if self._host is None:
+            stamp_t, host_s = self._stamps
+            # A block's samples all arrived with its last one: the next stamp at or after.
+            at = np.searchsorted(stamp_t, self.t - 1e-10, "left")
+            host = np.full(len(self.t), np.nan)
+            ok = at < len(stamp_t)
+            host[ok] = host_s[at[ok]]
+            self._host = host
+        return self._host
 
 
 @dataclass
@@ -86,14 +102,25 @@ class Recording:
         return (np.empty(0), np.empty(0)) if col is None else (col.t, col.v)
 
     def store(self, segment: int = -1) -> SampleStore:
-        """Segment ``segment`` as a ``SampleStore`` holding every sample of it."""
+        """Segment ``segment`` as a ``SampleStore`` holding every sample of it (its rings
+        are the recording's arrays, not copies: the store is for reading)."""
         store = SampleStore()
         for path in self.variables:
-            t, v = self.column(path, segment)
-            store.add(path, max(1, len(t)))
-            if len(t):
-                store.append(path, t, v)
+            add_column(store, path, *self.column(path, segment))
         return store
+
+
+def add_column(store: SampleStore, key: str, t: np.ndarray, v: np.ndarray) -> None:
+    """Put ``(t, v)`` into ``store`` as the channel ``key``, the arrays used as they are (a
+    full ring), so that a long recording costs no copy; never append to such a channel."""
+    store.add(key, 1)
+    with store._lock:  # a ring built around the arrays, under the store's lock
+        ring = store._rings[key]
+        if len(t):
+            ring.t, ring.v = t, v
+            ring.capacity = ring.count = ring.total = len(t)
+            ring.head = 0
+        store.generation += 1
 
 
 class _Builder:
@@ -109,6 +136,7 @@ class _Builder:
         self.commands: list[Event] = []
         self.metadata: dict[str, dict[str, str]] = {}
         self.messages = 0
+        self.others: list[tuple[str, int, bytes]] = []  # log, events, commands: for the cache
 
     def add(self, record: Any) -> None:
         if isinstance(record, Channel):
@@ -131,15 +159,22 @@ class _Builder:
         channel = self.channels.get(message.channel_id)
         if channel is None:
             return
-        body = json.loads(message.data)
-        at, host = message.log_time / 1e9, float(body.pop("host_unix_s", "nan"))
         if channel.topic == schema.HOST_TIME_TOPIC:
+            host = float(json.loads(message.data).get("host_unix_s", "nan"))
             self.host_times[self.segment][0].append(message.log_time)
             self.host_times[self.segment][1].append(host)
-        elif channel.topic == schema.LOG_TOPIC:
+            return
+        self.others.append((channel.topic, message.log_time, message.data))
+        self.other(channel.topic, message.log_time, message.data)
+
+    def other(self, topic: str, log_time: int, data: bytes) -> None:
+        """A log line, an event or a command (from the file, or replayed from a cache)."""
+        body = json.loads(data)
+        at, host = log_time / 1e9, float(body.pop("host_unix_s", "nan"))
+        if topic == schema.LOG_TOPIC:
             self.logs.append(LogLine(at, host, str(body.get("firmware_level", "")),
                                      str(body.get("message", "")), self.segment))
-        elif channel.topic == schema.EVENT_TOPIC:
+        elif topic == schema.EVENT_TOPIC:
             kind = str(body.pop("kind", ""))
             if kind == "segment":
                 # The first connection's event opens segment 0; each later one the next.
@@ -149,37 +184,46 @@ class _Builder:
                     self.host_times.append(([], []))
                 self.seen_segment = True
             self.events.append(Event(at, host, kind, self.segment, body))
-        elif channel.topic == schema.COMMAND_TOPIC:
+        elif topic == schema.COMMAND_TOPIC:
             fields = {"args": json.loads(body.get("args") or "{}"),
                       "result": json.loads(body.get("result") or "null"),
                       "error": str(body.get("error", ""))}
             self.commands.append(Event(at, host, str(body.get("command", "")), self.segment,
                                        fields))
 
-    def columns(self) -> list[dict[str, Column]]:
+    def stamps(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each segment's host-time stamps (target s, sorted) and host times."""
         out = []
-        for part, (stamped, hosts) in zip(self.parts, self.host_times, strict=True):
+        for stamped, hosts in self.host_times:
             order = np.argsort(stamped, kind="stable")
-            stamp_t = np.array(stamped, dtype=np.float64)[order] / 1e9
-            host_s = np.array(hosts, dtype=np.float64)[order]
+            out.append((np.array(stamped, dtype=np.float64)[order] / 1e9,
+                        np.array(hosts, dtype=np.float64)[order]))
+        return out
+
+    def arrays(self) -> list[dict[str, tuple[np.ndarray, np.ndarray]]]:
+        out = []
+        for part in self.parts:
             cols = {}
             for path, (times, bodies) in part.items():
                 values = [schema.sample_value(b) for b in json.loads(
                     b"[" + b",".join(bodies) + b"]")]
-                t = np.array(times, dtype=np.float64) / 1e9
-                # A block's samples all arrived with its last one: the next stamp at or after.
-                at = np.searchsorted(stamp_t, t - 1e-10, "left")
-                host = np.full(len(t), np.nan)
-                ok = at < len(stamp_t)
-                host[ok] = host_s[at[ok]]
-                cols[path] = Column(t, np.array(values, dtype=np.float64), host)
+                cols[path] = (np.array(times, dtype=np.float64) / 1e9,
+                              np.array(values, dtype=np.float64))
             out.append(cols)
         return out
 
 
-def open_recording(path: str | Path) -> Recording:
-    """Read a workbench recording (complete or cut short); ``NotARecording`` otherwise."""
+def open_recording(path: str | Path, *, cache: bool = True) -> Recording:
+    """Read a workbench recording (complete or cut short); ``NotARecording`` otherwise.
+
+    With ``cache`` the columnar cache beside it is used when it matches the file
+    (``workbench.record.columns``), and a complete file read without one gets one written
+    (best effort: a read-only directory just has none)."""
     path = Path(path)
+    if cache:
+        cached = columns.load_cache(path)
+        if cached is not None:
+            return _from_cache(path, cached)
     builder = _Builder()
     complete = False
     with open(path, "rb") as handle:
@@ -198,5 +242,25 @@ def open_recording(path: str | Path) -> Recording:
     variables = {v.path: v for v in builder.variables.values()}
     topics = {builder.variables[cid].path: ch.topic for cid, ch in builder.channels.items()
               if cid in builder.variables}
-    return Recording(path, complete, builder.metadata, variables, topics, builder.columns(),
+    stamps, arrays = builder.stamps(), builder.arrays()
+    if cache and complete:
+        meta = columns.cache_meta(variables.values(), topics, builder.metadata, builder.messages)
+        with contextlib.suppress(OSError, ValueError):
+            columns.write_cache(path, meta, builder.others, iter(zip(stamps, arrays,
+                                                                     strict=True)))
+    segments = [{p: Column(t, v, s) for p, (t, v) in part.items()}
+                for part, s in zip(arrays, stamps, strict=True)]
+    return Recording(path, complete, builder.metadata, variables, topics, segments,
                      builder.logs, builder.events, builder.commands, builder.messages)
+
+
+def _from_cache(path: Path, cached: columns.CachedColumns) -> Recording:
+    meta = cached.meta
+    builder = _Builder()
+    for topic, at, body in cached.others:
+        builder.other(topic, at, body)
+    variables = {m["c_path"]: schema.variable_from_metadata(m) for m in meta["variables"]}
+    segments = [{p: Column(t, v, stamps) for p, (t, v) in part.items()}
+                for part, stamps in zip(cached.columns, cached.host, strict=True)]
+    return Recording(path, True, meta["metadata"], variables, dict(meta["topics"]), segments,
+                     builder.logs, builder.events, builder.commands, int(meta["messages"]))

@@ -30,7 +30,8 @@ from mcap.writer import CompressionType, Writer
 
 import workbench
 
-from . import schema
+from . import columns, schema
+from .columns import ColumnSpool
 from .schema import Variable
 
 FLUSH_S = 0.5  # the most a crash can take: the chunk in progress
@@ -98,7 +99,8 @@ class RecordingWriter:
 
     def __init__(self, path: str | Path, *, metadata: dict[str, dict[str, str]] | None = None,
                  chunk_bytes: int = CHUNK_BYTES, flush_s: float = FLUSH_S,
-                 opener: Callable[[Path], _File] = _File, queue_max: int = QUEUE_MAX) -> None:
+                 opener: Callable[[Path], _File] = _File, queue_max: int = QUEUE_MAX,
+                 cache: bool = True) -> None:
         self.path = Path(path)
         self.flush_s = flush_s
         self.stats = WriterStats()
@@ -113,6 +115,12 @@ class RecordingWriter:
         self._topics: dict[str, str] = {}
         self._closed = False
         self._host_stamped = -1  # target time (ns) of the last block given a host time
+        self._metadata = dict(metadata or {})
+        self._variables: list[Variable] = []
+        self._spool: ColumnSpool | None = None
+        if cache:  # the columnar cache, built as the recording grows (see columns)
+            with contextlib.suppress(OSError):
+                self._spool = ColumnSpool(self.path)
         try:
             self._mcap.start(schema.PROFILE, f"firmware-workbench {workbench.__version__}")
             for name, data in (metadata or {}).items():
@@ -156,6 +164,11 @@ class RecordingWriter:
         its arguments, what came back and why it failed, if it did."""
         self._put(("command", target_s, command, args, result, error, time.time_ns()))
 
+    def metadata(self, name: str, data: dict[str, str]) -> None:
+        """A metadata record written now (one of the same name before is replaced when read:
+        the parameters, say, once they have been read from the target)."""
+        self._put(("meta", name, dict(data)))
+
     def sync(self, timeout: float = 10.0) -> bool:
         """Flush everything handed over so far to the file; False if the writer did not get
         to it within ``timeout`` (or the recording has failed)."""
@@ -196,6 +209,13 @@ class RecordingWriter:
                 self._file.close(sync=not self.failed)
             except OSError as exc:  # the last sync to disk failed: the data may not be there
                 self.error = self.error or f"{self.path}: {exc.strerror or exc}"
+            if self._spool is not None:
+                if self.failed:
+                    self._spool.discard()
+                else:
+                    self._spool.finish(columns.cache_meta(
+                        self._variables, self._topics, self._metadata, self.stats.messages))
+                self._spool = None
         if self.error is not None:
             raise RecordingError(self.error)
         return self.stats
@@ -253,33 +273,50 @@ class RecordingWriter:
             self.stats.samples += len(times)
             self.stats.messages += len(times)
             self.last_target_s = float(times[-1])
+            self._spooled(lambda s: s.samples(path, stamps, values))
             if stamps[-1] != self._host_stamped:  # once per block, not per channel of it
                 self._host_stamped = stamps[-1]
                 add(self._channels[schema.HOST_TIME_TOPIC], stamps[-1],
                     b'{"host_unix_s":%s}' % repr(host_ns / 1e9).encode(), stamps[-1])
                 self.stats.messages += 1
+                self._spooled(lambda s: s.host(stamps[-1], host_ns / 1e9))
         elif kind == "log":
             _, level, text, target_s, cycle, host_ns = item
             at_ns = schema.time_ns(target_s)
-            self._mcap.add_message(self._channels[schema.LOG_TOPIC], at_ns,
-                                   schema.log_body(level, cycle, text, target_s, host_ns), at_ns)
+            body = schema.log_body(level, cycle, text, target_s, host_ns)
+            self._mcap.add_message(self._channels[schema.LOG_TOPIC], at_ns, body, at_ns)
             self.stats.messages += 1
+            self._spooled(lambda s: s.other(schema.LOG_TOPIC, at_ns, body))
         elif kind == "json":
             _, topic, target_s, fields, host_ns = item
             at_ns = schema.time_ns(self.last_target_s if target_s is None else target_s)
-            self._mcap.add_message(self._channels[topic], at_ns,
-                                   schema.json_body({**fields, "host_unix_s": host_ns / 1e9}),
-                                   at_ns)
+            body = schema.json_body({**fields, "host_unix_s": host_ns / 1e9})
+            self._mcap.add_message(self._channels[topic], at_ns, body, at_ns)
             self.stats.messages += 1
+            event = str(fields.get("kind", "")) if topic == schema.EVENT_TOPIC else ""
+            self._spooled(lambda s: s.other(topic, at_ns, body, event))
         elif kind == "command":
             _, target_s, command, args, result, error, host_ns = item
             at_ns = schema.time_ns(self.last_target_s if target_s is None else target_s)
-            self._mcap.add_message(self._channels[schema.COMMAND_TOPIC], at_ns,
-                                   schema.command_body(command, args, result, error, host_ns),
-                                   at_ns)
+            body = schema.command_body(command, args, result, error, host_ns)
+            self._mcap.add_message(self._channels[schema.COMMAND_TOPIC], at_ns, body, at_ns)
             self.stats.messages += 1
+            self._spooled(lambda s: s.other(schema.COMMAND_TOPIC, at_ns, body))
         elif kind == "vars":
             self._register(item[1])
+        elif kind == "meta":
+            self._mcap.add_metadata(item[1], item[2])
+            self._metadata[item[1]] = item[2]
+
+    def _spooled(self, call: Callable[[ColumnSpool], None]) -> None:
+        """Feed the cache's spool; one that fails (a full disk) is dropped, not the file."""
+        if self._spool is None:
+            return
+        try:
+            call(self._spool)
+        except OSError:
+            self._spool.discard()
+            self._spool = None
 
     def _own_channels(self) -> None:
         for topic, name, data in ((schema.LOG_TOPIC, "foxglove.Log", schema.LOG_SCHEMA),
@@ -303,3 +340,4 @@ class RecordingWriter:
             self._channels[var.path] = self._mcap.register_channel(
                 topic, schema.MESSAGE_ENCODING, sid, schema.variable_metadata(var))
             self._topics[var.path] = topic
+            self._variables.append(var)
