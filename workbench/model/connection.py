@@ -5,6 +5,8 @@ the frame tap for the protocol log), and with it the target, the introspection s
 plots' acquisition and the commands. Every method returns at once: the request runs on the
 link thread and its outcome comes back as ``done(result, error)``, through the ``deliver``
 hook (by default called on the link thread; the Qt binding moves it to the GUI thread).
+Every command that changes the target is also told to the ``observe_commands`` observers
+once it has run (a recording's ``/workbench/commands`` channel).
 Requests given the same ``key`` coalesce: a pending one is replaced by the newer. Events
 (state changes, a new connection's ``LinkInfo``) go to every subscribed
 ``ConnectionListener``, on the link thread. Callers never see the target: the jobs are built
@@ -39,6 +41,8 @@ from .records import HeadPath, LinkStats, LogLevel, MotionModule, StatusRecord
 
 Done = Callable[[Any, BaseException | None], None]
 Deliver = Callable[[Done, Any, BaseException | None], None]
+# (command, its arguments, what came back, the error): after each command ran, link thread.
+CommandObserver = Callable[[str, dict[str, Any], Any, BaseException | None], None]
 
 
 class ConnectionListener(Protocol):
@@ -64,6 +68,7 @@ class Connection:
         self._deliver: Deliver = deliver or _call
         self._plots_lock = threading.Lock()
         self._plots: Acquisition | None = None
+        self._observers: list[CommandObserver] = []
         self._worker = LinkWorker(self, log, retry_interval=retry_interval,
                                  load_program=load_program, log_frames=log_frames)
         self.log = self._worker.log  # frames, firmware messages, its own events
@@ -124,6 +129,34 @@ class Connection:
     def _submit(self, fn: JobFunction, done: Done | None, key: str | None = None) -> None:
         self._worker.submit(fn, done, key)
 
+    # ----- what was done to the target (a recording's commands) -----
+    def observe_commands(self, observer: CommandObserver) -> None:
+        """Tell ``observer`` of every command that changes the target (writes, parameters,
+        motion, pushes, experiments) once it has run, on the link thread."""
+        self._observers.append(observer)
+
+    def unobserve_commands(self, observer: CommandObserver) -> None:
+        with contextlib.suppress(ValueError):
+            self._observers.remove(observer)
+
+    def _command(self, name: str, args: dict[str, Any], fn: JobFunction, done: Done | None,
+                 key: str | None = None) -> None:
+        def job(info: LinkInfo, target: Any) -> Any:
+            try:
+                result = fn(info, target)
+            except BaseException as exc:
+                self._observed(name, args, None, exc)
+                raise
+            self._observed(name, args, result, None)
+            return result
+
+        self._submit(job, done, key)
+
+    def _observed(self, name: str, args: dict[str, Any], result: Any,
+                  error: BaseException | None) -> None:
+        for observer in list(self._observers):
+            observer(name, args, result, error)
+
     # ----- memory and variables -----
     def read_ranges(self, ranges: Sequence[tuple[int, int]], done: Done | None,
                     key: str | None = None) -> None:
@@ -137,7 +170,8 @@ class Connection:
 
     def write_path(self, path: str, text: str, done: Done | None) -> None:
         """Parse ``text``, write it into ``path``, read it back: ``done`` gets the value."""
-        self._submit(lambda info, target: calls.write_path(info, path, text), done)
+        self._command("write", {"path": path, "text": text},
+                      lambda info, target: calls.write_path(info, path, text), done)
 
     def follow(self, node: Any, done: Done | None, index: int = 0) -> None:
         """Look up on the target what a pointer node points to: ``done`` gets its node."""
@@ -153,21 +187,24 @@ class Connection:
     def set_param(self, key: calls.ParamKey, value: calls.ParamValue,
                   done: Done | None) -> None:
         """Set one parameter by ID or name; ``done`` gets the value the firmware stored."""
-        self._submit(lambda info, target: calls.param_set(target, key, value), done)
+        self._command("param_set", {"key": key, "value": value},
+                      lambda info, target: calls.param_set(target, key, value), done)
 
     def set_params(self, values: Mapping[str, float], done: Done | None) -> None:
         """Set several parameters by name in order; ``done`` gets name -> stored value."""
         wanted = dict(values)
-        self._submit(lambda info, target: calls.param_set_many(target, wanted), done)
+        self._command("params_set", dict(wanted),
+                      lambda info, target: calls.param_set_many(target, wanted), done)
 
     def save_params(self, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.param_save(target), done)
+        self._command("params_save", {}, lambda info, target: calls.param_save(target), done)
 
     def load_params(self, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.param_load(target), done)
+        self._command("params_load", {}, lambda info, target: calls.param_load(target), done)
 
     def default_params(self, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.param_defaults(target), done)
+        self._command("params_defaults", {},
+                      lambda info, target: calls.param_defaults(target), done)
 
     # ----- firmware -----
     def status(self, done: Done | None) -> None:
@@ -184,36 +221,45 @@ class Connection:
     # ----- the humanoid's motion -----
     def select_module(self, module: MotionModule, done: Done | None) -> None:
         """``done`` gets (active, requested) module numbers."""
-        self._submit(lambda info, target: calls.select_module(target, module), done)
+        self._command("select_module", {"module": module},
+                      lambda info, target: calls.select_module(target, module), done)
 
     def walk(self, vx: float, vy: float, vyaw: float, done: Done | None,
              key: str | None = "walk") -> None:
         """``done`` gets the velocity the firmware took (after its clamp)."""
-        self._submit(lambda info, target: calls.walk(target, vx, vy, vyaw), done, key)
+        self._command("walk", {"vx": vx, "vy": vy, "vyaw": vyaw},
+                      lambda info, target: calls.walk(target, vx, vy, vyaw), done, key)
 
     def stop_motion(self, done: Done | None, key: str | None = None) -> None:
-        self._submit(lambda info, target: calls.stop_motion(target), done, key)
+        self._command("stop_motion", {}, lambda info, target: calls.stop_motion(target),
+                      done, key)
 
     def special_actions(self, done: Done | None) -> None:
         """``done`` gets the names of the firmware's built-in actions, in ID order."""
         self._submit(lambda info, target: calls.special_action_names(target), done)
 
     def play_special(self, action: int | str, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.special_action(target, action), done)
+        self._command("special_action", {"action": action},
+                      lambda info, target: calls.special_action(target, action), done)
 
     def head_path(self, path: HeadPath, done: Done | None, pan_deg: float = 0.0,
                   tilt_deg: float = 0.0, time_ms: int = 500) -> None:
-        self._submit(lambda info, target: calls.head_path(target, path, pan_deg, tilt_deg,
-                                                          time_ms), done)
+        self._command("head_path", {"path": path, "pan_deg": pan_deg, "tilt_deg": tilt_deg,
+                                    "time_ms": time_ms},
+                      lambda info, target: calls.head_path(target, path, pan_deg, tilt_deg,
+                                                           time_ms), done)
 
     def set_torque(self, on: bool, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.set_torque(target, on), done)
+        self._command("set_torque", {"on": on},
+                      lambda info, target: calls.set_torque(target, on), done)
 
     def calibrate_gyro(self, done: Done | None, cycles: int = 100) -> None:
-        self._submit(lambda info, target: calls.calibrate_gyro(target, cycles), done)
+        self._command("calibrate_gyro", {"cycles": cycles},
+                      lambda info, target: calls.calibrate_gyro(target, cycles), done)
 
     def emergency_stop(self, done: Done | None) -> None:
-        self._submit(lambda info, target: calls.emergency_stop(target), done)
+        self._command("emergency_stop", {},
+                      lambda info, target: calls.emergency_stop(target), done)
 
     def motion_state(self, done: Done | None) -> None:
         self._submit(lambda info, target: calls.motion_state(target), done)
@@ -221,16 +267,20 @@ class Connection:
     # ----- the simulated body (sim://): what a hand does to a real robot -----
     def push(self, spec: PushSpec, done: Done | None) -> None:
         force = spec.force_n
-        self._submit(lambda info, target: _body(info).push(
-            force, spec.direction_deg, spec.duration_s, rise_s=spec.rise_s), done)
+        self._command("push", {"strength_ns": spec.strength_ns, "force_n": force,
+                               "direction_deg": spec.direction_deg,
+                               "duration_s": spec.duration_s, "rise_s": spec.rise_s},
+                      lambda info, target: _body(info).push(
+                          force, spec.direction_deg, spec.duration_s, rise_s=spec.rise_s), done)
 
     def reset_body(self, done: Done | None) -> None:
         """Put the simulated body back on its feet, standing."""
-        self._submit(lambda info, target: _body(info).reset_standing(), done)
+        self._command("reset_body", {}, lambda info, target: _body(info).reset_standing(),
+                      done)
 
     def lay_body(self, on: str, done: Done | None) -> None:
         """Lay the simulated body on its ``"front"`` or ``"back"``."""
-        self._submit(lambda info, target: _body(info).lay(on), done)
+        self._command("lay_body", {"on": on}, lambda info, target: _body(info).lay(on), done)
 
     # ----- the plots' acquisition -----
     def configure_plots(self, store: SampleStore, specs: Sequence[ChannelSpec],
@@ -311,7 +361,7 @@ class Connection:
             if error is not None:
                 done(None, error)
 
-        self._submit(start, started)
+        self._command("experiment", {"spec": spec, "gains": fixed}, start, started)
 
 
 def _body(info: LinkInfo) -> Any:

@@ -34,8 +34,10 @@ def file_sha256(path: str | Path) -> str:
     return digest.hexdigest()
 
 
-def recording_metadata(session: Session, url: str, mode: str) -> dict[str, dict[str, str]]:
-    """The metadata records of a recording of ``session``'s target at ``url``."""
+def recording_metadata(session: Session, url: str, mode: str, *, parameters: bool = True
+                       ) -> dict[str, dict[str, str]]:
+    """The metadata records of a recording of ``session``'s target at ``url`` (without
+    ``parameters``, no request is sent: the window reads them through its connection)."""
     target: LinkTarget = session.target
     program = session.program
     hello = target.hello
@@ -58,7 +60,7 @@ def recording_metadata(session: Session, url: str, mode: str) -> dict[str, dict[
         "host": socket.gethostname(),
     }
     records = {RECORDING_METADATA: info}
-    params = parameter_values(target)
+    params = parameter_values(target) if parameters else {}
     if params:
         records[PARAMETER_METADATA] = params
     return records

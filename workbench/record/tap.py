@@ -5,7 +5,9 @@ hands every block it stores to a ``RecordingWriter`` too, stamped with the host'
 arrival, so a recording grows as samples come while the rings stay as small as the plots need.
 With streams it also watches each channel's target times: a step longer than the divider's
 period is a sequence gap, samples the firmware took that never arrived, and it is recorded as
-a ``samples_lost`` event, once per stream (the channels of one divider share a stream).
+a ``samples_lost`` event, once per stream (the channels of one divider share a stream):
+``GapWatch`` does that, for it and for the window's recorder. ``TappedStore`` is the window's
+plots' store: a ``SampleStore`` that hands each block to a tap while the Record button is on.
 ``LogTap`` subscribes a recording to the target's LOG messages, stamped in target time from
 the cycle each one carries.
 """
@@ -13,7 +15,7 @@ the cycle each one carries.
 from __future__ import annotations
 
 import time
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import numpy as np
@@ -25,18 +27,18 @@ from workbench.acquire.buffers import SampleStore
 from .writer import RecordingWriter
 
 
-class RecordingStore(SampleStore):
-    """A ``SampleStore`` that records what it stores; see the module docstring."""
+class GapWatch:
+    """Watches each channel's target times for sequence gaps (see the module docstring) and
+    records each as a ``samples_lost`` event; ``lost`` counts the samples, once per stream."""
 
     def __init__(self, writer: RecordingWriter, dividers: dict[str, int], *,
                  segment: int = 0) -> None:
-        super().__init__()
         self.writer = writer
         self.dividers = dividers
         self.period_s = 0.0
         self.streamed = False  # gaps are watched for only in streams (see watch_gaps)
         self.segment = segment
-        self.lost = 0  # samples lost in sequence gaps, counted once per stream
+        self.lost = 0
         self._last: dict[Hashable, float] = {}
         self._gap_at: dict[int, float] = {}  # per divider: where the last gap said ended
 
@@ -45,16 +47,16 @@ class RecordingStore(SampleStore):
         self.period_s = cycle_period_s
         self.streamed = streamed
 
-    def append(self, key: Hashable, t: np.ndarray, v: np.ndarray) -> bool:
-        host_ns = time.time_ns()
-        if not super().append(key, t, v):
-            return False
-        path = str(key)
+    def restart(self, segment: int) -> None:
+        """A new connection: its times start afresh."""
+        self.segment = segment
+        self._last.clear()
+        self._gap_at.clear()
+
+    def seen(self, key: Hashable, t: np.ndarray) -> None:
         if self.streamed and len(t):
-            self._check_gap(path, float(t[0]))
+            self._check_gap(str(key), float(t[0]))
             self._last[key] = float(t[-1])
-        self.writer.samples(path, t, v, host_ns)
-        return True
 
     def _check_gap(self, path: str, first: float) -> None:
         before = self._last.get(path)
@@ -71,6 +73,50 @@ class RecordingStore(SampleStore):
                           after_s=before, before_s=first, divider=divider,
                           text=f"{missing} sample(s) of the stream at divider {divider} "
                                "never arrived (sequence gap)")
+
+
+class RecordingStore(SampleStore):
+    """A ``SampleStore`` that records what it stores; see the module docstring."""
+
+    def __init__(self, writer: RecordingWriter, dividers: dict[str, int], *,
+                 segment: int = 0) -> None:
+        super().__init__()
+        self.writer = writer
+        self.gaps = GapWatch(writer, dividers, segment=segment)
+
+    @property
+    def lost(self) -> int:
+        """Samples lost in sequence gaps, counted once per stream."""
+        return self.gaps.lost
+
+    def watch_gaps(self, cycle_period_s: float, *, streamed: bool) -> None:
+        self.gaps.watch_gaps(cycle_period_s, streamed=streamed)
+
+    def append(self, key: Hashable, t: np.ndarray, v: np.ndarray) -> bool:
+        host_ns = time.time_ns()
+        if not super().append(key, t, v):
+            return False
+        self.gaps.seen(key, t)
+        self.writer.samples(str(key), t, v, host_ns)
+        return True
+
+
+class TappedStore(SampleStore):
+    """A ``SampleStore`` (the window's plots') that hands every block it stores to ``tap``
+    while one is set: ``tap(key, times, values, host_ns)``, on the thread that appended."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tap: Callable[[Hashable, np.ndarray, np.ndarray, int], None] | None = None
+
+    def append(self, key: Hashable, t: np.ndarray, v: np.ndarray) -> bool:
+        host_ns = time.time_ns()
+        if not super().append(key, t, v):
+            return False
+        tap = self.tap
+        if tap is not None:
+            tap(key, t, v, host_ns)
+        return True
 
 
 class LogTap:
