@@ -1,4 +1,5 @@
-"""``workbench gui [URL]``: the desktop window (also what ``workbench`` alone opens, on sim://).
+"""``workbench gui [URL | FILE.mcap]``: the desktop window (also what ``workbench`` alone opens,
+on sim://), or a recording opened offline.
 
 Qt is imported only when the window is started, so the other subcommands work without it.
 Without ``--fresh`` (or ``--session FILE``) the last session comes back: its target (unless a
@@ -26,7 +27,7 @@ def register(subparsers: Any) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("url", nargs="?", help="target: sim:// (default), socket://HOST:PORT, "
-                        "or a serial device")
+                        "or a serial device; or a recording (FILE.mcap) to open offline")
     parser.add_argument("--elf", help="ELF of the running firmware (not needed for sim://)")
     parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
     parser.add_argument("--baud", type=int, help="serial baud rate (default 1000000)")
@@ -59,6 +60,11 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"session file {args.session} does not exist")
     if args.fresh and (args.last or args.session):
         raise UserError("--fresh starts without a session: not with --last or --session")
+    if args.url and args.url.lower().endswith(".mcap"):
+        if not Path(args.url).is_file():
+            raise UserError(f"recording {args.url} does not exist")
+        from workbench.gui.recording.offline_app import run_offline
+        return run_offline(args.url, screenshot=args.screenshot, quit_after=args.quit_after)
     try:
         from workbench.gui.app import GuiOptions
         from workbench.gui.app import run as run_gui

@@ -42,6 +42,7 @@ from .connect_dialog import ConnectDialog, RecentFiles
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
+from .recording import install_recording
 from .robot_view import RobotViewPanel
 from .row_menu import attach_row_menus
 from .status_line import LinkStatusLine
@@ -84,6 +85,7 @@ class MainWindow(WindowSessions, QMainWindow):
         self._build_actions()
         self._build_status_bar()
         attach_row_menus(self)
+        self.recording = install_recording(self)
         self._default_layout = self.saveState()
 
         self.bridge.stateChanged.connect(self._state_changed)
@@ -409,6 +411,7 @@ class MainWindow(WindowSessions, QMainWindow):
         super().closeEvent(event)
 
     def shutdown(self) -> None:
+        self.recording.shutdown()
         self.stats_timer.stop()
         self.robot_view.shutdown()
         self.tuning.shutdown()

@@ -101,6 +101,14 @@ class Recording:
         col = self.segments[segment].get(path) if self.segments else None
         return (np.empty(0), np.empty(0)) if col is None else (col.t, col.v)
 
+    def span(self, segment: int = -1) -> tuple[float, float]:
+        """The first and last sample time of ``segment`` (0, 1 when it has none)."""
+        cols = [c for c in (self.segments[segment].values() if self.segments else ())
+                if len(c.t)]
+        if not cols:
+            return 0.0, 1.0
+        return min(float(c.t[0]) for c in cols), max(float(c.t[-1]) for c in cols)
+
     def store(self, segment: int = -1) -> SampleStore:
         """Segment ``segment`` as a ``SampleStore`` holding every sample of it (its rings
         are the recording's arrays, not copies: the store is for reading)."""

@@ -1,0 +1,131 @@
+"""The Plots dock fed from a recording instead of a live acquisition.
+
+``OfflinePlots`` is the live ``PlotPanel`` (the same plots, XY plots, A/B cursors, statistics,
+legend and exports) whose store holds a whole recording (``Recording.store`` or an overlay of
+two) and never grows: it stays paused, and its timer redraws only when the visible window has
+moved (a pan, a zoom, a scrub of the time slider) or the cursors have, reduced to the plot's
+pixel columns on the recording's arrays in place, so scrubbing a ten-minute recording costs
+what a live frame costs. Arming the trigger searches instead of waiting: the next edge after
+cursor A (or the window's left edge) is brought into view, cursor A on it, and each further
+arming finds the next one. ``cursorMoved`` tells the window where A is (for the values and
+log lines at the cursor).
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Signal
+
+from workbench.acquire.buffers import SampleStore
+from workbench.gui.plots.plot_panel import PlotPanel
+from workbench.gui.plots.plot_view import PlotView
+from workbench.plots.plot_model import PlotState
+
+
+class OfflinePlots(PlotPanel):
+    cursorMoved = Signal(float)  # cursor A's target time
+
+    def __init__(self, store: SampleStore, span: tuple[float, float]) -> None:
+        super().__init__(None)
+        self.store = store
+        self._span = span
+        self.paused = True
+        self.pause_action.setChecked(True)
+        self.pause_action.setEnabled(False)
+        self.history.setEnabled(False)
+        self.trigger_button.setText("Find next edge")
+        self._drawn_window: tuple[object, ...] | None = None
+        self._last_cursor: float | None = None
+        self.status.setText("recording: drag or zoom the plots, move the cursors")
+
+    # ----- what the recording spans -----
+    def set_store(self, store: SampleStore, span: tuple[float, float]) -> None:
+        """Show another store (an overlay) spanning ``span`` (target s)."""
+        self.store = store
+        self._span = span
+        self._drawn_window = None
+        self._redraw_now()
+
+    def span(self) -> tuple[float, float]:
+        return self._span
+
+    def show_range(self, t0: float, t1: float) -> None:
+        for view in self.views:
+            if not view.state.xy:
+                view.setXRange(t0, t1, padding=0)
+                break  # the others are linked
+        self.refresh()
+
+    def show_all(self) -> None:
+        self.show_range(*self.span())
+
+    # ----- the live panel's behaviour, offline -----
+    def set_paused(self, paused: bool) -> None:
+        super().set_paused(True)  # a recording does not run
+
+    def _make_view(self, plot: PlotState) -> PlotView:
+        window = self.visible_window()
+        view = super()._make_view(plot)
+        if not plot.xy:
+            t0, t1 = window if window is not None and window[1] > window[0] else self.span()
+            view.setXRange(t0, t1, padding=0)
+        self._drawn_window = None
+        return view
+
+    def arm_trigger(self, on: bool) -> None:
+        if not on:
+            return
+        self.trigger_button.blockSignals(True)
+        self.trigger_button.setChecked(False)
+        self.trigger_button.blockSignals(False)
+        self.find_next_edge()
+
+    def find_next_edge(self) -> float | None:
+        """Bring the next trigger edge after cursor A (or the window's start) into view;
+        its time, or None (said in the status line) when there is none."""
+        window = self.visible_window() or self.span()
+        cursors = self.cursor_positions() if self.cursors_on else None
+        after = cursors[0] + 1e-9 if cursors is not None else window[0]
+        span = max(window[1] - window[0], 1e-3)
+        end = self.span()[1]
+        capture = self.trigger.capture(self.store, after, end + span, span)
+        if capture is None:
+            self.status.setText(f"no {self.trigger_edge.currentText()} edge through "
+                                f"{self.trigger_level.value():g} on "
+                                f"{self.trigger_channel.currentText()} after {after:.3f} s")
+            return None
+        self.show_range(capture.t0, capture.t1)
+        width = capture.t1 - capture.t0
+        self.set_cursor_positions(capture.hit, capture.hit + 0.25 * width)
+        self.status.setText(f"edge at t = {capture.hit:.4f} s on "
+                            f"{self.trigger_channel.currentText()}")
+        self.message.emit(self.status.text())
+        return capture.hit
+
+    def refresh(self) -> None:
+        """Draw when the window or the cursors moved (nothing else changes offline)."""
+        if not self.views:
+            return
+        window = self.visible_window()
+        if window is None:
+            window = self.span()
+        # What is drawn depends on the window, the store and which plots are on screen (one
+        # that comes into view, a new tab, needs its curves).
+        key = (window, tuple(v.shown() for v in self.views), len(self.views))
+        generation = self.store.generation
+        if key != self._drawn_window or generation != self._drawn_generation:
+            self._drawn_window, self._drawn_generation = key, generation
+            if window[1] > window[0]:
+                self._draw(*window)
+                self._settle_transforms()
+                self._update_readout(*window)
+        cursors = self.cursor_positions() if self.cursors_on else None
+        if cursors is not None and cursors[0] != self._last_cursor:
+            self._last_cursor = cursors[0]
+            self.cursorMoved.emit(cursors[0])
+
+    def _cursor_moved(self, line: object) -> None:
+        super()._cursor_moved(line)
+        cursors = self.cursor_positions()
+        if cursors is not None and cursors[0] != self._last_cursor:
+            self._last_cursor = cursors[0]
+            self.cursorMoved.emit(cursors[0])

@@ -1,0 +1,219 @@
+"""The main window's recording controls: the Record button, its status, opening recordings.
+
+``RecordControl`` owns the window's ``LiveRecorder`` while the *Record* toggle is on: a red dot
+with the elapsed time and the file's size in the status bar, the file named after the moment
+it started in ``directory``. Turning it off closes the file on a thread of its own (the
+columnar cache is assembled then: a long recording takes seconds) and says where it went. A
+full disk ends the recording at once with a message that stays on screen, keeping what was
+written. It also opens recordings offline (File › Open recording…, a ``.mcap`` dropped on the
+window) in ``RecordingWindow``s it keeps.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from PySide6.QtCore import QObject, QTimer, Signal
+from PySide6.QtGui import QAction
+from PySide6.QtWidgets import QFileDialog, QLabel
+
+from workbench.model.recorder import LiveRecorder
+from workbench.record import NotARecording, RecordingError, open_recording
+from workbench.record.tap import TappedStore
+
+from .recording_window import RecordingWindow
+
+if TYPE_CHECKING:
+    from workbench.gui.main_window import MainWindow
+
+POLL_MS = 250
+RECORDINGS_ENV = "WORKBENCH_RECORDINGS"  # where the Record button's files go
+
+
+def default_directory() -> Path:
+    return Path(os.environ.get(RECORDINGS_ENV) or Path.home() / "workbench-recordings")
+
+
+def size_text(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n} B"
+
+
+class RecordControl(QObject):
+    stopped = Signal(str)  # what became of the recording, once its file is closed
+
+    def __init__(self, window: MainWindow) -> None:
+        super().__init__(window)
+        self.window = window
+        self.directory = default_directory()
+        self.recorder: LiveRecorder | None = None
+        self.views: list[RecordingWindow] = []
+        self.last_path: Path | None = None
+        self.last_error: str | None = None
+        self._closing: threading.Thread | None = None
+        self.action = QAction("● Record", window, checkable=True)
+        self.action.setToolTip("record what the plots and the watch list acquire, the log and "
+                               "the commands sent, to an MCAP file")
+        self.action.toggled.connect(self.set_recording)
+        self.status = QLabel("")
+        self.status.setVisible(False)
+        self.open_action = QAction("Open &recording…", window)
+        self.open_action.triggered.connect(self._open_dialog)
+        self.timer = QTimer(self)
+        self.timer.setInterval(POLL_MS)
+        self.timer.timeout.connect(self.poll)
+
+    # ----- recording -----
+    @property
+    def recording(self) -> bool:
+        return self.recorder is not None
+
+    def set_recording(self, on: bool) -> None:
+        if on and self.recorder is None:
+            self.start()
+        elif not on and self.recorder is not None:
+            self.stop()
+
+    def start(self, path: str | Path | None = None) -> Path | None:
+        """Start recording (to ``path``, or a new file in ``directory``); the file, or None
+        (said in the status bar) when it cannot be created."""
+        if self._closing is not None:
+            self._closing.join()  # the previous file is still being closed
+        store = self.window.plots.store
+        if not isinstance(store, TappedStore):
+            raise TypeError("the plots' store cannot be recorded (install_recording first)")
+        if path is None:
+            path = self.directory / time.strftime("run-%Y%m%d-%H%M%S.mcap")
+        path = Path(path)
+        plots = self.window.plots
+        recorder = LiveRecorder(self.window.connection, store, path,
+                                dividers=lambda: {s.path: s.divider
+                                                  for s in plots.state.channel_specs()},
+                                log=self.window.log)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            recorder.start()
+        except OSError as exc:
+            self._set_checked(False)
+            self.window.show_message(f"not recording: {path}: {exc.strerror or exc}")
+            return None
+        self.recorder = recorder
+        self.last_path, self.last_error = path, None
+        self._set_checked(True)
+        self.status.setStyleSheet("color: #c62828; font-weight: bold;")
+        self.status.setVisible(True)
+        self.poll()
+        self.timer.start()
+        self.window.show_message(f"recording to {path}")
+        return path
+
+    def stop(self, *, wait: bool = False) -> None:
+        """Stop recording; the file is closed on a thread (``wait``: here, now)."""
+        recorder, self.recorder = self.recorder, None
+        self.timer.stop()
+        self._set_checked(False)
+        if recorder is None:
+            return
+        self.status.setText(f"● closing {recorder.path.name}…")
+        box: dict[str, Any] = {}
+
+        def close() -> None:
+            try:
+                stats = recorder.stop()
+                box["text"] = (f"recorded {stats.samples} samples "
+                               f"({size_text(stats.bytes_written)}) to {recorder.path}")
+            except RecordingError as exc:
+                box["error"] = str(exc)
+
+        self._closing = threading.Thread(target=close, name="recording-close", daemon=True)
+        self._closing.start()
+        if wait:
+            self._closing.join()
+            self._closed(box)
+            return
+
+        def check() -> None:
+            if self._closing is not None and self._closing.is_alive():
+                QTimer.singleShot(50, check)
+            else:
+                self._closed(box)
+
+        QTimer.singleShot(50, check)
+
+    def _closed(self, box: dict[str, Any]) -> None:
+        self._closing = None
+        error = box.get("error") or self.last_error
+        text = f"recording stopped: {error}" if error else box.get("text", "")
+        self.last_error = error
+        if error:
+            self.status.setStyleSheet("color: white; background: #c62828; padding: 0 4px;")
+            self.status.setText(f"■ {error}")
+            self.window._set_warnings([*self.window.warnings, text])
+        else:
+            self.status.setVisible(False)
+        self.window.show_message(text)
+        self.stopped.emit(text)
+
+    def poll(self) -> None:
+        recorder = self.recorder
+        if recorder is None:
+            return
+        error = recorder.poll()
+        if error is not None:  # a full disk: stop now, say why where it stays seen
+            self.last_error = error
+            self.stop()
+            return
+        seconds = int(recorder.elapsed_s)
+        self.status.setText(f"● REC {seconds // 60:02d}:{seconds % 60:02d}  "
+                            f"{size_text(recorder.bytes_written)}")
+
+    def watch_read(self, entry_ids: list[int]) -> None:
+        """The watch list has just read these entries: record their values."""
+        recorder = self.recorder
+        if recorder is None:
+            return
+        watch = self.window.watch.model.watch
+        entries = [watch.by_id(i) for i in entry_ids]
+        recorder.watch_read([e for e in entries if e is not None])
+
+    def _set_checked(self, on: bool) -> None:
+        self.action.blockSignals(True)
+        self.action.setChecked(on)
+        self.action.blockSignals(False)
+
+    # ----- opening recordings -----
+    def open(self, path: str | Path) -> RecordingWindow | None:
+        """Open a recording in a window of its own; None (said) when it cannot be read."""
+        try:
+            recording = open_recording(path)
+        except (OSError, NotARecording) as exc:
+            self.window.show_message(f"not opened: {exc}")
+            return None
+        view = RecordingWindow(recording)
+        self.views.append(view)
+        view.show()
+        return view
+
+    def _open_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self.window, "Open a recording",
+                                              str(self.directory),
+                                              "MCAP recordings (*.mcap);;All files (*)")
+        if path:
+            self.open(path)
+
+    def shutdown(self) -> None:
+        """The window closes: a recording in progress is closed (and waited for)."""
+        if self.recorder is not None:
+            self.stop(wait=True)
+        elif self._closing is not None:
+            self._closing.join()
+        for view in self.views:
+            view.close()
+        self.views = []
