@@ -3,9 +3,10 @@
 ``OfflinePlots`` is the live ``PlotPanel`` (the same plots, XY plots, A/B cursors, statistics,
 legend and exports) whose store holds a whole recording (``Recording.store`` or an overlay of
 two) and never grows: it stays paused, and its timer redraws only when the visible window has
-moved (a pan, a zoom, a scrub of the time slider) or the cursors have, reduced to the plot's
-pixel columns on the recording's arrays in place, so scrubbing a ten-minute recording costs
-what a live frame costs. Arming the trigger searches instead of waiting: the next edge after
+moved (a pan, a zoom) or the cursors have, reduced to the plot's pixel columns on the
+recording's arrays in place, so scrubbing a ten-minute recording costs what a live frame
+costs; the statistics (between the cursors: up to the whole recording) are worked out a few
+times a second, as live, not once per cursor line moved. Arming the trigger searches instead of waiting: the next edge after
 cursor A (or the window's left edge) is brought into view, cursor A on it, and each further
 arming finds the next one. ``cursorMoved`` tells the window where A is (for the values and
 log lines at the cursor).
@@ -13,10 +14,12 @@ log lines at the cursor).
 
 from __future__ import annotations
 
+import time
+
 from PySide6.QtCore import Signal
 
 from workbench.acquire.buffers import SampleStore
-from workbench.gui.plots.plot_panel import PlotPanel
+from workbench.gui.plots.plot_panel import READOUT_INTERVAL_S, PlotPanel
 from workbench.gui.plots.plot_view import PlotView
 from workbench.plots.plot_model import PlotState
 
@@ -35,6 +38,7 @@ class OfflinePlots(PlotPanel):
         self.trigger_button.setText("Find next edge")
         self._drawn_window: tuple[object, ...] | None = None
         self._last_cursor: float | None = None
+        self._readout_due = False
         self.status.setText("recording: drag or zoom the plots, move the cursors")
 
     # ----- what the recording spans -----
@@ -101,10 +105,22 @@ class OfflinePlots(PlotPanel):
         self.message.emit(self.status.text())
         return capture.hit
 
+    def _update_readout(self, t0: float | None = None, t1: float | None = None) -> None:
+        # Every cursor line of every plot reports its move: the statistics (over as much as
+        # the whole recording) are worked out once, at the next refresh, a few times a second.
+        self._readout_due = True
+
+    def _readout_now(self) -> None:
+        self._readout_due = False
+        self._readout_at = time.monotonic()
+        super()._update_readout()
+
     def refresh(self) -> None:
         """Draw when the window or the cursors moved (nothing else changes offline)."""
         if not self.views:
             return
+        if self._readout_due and time.monotonic() - self._readout_at >= READOUT_INTERVAL_S:
+            self._readout_now()
         window = self.visible_window()
         if window is None:
             window = self.span()
@@ -117,15 +133,13 @@ class OfflinePlots(PlotPanel):
             if window[1] > window[0]:
                 self._draw(*window)
                 self._settle_transforms()
-                self._update_readout(*window)
+                self._readout_due = True
         cursors = self.cursor_positions() if self.cursors_on else None
         if cursors is not None and cursors[0] != self._last_cursor:
             self._last_cursor = cursors[0]
             self.cursorMoved.emit(cursors[0])
 
-    def _cursor_moved(self, line: object) -> None:
-        super()._cursor_moved(line)
-        cursors = self.cursor_positions()
-        if cursors is not None and cursors[0] != self._last_cursor:
-            self._last_cursor = cursors[0]
-            self.cursorMoved.emit(cursors[0])
+    def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
+        if t0 is None and (window := self.visible_window()) is not None:
+            t0, t1 = window
+        return super().readout_rows(t0, t1)

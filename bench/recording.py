@@ -1,0 +1,254 @@
+"""Recording benchmark: a 10-minute, 32-channel, 1 kHz recording written, opened, scrubbed.
+
+*Write*: ``RecordingWriter`` takes 32 channels at 1 kHz in blocks of 10 ms (as stream records
+arrive) as fast as it can, one MCAP message per sample plus its columnar cache; printed as
+messages per second against the 32,000 a second the live rate needs. *Open*: from
+``open_recording`` to the offline window's four plots of eight curves all drawn, through the
+cache (``run.mcap.columns.npz``); the baseline, in the same run, is ``numpy.load`` of the same
+samples from one plain ``.npy`` file, and the raw read of the MCAP file's bytes is printed too.
+*Cold open*: the same through the MCAP file alone (no cache), on a shorter recording written
+the same way (the full one would take minutes: that is why the cache exists), as messages per
+second. *Scrub*: frames per second while the 10 s window sweeps the recording (each frame:
+the window moved, cursor A on its middle, every plot decimated and repainted, the values and
+log at the cursor updated), and while only the cursor moves with the whole recording in view;
+the baseline is the live plot panel's own frame over the same curves and the same moving
+window (what its timer draws when samples come in), in the same run.
+
+    QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/recording.py [--minutes 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+import numpy as np
+from PySide6.QtCore import QEvent, QObject
+from PySide6.QtWidgets import QApplication, QMainWindow
+
+from workbench.gui.plots.plot_panel import PlotPanel
+from workbench.gui.recording import RecordingWindow
+from workbench.gui.recording.offline_plots import OfflinePlots
+from workbench.record import RecordingWriter, Variable, open_recording
+from workbench.record.columns import cache_path
+from workbench.record.reader import add_column
+
+CHANNELS = 32
+RATE_HZ = 1000
+BLOCK = 10  # samples per stream record
+OPEN_GOAL_S = 2.0
+SCRUB_GOAL_FPS = 30.0
+SPAN_S = 10.0
+
+
+def write(path: Path, seconds: float) -> tuple[float, int]:
+    """Write the recording; (seconds it took, messages)."""
+    names = [f"robot.ch{i:02d}" for i in range(CHANNELS)]
+    writer = RecordingWriter(path, metadata={"workbench.recording": {"url": "bench"}})
+    writer.add_variables([Variable(n, "float") for n in names])
+    writer.event("segment", 0.0, segment=0)
+    freq = 0.5 + 0.1 * np.arange(CHANNELS)[:, None]
+    started = time.perf_counter()
+    blocks = round(seconds * RATE_HZ / BLOCK)
+    for b in range(blocks):
+        t = (b * BLOCK + np.arange(BLOCK)) / RATE_HZ
+        values = np.sin(2 * np.pi * freq * t) + 0.01 * np.arange(CHANNELS)[:, None]
+        for i, name in enumerate(names):
+            writer.samples(name, t, values[i])
+        if b % 100 == 99:
+            writer.sync(60)  # back-pressure: never more than a second of data queued
+        if b % 3000 == 2999:
+            writer.command("push", float(t[-1]), args={"strength_ns": 8.0})
+            writer.log(1, f"block {b + 1}", float(t[-1]), None)
+    stats = writer.close()
+    assert stats.dropped == 0, f"{stats.dropped} samples dropped"
+    return time.perf_counter() - started, stats.messages
+
+
+def settle(app: QApplication) -> None:
+    for _ in range(3):
+        app.processEvents()
+
+
+def all_drawn(window: RecordingWindow) -> bool:
+    for view in window.plots.views:
+        for item in view.items.values():
+            x, _ = item.getData()
+            if x is None or not len(x):
+                return False
+    return True
+
+
+def open_window(app: QApplication, path: Path) -> tuple[float, RecordingWindow]:
+    started = time.perf_counter()
+    recording = open_recording(path)
+    window = RecordingWindow(recording, paths=[])
+    window.resize(1600, 1000)
+    window.show()
+    names = list(recording.variables)
+    for k in range(4):
+        window.plots.add_plot(names[8 * k: 8 * k + 8])
+    window.plots.show_all()
+    while not all_drawn(window):
+        app.processEvents()
+    for view in window.plots.views:
+        view.viewport().repaint()
+    return time.perf_counter() - started, window
+
+
+def baseline_npy(path: Path, recording_path: Path) -> float:
+    """``numpy.load`` of the same samples (one time array and 32 value arrays) from .npy."""
+    rec = open_recording(recording_path)
+    columns = list(rec.segments[0].values())
+    np.save(path, np.stack([columns[0].t, *[c.v for c in columns]]), allow_pickle=False)
+    del rec, columns
+    started = time.perf_counter()
+    np.load(path, allow_pickle=False)
+    return time.perf_counter() - started
+
+
+def raw_read(path: Path) -> float:
+    started = time.perf_counter()
+    with open(path, "rb") as handle:
+        while handle.read(1 << 24):
+            pass
+    return time.perf_counter() - started
+
+
+class Paints(QObject):
+    """Counts the paint events of the plots' viewports: a frame is one that painted them."""
+
+    def __init__(self, window: RecordingWindow) -> None:
+        super().__init__()
+        self.count = 0
+        for view in window.plots.views:
+            view.viewport().installEventFilter(self)
+
+    def eventFilter(self, _watched: QObject, event: QEvent) -> bool:
+        if event.type() == QEvent.Type.Paint:
+            self.count += 1
+        return False
+
+
+def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], None],
+           count: int) -> float:
+    """Frames per second of ``count`` frames: ``step(k)``, the panel's refresh, and the
+    event processing that paints every plot (checked: each frame painted all of them)."""
+    paints = Paints(window)
+    plots = len(window.plots.views)
+    started = time.perf_counter()
+    for k in range(count):
+        before = paints.count
+        step(k)
+        if isinstance(window.plots, OfflinePlots):
+            window.plots.refresh()
+        app.processEvents()
+        assert paints.count - before >= plots, "a frame did not paint every plot"
+    return count / (time.perf_counter() - started)
+
+
+def live_frames(app: QApplication, window: RecordingWindow, stride: float, count: int
+                ) -> float:
+    """The baseline: the live ``PlotPanel`` drawing the same curves as its timer does when
+    new samples came in (its window moved by ``stride``), in a window of the same size."""
+    panel = PlotPanel(None)
+    for key in window.plots.store.keys():  # noqa: SIM118 - a SampleStore, not a dict
+        add_column(panel.store, str(key), *window.plots.store.view(key))
+    host = QMainWindow()
+    host.setCentralWidget(panel)
+    host.resize(window.plots.size())
+    host.show()
+    for view in window.plots.views:
+        panel.add_plot([c.path for c in view.state.curves])
+    settle(app)
+    start = window.plots.span()[0]
+
+    class Live:  # what the frames' checker counts: this panel's plots
+        plots = panel
+
+    def step(k: int) -> None:
+        a = start + k * stride
+        panel._draw(a, a + SPAN_S)
+        panel.views[0].setXRange(a, a + SPAN_S, padding=0)
+        panel._settle_transforms()
+
+    fps = frames(app, Live, step, count)  # type: ignore[arg-type]
+    panel.shutdown()
+    host.close()
+    return fps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--cold-seconds", type=float, default=20.0,
+                        help="length of the recording opened without a cache")
+    parser.add_argument("--frames", type=int, default=120)
+    parser.add_argument("--dir", help="where to write (default: a temporary directory)")
+    args = parser.parse_args()
+    app = QApplication.instance() or QApplication([])
+    with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
+        out = Path(tmp) / "bench.mcap"
+        seconds = args.minutes * 60
+        took, messages = write(out, seconds)
+        rate = messages / took
+        live = rate / (CHANNELS * RATE_HZ)
+        print(f"write: {args.minutes:g} min x {CHANNELS} ch x {RATE_HZ} Hz = {messages:,} "
+              f"messages in {took:.1f} s: {rate:,.0f} messages/s = x{live:.2f} the live rate; "
+              f"{out.stat().st_size / 1e6:.0f} MB MCAP + "
+              f"{cache_path(out).stat().st_size / 1e6:.0f} MB cache")
+
+        raw = raw_read(out)
+        npy = baseline_npy(Path(tmp) / "baseline.npy", out)
+        opened, window = open_window(app, out)
+        print(f"open (cache) to 4 plots x 8 curves drawn: {opened:.2f} s (goal {OPEN_GOAL_S:g} s)"
+              f"; baseline numpy.load of the same samples: {npy:.2f} s -> x{opened / npy:.1f};"
+              f" raw read of the MCAP file: {raw:.2f} s")
+
+        t0, t1 = window.plots.span()
+        window.plots.show_range(t0, t0 + SPAN_S)
+        settle(app)
+        stride = (t1 - t0 - SPAN_S) / args.frames
+        live_fps = live_frames(app, window, stride, args.frames)
+
+        def sweep(k: int) -> None:
+            a = t0 + k * stride
+            window.plots.show_range(a, a + SPAN_S)
+            window.plots.set_cursor_positions(a + SPAN_S / 2, a + SPAN_S * 0.75)
+
+        sweeping = frames(app, window, sweep, args.frames)
+        window.plots.show_all()
+        settle(app)
+
+        def cursor(k: int) -> None:
+            a = t0 + (k + 0.5) * (t1 - t0) / args.frames
+            window.plots.set_cursor_positions(a, t1)
+
+        cursoring = frames(app, window, cursor, args.frames)
+        print(f"scrub, {SPAN_S:g} s window sweeping: {sweeping:.0f} frames/s (goal "
+              f"{SCRUB_GOAL_FPS:g}); cursor only, whole recording in view: {cursoring:.0f} "
+              f"frames/s; baseline, the live plot panel's frame (the same 4 x 8 curves, the "
+              f"same window moving): {live_fps:.0f} frames/s -> x{sweeping / live_fps:.2f} / "
+              f"x{cursoring / live_fps:.2f}")
+        window.close()
+
+        cold = Path(tmp) / "cold.mcap"
+        write(cold, args.cold_seconds)
+        cache_path(cold).unlink()
+        started = time.perf_counter()
+        rec = open_recording(cold, cache=False)
+        took = time.perf_counter() - started
+        print(f"cold open without the cache ({args.cold_seconds:g} s recording, "
+              f"{rec.messages:,} messages): {took:.2f} s = {rec.messages / took:,.0f} "
+              f"messages/s; at that rate the {args.minutes:g}-minute one would take "
+              f"{messages / (rec.messages / took):.0f} s")
+
+
+if __name__ == "__main__":
+    main()
