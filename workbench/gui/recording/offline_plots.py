@@ -6,10 +6,10 @@ two) and never grows: it stays paused, and its timer redraws only when the visib
 moved (a pan, a zoom) or the cursors have, reduced to the plot's pixel columns on the
 recording's arrays in place, so scrubbing a ten-minute recording costs what a live frame
 costs; the statistics (between the cursors: up to the whole recording) are worked out a few
-times a second, as live, not once per cursor line moved. Arming the trigger searches instead of waiting: the next edge after
-cursor A (or the window's left edge) is brought into view, cursor A on it, and each further
-arming finds the next one. ``cursorMoved`` tells the window where A is (for the values and
-log lines at the cursor).
+times a second, as live, not once per cursor line moved. Arming the trigger searches instead
+of waiting: the next edge after cursor A (or the window's left edge) is brought into view,
+cursor A on it, and each further arming finds the next one. ``cursorMoved`` tells the
+window where A is (for the values and log lines at the cursor).
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ class OfflinePlots(PlotPanel):
         self._drawn_window: tuple[object, ...] | None = None
         self._last_cursor: float | None = None
         self._readout_due = False
+        self.last_edge: float | None = None  # where the last search found an edge
         self.status.setText("recording: drag or zoom the plots, move the cursors")
 
     # ----- what the recording spans -----
@@ -97,6 +98,7 @@ class OfflinePlots(PlotPanel):
                                 f"{self.trigger_level.value():g} on "
                                 f"{self.trigger_channel.currentText()} after {after:.3f} s")
             return None
+        self.last_edge = capture.hit
         self.show_range(capture.t0, capture.t1)
         width = capture.t1 - capture.t0
         self.set_cursor_positions(capture.hit, capture.hit + 0.25 * width)
