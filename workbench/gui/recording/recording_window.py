@@ -111,8 +111,9 @@ class RecordingWindow(QMainWindow):
         self.tree.setDragEnabled(True)
         self.tree.setDragDropMode(QAbstractItemView.DragDropMode.DragOnly)
         self.tree.itemDoubleClicked.connect(self._double_clicked)
-        self.tree.setColumnWidth(0, 230)
-        self.tree.setColumnWidth(1, 90)
+        self.tree.setColumnWidth(0, 200)
+        self.tree.setColumnWidth(1, 80)
+        self.tree.setColumnWidth(2, 40)
         self.log_label = QLabel("log at A")
         self.log_list = QListWidget()
         self.log_list.setStyleSheet("font-family: monospace; font-size: 9pt;")
@@ -130,6 +131,8 @@ class RecordingWindow(QMainWindow):
             dock.setObjectName(f"dock-recording-{name}")
             dock.setWidget(widget)
             self.addDockWidget(area, dock)
+            if name == "variables":  # the values at A in view, beside the names
+                self.resizeDocks([dock], [380], Qt.Orientation.Horizontal)
         self.plots.cursorMoved.connect(self.at_cursor)
         self.plots.message.connect(lambda text: self.statusBar().showMessage(text, 8000))
 
