@@ -9,7 +9,8 @@ is recorded by target-side streaming (``--poll`` forces host polling) with the f
 cycle counter as time base: the stepped variable, the gyro rates, every controller's P, I, D
 and output, the joint targets, and on ``sim://`` the ground truth; ``--record PATH`` replaces
 the default channels. Prints the metrics of the stepped channel and the tilt (``--all``: of
-every channel); ``--json`` prints the run's summary and metrics, ``--csv FILE`` the samples.
+every channel); ``--json`` prints the run's summary and metrics, ``--csv FILE`` the samples,
+``--mcap FILE`` saves the run as a recording (``workbench gui FILE`` opens it).
 """
 
 from __future__ import annotations
@@ -21,9 +22,12 @@ from typing import Any
 from firmware_bridge.api import LinkTarget
 from firmware_bridge.sim.robot import SimRobot
 from workbench.acquire.session import Session
+from workbench.record import RecordingError
+from workbench.record.metadata import recording_metadata
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
 from workbench.tuning.experiments import TILT, PushSpec, Run, StepSpec, write_csv
+from workbench.tuning.run_records import save_run
 
 from .cmd_read import add_target_arguments, open_session
 from .common import UserError, print_json
@@ -51,6 +55,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--all", action="store_true", help="print every channel's metrics")
     parser.add_argument("--json", action="store_true", help="print summary and metrics as JSON")
     parser.add_argument("--csv", metavar="FILE", help="write the recorded samples as CSV")
+    parser.add_argument("--mcap", metavar="FILE",
+                        help="save the run as a recording (opens offline in the window)")
     parser.set_defaults(func=run)
 
 
@@ -81,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
         found: list[ctl.Controller] = []
         if target.params is not None:
             found = ctl.discover(target.params.list())
+        # The target's facts and the parameters as they are before the run changes any.
+        metadata = recording_metadata(session, args.url, "experiment") if args.mcap else None
         try:
             result = live.run_live(spec, target, session, record=args.record,
                                    controllers=found, robot=robot,
@@ -91,6 +99,11 @@ def run(args: argparse.Namespace) -> int:
             raise KeyboardInterrupt from None
     if args.csv:
         write_csv([result], args.csv)
+    if args.mcap:
+        try:
+            save_run(result, args.mcap, metadata=metadata)
+        except (OSError, RecordingError) as exc:
+            raise UserError(f"{args.mcap}: {exc}") from None
     if args.json:
         print_json(result.as_json())
         return 0
