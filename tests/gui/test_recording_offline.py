@@ -7,6 +7,8 @@ zero until a push at 3.0 s (4.0 s in the second one), then falls; a log line as 
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -59,13 +61,14 @@ def test_a_recording_opens_offline_with_the_live_panels_tools(qtbot, tmp_path: P
     assert plots.cursors_on
     # Cursors on the fall: values in the tree and statistics between them.
     plots.set_cursor_positions(3.5, 5.0)
-    qtbot.waitUntil(lambda: win.value_rows()["attitude_state.pitch"] != "")
     expected = rec.segments[0]["attitude_state.pitch"]
     at = float(expected.v[np.searchsorted(expected.t, 3.5, "right") - 1])
-    assert win.value_rows()["attitude_state.pitch"] == f"{at:.6g}"
+    qtbot.waitUntil(lambda: win.value_rows()["attitude_state.pitch"] == f"{at:.6g}")
+    qtbot.waitUntil(lambda: "attitude_state.pitch" in plots.readout.text())
     rows = plots.readout_rows()
-    assert any("attitude_state.pitch" in row and "Δt" in row for row in rows) or \
-        any("attitude_state.pitch" in row for row in rows)
+    pitch_row = next(row for row in rows if "attitude_state.pitch" in row)
+    between = expected.v[(expected.t >= 3.5) & (expected.t <= 5.0)]
+    assert pitch_row.split()[1:3] == [f"{between.min():.4g}", f"{between.max():.4g}"]
     # The log line at the cursor: the push is before it, the "fallen" line too (3.4 s).
     assert win.log_list.currentItem() is not None
     assert "fallen" in win.log_list.currentItem().text()
@@ -77,10 +80,11 @@ def test_a_recording_opens_offline_with_the_live_panels_tools(qtbot, tmp_path: P
     plots.trigger_level.setValue(0.5)
     plots.trigger_button.setChecked(True)  # arming searches offline
     assert not plots.trigger_button.isChecked()
-    hit = plots._last_cursor
+    hit = plots.last_edge
     assert hit is not None and 3.0 < hit < 3.4
     window = plots.visible_window()
     assert window is not None and window[0] <= hit <= window[1]
+    assert plots.cursor_positions()[0] == hit
     assert plots.find_next_edge() is None  # no second edge: said, nothing moved
     assert "no rising edge" in plots.status.text()
     # Scrubbing: a moved window is redrawn from the recording.
@@ -142,3 +146,18 @@ def test_a_dropped_recording_opens_in_the_window(qtbot, window, tmp_path: Path) 
     assert opened.recording.path == path and opened.plots.views
     assert window.recording.open(tmp_path / "missing.mcap") is None
     assert "not opened" in window.statusBar().currentMessage()
+
+
+def test_workbench_gui_opens_a_recording_file(tmp_path: Path) -> None:
+    path = fall(tmp_path / "cli.mcap")
+    shot = tmp_path / "shot.png"
+    result = subprocess.run([sys.executable, "-m", "workbench.cli", "gui", str(path),
+                             "--screenshot", str(shot), "--quit-after", "1.5"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert shot.stat().st_size > 10_000
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not an mcap file at all")
+    result = subprocess.run([sys.executable, "-m", "workbench.cli", "gui", str(bad)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "not an MCAP file" in result.stderr

@@ -5,11 +5,12 @@ legend and exports) whose store holds a whole recording (``Recording.store`` or 
 two) and never grows: it stays paused, and its timer redraws only when the visible window has
 moved (a pan, a zoom) or the cursors have, reduced to the plot's pixel columns on the
 recording's arrays in place, so scrubbing a ten-minute recording costs what a live frame
-costs; the statistics (between the cursors: up to the whole recording) are worked out a few
-times a second, as live, not once per cursor line moved. Arming the trigger searches instead
-of waiting: the next edge after cursor A (or the window's left edge) is brought into view,
-cursor A on it, and each further arming finds the next one. ``cursorMoved`` tells the
-window where A is (for the values and log lines at the cursor).
+costs; the statistics (between the cursors: up to the whole recording) are worked out when
+the scrubbing rests (and once a second while it goes on), not once per cursor line moved.
+Arming the trigger searches instead of waiting: the next edge after cursor A (or the window's
+left edge) is brought into view, cursor A on it, and each further arming finds the next one.
+``cursorMoved`` tells the window where A is (for the values and log lines at the cursor), 20
+times a second at most.
 """
 
 from __future__ import annotations
@@ -19,9 +20,13 @@ import time
 from PySide6.QtCore import Signal
 
 from workbench.acquire.buffers import SampleStore
-from workbench.gui.plots.plot_panel import READOUT_INTERVAL_S, PlotPanel
+from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.gui.plots.plot_view import PlotView
 from workbench.plots.plot_model import PlotState
+
+REST_S = 0.15  # the scrubbing has stopped for this long: statistics now
+BUSY_READOUT_S = 1.0  # and while it goes on, once a second
+CURSOR_INTERVAL_S = 0.05  # the values and log at cursor A: 20 times a second at most
 
 
 class OfflinePlots(PlotPanel):
@@ -39,6 +44,8 @@ class OfflinePlots(PlotPanel):
         self._drawn_window: tuple[object, ...] | None = None
         self._last_cursor: float | None = None
         self._readout_due = False
+        self._moved_at = 0.0
+        self._cursor_told_at = 0.0
         self.last_edge: float | None = None  # where the last search found an edge
         self.status.setText("recording: drag or zoom the plots, move the cursors")
 
@@ -109,8 +116,18 @@ class OfflinePlots(PlotPanel):
 
     def _update_readout(self, t0: float | None = None, t1: float | None = None) -> None:
         # Every cursor line of every plot reports its move: the statistics (over as much as
-        # the whole recording) are worked out once, at the next refresh, a few times a second.
+        # the whole recording: tens of ms) are worked out at a refresh once the scrubbing
+        # rests, and once a second while it goes on.
         self._readout_due = True
+        self._moved_at = time.monotonic()
+
+    def set_cursor_positions(self, a: float, b: float) -> None:
+        if not self.cursors_on:
+            self.set_cursors(True)
+        for view in self.views:
+            view.place_cursors([a, b], quiet=True)  # the refresh says where they went
+        self._keep_cursor_fractions()
+        self._update_readout()
 
     def _readout_now(self) -> None:
         self._readout_due = False
@@ -121,7 +138,9 @@ class OfflinePlots(PlotPanel):
         """Draw when the window or the cursors moved (nothing else changes offline)."""
         if not self.views:
             return
-        if self._readout_due and time.monotonic() - self._readout_at >= READOUT_INTERVAL_S:
+        now = time.monotonic()
+        if self._readout_due and (now - self._moved_at >= REST_S
+                                  or now - self._readout_at >= BUSY_READOUT_S):
             self._readout_now()
         window = self.visible_window()
         if window is None:
@@ -135,10 +154,11 @@ class OfflinePlots(PlotPanel):
             if window[1] > window[0]:
                 self._draw(*window)
                 self._settle_transforms()
-                self._readout_due = True
+                self._update_readout()
         cursors = self.cursor_positions() if self.cursors_on else None
-        if cursors is not None and cursors[0] != self._last_cursor:
-            self._last_cursor = cursors[0]
+        if cursors is not None and cursors[0] != self._last_cursor and \
+                now - self._cursor_told_at >= CURSOR_INTERVAL_S:
+            self._last_cursor, self._cursor_told_at = cursors[0], now
             self.cursorMoved.emit(cursors[0])
 
     def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
