@@ -135,6 +135,12 @@ class LiveRecorder:
         return writer.stats.bytes_written if writer is not None else 0
 
     @property
+    def dropped(self) -> int:
+        """Samples that came faster than the writer could take them (said in the file)."""
+        writer = self.writer
+        return writer.stats.dropped if writer is not None else 0
+
+    @property
     def error(self) -> str | None:
         writer = self.writer
         return writer.error if writer is not None else None

@@ -128,7 +128,9 @@ class RecordControl(QObject):
             try:
                 stats = recorder.stop()
                 box["text"] = (f"recorded {stats.samples} samples "
-                               f"({size_text(stats.bytes_written)}) to {recorder.path}")
+                               f"({size_text(stats.bytes_written)}) to {recorder.path}"
+                               + (f"; {stats.dropped} came too fast and were not written"
+                                  if stats.dropped else ""))
             except RecordingError as exc:
                 box["error"] = str(exc)
 
@@ -171,8 +173,10 @@ class RecordControl(QObject):
             self.stop()
             return
         seconds = int(recorder.elapsed_s)
+        dropped = recorder.dropped
         self.status.setText(f"● REC {seconds // 60:02d}:{seconds % 60:02d}  "
-                            f"{size_text(recorder.bytes_written)}")
+                            f"{size_text(recorder.bytes_written)}"
+                            + (f"  {dropped} samples not written (too fast)" if dropped else ""))
 
     def watch_read(self, entry_ids: list[int]) -> None:
         """The watch list has just read these entries: record their values."""
