@@ -12,9 +12,11 @@ import numpy as np
 
 from workbench.record import open_recording
 from workbench.record.overlay import find_mark, marks
-from workbench.tuning import simrun
+from workbench.tuning import autotune, cost, simrun
+from workbench.tuning.executors import open_executor
 from workbench.tuning.experiments import PushSpec
 from workbench.tuning.run_records import save_run
+from workbench.tuning.search import tunable_gains
 
 
 def test_a_push_run_saved_reads_back_as_the_run(tmp_path: Path) -> None:
@@ -47,3 +49,22 @@ def test_workbench_experiment_saves_its_run_with_mcap(sim_url: str, tmp_path: Pa
     assert "truth.tilt_deg" in rec.variables and len(rec.column("truth.tilt_deg", 0)[0]) > 100
     assert rec.metadata["workbench.recording"]["url"] == sim_url
     assert "core.log_level" in rec.parameters
+
+
+def test_an_auto_tune_records_every_run_of_every_evaluation(tmp_path: Path) -> None:
+    _, gains = tunable_gains(["ankle_pitch"])
+    kwargs = {"budget": 2, "seed": 1, "training": cost.TRAINING[:1],
+              "holdout": cost.HOLDOUT[:1], "optimizer": "nelder-mead"}
+    here = autotune.tune(gains, record_dir=tmp_path / "here", **kwargs)
+    with open_executor(2) as pool:
+        there = autotune.tune(gains, executor=pool, record_dir=tmp_path / "pool", **kwargs)
+    assert there.history == here.history
+    for folder in ("here", "pool"):
+        names = sorted(p.name for p in (tmp_path / folder).glob("*.mcap"))
+        # Two training evaluations, then the defaults and the tuned gains on the held-out push.
+        assert [n.split("-")[0] for n in names] == ["batch002", "batch002", "eval", "eval"]
+        assert names[2].startswith("eval-0001-01-") and names[3].startswith("eval-0002-01-")
+    rec = open_recording(next((tmp_path / "pool").glob("eval-0001-*.mcap")))
+    assert rec.commands[0].kind == "push"
+    gains_used = json.loads(rec.metadata["workbench.run"]["gains"])
+    assert set(gains_used) >= {g.name for g in gains}

@@ -10,13 +10,16 @@ asked) over the training pushes, its evaluations on a local pool of ``--workers`
 of the defaults and of the tuned gains on the training and on the held-out pushes, then the
 tuned gains. ``--json`` prints one object with ``default_cost``, ``tuned_cost``,
 ``default_holdout_cost``, ``tuned_holdout_cost`` and ``gains``. ``--save NAME`` stores the
-tuned gains as a gain set. The cost is documented in docs/tuning.md.
+tuned gains as a gain set; ``--record DIR`` saves every run of every evaluation there as a
+recording (``workbench gui FILE`` opens one; two overlay at their push). The cost is
+documented in docs/tuning.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from firmware_bridge.native import NativeBuildMissing
 from firmware_bridge.sim.library import SimLibraryError
@@ -46,6 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                         help="evaluate on this Dask cluster instead (needs distributed)")
     parser.add_argument("--save", metavar="NAME", help="store the tuned gains as a gain set")
+    parser.add_argument("--record", metavar="DIR",
+                        help="save every evaluation's runs as recordings (MCAP) in DIR")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
@@ -72,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         optimizer = args.optimizer or ("cma" if len(gains) >= 2 else "nelder-mead")
         with open_executor(args.workers, args.scheduler) as executor:
             result = autotune.tune(gains, budget=args.budget, seed=args.seed, progress=show,
-                                   executor=executor, optimizer=optimizer)
+                                   executor=executor, optimizer=optimizer,
+                                   record_dir=Path(args.record) if args.record else None)
         if not args.json:
             print(file=sys.stderr)
     except (KeyError, ValueError) as exc:

@@ -33,6 +33,7 @@ from . import cost as costs
 from .controllers import Gain
 from .executors import evaluate_task
 from .experiments import PushSpec
+from .run_records import RunSaver
 from .simrun import Cancelled, CancelToken
 
 OPTIMIZERS = ("cma", "nelder-mead")
@@ -97,6 +98,8 @@ class Evaluator:
         self.cancel = cancel
         self.progress = progress
         self.history: list[float] = []
+        self.record_dir: Path | None = None  # each evaluation's runs saved here, if set
+        self._batches = 0
         self.best_cost = float("inf")
         self.best_gains = dict(start)
         self.t0 = time.perf_counter()
@@ -126,14 +129,21 @@ class Evaluator:
 
     def _evaluate(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
                   ) -> Iterator[float]:
+        self._batches += 1
+        first = len(self.history) + 1
+        names = [f"eval-{first + i:04d}" if specs is self.training
+                 else f"batch{self._batches:03d}-{i + 1}" for i in range(len(todo))]
+        record = None if self.record_dir is None else str(self.record_dir)
         if self.executor is None:
-            for c in todo:
+            for c, name in zip(todo, names, strict=True):
+                saver = RunSaver(record, name) if record is not None else None
                 yield costs.evaluate(c, specs, seed=self.seed, library_path=self.library_path,
-                                     cancel=self.cancel).cost
+                                     cancel=self.cancel, on_run=saver).cost
             return
         path = None if self.library_path is None else str(self.library_path)
-        futures: list[Any] = [self.executor.submit(evaluate_task, c, specs, self.seed, path)
-                                 for c in todo]
+        futures: list[Any] = [self.executor.submit(evaluate_task, c, specs, self.seed, path,
+                                                   record, name)
+                              for c, name in zip(todo, names, strict=True)]
         try:
             for future in futures:
                 yield float(self._result(future).cost)
@@ -168,8 +178,11 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
          holdout: Sequence[PushSpec] | None = costs.HOLDOUT,
          progress: Callable[[Progress], None] | None = None,
          cancel: CancelToken | None = None, library_path: Path | None = None,
-         executor: Executor | None = None, optimizer: str = "nelder-mead") -> TuneResult:
-    """Search ``gains`` (from ``start``, default their registered defaults)."""
+         executor: Executor | None = None, optimizer: str = "nelder-mead",
+         record_dir: Path | None = None) -> TuneResult:
+    """Search ``gains`` (from ``start``, default their registered defaults); with
+    ``record_dir`` every run of every evaluation is saved there as a recording
+    (``eval-NNNN-K-….mcap`` on the training pushes, ``batchNNN-…`` on the held-out ones)."""
     if not gains:
         raise ValueError("nothing to tune: no gains chosen")
     if budget < 1:
@@ -184,6 +197,7 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
     start_gains = {n: float(v) for n, v in zip(names, x0, strict=True)}
     ev = Evaluator(names, start_gains, budget, seed, training, executor, library_path, cancel,
                    progress)
+    ev.record_dir = record_dir
     cancelled = False
     try:
         if optimizer == "cma":

@@ -25,6 +25,7 @@ from typing import Any
 
 from . import cost as costs
 from .experiments import PushSpec
+from .run_records import RunSaver
 
 CONNECT_TIMEOUT_S = 15
 
@@ -42,10 +43,14 @@ class InlineExecutor(Executor):
 
 
 def evaluate_task(gains: Mapping[str, float], disturbances: Sequence[PushSpec], seed: int,
-                  library_path: str | None) -> costs.Evaluation:
-    """One cost evaluation, wherever it runs (a picklable, module-level entry point)."""
+                  library_path: str | None, record_dir: str | None = None,
+                  prefix: str = "eval") -> costs.Evaluation:
+    """One cost evaluation, wherever it runs (a picklable, module-level entry point); with
+    ``record_dir`` each of its runs is saved there as a recording named after ``prefix``."""
     path = Path(library_path) if library_path is not None else None
-    return costs.evaluate(dict(gains), tuple(disturbances), seed=seed, library_path=path)
+    saver = RunSaver(record_dir, prefix) if record_dir is not None else None
+    return costs.evaluate(dict(gains), tuple(disturbances), seed=seed, library_path=path,
+                          on_run=saver)
 
 
 def default_workers() -> int:

@@ -5,11 +5,14 @@ the window like any recording: each recorded channel on the run's time base (sec
 run's start, taken from the firmware's cycle counter), the push or step as a command at the
 moment it was applied (what two runs are aligned at), a fall as an event, and the run's spec,
 gains and summary as the ``workbench.run`` metadata beside the target's (``metadata``).
+``RunSaver`` saves every run of an auto-tune evaluation (``workbench tune --record DIR``), as
+the ``on_run`` of ``cost.evaluate``, in whichever process the evaluation runs.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import asdict
 from pathlib import Path
 
@@ -54,3 +57,18 @@ def save_run(run: Run, path: str | Path, *,
         writer.event("fell", run.fall_time_s, segment=0, text="the robot fell")
     writer.close()
     return path
+
+
+class RunSaver:
+    """Saves each run it is handed as ``DIR/PREFIX-K-LABEL.mcap`` (K from 1)."""
+
+    def __init__(self, directory: str | Path, prefix: str) -> None:
+        self.directory = Path(directory)
+        self.prefix = prefix
+        self.saved: list[Path] = []
+
+    def __call__(self, run: Run) -> None:
+        self.directory.mkdir(parents=True, exist_ok=True)
+        slug = re.sub(r"[^A-Za-z0-9.+-]+", "_", run.label).strip("_")[:60]
+        path = self.directory / f"{self.prefix}-{len(self.saved) + 1:02d}-{slug}.mcap"
+        self.saved.append(save_run(run, path))
