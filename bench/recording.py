@@ -184,6 +184,15 @@ def live_frames(app: QApplication, window: RecordingWindow, stride: float, count
     return fps
 
 
+def report_write(out: Path, minutes: float, took: float, messages: int) -> None:
+    rate = messages / took
+    live = rate / (CHANNELS * RATE_HZ)
+    print(f"write: {minutes:g} min x {CHANNELS} ch x {RATE_HZ} Hz = {messages:,} "
+          f"messages in {took:.1f} s: {rate:,.0f} messages/s = x{live:.2f} the live rate; "
+          f"{out.stat().st_size / 1e6:.0f} MB MCAP + "
+          f"{cache_path(out).stat().st_size / 1e6:.0f} MB cache")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--minutes", type=float, default=10.0)
@@ -191,18 +200,20 @@ def main() -> None:
                         help="length of the recording opened without a cache")
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--dir", help="where to write (default: a temporary directory)")
+    parser.add_argument("--keep", metavar="FILE",
+                        help="write the recording to FILE and keep it; if FILE is there "
+                             "already, open it instead of writing another")
     args = parser.parse_args()
     app = QApplication.instance() or QApplication([])
     with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
-        out = Path(tmp) / "bench.mcap"
+        out = Path(args.keep) if args.keep else Path(tmp) / "bench.mcap"
         seconds = args.minutes * 60
-        took, messages = write(out, seconds)
-        rate = messages / took
-        live = rate / (CHANNELS * RATE_HZ)
-        print(f"write: {args.minutes:g} min x {CHANNELS} ch x {RATE_HZ} Hz = {messages:,} "
-              f"messages in {took:.1f} s: {rate:,.0f} messages/s = x{live:.2f} the live rate; "
-              f"{out.stat().st_size / 1e6:.0f} MB MCAP + "
-              f"{cache_path(out).stat().st_size / 1e6:.0f} MB cache")
+        if out.is_file():
+            messages = open_recording(out).messages
+            print(f"write: not measured, {out} ({messages:,} messages) reused")
+        else:
+            took, messages = write(out, seconds)
+            report_write(out, args.minutes, took, messages)
 
         raw = raw_read(out)
         npy = baseline_npy(Path(tmp) / "baseline.npy", out)
