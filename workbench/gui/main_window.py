@@ -49,6 +49,7 @@ from .edit_menu import add_edit_menu
 from .link_bridge import LinkBridge
 from .log_dock import LogPanel
 from .params_dock import ParamsPanel
+from .recording import install_recording
 from .robot_view import RobotViewPanel
 from .row_menu import attach_row_menus
 from .status_line import LinkStatusLine
@@ -102,6 +103,7 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         self._build_status_bar()
         attach_row_menus(self)
         self.edit_menu = add_edit_menu(self)
+        self.recording = install_recording(self)
         self._default_layout = self.saveState(LAYOUT_VERSION)
 
         self.bridge.stateChanged.connect(self._state_changed)
@@ -250,7 +252,7 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         # The link's actions share the menu bar's row with the emergency stop: on a 768-pixel
         # screen a toolbar row of its own is height the plots need.
         corner = self.menu_corner = QWidget()  # held: the menu bar does not own it
-        row = QHBoxLayout(corner)
+        row = self._link_row = QHBoxLayout(corner)
         row.setContentsMargins(0, 0, 4, 0)
         row.setSpacing(6)
         for button in link_buttons:
@@ -395,6 +397,15 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         self._set_target_text(f"  {info.url} — {name}  ELF {elf}")
         self.target_label.setToolTip(f"{info.url} — {name}\nELF {info.elf_path or '–'}")
 
+    def add_link_action(self, action: QAction) -> QToolButton:
+        """A button for ``action`` in the menu bar's row, after the link's own (Record)."""
+        button = QToolButton()
+        button.setDefaultAction(action)
+        button.setAutoRaise(True)
+        self._link_row.insertWidget(self._link_row.indexOf(self.target_label), button)
+        self.menuBar().setCornerWidget(self.menu_corner, Qt.Corner.TopRightCorner)
+        return button
+
     def _set_target_text(self, text: str) -> None:
         self.target_label.setText(text)
         # The menu bar sizes its corner only when the corner is set: set it again, so the
@@ -440,6 +451,7 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         super().closeEvent(event)
 
     def shutdown(self) -> None:
+        self.recording.shutdown()
         self.stats_timer.stop()
         self.robot_view.shutdown()
         self.tuning.shutdown()
