@@ -222,7 +222,7 @@ class RequestEngine:
         with self._send_lock:
             with self._lock:
                 if self._dead is not None:
-                    raise self._dead
+                    raise self._dead_error()
                 seq = self._tx_seq
                 self._tx_seq = (seq + 1) & 0xFF
                 key = (pending.cmd, seq)
@@ -260,7 +260,7 @@ class RequestEngine:
                         rtt = time.monotonic() - pending.sent_at
                         break
                     if pending.error is not None:
-                        raise pending.error
+                        raise self._dead_error()
                     if pending.resend:
                         pending.resend = False
                         if error_resends == 0:
@@ -395,7 +395,15 @@ class RequestEngine:
             for pending in self._pending.values():
                 pending.error = self._dead
                 pending.cond.notify_all()
-            return self._dead
+            return self._dead_error()
+
+    def _dead_error(self) -> LinkError:
+        """A fresh copy of the link's end for each caller: one instance raised in several
+        threads (or twice in one chain) shares its traceback, cause and context, so a chain
+        loses the first notice of the loss (Python leaves a re-raised instance's context)."""
+        dead = self._dead
+        assert dead is not None
+        return type(dead)(*dead.args)
 
     # --- life cycle --------------------------------------------------------------------
 

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from wait_support import wait_for
 
-from firmware_bridge.errors import LinkError, TargetError
+from firmware_bridge.errors import LinkError, RequestTimeout, TargetError
 from firmware_bridge.links import open_link
 from firmware_bridge.native import POSIX_EXECUTABLE, POSIX_MAP
 from firmware_bridge.protocol import Command
@@ -26,6 +27,7 @@ from firmware_bridge.stream import StreamLimits
 from firmware_bridge.target import Target
 from workbench.acquire.acquisition import Acquisition, ChannelSpec
 from workbench.acquire.buffers import SampleStore
+from workbench.acquire.recording import Recording
 from workbench.acquire.session import Session
 from workbench.introspect.program import Program
 from workbench.tuning import controllers as ctl
@@ -227,10 +229,40 @@ def posix(posix_firmware, native_file) -> Iterator[tuple[Target, Session]]:
         yield target, Session(program, target)
 
 
-def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
+class _Timed:
+    """What a pulse's timing is judged by: each write's counter reads (``live._write``) and
+    each recorded block's arrival on the host's clock (``Recording._on_block``)."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.writes: list[tuple[int, int]] = []  # (cycle read before the write, window)
+        self.blocks: list[tuple[float, float]] = []  # (arrival, newest sample's target time)
+        write, on_block = live._write, Recording._on_block
+
+        def timed_write(stepper, value, clock, events, brackets) -> float:
+            stamp = write(stepper, value, clock, events, brackets)
+            self.writes.append((round(stamp / clock.period_s), brackets[-1]))
+            return stamp
+
+        def timed_block(recording, group, times, values) -> None:
+            self.blocks.append((time.monotonic(), float(times[-1])))
+            on_block(recording, group, times, values)
+
+        monkeypatch.setattr(live, "_write", timed_write)
+        monkeypatch.setattr(Recording, "_on_block", timed_block)
+
+    def arrival(self, stamp_s: float) -> float:
+        """How long after the firmware's cycle at ``stamp_s`` the first block reaching it
+        arrived, beyond the quickest delivery of the run (in s): the host's measured delay."""
+        quickest = min(at - newest for at, newest in self.blocks)
+        return next(at for at, newest in self.blocks if newest >= stamp_s - 1e-9) - (
+            stamp_s + quickest)
+
+
+def test_steps_on_the_posix_firmware_over_tcp(posix, monkeypatch) -> None:
     target, session = posix
     assert target.url.startswith("socket://")
     found = ctl.discover(target.params.list())
+    timed = _Timed(monkeypatch)
     pulse = live.run_live(StepSpec(OFFSET, 10.0, 0.2, 0.2, 0.8), target, session,
                           controllers=found)
     assert_streamed_on_cycles(pulse)
@@ -238,8 +270,18 @@ def test_steps_on_the_posix_firmware_over_tcp(posix) -> None:
     assert_metrics_match(pulse, OFFSET)
     v = pulse.channels[OFFSET]
     assert v.max() == 10.0 and v[-1] == 0.0
-    # About 20 cycles high (0.2 s); host timing may stretch it by a few cycles, not shrink it.
-    assert 20 <= int((v == 10.0).sum()) <= 26
+    # 20 cycles high (0.2 s) at least, counted from the cycle the first write had surely
+    # landed by; host timing may stretch it, never shrink it. By how much is measured, not
+    # guessed (a loaded host hears of the 20th cycle late): the end write was asked for within
+    # its own round trips (its window) and two cycles of hearing that the 0.2 s were over,
+    # and the firmware held the value exactly between the writes.
+    high = int((v == 10.0).sum())
+    (up, up_window), (down, down_window) = timed.writes
+    due = up + up_window + 20
+    assert down >= due and high >= 20
+    heard = timed.arrival(due * 0.01)
+    assert down - due <= heard / 0.01 + down_window + 2, (high, timed.writes, heard)
+    assert down - up - up_window - 1 <= high <= down - up + down_window + 1, (high, timed.writes)
 
     step = live.run_live(StepSpec(LIMIT, -0.05, None, 0.2, 0.8), target, session,
                          record=[LIMIT_VAR])
@@ -308,6 +350,11 @@ def test_a_firmware_killed_during_an_experiment_ends_it_at_once(posix_firmware,
     error = box.get("error")
     # The change could not be taken back, and the user hears it ...
     assert isinstance(error, TargetError) and "was NOT restored to 0" in str(error)
-    # ... after the recording noticed the lost link itself, not a stall seconds later.
+    # ... after the run noticed the lost link itself, not a stall seconds later: the first
+    # notice is the recording's ("lost during the recording") or, when the kill lands while
+    # the step's write brackets it with counter reads, that request's ("link lost"); a stall
+    # would be a TargetError ("no stream samples"), a silent firmware a RequestTimeout.
     first = error.__cause__.__context__ if error.__cause__ is not None else None
-    assert isinstance(first, LinkError) and "lost during the recording" in str(first), first
+    assert isinstance(first, LinkError) and not isinstance(first, RequestTimeout), repr(first)
+    assert ("lost during the recording" in str(first)
+            or "link lost: read failed" in str(first)), first
