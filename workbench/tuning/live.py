@@ -147,7 +147,10 @@ def run_live(spec: Spec, target: LinkTarget, session: Session | None, *,
             recorder.wait_until(start_s + spec.at_s)
             event_s = _write(stepper, stepper.base + spec.amplitude, clock, events, brackets)
             if spec.duration_s is not None:
-                recorder.wait_until(event_s + spec.duration_s)
+                # Held from the counter read after the write, when it had surely landed: a
+                # slow round trip stretches the pulse, never shortens it.
+                landed_s = event_s + (brackets[-1] * period_s if brackets else 0.0)
+                recorder.wait_until(landed_s + spec.duration_s)
                 _write(stepper, stepper.base, clock, events, brackets)
                 stepper.changed = False
         recorder.wait_until(start_s + spec.seconds)
