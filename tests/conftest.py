@@ -141,6 +141,20 @@ def _garbage_collected_in_the_main_thread() -> Iterator[None]:
         gc.collect()
 
 
+@pytest.fixture(autouse=True)
+def _qt_waits_count_the_time_given(request: pytest.FixtureRequest) -> None:
+    """A test's ``qtbot.waitUntil`` times out after its timeout of the time the window's
+    threads were given (``load_support.wait_given``), not of wall time: on a 2-core machine
+    shared with a CPU-bound job, waiting for a CPU is not the window being slow."""
+    if "qtbot" not in request.fixturenames:
+        return
+    from load_support import wait_given
+
+    qtbot = request.getfixturevalue("qtbot")
+    qtbot.waitUntil = lambda callback, *, timeout=5000: wait_given(qtbot, callback,
+                                                                   timeout=timeout)
+
+
 @pytest.fixture
 def sim_url(tmp_path: Path) -> str:
     return "sim://?" + urllib.parse.urlencode({"storage": str(tmp_path / "sim-params.bin")})

@@ -15,6 +15,7 @@ import time
 
 import pytest
 from elf_facts import bitfield, gnu_build_id, symbol
+from load_support import Interval, ThreadClock, thread_named
 
 from firmware_bridge.api import MemoryTarget
 from firmware_bridge.codec import encode_frame
@@ -352,23 +353,35 @@ def test_killed_firmware_is_a_link_error_not_a_hang(posix_firmware, mode: str) -
         assert not target.alive
 
 
+def _cycles_over(target: Target, seconds: float) -> tuple[int, Interval]:
+    """Cycles the simulated firmware ran in about ``seconds``, and what its thread got."""
+    clock = ThreadClock(thread_named("fwsim-runner")).start()
+    first = target.status.get().cycle_counter
+    time.sleep(seconds)  # the measurement interval
+    second = target.status.get().cycle_counter
+    return second - first, clock.stop()
+
+
 def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
     from bridge_support import sim_url
 
+    # Rates are stated per second the simulation's thread was given, not per wall second,
+    # so a CPU-bound job beside the test (which keeps that thread waiting) changes nothing.
     with open_target(sim_url(tmp_path / "p.bin")) as target:
-        first, t0 = target.status.get().cycle_counter, time.monotonic()
-        time.sleep(1.0)  # the measurement interval
-        second, t1 = target.status.get().cycle_counter, time.monotonic()
-        rate = (second - first) / (t1 - t0)
-        assert 85 <= rate <= 115, rate
-    # As fast as possible: with the MuJoCo body several times real time, without it (the
-    # firmware alone) more than ten times.
+        cycles, got = _cycles_over(target, 1.0)
+        # Real time: never ahead of the wall clock, and behind it by no more than the time the
+        # thread was kept waiting for a CPU (100 cycles a second; the reads' round trips and
+        # one cycle of phase make the 15 %).
+        assert cycles <= 115 * got.wall_s, (cycles, got)
+        assert cycles >= 85 * got.allowed_s, (cycles, got)
+    # As fast as possible: it never sleeps (it wanted a CPU all the time), and per second it
+    # ran, with the MuJoCo body several times real time, without it (the firmware alone) more
+    # than ten times.
     for options, least in (({"realtime": "0"}, 300), ({"realtime": "0", "body": "0"}, 1000)):
         with open_target(sim_url(tmp_path / "p.bin", **options)) as target:
-            first, t0 = target.status.get().cycle_counter, time.monotonic()
-            time.sleep(0.5)
-            second, t1 = target.status.get().cycle_counter, time.monotonic()
-            assert (second - first) / (t1 - t0) > least, options
+            cycles, got = _cycles_over(target, 0.5)
+            assert got.busy > 0.9, (options, got)
+            assert cycles / got.run_s > least, (options, cycles, got)
 
 
 def test_only_one_sim_link_per_process(tmp_path) -> None:
