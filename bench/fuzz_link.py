@@ -1,18 +1,22 @@
 """Reliability suite: corrupted frames, mutated ELF and map files, kill-and-restart under capture.
 
-Three parts, each reported as tried / clean error / crash / hang / wrong:
+Four parts, each reported as tried / clean error / crash / hang / wrong:
 
 * ``bench/fuzz_frames.py``: corrupted frames over TCP into the POSIX firmware (the ASan build
   with ``--asan-build DIR``, e.g. one configured with ``-fsanitize=address`` into ``build-asan``);
 * ``bench/fuzz_files.py``: mutated ELF and map files through the ``Program`` loader in-process
   and a few through ``workbench vars`` as a subprocess;
 * ``bench/fuzz_restart.py``: the firmware killed and restarted under ``workbench capture``,
-  which must notice each loss, reconnect and exit non-zero with the gaps marked.
+  which must notice each loss, reconnect and exit non-zero with the gaps marked;
+* ``bench/fuzz_relink.py``: the same under the window's link (the headless ``Connection``),
+  whose plots and watch must resume after each reconnect, within a bound derived from the
+  run's own reconnect times, leaving no thread or file descriptor behind.
 
 Run: ``PYTHONPATH=. .venv/bin/python bench/fuzz_link.py [--quick] [--asan-build DIR]``
 (``FIRMWARE_BRIDGE_NATIVE`` as for the tests). The full run sends 100,000 frames, 1,000 mutated
-files and 100 kill-restarts; ``--quick`` a few percent of that. Exit status 1 when any part has
-a crash, a hang or a wrong result; the inputs that caused them are printed.
+files and 100 kill-restarts under each of a capture and the link; ``--quick`` a few percent
+of that. Exit status 1 when any part has a crash, a hang or a wrong result; the inputs that
+caused them are printed, and the link's reconnect figures.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ sys.path.insert(0, str(REPO / "bench"))
 
 from fuzz_files import fuzz_files  # noqa: E402
 from fuzz_frames import Tally, fuzz_frames  # noqa: E402
+from fuzz_relink import kill_restart_link  # noqa: E402
 from fuzz_restart import kill_restart  # noqa: E402
 
 from firmware_bridge.native import POSIX_EXECUTABLE, native_path  # noqa: E402
@@ -100,18 +105,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--asan-build", type=Path,
                         help="a firmware build directory whose native/humanoid_posix to fuzz")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--only", choices=("frames", "files", "restarts"), action="append")
+    parser.add_argument("--only", choices=("frames", "files", "restarts", "relinks"),
+                        action="append")
     args = parser.parse_args(argv)
     sizes = QUICK if args.quick else FULL
     elf = native_path(POSIX_EXECUTABLE)
     map_path = elf.with_name(elf.name + ".map")
     fuzzed = (args.asan_build / "native" / POSIX_EXECUTABLE) if args.asan_build else elf
-    parts = args.only or ["frames", "files", "restarts"]
+    parts = args.only or ["frames", "files", "restarts", "relinks"]
+    figures = None
     tallies: list[Tally] = []
     with tempfile.TemporaryDirectory(prefix="fuzz-link-") as tmp:
         work = Path(tmp)
         frames_dir, restart_dir, files_dir = work / "frames", work / "restarts", work / "files"
-        for d in (frames_dir, restart_dir, files_dir):
+        relink_dir = work / "relinks"
+        for d in (frames_dir, restart_dir, files_dir, relink_dir):
             d.mkdir()
         try:
             if "frames" in parts:
@@ -128,6 +136,12 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"restarts: {sizes['restarts']} kills under capture", flush=True)
                 tallies.append(kill_restart(starter, elf, sizes["restarts"], restart_dir))
                 starter.stop_all()
+            if "relinks" in parts:
+                starter = Starter(elf, relink_dir)
+                print(f"relinks: {sizes['restarts']} kills under the window's link", flush=True)
+                tally, figures = kill_restart_link(starter, elf, map_path, sizes["restarts"])
+                tallies.append(tally)
+                starter.stop_all()
         except KeyboardInterrupt:
             return 130
     print()
@@ -135,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
         print(tally.line())
         for example in tally.examples:
             print(f"    {example[:2000]}")
+    if figures is not None:
+        print(figures.line())
     return 0 if all(t.ok for t in tallies) else 1
 
 
