@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import socket
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -86,6 +87,17 @@ class _Pending:
         self.error: LinkError | None = None
         self.resend = False
         self.sent_at = 0.0
+
+def _available(sock: socket.socket) -> bytes:
+    """What a socket holds now, without waiting. pyserial's socket:// ``in_waiting`` says 1
+    for "something", so the loop alone would read a byte per turn (two selects and a recv
+    each: a 48-channel stream at 100 Hz took a third of a core, and a loaded host fell
+    seconds behind it, its replies too). An end of file is left to the next ``read``."""
+    try:
+        return sock.recv(65536, socket.MSG_DONTWAIT)
+    except (BlockingIOError, InterruptedError):
+        return b""
+
 
 class RequestEngine:
     """Requests and messages over one open port; see the module docstring. Thread-safe."""
@@ -311,10 +323,13 @@ class RequestEngine:
 
     def _read_loop(self) -> None:
         port = self._port
+        sock = getattr(port, "_socket", None)  # pyserial's socket:// port
         while not self._closing:
             try:
                 waiting = port.in_waiting
                 data = port.read(max(1, min(waiting, 65536)))
+                if data and sock is not None:
+                    data += _available(sock)
             except Exception as exc:  # any failure of the port ends the link, loudly
                 if not self._closing:
                     self._fail(f"link lost: {exc or type(exc).__name__}")
