@@ -16,6 +16,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from load_support import WINDOW_THREADS, ThreadClock
 from wait_support import wait_for
 
 from firmware_bridge.errors import LinkError, RequestTimeout, TargetError
@@ -29,6 +30,7 @@ from workbench.acquire.acquisition import Acquisition, ChannelSpec
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.recording import Recording
 from workbench.acquire.session import Session
+from workbench.acquire.timebase import cycle_period_s
 from workbench.introspect.program import Program
 from workbench.tuning import controllers as ctl
 from workbench.tuning import live
@@ -85,6 +87,40 @@ def streams_in_use(target: Target) -> int:
     return sum(1 for s in limits.streams if s.state != 0)
 
 
+class _Timed:
+    """What a write's timing is judged by: each write's counter reads (``live._write``), the
+    time the threads serving it were kept waiting for a CPU meanwhile, and each recorded
+    block's arrival on the host's clock (``Recording._on_block``)."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.writes: list[tuple[int, int]] = []  # (cycle read before the write, window)
+        self.kept_s: list[float] = []  # per write: their waits for a CPU, summed
+        self.blocks: list[tuple[float, float]] = []  # (arrival, newest sample's target time)
+        write, on_block = live._write, Recording._on_block
+
+        def timed_write(stepper, value, clock, events, brackets) -> float:
+            serving = [t for t in threading.enumerate() if t.name in WINDOW_THREADS]
+            threads = ThreadClock(threading.current_thread(), *serving).start()
+            stamp = write(stepper, value, clock, events, brackets)
+            self.kept_s.append(threads.stop().waited_total_s)
+            self.writes.append((round(stamp / clock.period_s), brackets[-1]))
+            return stamp
+
+        def timed_block(recording, group, times, values) -> None:
+            self.blocks.append((time.monotonic(), float(times[-1])))
+            on_block(recording, group, times, values)
+
+        monkeypatch.setattr(live, "_write", timed_write)
+        monkeypatch.setattr(Recording, "_on_block", timed_block)
+
+    def arrival(self, stamp_s: float) -> float:
+        """How long after the firmware's cycle at ``stamp_s`` the first block reaching it
+        arrived, beyond the quickest delivery of the run (in s): the host's measured delay."""
+        quickest = min(at - newest for at, newest in self.blocks)
+        return next(at for at, newest in self.blocks if newest >= stamp_s - 1e-9) - (
+            stamp_s + quickest)
+
+
 # ----- sim:// -----------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -96,8 +132,9 @@ def sim(native_file) -> Iterator[tuple[Target, Session, object]]:
     target.close()
 
 
-def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
+def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim, monkeypatch) -> None:
     target, session, robot = sim
+    timed = _Timed(monkeypatch)
     found = ctl.discover(target.params.list())
     # A plot already streams a variable on the same target: it must keep every sample.
     store = SampleStore()
@@ -120,7 +157,11 @@ def test_step_and_pulse_on_sim_match_their_recorded_arrays(sim) -> None:
     assert_streamed_on_cycles(step)
     v = step.channels[OFFSET]
     assert np.all(v[step.t < step.event_s] == 0.0) and v[-1] == 10.0
-    assert step.summary["write_window_cycles"] <= 2  # the write took at most two cycles
+    # The write took at most two cycles, and one more for each cycle its threads (this one,
+    # the link's reader, the simulated robot's: a request passes through each in turn) were
+    # kept from a CPU meanwhile.
+    assert step.summary["write_window_cycles"] <= 2 + math.ceil(timed.kept_s[0] / 0.01), (
+        step.summary, timed.kept_s)
     assert_metrics_match(step, OFFSET, step=10.0)
     assert_metrics_match(step, PRESENT)
     assert_metrics_match(step, TILT, band=2.0)
@@ -155,19 +196,30 @@ def test_plots_rebuilt_during_an_experiment_leave_its_stream_alone(sim) -> None:
     plots[0].reconfigure(specs)
     rebuilt: list[int] = []
 
+    def rebuild_once() -> int:
+        plots[-1].stop()
+        plots.append(Acquisition(session, SampleStore(), mode="stream"))
+        plots[-1].reconfigure(specs)
+        return streams_in_use(target)
+
+    # Four rebuilds must land inside the experiment: it records for three times as long as
+    # four took here just now, in the target's time (1.2 s at least), so a loaded machine
+    # that slows the rebuilds lengthens the run instead of ending it under them.
+    first = target.status.get().cycle_counter
+    assert [rebuild_once() for _ in range(4)] == [2, 2, 2, 2]  # the plots' two, no other
+    took_s = (target.status.get().cycle_counter - first) * cycle_period_s(target)
+    seconds = max(1.2, 3 * took_s)
+
     def rebuild() -> None:
         # The experiment's own stream is the third one running.
         wait_for(lambda: streams_in_use(target) == 3, "the experiment's stream", 10.0)
         for _ in range(4):
-            plots[-1].stop()
-            plots.append(Acquisition(session, SampleStore(), mode="stream"))
-            plots[-1].reconfigure(specs)
-            rebuilt.append(streams_in_use(target))
+            rebuilt.append(rebuild_once())
 
     worker = threading.Thread(target=rebuild)
     worker.start()
     try:
-        run = live.run_live(StepSpec(OFFSET, 10.0, None, 0.3, 1.2), target, session,
+        run = live.run_live(StepSpec(OFFSET, 10.0, None, 0.3, seconds), target, session,
                             controllers=ctl.discover(target.params.list()), robot=robot)
     finally:
         worker.join()
@@ -227,35 +279,6 @@ def posix(posix_firmware, native_file) -> Iterator[tuple[Target, Session]]:
     program = Program.load(native_file(POSIX_EXECUTABLE), native_file(POSIX_MAP))
     with open_target(firmware.url) as target:
         yield target, Session(program, target)
-
-
-class _Timed:
-    """What a pulse's timing is judged by: each write's counter reads (``live._write``) and
-    each recorded block's arrival on the host's clock (``Recording._on_block``)."""
-
-    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
-        self.writes: list[tuple[int, int]] = []  # (cycle read before the write, window)
-        self.blocks: list[tuple[float, float]] = []  # (arrival, newest sample's target time)
-        write, on_block = live._write, Recording._on_block
-
-        def timed_write(stepper, value, clock, events, brackets) -> float:
-            stamp = write(stepper, value, clock, events, brackets)
-            self.writes.append((round(stamp / clock.period_s), brackets[-1]))
-            return stamp
-
-        def timed_block(recording, group, times, values) -> None:
-            self.blocks.append((time.monotonic(), float(times[-1])))
-            on_block(recording, group, times, values)
-
-        monkeypatch.setattr(live, "_write", timed_write)
-        monkeypatch.setattr(Recording, "_on_block", timed_block)
-
-    def arrival(self, stamp_s: float) -> float:
-        """How long after the firmware's cycle at ``stamp_s`` the first block reaching it
-        arrived, beyond the quickest delivery of the run (in s): the host's measured delay."""
-        quickest = min(at - newest for at, newest in self.blocks)
-        return next(at for at, newest in self.blocks if newest >= stamp_s - 1e-9) - (
-            stamp_s + quickest)
 
 
 def test_steps_on_the_posix_firmware_over_tcp(posix, monkeypatch) -> None:

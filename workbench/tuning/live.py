@@ -3,15 +3,16 @@
 ``run_live(spec, target, session)`` runs a ``StepSpec`` on any live target (the in-process
 ``sim://``, the POSIX firmware over TCP, a serial board, a ``gdb://`` memory-only target): the
 stepped parameter or variable (``steppers``) goes to ``base + amplitude`` at ``at_s`` and, for a
-pulse, back after ``duration_s``; it is restored to ``base`` when the run ends, also on an
-error or a cancel. Every check happens before the first write, so a refused run changes
-nothing. The chosen channels are recorded by ``workbench.acquire.recording.Recording``: on a
-stream of their own beside the plots' streams, or polled with the cycle counter in the same
-READ_MANY when the target cannot stream. Samples carry the firmware's cycle counter; the write's
-event time is the counter read just before the write (the write lands after that cycle, so the
-first sample that can show it is the next). A ``PushSpec`` runs on a ``sim://`` target's body,
-whose ground truth ``truth.TruthSampler`` samples once per control cycle and pushes at exactly
-its cycle. The ``Run`` gets its metrics from ``compute_metrics``.
+pulse, back after ``duration_s`` from the cycle the first write had surely landed by (the recording
+runs on past ``seconds`` when the end came late); it is restored to ``base`` when the run ends, also
+on an error or a cancel. Every check happens before the first write, so a refused run changes
+nothing. The chosen channels are recorded by ``workbench.acquire.recording.Recording``: on a stream
+of their own beside the plots' streams, or polled with the cycle counter in the same READ_MANY when
+the target cannot stream. Samples carry the firmware's cycle counter; the write's event time is the
+counter read just before the write (the write lands after that cycle, so the first sample that can
+show it is the next). A ``PushSpec`` runs on a ``sim://`` target's body, whose ground truth
+``truth.TruthSampler`` samples once per control cycle and pushes at exactly its cycle. The ``Run``
+gets its metrics from ``compute_metrics``.
 """
 
 from __future__ import annotations
@@ -136,6 +137,7 @@ def run_live(spec: Spec, target: LinkTarget, session: Session | None, *,
         if truth is not None:
             truth.install()
         start_s = recorder.start()
+        end_s = start_s + spec.seconds
         if isinstance(spec, PushSpec):
             assert truth is not None
             truth.schedule(spec, round((start_s + spec.at_s) / period_s))
@@ -151,9 +153,12 @@ def run_live(spec: Spec, target: LinkTarget, session: Session | None, *,
                 # slow round trip stretches the pulse, never shortens it.
                 landed_s = event_s + (brackets[-1] * period_s if brackets else 0.0)
                 recorder.wait_until(landed_s + spec.duration_s)
-                _write(stepper, stepper.base, clock, events, brackets)
+                back_s = _write(stepper, stepper.base, clock, events, brackets)
                 stepper.changed = False
-        recorder.wait_until(start_s + spec.seconds)
+                # A late end (a loaded host) is still recorded: the run goes on to the cycle
+                # after the end write had surely landed.
+                end_s = max(end_s, back_s + ((brackets[-1] if brackets else 0) + 1) * period_s)
+        recorder.wait_until(end_s)
     finally:
         try:
             recorder.stop()  # first: the restore below is not part of the recording
@@ -172,7 +177,7 @@ def run_live(spec: Spec, target: LinkTarget, session: Session | None, *,
                     with contextlib.suppress(TargetError):
                         motion.stop()
     return _assemble(spec, label, dict(gains), recorder, truth, stepper, events, brackets,
-                     start_s, start_s + spec.seconds, event_s, period_s, clock)
+                     start_s, end_s, event_s, period_s, clock)
 
 
 def _write(stepper: Stepper, value: float, clock: TargetClock, events: list[tuple[float, float]],
