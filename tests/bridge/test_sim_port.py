@@ -7,6 +7,7 @@ import time
 import pytest
 import serial
 from bridge_support import sim_url
+from load_support import ThreadClock, thread_named
 
 import firmware_bridge  # noqa: F401  (registers sim://)
 from firmware_bridge.codec import FrameDecoder, encode_frame
@@ -65,8 +66,13 @@ def test_default_storage_is_a_per_user_state_file(tmp_path, monkeypatch) -> None
 
 def test_speed_option_scales_virtual_time(tmp_path) -> None:
     with open_target(sim_url(tmp_path / "p.bin", speed="3")) as target:
-        first, t0 = target.status.get().cycle_counter, time.monotonic()
+        clock = ThreadClock(thread_named("fwsim-runner")).start()
+        first = target.status.get().cycle_counter
         time.sleep(0.5)  # the measurement interval
-        second, t1 = target.status.get().cycle_counter, time.monotonic()
-    rate = (second - first) / (t1 - t0)
-    assert 250 <= rate <= 350, rate
+        second = target.status.get().cycle_counter
+        got = clock.stop()
+    # Three times real time: never faster, and slower only by the time the simulation's
+    # thread was kept waiting for a CPU (a job beside the test), as in test_end_to_end.
+    cycles = second - first
+    assert cycles <= 350 * got.wall_s, (cycles, got)
+    assert cycles >= 250 * got.allowed_s, (cycles, got)
