@@ -200,7 +200,8 @@ void robot_servos_output(void)
     if (!started) {
         /* Here rather than at init: the stored parameters are loaded after init. */
         started = 1;
-        if (torque_at_start) {
+        /* Not over an emergency stop the PC sent before this first cycle ran. */
+        if (torque_at_start && !fw_flags.estop) {
             fw_flags.torque_on = 1;
         }
     }
