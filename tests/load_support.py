@@ -37,7 +37,8 @@ def thread_named(name: str) -> threading.Thread:
 class Interval:
     wall_s: float
     run_s: float  # on a CPU
-    waited_s: float  # runnable, kept waiting for a CPU by other work
+    waited_s: float  # runnable, kept waiting for a CPU by other work (the longest of theirs)
+    waited_total_s: float = 0.0  # the sum of their waits: what a chain of hand-offs lost
 
     @property
     def busy(self) -> float:
@@ -52,8 +53,10 @@ class Interval:
 
 class ThreadClock:
     """Measures ``threads`` (or the calling thread) from ``start()`` to ``stop()``; an
-    ``Interval``'s run time sums over them, its wait is the longest of theirs (a pipeline of
-    threads is held up by the one kept waiting longest; a thread that ended counts as run)."""
+    ``Interval``'s run time sums over them, its wait is the longest of theirs (threads working
+    side by side are held up by the one kept waiting longest), its total wait their sum (a
+    request handed from thread to thread waits for each in turn); a thread that ended no
+    longer counts."""
 
     def __init__(self, *threads: threading.Thread) -> None:
         self.ids = [t.native_id for t in threads] or [threading.get_native_id()]
@@ -77,7 +80,7 @@ class ThreadClock:
         (wall0, before), (wall1, after) = self._start, self._now()
         runs = [max(0.0, b[0] - a[0]) for a, b in zip(before, after, strict=True)]
         waits = [max(0.0, b[1] - a[1]) for a, b in zip(before, after, strict=True)]
-        return Interval(wall1 - wall0, sum(runs), max(waits))
+        return Interval(wall1 - wall0, sum(runs), max(waits), sum(waits))
 
 
 # The threads a window's progress depends on; the GUI thread is the one waiting.
