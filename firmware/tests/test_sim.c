@@ -2,7 +2,8 @@
  * test_sim.c - the built simulator library through its exported C API only: start-up, HELLO
  * with a real build-id, memory regions of the loaded library (relro refused, not crashed on;
  * the protocol's own state refused though it lies in a writable region),
- * virtual-time scheduling, storage file, and back-pressure of both FIFOs.
+ * virtual-time scheduling, storage file, back-pressure of both FIFOs, and an emergency stop
+ * that comes before the first control cycle.
  * argv[1] is a scratch directory for storage files, argv[2] the library's linker map.
  */
 #define _GNU_SOURCE
@@ -311,6 +312,21 @@ static void test_fifo_back_pressure(void **state)
     assert_int_equal(wire_get_u32(&got.data[2 + 10 * 4]), 3000 - replies); /* tx_dropped */
 }
 
+/* An emergency stop that arrives before the first control cycle (a PC that connects at once)
+ * is not undone by the start's torque-on (robot.torque_at_start): estop set, torque off. */
+static void test_emergency_stop_before_the_first_cycle(void **state)
+{
+    (void)state;
+    (void)collect(0xE0);
+    request(0x48, NULL, 0); /* MOTION_CMD_EMERGENCY_STOP, served without moving time */
+    assert_int_equal(got.data[1], 0);
+    fwsim_advance_us(30000); /* three cycles: the start sequence has run */
+    (void)collect(0xE0);
+    request(0x49, NULL, 0); /* MOTION_CMD_STATE: flags 0x01 estop, 0x02 torque on */
+    assert_int_equal(got.data[1], 0);
+    assert_int_equal(got.data[2 + 4] & 0x03u, 0x01u);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
@@ -320,6 +336,7 @@ int main(int argc, char **argv)
         cmocka_unit_test_setup(test_virtual_time, setup),
         cmocka_unit_test_setup(test_storage_file, setup),
         cmocka_unit_test_setup(test_fifo_back_pressure, setup),
+        cmocka_unit_test_setup(test_emergency_stop_before_the_first_cycle, setup),
     };
     if (argc < 3) {
         fprintf(stderr, "usage: %s SCRATCH_DIR LIBRARY_MAP\n", argv[0]);
