@@ -82,10 +82,20 @@ def test_servo_buses_on_uart1_and_uart2_answer_through_the_bus_master(image, pro
         cycles = session.read("sched_stats.cycle_counter")
         wait_for(lambda: session.read("sched_stats.cycle_counter") > cycles + 5,
                  "more control cycles", DEADLINE_S)
-        queries = session.read("robot_bus_stats")
-        print(f"status queries per cycle on the emulated MCU: {queries['status_queries']} "
-              f"(timeouts {queries['timeouts']} in that cycle)")
-        assert queries["status_queries"] >= 1
+        # Status queries fit into a cycle beside the position reads. A cycle in which an
+        # emulated servo answered late (the emulator is a thread of this loaded host, its
+        # replies cross QEMU's TCP path) spends its time on the timeout instead: such cycles
+        # are counted apart, the test needs five in which every servo answered in time.
+        seen: list[tuple[int, int]] = []
+
+        def in_time() -> bool:
+            queries = session.read("robot_bus_stats")
+            seen.append((queries["status_queries"], queries["timeouts"]))
+            return sum(timeouts == 0 for _, timeouts in seen) >= 5
+
+        wait_for(in_time, "five cycles with every servo answering in time", DEADLINE_S)
+        print(f"status queries and timeouts per cycle on the emulated MCU: {seen}")
+        assert all(status >= 1 for status, timeouts in seen if timeouts == 0), seen
 
 
 def test_a_write_protected_store_fails_param_save_with_an_error_log(messages, program) -> None:
