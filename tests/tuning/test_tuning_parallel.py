@@ -104,9 +104,10 @@ def test_a_dask_cluster_gives_the_in_process_costs(library: Path, in_process_sea
     distributed = pytest.importorskip(
         "distributed", reason="the optional Dask extra is not installed: pip install .[cluster]")
     here = costs_on(InlineExecutor(), library)
-    # One thread per worker: a process holds one simulated robot at a time.
+    # One thread per worker: a process holds one simulated robot at a time. The dashboard on a
+    # free port (None still means 8787: a second run on the machine made that a warning).
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+                                  host="127.0.0.1", dashboard_address=":0") as cluster, \
             open_executor(scheduler=cluster.scheduler_address) as client:
         assert isinstance(client, distributed.Client)
         assert costs_on(client, library) == here
