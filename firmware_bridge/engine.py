@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import socket
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -86,6 +87,17 @@ class _Pending:
         self.error: LinkError | None = None
         self.resend = False
         self.sent_at = 0.0
+
+def _available(sock: socket.socket) -> bytes:
+    """What a socket holds now, without waiting. pyserial's socket:// ``in_waiting`` says 1
+    for "something", so the loop alone would read a byte per turn (two selects and a recv
+    each: a 48-channel stream at 100 Hz took a third of a core, and a loaded host fell
+    seconds behind it, its replies too). An end of file is left to the next ``read``."""
+    try:
+        return sock.recv(65536, socket.MSG_DONTWAIT)
+    except (BlockingIOError, InterruptedError):
+        return b""
+
 
 class RequestEngine:
     """Requests and messages over one open port; see the module docstring. Thread-safe."""
@@ -222,7 +234,7 @@ class RequestEngine:
         with self._send_lock:
             with self._lock:
                 if self._dead is not None:
-                    raise self._dead
+                    raise self._dead_error()
                 seq = self._tx_seq
                 self._tx_seq = (seq + 1) & 0xFF
                 key = (pending.cmd, seq)
@@ -260,7 +272,7 @@ class RequestEngine:
                         rtt = time.monotonic() - pending.sent_at
                         break
                     if pending.error is not None:
-                        raise pending.error
+                        raise self._dead_error()
                     if pending.resend:
                         pending.resend = False
                         if error_resends == 0:
@@ -311,10 +323,13 @@ class RequestEngine:
 
     def _read_loop(self) -> None:
         port = self._port
+        sock = getattr(port, "_socket", None)  # pyserial's socket:// port
         while not self._closing:
             try:
                 waiting = port.in_waiting
                 data = port.read(max(1, min(waiting, 65536)))
+                if data and sock is not None:
+                    data += _available(sock)
             except Exception as exc:  # any failure of the port ends the link, loudly
                 if not self._closing:
                     self._fail(f"link lost: {exc or type(exc).__name__}")
@@ -395,7 +410,15 @@ class RequestEngine:
             for pending in self._pending.values():
                 pending.error = self._dead
                 pending.cond.notify_all()
-            return self._dead
+            return self._dead_error()
+
+    def _dead_error(self) -> LinkError:
+        """A fresh copy of the link's end for each caller: one instance raised in several
+        threads (or twice in one chain) shares its traceback, cause and context, so a chain
+        loses the first notice of the loss (Python leaves a re-raised instance's context)."""
+        dead = self._dead
+        assert dead is not None
+        return type(dead)(*dead.args)
 
     # --- life cycle --------------------------------------------------------------------
 
