@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
     if args.url and args.url.lower().endswith(".mcap"):
         if not Path(args.url).is_file():
             raise UserError(f"recording {args.url} does not exist")
-        from workbench.gui.recording.offline_app import run_offline
-        return run_offline(args.url, screenshot=args.screenshot, quit_after=args.quit_after)
+        from workbench.gui.app import run_recording
+        return run_recording(args.url, screenshot=args.screenshot, quit_after=args.quit_after)
     try:
         from workbench.gui.app import GuiOptions
         from workbench.gui.app import run as run_gui

@@ -100,3 +100,12 @@ def run(options: GuiOptions) -> int:
     code = app.exec()
     window.shutdown()
     return int(code)
+
+
+def run_recording(path: str, *, screenshot: str | None = None,
+                  quit_after: float | None = None) -> int:
+    """The window on a recording opened offline (``workbench gui run.mcap``): this module
+    stays the one entry point the command line imports."""
+    from .recording.offline_app import run_offline
+
+    return run_offline(path, screenshot=screenshot, quit_after=quit_after)
