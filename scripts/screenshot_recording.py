@@ -12,27 +12,21 @@ recording go to a temporary folder.
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
-import time
-from collections.abc import Callable
 from pathlib import Path
 
-_STATE = tempfile.mkdtemp(prefix="workbench-screenshot-recording-")
-for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME"):
-    os.environ[_name] = os.path.join(_STATE, _name.lower())
+import numpy as np
+from PySide6.QtWidgets import QApplication
 
-import numpy as np  # noqa: E402
-from PySide6.QtCore import QEventLoop  # noqa: E402
-from PySide6.QtWidgets import QApplication  # noqa: E402
-
-from workbench.gui.gc_guard import collect_in_gui_thread  # noqa: E402
-from workbench.gui.main_window import MainWindow  # noqa: E402
-from workbench.model.commands import PushSpec  # noqa: E402
-from workbench.model.link_worker import LinkSettings  # noqa: E402
-from workbench.model.records import LogLevel  # noqa: E402
-from workbench.record.overlay import find_mark, marks  # noqa: E402
+# The neighbour's helpers; importing it also sends settings and sessions to its temporary
+# folder (before any QApplication reads them).
+from screenshots import STATE_DIR, spin_for, spin_until
+from workbench.gui.gc_guard import collect_in_gui_thread
+from workbench.gui.main_window import MainWindow
+from workbench.model.commands import PushSpec
+from workbench.model.link_worker import LinkSettings
+from workbench.model.records import LogLevel
+from workbench.record.overlay import find_mark, marks
 
 PLOTS = (["attitude_state.pitch", "attitude_state.roll"],
          ["robot_gyro_rad_s[0]", "robot_gyro_rad_s[1]"])
@@ -40,19 +34,6 @@ WALK_S = 3.0
 AFTER_PUSH_S = 4.0
 PUSH = PushSpec(direction_deg=0.0, strength_ns=9.0, duration_s=0.15)  # from behind: it falls
 FALLEN_RAD = 1.4  # some 80 degrees: on the ground
-
-
-def spin_until(app: QApplication, done: Callable[[], bool], timeout_s: float = 30.0) -> None:
-    end = time.monotonic() + timeout_s
-    while not done():
-        if time.monotonic() > end:
-            raise RuntimeError(f"gave up after {timeout_s} s")
-        app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 50)
-
-
-def spin_for(app: QApplication, seconds: float) -> None:
-    end = time.monotonic() + seconds
-    spin_until(app, lambda: time.monotonic() > end, seconds + 1.0)
 
 
 def record_a_fall(app: QApplication, path: Path) -> None:
@@ -109,7 +90,7 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     collect_in_gui_thread(app)
-    path = Path(_STATE) / "fall.mcap"
+    path = Path(STATE_DIR) / "fall.mcap"
     record_a_fall(app, path)
     capture(app, path, out)
     return 0

@@ -22,9 +22,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-_STATE = tempfile.mkdtemp(prefix="workbench-screenshots-")
+STATE_DIR = tempfile.mkdtemp(prefix="workbench-screenshots-")
 for _name in ("XDG_CONFIG_HOME", "XDG_STATE_HOME", "XDG_CACHE_HOME", "XDG_DATA_HOME"):
-    os.environ[_name] = os.path.join(_STATE, _name.lower())
+    os.environ[_name] = os.path.join(STATE_DIR, _name.lower())
 
 from PySide6.QtCore import QEventLoop  # noqa: E402
 from PySide6.QtWidgets import QApplication, QWidget  # noqa: E402
