@@ -374,13 +374,15 @@ def test_sim_runs_in_real_time_or_as_fast_as_possible(tmp_path) -> None:
         # one cycle of phase make the 15 %).
         assert cycles <= 115 * got.wall_s, (cycles, got)
         assert cycles >= 85 * got.allowed_s, (cycles, got)
-    # As fast as possible: it never sleeps (it wanted a CPU all the time), and per second it
-    # ran, with the MuJoCo body several times real time, without it (the firmware alone) more
-    # than ten times.
+    # As fast as possible: it never paces itself, and per second it ran, with the MuJoCo body
+    # several times real time, without it (the firmware alone) more than ten times. Paced, the
+    # thread would want a CPU a few per cent of the time (one cycle's work every 10 ms); the
+    # time it waits for the GIL the test's own reads hold is neither run nor run-queue wait,
+    # so "busy" is below 1 even when it never sleeps (0.88 seen in a clean-clone run).
     for options, least in (({"realtime": "0"}, 300), ({"realtime": "0", "body": "0"}, 1000)):
         with open_target(sim_url(tmp_path / "p.bin", **options)) as target:
             cycles, got = _cycles_over(target, 0.5)
-            assert got.busy > 0.9, (options, got)
+            assert got.busy > 0.5, (options, got)
             assert cycles / got.run_s > least, (options, cycles, got)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from gui_helpers import ask, wait_connected
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from PySide6.QtWidgets import QComboBox, QLineEdit
+from PySide6.QtWidgets import QApplication, QComboBox, QLineEdit
 
 from workbench.gui.tree_model import VALUE as TREE_VALUE
 from workbench.gui.watch_model import FORMAT as WATCH_FORMAT
@@ -70,6 +70,10 @@ def test_a_watch_format_is_picked_with_the_mouse(qtbot, window, sim_url) -> None
     qtbot.waitUntil(popup.isVisible, timeout=3000)
     before = panel.refreshes
     qtbot.waitUntil(lambda: panel.refreshes >= before + 2, timeout=15000)
+    # A combo box takes a release that comes within the double-click interval of the click
+    # that opened its popup as the end of that click, not as a pick: the user's hand needs
+    # that long to travel to the item anyway.
+    qtbot.wait(QApplication.doubleClickInterval() + 100)
     row = popup.model().index(box.findText("hex"), 0)
     popup.scrollTo(row)
     target = popup.visualRect(row).center()
