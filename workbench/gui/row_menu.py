@@ -135,7 +135,7 @@ def show_in_tree(window: Any, path: str) -> None:
     window.docks["tree"].raise_()
     window.tree.search.setText(name)
     window.tree.model.set_filter(name)  # at once, not after the search box's delay
-    index = window.tree.model.index_of_path(name)
+    index = window.tree.model.reveal(name)
     if index.isValid():
         window.tree.view.setCurrentIndex(index)
         window.tree.view.scrollTo(index)

@@ -40,7 +40,7 @@ from workbench.introspect.leaf_values import (
     read_length,
 )
 from workbench.introspect.program import IntrospectError, Node, Program
-from workbench.introspect.search import search
+from workbench.introspect.search import is_path_pattern, search
 from workbench.introspect.symbols import Variable
 
 from .tree_item import TreeItem, is_pointer
@@ -81,7 +81,7 @@ class VariableTreeModel(QAbstractItemModel):
         self._roots: list[TreeItem] = []
         self.filter_text = ""
         # A search's hits not yet pulled (None: no search, or every hit is a row already).
-        self._hits: Iterator[Node] | None = None
+        self._hits: Iterator[Node | None] | None = None
         self._search_timer = QTimer(self)
         self._search_timer.setSingleShot(True)
         self._search_timer.setInterval(0)
@@ -126,11 +126,19 @@ class VariableTreeModel(QAbstractItemModel):
             self._matching = []
             return []
         if self.filter_text:
-            self._matching = []
-            self._hits = search(self.program, self.filter_text, SEARCH_MAX_ELEMENTS,
-                                descend_into_matches=False)
-            return []
-        self._matching = self._all
+            # Variables whose own name matches come first and at once (a scan of names); the
+            # members and elements the lazy search finds follow them.
+            needle = self.filter_text.lower()
+            by_name = not is_path_pattern(self.filter_text)
+            self._matching = [v for v in self._all if needle in v.name.lower()] if by_name \
+                else []
+            hits = search(self.program, self.filter_text, SEARCH_MAX_ELEMENTS,
+                          descend_into_matches=False, between_variables=True)
+            self._hits = (node for node in hits
+                          if node is None or node.path != node.variable.name) if by_name \
+                else hits
+        else:
+            self._matching = self._all
         return self._root_items(0, min(len(self._matching), ROOT_PAGE))
 
     def _root_items(self, start: int, end: int) -> list[TreeItem]:
@@ -147,16 +155,18 @@ class VariableTreeModel(QAbstractItemModel):
         """Add up to ``limit`` of the search's hits as rows, searching for no longer than a
         slice; until the first page is full, go on after the events queued meanwhile."""
         hits, program = self._hits, self.program
-        if hits is None or program is None:
-            return
+        if hits is None or program is None or len(self._roots) < len(self._matching):
+            return  # the variables matched by name are shown first, a page at a time
         found: list[Node] = []
         deadline = time.monotonic() + SEARCH_SLICE_S
         while len(found) < limit and time.monotonic() < deadline:
             try:
-                found.append(next(hits))
+                node = next(hits)
             except StopIteration:
                 self._hits = None
                 break
+            if node is not None:  # None: between two variables, a chance to stop on time
+                found.append(node)
         if found:
             start = len(self._roots)
             self.beginInsertRows(QModelIndex(), start, start + len(found) - 1)
@@ -170,7 +180,19 @@ class VariableTreeModel(QAbstractItemModel):
     @property
     def matching_count(self) -> int:
         """How many top-level rows there are (fetched or not yet; a search's so far)."""
-        return len(self._matching) if not self.filter_text else len(self._roots)
+        return max(len(self._matching), len(self._roots))
+
+    def reveal(self, path: str) -> QModelIndex:
+        """The index of ``path``'s row, searching on until it is found or the search ends
+        (for a user who asked for that one object: *Show in tree*)."""
+        index = self.index_of_path(path)
+        while not index.isValid() and self._hits is not None:
+            if len(self._roots) < len(self._matching):
+                self.fetchMore(QModelIndex())
+            else:
+                self._pull_hits()
+            index = self.index_of_path(path)
+        return index
 
     def fetch_all_roots(self) -> None:
         """Make every top-level row now (for a caller that needs them all, such as a test)."""
@@ -243,7 +265,7 @@ class VariableTreeModel(QAbstractItemModel):
 
     def fetchMore(self, parent: AnyIndex) -> None:
         item = self.item(parent)
-        if item is None and self._hits is not None:
+        if item is None and self._hits is not None and len(self._roots) >= len(self._matching):
             self._pull_hits()
             return
         if item is None:

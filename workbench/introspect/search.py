@@ -55,12 +55,15 @@ def search(
     pattern: str,
     max_elements: int = 256,
     descend_into_matches: bool = True,
-) -> Iterator[Node]:
+    between_variables: bool = False,
+) -> Iterator[Node | None]:
     """Every node whose path matches ``pattern``, lazily; see the module docstring.
 
     ``max_elements`` bounds the elements searched per array (as ``Program.children`` does);
     without ``descend_into_matches`` the parts of a matching node are not searched (a caller
-    that lists a match's leaves would otherwise list them twice).
+    that lists a match's leaves would otherwise list them twice). With ``between_variables``
+    it also yields ``None`` before each variable, so that a caller sharing its thread (the
+    window's tree) can stop on time even where no match comes for thousands of variables.
     """
     if not pattern.strip():
         return
@@ -101,6 +104,8 @@ def search(
         return result
 
     for var in program.variables:
+        if between_variables:
+            yield None  # a point where a caller that shares its thread may stop for a while
         matched_var = hit(var.name)
         try:
             node = program.node(var)
