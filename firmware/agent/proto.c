@@ -121,7 +121,9 @@ int proto_send(uint8_t cmd, const uint8_t *data, size_t len)
     const fw_platform_t *platform = fw_platform();
     uint8_t seq = proto_link.tx_seq++;
     size_t n = frame_encode(cmd, seq, data, len, proto_wire, sizeof proto_wire);
-    if (n == 0 || platform->pc_tx_space() < n) {
+    /* No platform yet (a log line before fw_set_platform, or a unit test without one): the
+     * frame has nowhere to go and is counted as dropped. */
+    if (n == 0 || platform == 0 || platform->pc_tx_space() < n) {
         proto_link.tx_dropped++;
         return -1;
     }

@@ -38,14 +38,21 @@ void motion_standing_pose(float *t)
     motion_io_standing_pose(t);
 }
 
+/* The module table entry of id, 0 for none: motion_state is a global the PC may write, so an
+ * id read back from it is checked before it indexes the table. */
+static const motion_module_t *module_of(uint8_t id)
+{
+    return id < MOTION_MODULE_COUNT ? motion_modules[id] : 0;
+}
+
 static void activate(uint8_t id)
 {
     motion_state.active = id;
     motion_state.requested = id;
     motion_state.switches++;
     fw_active_module = id;
-    if (motion_modules[id] != 0) {
-        motion_modules[id]->init(motion_targets);
+    if (module_of(id) != 0) {
+        module_of(id)->init(motion_targets);
     }
 }
 
@@ -92,8 +99,8 @@ int motion_request(uint8_t module)
     }
     if (module != motion_state.requested) {
         motion_state.requested = module;
-        if (module != motion_state.active && motion_modules[motion_state.active] != 0) {
-            motion_modules[motion_state.active]->request_stop();
+        if (module != motion_state.active && module_of(motion_state.active) != 0) {
+            module_of(motion_state.active)->request_stop();
         }
     }
     return 0;
@@ -126,18 +133,30 @@ static void run_active_module(void)
 {
     motion_frame_t frame;
     const motion_module_t *m;
-    if (motion_state.restart && motion_modules[motion_state.active] != 0 &&
-        motion_modules[motion_state.active]->stable()) {
+    if (motion_state.active >= MOTION_MODULE_COUNT) {
+        /* A memory write put a module number there that names no module: run none. */
+        log_printf(LOG_LEVEL_WARNING, "motion: active module %u is not a module; none runs",
+                   (unsigned)motion_state.active);
+        motion_state.active = MOTION_NONE;
+        fw_active_module = MOTION_NONE;
+    }
+    if (motion_state.requested >= MOTION_MODULE_COUNT) {
+        log_printf(LOG_LEVEL_WARNING, "motion: requested module %u is not a module; request dropped",
+                   (unsigned)motion_state.requested);
+        motion_state.requested = motion_state.active;
+    }
+    if (motion_state.restart && module_of(motion_state.active) != 0 &&
+        module_of(motion_state.active)->stable()) {
         motion_state.restart = 0;
         activate(motion_state.active);
     }
     if (motion_state.requested != motion_state.active) {
-        m = motion_modules[motion_state.active];
+        m = module_of(motion_state.active);
         if (m == 0 || m->stable()) {
             activate(motion_state.requested);
         }
     }
-    m = motion_modules[motion_state.active];
+    m = module_of(motion_state.active);
     frame.targets = motion_targets;
     frame.support = SUPPORT_NONE;
     frame.head_override = 0;

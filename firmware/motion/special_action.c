@@ -183,6 +183,11 @@ int sa_select(uint8_t id)
 
 static void sa_init(const float *current)
 {
+    if (sa_state.selected >= SA_COUNT) {
+        /* sa_state is writable from the PC: a number that names no action plays nothing. */
+        sa_state.playing = SA_NONE;
+        return;
+    }
     sa_state.playing = sa_state.selected;
     kf_start(&sa_state.player, &sa_actions[sa_state.selected], current);
 }

@@ -130,6 +130,33 @@ static void test_estop_flag_set_by_the_pc(void **state)
     assert_int_equal(motion_state.active, MOTION_NONE);
 }
 
+/* motion_state and sa_state are globals the PC may write byte by byte; numbers that name no
+ * module or action must run nothing rather than index past a table. */
+static void test_module_numbers_written_by_the_pc_name_no_module(void **state)
+{
+    (void)state;
+    run(10);
+    motion_state.active = 200;
+    motion_state.requested = 201;
+    run(5);
+    assert_int_equal(motion_state.active, MOTION_NONE);
+    assert_int_equal(motion_state.requested, MOTION_NONE);
+    assert_int_equal(fw_active_module, MOTION_NONE);
+    /* A request afterwards still works. */
+    assert_int_equal(motion_request(MOTION_STAND), 0);
+    run(5);
+    assert_int_equal(motion_state.active, MOTION_STAND);
+    /* An action number out of range plays nothing, and the module hands back when asked. */
+    sa_state.selected = 77;
+    assert_int_equal(motion_request(MOTION_SPECIAL), 0);
+    run(200);
+    assert_int_equal(motion_state.active, MOTION_SPECIAL);
+    assert_int_equal(sa_state.playing, SA_NONE);
+    assert_int_equal(motion_request(MOTION_STAND), 0);
+    run(200);
+    assert_int_equal(motion_state.active, MOTION_STAND);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -138,6 +165,7 @@ int main(void)
         cmocka_unit_test_setup(test_head_path_runs_before_the_module_and_reflex_last, setup),
         cmocka_unit_test_setup(test_emergency_stop_latches, setup),
         cmocka_unit_test_setup(test_estop_flag_set_by_the_pc, setup),
+        cmocka_unit_test_setup(test_module_numbers_written_by_the_pc_name_no_module, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
