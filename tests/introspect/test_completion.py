@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from fixture_builds import get_build
 
-from workbench.introspect.completion import completions
+from workbench.introspect.completion import complete, completions
 from workbench.introspect.program import Program
 
 
@@ -41,3 +41,11 @@ def test_nothing_typed_or_nothing_there(program: Program) -> None:
     assert completions(program, "  ") == []
     assert completions(program, "no_such_thing_anywhere") == []
     assert completions(program, "no_such_var.member") == []
+
+
+def test_a_deep_search_cut_by_its_budget_says_so_and_a_second_pass_finds_more(program) -> None:
+    cut = complete(program, "kp", budget_s=0.0)
+    whole = complete(program, "kp", budget_s=5.0)
+    assert not cut.finished and whole.finished
+    assert len(cut.paths) < len(whole.paths) and whole.paths[:len(cut.paths)] == cut.paths
+    assert completions(program, "kp", budget_s=5.0) == whole.paths

@@ -27,7 +27,7 @@ from PySide6.QtWidgets import (
 )
 
 from workbench.acquire.session import Session
-from workbench.introspect.completion import completions
+from workbench.introspect.completion import complete
 from workbench.introspect.leaf_values import FORMATS
 from workbench.introspect.program import IntrospectError, Program
 from workbench.introspect.values import ValueInputError
@@ -39,6 +39,7 @@ from .value_delegate import KeepEditorDelegate, ValueDelegate
 from .watch_model import FORMAT, VALUE, WatchModel
 
 COMPLETE_DELAY_MS = 120
+MAX_COMPLETE_PASSES = 8  # further passes of a deep search its time budget cut short
 
 
 class FormatDelegate(KeepEditorDelegate):
@@ -84,7 +85,8 @@ class WatchPanel(QWidget):
         self._complete_timer.setSingleShot(True)
         self._complete_timer.setInterval(COMPLETE_DELAY_MS)
         self._complete_timer.timeout.connect(self._update_completions)
-        self.path_box.textEdited.connect(lambda _text: self._complete_timer.start())
+        self._complete_passes = 0
+        self.path_box.textEdited.connect(self._on_path_edited)
         add_button = QPushButton("Add")
         self.rate_box = QDoubleSpinBox()
         self.rate_box.setRange(0.2, 50.0)
@@ -157,13 +159,26 @@ class WatchPanel(QWidget):
         self.program = session.program if session is not None else None
         self._names.setStringList([])
 
+    def _on_path_edited(self, _text: str) -> None:
+        self._complete_passes = 0
+        self._complete_timer.start()
+
     def _update_completions(self) -> None:
         text = self.path_box.text()
-        found = completions(self.program, text) if self.program is not None else []
+        if self.program is None:
+            self._names.setStringList([])
+            return
+        result = complete(self.program, text)
+        found = result.paths
         self._names.setStringList(found)
         if found and self.path_box.hasFocus():
             self.completer.setCompletionPrefix(text)
             self.completer.complete()
+        if not result.finished and self._complete_passes < MAX_COMPLETE_PASSES:
+            # The first deep search of a program builds its caches and may outlast its
+            # budget; another pass, once the event loop has run, finds the rest.
+            self._complete_passes += 1
+            self._complete_timer.start()
 
     def set_rate(self, hz: float) -> None:
         self.rate_box.setValue(hz)

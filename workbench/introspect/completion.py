@@ -11,6 +11,7 @@ thousands of variables.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 from .program import IntrospectError, Program
 from .search import search
@@ -18,30 +19,50 @@ from .search import search
 _SEPARATORS = (".", "->", "[")
 
 
+@dataclass(frozen=True)
+class Completion:
+    """The paths offered for a text, and whether the deep search was run to its end."""
+
+    paths: list[str]
+    # False when the time budget ended the deep search: asking again (with the program's
+    # caches now warm) can find more.
+    finished: bool = True
+
+
 def completions(program: Program, text: str, limit: int = 50,
                 budget_s: float = 0.05, max_elements: int = 64) -> list[str]:
     """Up to ``limit`` paths that complete ``text`` (case-insensitive), best first."""
+    return complete(program, text, limit, budget_s, max_elements).paths
+
+
+def complete(program: Program, text: str, limit: int = 50,
+             budget_s: float = 0.05, max_elements: int = 64) -> Completion:
+    """:func:`completions`, saying also whether the budget cut the deep search short."""
     typed = text.strip()
     if not typed:
-        return []
+        return Completion([])
     cut = max(typed.rfind(separator) for separator in _SEPARATORS)
     if cut > 0:
         parts = _parts_of(program, typed[:cut], typed, limit, max_elements)
         if parts:
-            return parts
+            return Completion(parts)
     needle = typed.lower()
     found = [v.name for v in program.variables if needle in v.name.lower()]
     found.sort(key=lambda name: (not name.lower().startswith(needle), name.lower()))
     found = found[:limit]
     seen = set(found)
-    deadline = time.monotonic() + budget_s
+    # CPU time of this thread, not wall time: beside other work the same search still finishes,
+    # where a wall-clock budget would cut the list short whenever the machine is busy.
+    deadline = time.thread_time() + budget_s
     for node in search(program, typed, max_elements, descend_into_matches=False):
-        if len(found) >= limit or time.monotonic() > deadline:
+        if len(found) >= limit:
             break
+        if time.thread_time() > deadline:
+            return Completion(found, finished=False)
         if node.path not in seen:
             seen.add(node.path)
             found.append(node.path)
-    return found
+    return Completion(found)
 
 
 def _parts_of(program: Program, prefix: str, typed: str, limit: int,
