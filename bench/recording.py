@@ -11,8 +11,11 @@ the same way (the full one would take minutes: that is why the cache exists), as
 second. *Scrub*: frames per second while the 10 s window sweeps the recording (each frame:
 the window moved, cursor A on its middle, every plot decimated and repainted, the values and
 log at the cursor updated), and while only the cursor moves with the whole recording in view;
+each with the GUI thread's CPU time per frame (``time.thread_time``), which on a shared
+machine is what tells whether an idle core reaches the goal (33 ms per frame for 30 frames/s);
 the baseline is the live plot panel's own frame over the same curves and the same moving
-window (what its timer draws when samples come in), in the same run.
+window (what its timer draws when samples come in), in the same run. ``--keep FILE`` writes
+the recording once and reuses it (writing it takes minutes).
 
     QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/recording.py [--minutes 10]
 """
@@ -24,6 +27,7 @@ import os
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -136,13 +140,36 @@ class Paints(QObject):
         return False
 
 
+@dataclass(frozen=True)
+class Frames:
+    """What ``count`` frames took: wall time, and the GUI thread's CPU time (``thread_time``:
+    on a shared machine the wall rate measures the other jobs too; the CPU time per frame
+    says what rate an idle core would give, 1 / cpu_ms)."""
+
+    count: int
+    wall_s: float
+    cpu_s: float
+
+    @property
+    def fps(self) -> float:
+        return self.count / self.wall_s
+
+    @property
+    def cpu_ms(self) -> float:
+        return 1000 * self.cpu_s / self.count
+
+    def text(self) -> str:
+        return (f"{self.fps:.0f} frames/s, GUI thread {self.cpu_ms:.1f} ms CPU per frame "
+                f"(= {1000 / self.cpu_ms:.0f} frames/s on an idle core)")
+
+
 def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], None],
-           count: int) -> float:
-    """Frames per second of ``count`` frames: ``step(k)``, the panel's refresh, and the
-    event processing that paints every plot (checked: each frame painted all of them)."""
+           count: int) -> Frames:
+    """``count`` frames: ``step(k)``, the panel's refresh, and the event processing that
+    paints every plot (checked: each frame painted all of them)."""
     paints = Paints(window)
     plots = len(window.plots.views)
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.thread_time()
     for k in range(count):
         before = paints.count
         step(k)
@@ -150,11 +177,11 @@ def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], Non
             window.plots.refresh()
         app.processEvents()
         assert paints.count - before >= plots, "a frame did not paint every plot"
-    return count / (time.perf_counter() - started)
+    return Frames(count, time.perf_counter() - started, time.thread_time() - cpu)
 
 
 def live_frames(app: QApplication, window: RecordingWindow, stride: float, count: int
-                ) -> float:
+                ) -> Frames:
     """The baseline: the live ``PlotPanel`` drawing the same curves as its timer does when
     new samples came in (its window moved by ``stride``), in a window of the same size."""
     panel = PlotPanel(None)
@@ -178,10 +205,10 @@ def live_frames(app: QApplication, window: RecordingWindow, stride: float, count
         panel.views[0].setXRange(a, a + SPAN_S, padding=0)
         panel._settle_transforms()
 
-    fps = frames(app, Live, step, count)  # type: ignore[arg-type]
+    measured = frames(app, Live, step, count)  # type: ignore[arg-type]
     panel.shutdown()
     host.close()
-    return fps
+    return measured
 
 
 def report_write(out: Path, minutes: float, took: float, messages: int) -> None:
@@ -226,7 +253,7 @@ def main() -> None:
         window.plots.show_range(t0, t0 + SPAN_S)
         settle(app)
         stride = (t1 - t0 - SPAN_S) / args.frames
-        live_fps = live_frames(app, window, stride, args.frames)
+        live = live_frames(app, window, stride, args.frames)
 
         def sweep(k: int) -> None:
             a = t0 + k * stride
@@ -242,11 +269,12 @@ def main() -> None:
             window.plots.set_cursor_positions(a, t1)
 
         cursoring = frames(app, window, cursor, args.frames)
-        print(f"scrub, {SPAN_S:g} s window sweeping: {sweeping:.0f} frames/s (goal "
-              f"{SCRUB_GOAL_FPS:g}); cursor only, whole recording in view: {cursoring:.0f} "
-              f"frames/s; baseline, the live plot panel's frame (the same 4 x 8 curves, the "
-              f"same window moving): {live_fps:.0f} frames/s -> x{sweeping / live_fps:.2f} / "
-              f"x{cursoring / live_fps:.2f}")
+        print(f"scrub (goal {SCRUB_GOAL_FPS:g} frames/s = {1000 / SCRUB_GOAL_FPS:.0f} ms per "
+              f"frame), {SPAN_S:g} s window sweeping: {sweeping.text()}")
+        print(f"scrub, cursor only, whole recording in view: {cursoring.text()}")
+        print(f"baseline, the live plot panel's frame (the same 4 x 8 curves, the same window "
+              f"moving): {live.text()}; CPU per frame x{sweeping.cpu_ms / live.cpu_ms:.2f} "
+              f"(sweeping) / x{cursoring.cpu_ms / live.cpu_ms:.2f} (cursor only)")
         window.close()
 
         cold = Path(tmp) / "cold.mcap"

@@ -10,6 +10,7 @@ data (tests/plots/test_plot_readout.py).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,11 +21,15 @@ from workbench.acquire.buffers import SampleStore
 from workbench.introspect.leaf_values import is_leaf
 from workbench.introspect.program import IntrospectError, Program
 
-from .analysis import find_trigger, statistics, write_csv
+from .analysis import Statistics, find_trigger, statistics, write_csv
 from .plot_model import CurveState, PlotsState
 
 CURVE_WIDTH = 32  # characters of a curve's path in the read-out (its end: the leaf)
 MAX_LEAVES = 64  # of one dropped struct or array
+
+# A curve's statistics over [t0, t1] as shown (scale, offset applied): the default copies the
+# window from the store; a recording offline answers from block summaries instead.
+StatisticsOf = Callable[[str, float | None, float | None, float, float], Statistics | None]
 
 
 def leaf_paths(program: Program, paths: list[str], limit: int = MAX_LEAVES
@@ -60,9 +65,11 @@ def readout_rows(store: SampleStore, state: PlotsState, cursors: tuple[float, fl
 
 
 def readout_table(store: SampleStore, state: PlotsState, cursors: tuple[float, float] | None,
-                  t0: float | None, t1: float | None) -> list[tuple[str | None, str]]:
+                  t0: float | None, t1: float | None,
+                  statistics_of: StatisticsOf | None = None) -> list[tuple[str | None, str]]:
     """``readout_rows`` with the path of each row's curve (``None`` for the heading rows):
-    the rows name a long path by its end only, the right-click menu needs all of it."""
+    the rows name a long path by its end only, the right-click menu needs all of it.
+    ``statistics_of`` replaces the statistics of the copied window (see ``StatisticsOf``)."""
     rows: list[tuple[str | None, str]] = []
     if cursors is not None:
         a, b = cursors
@@ -79,17 +86,21 @@ def readout_table(store: SampleStore, state: PlotsState, cursors: tuple[float, f
             if key in shown:
                 continue  # the same variable in two plots: the same figures, once
             shown.add(key)
-            row = _curve_row(store, curve, cursors, t0, t1)
+            row = _curve_row(store, curve, cursors, t0, t1, statistics_of)
             if row is not None:
                 rows.append((curve.path, row))
     return rows
 
 
 def _curve_row(store: SampleStore, curve: CurveState, cursors: tuple[float, float] | None,
-               t0: float | None, t1: float | None) -> str | None:
-    # Only the window is copied: statistics never scan a long history.
-    t, v = store.view(curve.path, t0, t1)
-    s = statistics(t, v * curve.scale + curve.offset)
+               t0: float | None, t1: float | None,
+               statistics_of: StatisticsOf | None = None) -> str | None:
+    if statistics_of is not None:
+        s = statistics_of(curve.path, t0, t1, curve.scale, curve.offset)
+    else:
+        # Only the window is copied: statistics never scan a long history.
+        t, v = store.view(curve.path, t0, t1)
+        s = statistics(t, v * curve.scale + curve.offset)
     if s is None:
         return None
     row = (f"{curve.path[-CURVE_WIDTH:]:{CURVE_WIDTH}} {s.minimum:10.4g} {s.maximum:10.4g} "

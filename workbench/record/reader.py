@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+from collections.abc import Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -129,6 +130,17 @@ def add_column(store: SampleStore, key: str, t: np.ndarray, v: np.ndarray) -> No
             ring.capacity = ring.count = ring.total = len(t)
             ring.head = 0
         store.generation += 1
+
+
+def column_arrays(store: SampleStore, key: Hashable) -> tuple[np.ndarray, np.ndarray] | None:
+    """The arrays of a channel put in by ``add_column`` (no copy); None without it."""
+    with store._lock:
+        ring = store._rings.get(key)
+        if ring is None:
+            return None
+        if ring.count < ring.capacity or ring.head != 0:  # a ring that was appended to
+            return ring.view()
+        return ring.t, ring.v
 
 
 class _Builder:

@@ -55,6 +55,7 @@ DEFAULT_SPAN_S = 10.0
 class PlotPanel(PlotRows, PlotExports, QWidget):
     message = Signal(str)
     curve_menu_requested = Signal(object, str, object)  # see PlotRows
+    view_class: type[PlotView] = PlotView  # what each plot is
 
     def __init__(self, bridge: LinkBridge | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -189,7 +190,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self.reacquire()
 
     def _make_view(self, plot: PlotState) -> PlotView:
-        view = PlotView(plot)
+        view = self.view_class(plot)
         if not plot.xy:  # the live window's span from the start, not pyqtgraph's unit range
             t1 = self.store.last_time() or 0.0
             view.setXRange(t1 - self.span_s, t1, padding=0)

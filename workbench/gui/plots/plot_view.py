@@ -46,6 +46,7 @@ class PlotView(pg.PlotWidget):
     interacted = Signal(object)
     legend_double_clicked = Signal(object, str)  # PlotView, path of the curve
     legend_menu_requested = Signal(object, str, object)  # PlotView, path, global QPoint
+    curve_class: type[LiveCurve] = LiveCurve  # what each curve is drawn with
 
     def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -172,7 +173,7 @@ class PlotView(pg.PlotWidget):
             if item is None:
                 # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
                 # frame, what the ring buffer's decimation already did.
-                item = LiveCurve(pen=self._pen(curve), name=self._label(curve))
+                item = self.curve_class(pen=self._pen(curve), name=self._label(curve))
                 self.addItem(item)
             else:
                 self._update_item(item, curve, rows.get(id(item)))

@@ -20,9 +20,13 @@ import time
 from PySide6.QtCore import Signal
 
 from workbench.acquire.buffers import SampleStore
-from workbench.gui.plots.plot_panel import PlotPanel
+from workbench.gui.plots.plot_panel import READOUT_ROWS, PlotPanel
 from workbench.gui.plots.plot_view import PlotView
+from workbench.plots import readout
 from workbench.plots.plot_model import PlotState
+from workbench.record.block_stats import ColumnStats
+
+from .offline_view import OfflineView
 
 REST_S = 0.15  # the scrubbing has stopped for this long: statistics now
 BUSY_READOUT_S = 1.0  # and while it goes on, once a second
@@ -31,10 +35,12 @@ CURSOR_INTERVAL_S = 0.05  # the values and log at cursor A: 20 times a second at
 
 class OfflinePlots(PlotPanel):
     cursorMoved = Signal(float)  # cursor A's target time
+    view_class = OfflineView
 
     def __init__(self, store: SampleStore, span: tuple[float, float]) -> None:
         super().__init__(None)
         self.store = store
+        self.column_stats = ColumnStats(store)
         self._span = span
         self.paused = True
         self.pause_action.setChecked(True)
@@ -53,6 +59,7 @@ class OfflinePlots(PlotPanel):
     def set_store(self, store: SampleStore, span: tuple[float, float]) -> None:
         """Show another store (an overlay) spanning ``span`` (target s)."""
         self.store = store
+        self.column_stats = ColumnStats(store)
         self._span = span
         self._drawn_window = None
         self._redraw_now()
@@ -132,7 +139,13 @@ class OfflinePlots(PlotPanel):
     def _readout_now(self) -> None:
         self._readout_due = False
         self._readout_at = time.monotonic()
-        super()._update_readout()
+        window = self.visible_window()
+        t0, t1 = window if window is not None else (None, None)
+        cursors = self.cursor_positions() if self.cursors_on else None
+        table = readout.readout_table(self.store, self.state, cursors, t0, t1,
+                                      self.column_stats.statistics)[:READOUT_ROWS]
+        self.readout_paths = [path for path, _text in table]
+        self.readout.setText("\n".join(text for _path, text in table))
 
     def refresh(self) -> None:
         """Draw when the window or the cursors moved (nothing else changes offline)."""
@@ -164,4 +177,6 @@ class OfflinePlots(PlotPanel):
     def readout_rows(self, t0: float | None = None, t1: float | None = None) -> list[str]:
         if t0 is None and (window := self.visible_window()) is not None:
             t0, t1 = window
-        return super().readout_rows(t0, t1)
+        cursors = self.cursor_positions() if self.cursors_on else None
+        return [text for _path, text in readout.readout_table(
+            self.store, self.state, cursors, t0, t1, self.column_stats.statistics)]

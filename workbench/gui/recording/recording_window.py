@@ -12,6 +12,7 @@ file's facts (firmware, build-id, URL, start) are in the window's title and info
 
 from __future__ import annotations
 
+import bisect
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QListWidget,
     QMainWindow,
+    QSizePolicy,
     QToolBar,
     QTreeWidget,
     QTreeWidgetItem,
@@ -35,7 +37,7 @@ from PySide6.QtWidgets import (
 
 from workbench.gui.var_mime import paths_to_mime
 from workbench.record import Recording, open_recording
-from workbench.record.overlay import Layer, Mark, find_mark, lines_until, marks, overlay_store
+from workbench.record.overlay import Layer, Mark, find_mark, marks, overlay_store
 from workbench.record.reader import NotARecording
 
 from .offline_plots import OfflinePlots
@@ -71,6 +73,9 @@ class RecordingWindow(QMainWindow):
         self.plots = OfflinePlots(recording.store(segment), recording.span(segment))
         self.setCentralWidget(self.plots)
         self.marks: list[Mark] = []
+        self.mark_times: list[float] = []
+        self._value_items: list[tuple[QTreeWidgetItem, str]] = []  # (row, store key)
+        self._shown_mark = -1
         self._build()
         self._fill()
         first = list(recording.variables)[:DEFAULT_CURVES] if paths is None else paths
@@ -115,6 +120,10 @@ class RecordingWindow(QMainWindow):
         self.tree.setColumnWidth(1, 80)
         self.tree.setColumnWidth(2, 40)
         self.log_label = QLabel("log at A")
+        # Its text changes at every cursor step: a width of its own would re-lay out the
+        # dock (and the window) each time.
+        self.log_label.setSizePolicy(QSizePolicy.Policy.Ignored,
+                                     QSizePolicy.Policy.Fixed)
         self.log_list = QListWidget()
         self.log_list.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.log_list.itemDoubleClicked.connect(self._go_to_mark)
@@ -140,6 +149,7 @@ class RecordingWindow(QMainWindow):
         """The tree and the log from the layers shown."""
         self.tree.clear()
         self.marks = []
+        self._value_items = []
         for layer in self.layers:
             rec = layer.recording
             top = QTreeWidgetItem([f"{layer.prefix or ''}{rec.path.name}"
@@ -150,12 +160,15 @@ class RecordingWindow(QMainWindow):
                 item = QTreeWidgetItem([path, "", var.unit, var.c_type])
                 item.setData(0, PATH_ROLE, layer.prefix + path)
                 top.addChild(item)
+                self._value_items.append((item, layer.prefix + path))
             top.setExpanded(True)
             self.marks += [Mark(m.t + layer.shift_s, m.kind, m.name,
                                 (f"[{layer.prefix.strip(': ')}] " if layer.prefix else "")
                                 + m.text)
                            for m in marks(rec, layer.segment, logs=True)]
         self.marks.sort(key=lambda m: m.t)
+        self.mark_times = [m.t for m in self.marks]
+        self._shown_mark = -1
         self.log_list.clear()
         self.log_list.addItems([m.label() for m in self.marks])
         rec = self.recording
@@ -180,17 +193,21 @@ class RecordingWindow(QMainWindow):
         return out
 
     def at_cursor(self, t: float) -> None:
-        """Show the values and the log at cursor A (target time ``t``)."""
+        """Show the values and the log at cursor A (target time ``t``): a binary search per
+        variable on the recording's columns, a row's text set only when it changed, the log
+        list moved only when another line is the one at A."""
         store = self.plots.store
-        for i in range(self.tree.topLevelItemCount()):
-            top = self.tree.topLevelItem(i)
-            for k in range(top.childCount()):
-                item = top.child(k)
-                value = store.value_at(item.data(0, PATH_ROLE), t)
-                item.setText(1, "" if value is None else f"{value:.6g}")
-        shown = lines_until(self.marks, t)
+        for item, key in self._value_items:
+            value = store.value_at(key, t)
+            text = "" if value is None else f"{value:.6g}"
+            if item.text(1) != text:
+                item.setText(1, text)
+        shown = bisect.bisect_right(self.mark_times, t + 1e-12)
         self.log_label.setText(f"log at A = {t:.3f} s: {shown} of {len(self.marks)} lines "
                                "before it")
+        if shown == self._shown_mark:
+            return
+        self._shown_mark = shown
         if shown:
             self.log_list.setCurrentRow(shown - 1)
             self.log_list.scrollToItem(self.log_list.item(shown - 1),
