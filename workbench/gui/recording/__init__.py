@@ -1,8 +1,9 @@
 """Recordings in the window: the Record button, and recordings opened offline.
 
 ``install_recording(window)`` is the main window's one call: it gives the plots a store that
-can be recorded (``TappedStore``), puts *Record* in the menu bar's row and its red dot in the status
-bar, *Open recording…* in the File menu, makes a ``.mcap`` dropped on the window open, and
+can be recorded (``TappedStore``), puts *Record* in the menu bar's row (its menu: the folder
+and file name) and its red dot in the status bar, *Open recording…* and *Recording folder and
+name…* in the File menu, makes a ``.mcap`` dropped on the window open, and
 records the watch list's reads while recording. It returns the ``RecordControl``.
 ``RecordingWindow`` is a recording opened offline (also what ``workbench gui run.mcap`` shows).
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QEvent, QObject
+from PySide6.QtWidgets import QMenu, QToolButton
 
 from workbench.record.tap import TappedStore
 
@@ -51,11 +53,16 @@ def install_recording(window: MainWindow) -> RecordControl:
     """Add the recording controls to ``window`` (before it connects); see the module."""
     window.plots.store = TappedStore()  # still empty: nothing acquired before this
     control = RecordControl(window)
-    window.add_link_action(control.action)
+    button = window.add_link_action(control.action)
+    menu = QMenu(button)
+    menu.addAction(control.place_action)
+    button.setMenu(menu)
+    button.setPopupMode(QToolButton.ToolButtonPopupMode.MenuButtonPopup)
     window.statusBar().addPermanentWidget(control.status)
     file_menu = window.menuBar().actions()[0].menu()
     separator = next((a for a in file_menu.actions() if a.isSeparator()), None)
     file_menu.insertAction(separator, control.open_action)
+    file_menu.insertAction(separator, control.place_action)
     model = window.watch.model
     apply = model.apply
 

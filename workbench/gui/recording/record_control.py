@@ -1,41 +1,37 @@
 """The main window's recording controls: the Record button, its status, opening recordings.
 
 ``RecordControl`` owns the window's ``LiveRecorder`` while the *Record* toggle is on: a red dot
-with the elapsed time and the file's size in the status bar, the file named after the moment
-it started in ``directory``. Turning it off closes the file on a thread of its own (the
-columnar cache is assembled then: a long recording takes seconds) and says where it went. A
-full disk ends the recording at once with a message that stays on screen, keeping what was
-written. It also opens recordings offline (File › Open recording…, a ``.mcap`` dropped on the
-window) in ``RecordingWindow``s it keeps.
+with the elapsed time and the file's size in the status bar. The file is named after the
+moment it started and the firmware, in the folder the user chose (``RecordPlace``: *Recording
+folder and name…* in the File menu and in the Record button's menu, kept in the settings).
+Turning it off closes the file on a thread of its own (the columnar cache is assembled then:
+a long recording takes seconds) and says where it went. A full disk ends the recording at
+once with a message that stays on screen, keeping what was written. It also opens
+recordings offline (File › Open recording…, a ``.mcap`` dropped on the window) in
+``RecordingWindow``s it keeps.
 """
 
 from __future__ import annotations
 
-import os
 import threading
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QObject, QTimer, Signal
 from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QFileDialog, QLabel
+from PySide6.QtWidgets import QDialog, QFileDialog, QLabel
 
 from workbench.model.recorder import LiveRecorder
 from workbench.record import NotARecording, RecordingError, open_recording
 from workbench.record.tap import TappedStore
 
+from .record_settings import RecordPlace, RecordSettingsDialog
 from .recording_window import RecordingWindow
 
 if TYPE_CHECKING:
     from workbench.gui.main_window import MainWindow
 
 POLL_MS = 250
-RECORDINGS_ENV = "WORKBENCH_RECORDINGS"  # where the Record button's files go
-
-
-def default_directory() -> Path:
-    return Path(os.environ.get(RECORDINGS_ENV) or Path.home() / "workbench-recordings")
 
 
 def size_text(n: int) -> str:
@@ -52,7 +48,7 @@ class RecordControl(QObject):
     def __init__(self, window: MainWindow) -> None:
         super().__init__(window)
         self.window = window
-        self.directory = default_directory()
+        self.place = RecordPlace()
         self.recorder: LiveRecorder | None = None
         self.views: list[RecordingWindow] = []
         self.last_path: Path | None = None
@@ -66,9 +62,46 @@ class RecordControl(QObject):
         self.status.setVisible(False)
         self.open_action = QAction("Open &recording…", window)
         self.open_action.triggered.connect(self._open_dialog)
+        self.place_action = QAction("Recording &folder and name…", window)
+        self.place_action.triggered.connect(self.place_dialog)
+        self.dialog: RecordSettingsDialog | None = None
+        self._show_place()
         self.timer = QTimer(self)
         self.timer.setInterval(POLL_MS)
         self.timer.timeout.connect(self.poll)
+
+    # ----- where to -----
+    @property
+    def directory(self) -> Path:
+        """The folder the Record button records to (kept in the settings)."""
+        return self.place.directory
+
+    @directory.setter
+    def directory(self, folder: str | Path | None) -> None:
+        self.place.set(folder, self.place.pattern)
+        self._show_place()
+
+    def firmware_name(self) -> str | None:
+        info = self.window.connection.info
+        hello = info.hello if info is not None else None
+        return (getattr(hello, "firmware_name", "") or None) if hello is not None else None
+
+    def next_path(self) -> Path:
+        """The file the next recording goes to: the folder, the pattern, the firmware."""
+        return self.place.next_path(self.firmware_name())
+
+    def place_dialog(self) -> RecordSettingsDialog:
+        """The folder and file-name dialog (non-modal; kept when accepted)."""
+        dialog = RecordSettingsDialog(self.place, self.firmware_name(), self.window)
+        dialog.finished.connect(lambda result: self._show_place()
+                                if result == QDialog.DialogCode.Accepted else None)
+        dialog.finished.connect(dialog.deleteLater)
+        self.dialog = dialog
+        dialog.open()
+        return dialog
+
+    def _show_place(self) -> None:
+        self.action.setStatusTip(f"record to {self.directory} as {self.place.pattern}.mcap")
 
     # ----- recording -----
     @property
@@ -89,9 +122,7 @@ class RecordControl(QObject):
         store = self.window.plots.store
         if not isinstance(store, TappedStore):
             raise TypeError("the plots' store cannot be recorded (install_recording first)")
-        if path is None:
-            path = self.directory / time.strftime("run-%Y%m%d-%H%M%S.mcap")
-        path = Path(path)
+        path = self.next_path() if path is None else Path(path)
         plots = self.window.plots
         recorder = LiveRecorder(self.window.connection, store, path,
                                 dividers=lambda: {s.path: s.divider
