@@ -15,13 +15,18 @@ Each connection is a segment (a reconnected firmware's time starts afresh) and a
 is a ``link_lost`` event. The file's metadata (firmware, ELF and its hash, URL, period) is
 taken at the start and at each connection; the parameter values are read through the
 connection and added when they arrive. ``poll`` (a few times a second) moves the log and
-the status over and says when the writer failed (a full disk).
+the status over and says when the writer failed (a full disk). The Tuning tab's runs join the
+recording when they finish (``record_run``): a live run on the recorded target as channels
+``runK/<channel>`` at the target time it ran, a headless one (and each auto-tune evaluation,
+``tune_dir``) as recordings of their own in a ``.runs`` folder beside the file.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
+import re
 import threading
 import time
 from collections.abc import Callable, Hashable, Iterable
@@ -36,7 +41,9 @@ from workbench.introspect.program import IntrospectError
 from workbench.record.metadata import recording_metadata
 from workbench.record.schema import FORMAT, PARAMETER_METADATA, RECORDING_METADATA, Variable
 from workbench.record.tap import GapWatch, TappedStore
-from workbench.record.writer import RecordingWriter, WriterStats
+from workbench.record.writer import RecordingError, RecordingWriter, WriterStats
+from workbench.tuning.experiments import Run
+from workbench.tuning.run_records import command_of, save_run
 
 from .connection import Connection
 from .link_worker import LinkInfo, LinkState
@@ -87,6 +94,8 @@ class LiveRecorder:
         self._status_cycle: int | None = None
         self._log_serial = 0
         self._period_s = 0.01
+        self.runs = 0  # Tuning runs recorded or saved beside
+        self._tunes = 0
 
     # ----- start and stop (the caller's thread) -----
     def start(self) -> None:
@@ -280,3 +289,76 @@ class LiveRecorder:
         if writer is not None:
             writer.command(name, None, args=args, result=result,
                            error="" if error is None else str(error))
+
+    # ----- the Tuning tab's runs (GUI thread) -----
+    @property
+    def runs_dir(self) -> Path:
+        """Where the runs that did not happen on the recorded target are saved: beside."""
+        return self.path.with_name(self.path.stem + ".runs")
+
+    def record_run(self, run: Run) -> str:
+        """A finished Tuning run joins the recording; returns what became of it. A run on
+        the connected target (its summary holds ``start_s``, the target time it started
+        at): each channel as ``runK/<channel>`` on the recording's time base, its push or
+        step as a command at the moment it was applied, a fall as an event. A headless run
+        (a fresh simulated robot in a child process, on a time base of its own): saved as
+        a recording of its own in ``runs_dir`` and noted here as a ``run_saved`` event."""
+        self.runs += 1
+        k = self.runs
+        start = run.summary.get("start_s")
+        t = np.asarray(run.t, dtype=np.float64)
+        if start is None or not len(t):
+            return self._save_beside(run, k)
+        estimated = run.summary.get("timebase") == "host clock"
+        if estimated:  # not the cycle counter: placed by the recording's own clock
+            now = self._clock.now()
+            start = (now if now is not None else float(t[-1])) - float(t[-1])
+        start = float(start)
+        host_ns = time.time_ns()
+        with self._lock:
+            writer = self.writer
+            if writer is None or not self._ready(writer, start + float(t[0])):
+                return f"run {k} not recorded: the recording has no connection yet"
+            names = {channel: f"run{k}/{channel}" for channel in run.channels}
+            info = self.connection.info
+            writer.add_variables([dataclasses.replace(self._variable(info, channel, 1),
+                                                      path=name)
+                                  for channel, name in names.items()])
+            for channel, values in run.channels.items():
+                writer.samples(names[channel], start + t,
+                               np.asarray(values, dtype=np.float64), host_ns)
+            writer.command(command_of(run), start + run.event_s,
+                           args={"run": k, "label": run.label,
+                                 **dataclasses.asdict(run.spec)})
+            if run.fell and run.fall_time_s is not None:
+                writer.event("fell", start + run.fall_time_s, segment=self.segment,
+                             text=f"run {k}: the robot fell")
+        return (f"run {k} ({run.label}) recorded as run{k}/…"
+                + (" (placed by the host clock: the run had no cycle counter)"
+                   if estimated else ""))
+
+    def _save_beside(self, run: Run, k: int) -> str:
+        slug = re.sub(r"[^A-Za-z0-9.+-]+", "_", run.label).strip("_")[:60]
+        path = self.runs_dir / f"{k:02d}-{slug}.mcap"
+        try:
+            self.runs_dir.mkdir(parents=True, exist_ok=True)
+            save_run(run, path)
+        except (OSError, RecordingError) as exc:
+            return f"run {k} not saved: {exc}"
+        writer = self.writer
+        if writer is not None:
+            writer.event("run_saved", self._clock.now(), segment=max(self.segment, 0),
+                         text=f"run {k} ({run.label}), headless: {path.name}", file=str(path))
+        return f"run {k} ({run.label}) ran headless: saved to {path}"
+
+    def tune_dir(self) -> Path:
+        """A folder for an auto-tune job's evaluations (each run a recording), beside the
+        file, noted in it as an ``autotune`` event."""
+        self._tunes += 1
+        folder = self.runs_dir / f"autotune-{self._tunes}"
+        writer = self.writer
+        if writer is not None:
+            writer.event("autotune", self._clock.now(), segment=max(self.segment, 0),
+                         text=f"auto-tune started: its evaluations saved to {folder.name}",
+                         folder=str(folder))
+        return folder

@@ -88,4 +88,5 @@ class BackgroundJob:
             elif self.on_result is not None:
                 self.on_result(self.result)
         finally:
+            process.stdout.close()  # else a finished job's pipe waits for the collector
             self.done.set()

@@ -234,7 +234,7 @@ def _assemble(spec: Spec, label: str, gains: dict[str, float], recorder: Recordi
               fell, fall_s)
     compute_metrics(run)
     run.summary.update({
-        "target_mode": recorder.mode, "samples": len(stamps),
+        "target_mode": recorder.mode, "samples": len(stamps), "start_s": start_s,
         "lost_samples": int(recorder.lost),
         "timebase": "cycle counter" if recorder.mode == "stream" or clock.counts_cycles
         else "host clock"})

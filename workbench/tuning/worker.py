@@ -3,7 +3,8 @@
 The window's simulated robot (``sim://``) holds the process's one simulated-firmware library,
 so searches and headless experiments run in a child process with its own copy. The job comes
 as one JSON object on stdin: ``{"kind": "tune", "controllers": [...], "terms": [...],
-"budget": N, "seed": N, "start": {...}}`` or ``{"kind": "experiment", "spec": {...},
+"budget": N, "seed": N, "start": {...}, "record_dir": DIR}`` (``record_dir``, optional:
+every evaluation's runs saved there as recordings) or ``{"kind": "experiment", "spec": {...},
 "gains": {...}, "record": [...], "seed": N}``. Each line out is an object with one of
 ``progress``, ``result`` or ``error``. A bad job ends in an ``error`` line and exit code 1.
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 from . import autotune, simrun
@@ -44,8 +46,10 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
             _emit(progress={"evaluations": p.evaluations, "budget": p.budget, "cost": p.cost,
                             "best_cost": p.best_cost, "best_gains": p.best_gains})
 
+        record = job.get("record_dir")  # every evaluation's runs saved there as recordings
         result = autotune.tune(gains, budget=int(job.get("budget", 20)), seed=seed,
-                               start=job.get("start"), progress=report)
+                               start=job.get("start"), progress=report,
+                               record_dir=Path(record) if record else None)
         return result.as_json()
     if kind == "experiment":
         spec = spec_from_json(job["spec"])

@@ -3,8 +3,8 @@
 ``install_recording(window)`` is the main window's one call: it gives the plots a store that
 can be recorded (``TappedStore``), puts *Record* in the menu bar's row (its menu: the folder
 and file name) and its red dot in the status bar, *Open recording…* and *Recording folder and
-name…* in the File menu, makes a ``.mcap`` dropped on the window open, and
-records the watch list's reads while recording. It returns the ``RecordControl``.
+name…* in the File menu, makes a ``.mcap`` dropped on the window open, and records the watch
+list's reads and the Tuning tab's runs while recording. It returns the ``RecordControl``.
 ``RecordingWindow`` is a recording opened offline (also what ``workbench gui run.mcap`` shows).
 """
 
@@ -56,6 +56,7 @@ def install_recording(window: MainWindow) -> RecordControl:
     button = window.add_link_action(control.action)
     menu = QMenu(button)
     menu.addAction(control.place_action)
+    menu.addAction(control.runs_action)
     button.setMenu(menu)
     button.setPopupMode(QToolButton.ToolButtonPopupMode.MenuButtonPopup)
     window.statusBar().addPermanentWidget(control.status)
@@ -71,6 +72,8 @@ def install_recording(window: MainWindow) -> RecordControl:
         control.watch_read(list(plan.ids))
 
     model.apply = apply_and_record  # the watch list's reads, recorded while recording
+    window.tuning.run_added.connect(control.run_added)  # and the Tuning tab's runs
+    window.tuning.job_hooks.append(control.job_starting)
     window.setAcceptDrops(True)
     control.drops = _Drops(control)
     window.installEventFilter(control.drops)

@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from workbench.gui.main_window import MainWindow
 
 POLL_MS = 250
+RUNS_KEY = "recording/runs"  # whether the Tuning tab's runs are recorded
 
 
 def size_text(n: int) -> str:
@@ -62,6 +63,13 @@ class RecordControl(QObject):
         self.status.setVisible(False)
         self.open_action = QAction("Open &recording…", window)
         self.open_action.triggered.connect(self._open_dialog)
+        self.runs_action = QAction("Record the Tuning tab's runs", window, checkable=True)
+        self.runs_action.setToolTip("while recording: each live push or step run joins the "
+                                    "recording, headless runs and auto-tune evaluations are "
+                                    "saved beside it")
+        self.runs_action.setChecked(self.place.settings.value(RUNS_KEY, "true") != "false")
+        self.runs_action.toggled.connect(
+            lambda on: self.place.settings.setValue(RUNS_KEY, "true" if on else "false"))
         self.place_action = QAction("Recording &folder and name…", window)
         self.place_action.triggered.connect(self.place_dialog)
         self.dialog: RecordSettingsDialog | None = None
@@ -217,6 +225,21 @@ class RecordControl(QObject):
         watch = self.window.watch.model.watch
         entries = [watch.by_id(i) for i in entry_ids]
         recorder.watch_read([e for e in entries if e is not None])
+
+    # ----- the Tuning tab's runs -----
+    def run_added(self, run: Any) -> None:
+        """A Tuning run finished: into the recording (or beside it), when one is running."""
+        recorder = self.recorder
+        if recorder is None or not self.runs_action.isChecked():
+            return
+        self.window.show_message(recorder.record_run(run))
+
+    def job_starting(self, job: dict[str, Any]) -> None:
+        """A Tuning background job starts: an auto-tune saves its evaluations beside."""
+        recorder = self.recorder
+        if recorder is None or not self.runs_action.isChecked() or job.get("kind") != "tune":
+            return
+        job["record_dir"] = str(recorder.tune_dir())
 
     def _set_checked(self, on: bool) -> None:
         self.action.blockSignals(True)

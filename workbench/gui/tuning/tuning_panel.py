@@ -16,6 +16,7 @@ metrics and gain set; runs export as CSV.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from PySide6.QtCore import Qt, Signal
@@ -55,6 +56,7 @@ STEP_SUGGESTIONS = ("balance.output_limit", "robot_joints[3].offset_units")
 
 class TuningPanel(QWidget):
     message = Signal(str)
+    run_added = Signal(object)  # a finished Run (live or headless), as it joins the table
     _job_event = Signal(str, object)  # kind, payload: from the job's reader thread
 
     def __init__(self, bridge: LinkBridge, parent: QWidget | None = None,
@@ -73,6 +75,9 @@ class TuningPanel(QWidget):
         self.live_token: live.CancelToken | None = None  # the live run in progress
         self.current_set: str | None = None  # the gain set loaded or saved, until an edit
         self.compare_dialog: CompareDialog | None = None
+        # Called with each background job before it starts, and may add to it (a running
+        # recording gives an auto-tune job its "record_dir").
+        self.job_hooks: list[Callable[[dict[str, Any]], None]] = []
         self._job_event.connect(self._on_job_event, Qt.ConnectionType.QueuedConnection)
 
         buttons = QHBoxLayout()
@@ -306,6 +311,8 @@ class TuningPanel(QWidget):
         if self.job is not None and self.job.running:
             self.message.emit("a tuning job is already running")
             return
+        for hook in self.job_hooks:
+            hook(job)
         self.job = BackgroundJob(
             job, on_progress=lambda p: self._job_event.emit("progress", p),
             on_result=lambda r: self._job_event.emit(job["kind"], r),
@@ -411,6 +418,7 @@ class TuningPanel(QWidget):
         self.runs.append(run)
         self.runs_view.offer_channels(run)
         self._redraw()
+        self.run_added.emit(run)
 
     def _redraw(self) -> None:
         self.runs_view.show_runs(self.runs)
