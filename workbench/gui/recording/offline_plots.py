@@ -4,9 +4,11 @@
 legend and exports) whose store holds a whole recording (``Recording.store`` or an overlay of
 two) and never grows: it stays paused, and its timer redraws only when the visible window has
 moved (a pan, a zoom) or the cursors have, reduced to the plot's pixel columns on the
-recording's arrays in place, so scrubbing a ten-minute recording costs what a live frame
-costs; the statistics (between the cursors: up to the whole recording) are worked out when
-the scrubbing rests (and once a second while it goes on), not once per cursor line moved.
+recording's arrays in place; its plots (``OfflineView``) repaint only the strips a moved
+cursor uncovered. The statistics (between the cursors: up to the whole recording) come from
+block summaries of the columns (``ColumnStats``: a window of any length costs a few hundred
+microseconds per curve), worked out when the scrubbing rests and four times a second while it
+goes on (as often as the live panel's), not once per cursor line moved.
 Arming the trigger searches instead of waiting: the next edge after cursor A (or the window's
 left edge) is brought into view, cursor A on it, and each further arming finds the next one.
 ``cursorMoved`` tells the window where A is (for the values and log lines at the cursor), 20
@@ -29,7 +31,7 @@ from workbench.record.block_stats import ColumnStats
 from .offline_view import OfflineView
 
 REST_S = 0.15  # the scrubbing has stopped for this long: statistics now
-BUSY_READOUT_S = 1.0  # and while it goes on, once a second
+BUSY_READOUT_S = 0.25  # and while it goes on, as often as the live panel's read-out
 CURSOR_INTERVAL_S = 0.05  # the values and log at cursor A: 20 times a second at most
 
 
