@@ -14,7 +14,9 @@ log at the cursor updated), and while only the cursor moves with the whole recor
 each with the GUI thread's CPU time per frame (``time.thread_time``), which on a shared
 machine is what tells whether an idle core reaches the goal (33 ms per frame for 30 frames/s);
 the baseline is the live plot panel's own frame over the same curves and the same moving
-window (what its timer draws when samples come in), in the same run. ``--keep FILE`` writes
+window (what its timer draws when samples come in), in the same run. *Zoomed out*: a 120 s
+window sweeping, through the recording's min/max pyramids and through a plain store of the
+same arrays (every sample of the window reduced each frame). ``--keep FILE`` writes
 the recording once and reuses it (writing it takes minutes).
 
     QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/recording.py [--minutes 10]
@@ -36,6 +38,7 @@ import numpy as np
 from PySide6.QtCore import QEvent, QObject
 from PySide6.QtWidgets import QApplication, QMainWindow
 
+from workbench.acquire.buffers import SampleStore
 from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.gui.recording import RecordingWindow
 from workbench.gui.recording.offline_plots import OfflinePlots
@@ -49,6 +52,7 @@ BLOCK = 10  # samples per stream record
 OPEN_GOAL_S = 2.0
 SCRUB_GOAL_FPS = 30.0
 SPAN_S = 10.0
+WIDE_S = 120.0
 
 
 def write(path: Path, seconds: float) -> tuple[float, int]:
@@ -269,9 +273,30 @@ def main() -> None:
             window.plots.set_cursor_positions(a, t1)
 
         cursoring = frames(app, window, cursor, args.frames)
+
+        # Zoomed out: a 120 s window sweeping, through the pyramids and, as the baseline,
+        # through a plain store of the same arrays (every sample of the window reduced).
+        wide_stride = (t1 - t0 - WIDE_S) / args.frames
+
+        def wide(k: int) -> None:
+            a = t0 + k * wide_stride
+            window.plots.show_range(a, a + WIDE_S)
+            window.plots.set_cursor_positions(a + WIDE_S / 2, a + WIDE_S * 0.75)
+
+        window.plots.show_range(t0, t0 + WIDE_S)
+        settle(app)
+        pyramids = frames(app, window, wide, args.frames)
+        plain = SampleStore()
+        for key in window.plots.store.keys():  # noqa: SIM118 - a SampleStore, not a dict
+            add_column(plain, str(key), *window.plots.store.view(key))
+        window.plots.set_store(plain, (t0, t1))
+        settle(app)
+        flat = frames(app, window, wide, args.frames)
         print(f"scrub (goal {SCRUB_GOAL_FPS:g} frames/s = {1000 / SCRUB_GOAL_FPS:.0f} ms per "
               f"frame), {SPAN_S:g} s window sweeping: {sweeping.text()}")
         print(f"scrub, cursor only, whole recording in view: {cursoring.text()}")
+        print(f"scrub, {WIDE_S:g} s window sweeping (zoomed out): {pyramids.text()}; the same "
+              f"without the min/max pyramids: {flat.text()}")
         print(f"baseline, the live plot panel's frame (the same 4 x 8 curves, the same window "
               f"moving): {live.text()}; CPU per frame x{sweeping.cpu_ms / live.cpu_ms:.2f} "
               f"(sweeping) / x{cursoring.cpu_ms / live.cpu_ms:.2f} (cursor only)")

@@ -22,7 +22,7 @@ import numpy as np
 from workbench.acquire.buffers import SampleStore
 from workbench.plots.analysis import Statistics
 
-from .reader import column_arrays
+from .pyramid import column_arrays
 
 BLOCK = 1024
 

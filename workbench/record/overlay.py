@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from workbench.acquire.buffers import SampleStore
 
+from .pyramid import ColumnStore
 from .reader import Recording, add_column
 
 
@@ -71,7 +72,7 @@ class Layer:
 
 def overlay_store(layers: list[Layer]) -> SampleStore:
     """Every layer's channels in one store, keyed by prefix + path, times shifted."""
-    store = SampleStore()
+    store = ColumnStore()
     for layer in layers:
         for path in layer.recording.variables:
             t, v = layer.recording.column(path, layer.segment)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,8 @@ from mcap.stream_reader import StreamReader
 from workbench.acquire.buffers import SampleStore
 
 from . import columns, schema
+from .pyramid import ColumnStore
+from .pyramid import column_arrays as column_arrays  # where it was first: a reader's helper
 from .schema import Variable
 
 
@@ -112,8 +113,9 @@ class Recording:
 
     def store(self, segment: int = -1) -> SampleStore:
         """Segment ``segment`` as a ``SampleStore`` holding every sample of it (its rings
-        are the recording's arrays, not copies: the store is for reading)."""
-        store = SampleStore()
+        are the recording's arrays, not copies: the store is for reading; a zoomed-out
+        window is reduced through min/max pyramids, ``ColumnStore``)."""
+        store = ColumnStore()
         for path in self.variables:
             add_column(store, path, *self.column(path, segment))
         return store
@@ -130,17 +132,6 @@ def add_column(store: SampleStore, key: str, t: np.ndarray, v: np.ndarray) -> No
             ring.capacity = ring.count = ring.total = len(t)
             ring.head = 0
         store.generation += 1
-
-
-def column_arrays(store: SampleStore, key: Hashable) -> tuple[np.ndarray, np.ndarray] | None:
-    """The arrays of a channel put in by ``add_column`` (no copy); None without it."""
-    with store._lock:
-        ring = store._rings.get(key)
-        if ring is None:
-            return None
-        if ring.count < ring.capacity or ring.head != 0:  # a ring that was appended to
-            return ring.view()
-        return ring.t, ring.v
 
 
 class _Builder:
