@@ -60,8 +60,10 @@ class StripCurve(LiveCurve):
         area = opt.exposedRect
         engine = p.paintEngine()
         region = engine.systemClip() if engine is not None else QRegion()
+        if region.rectCount() <= 1:  # one rectangle (a whole repaint): the exposed one
+            return [] if area.isEmpty() else [(area.left(), area.right())]
         inverse, invertible = p.deviceTransform().inverted()
-        if region.isEmpty() or not invertible:
+        if not invertible:
             return [] if area.isEmpty() else [(area.left(), area.right())]
         spans = sorted((r.left(), r.right()) for r in
                        (inverse.mapRect(QRectF(rect)).intersected(area) for rect in region)
