@@ -11,8 +11,13 @@ the same way (the full one would take minutes: that is why the cache exists), as
 second. *Scrub*: frames per second while the 10 s window sweeps the recording (each frame:
 the window moved, cursor A on its middle, every plot decimated and repainted, the values and
 log at the cursor updated), and while only the cursor moves with the whole recording in view;
+each with the GUI thread's CPU time per frame (``time.thread_time``), which on a shared
+machine is what tells whether an idle core reaches the goal (33 ms per frame for 30 frames/s);
 the baseline is the live plot panel's own frame over the same curves and the same moving
-window (what its timer draws when samples come in), in the same run.
+window (what its timer draws when samples come in), in the same run. *Zoomed out*: a 120 s
+window sweeping, through the recording's min/max pyramids and through a plain store of the
+same arrays (every sample of the window reduced each frame). ``--keep FILE`` writes
+the recording once and reuses it (writing it takes minutes).
 
     QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/recording.py [--minutes 10]
 """
@@ -24,6 +29,7 @@ import os
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -32,6 +38,7 @@ import numpy as np
 from PySide6.QtCore import QEvent, QObject
 from PySide6.QtWidgets import QApplication, QMainWindow
 
+from workbench.acquire.buffers import SampleStore
 from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.gui.recording import RecordingWindow
 from workbench.gui.recording.offline_plots import OfflinePlots
@@ -45,6 +52,7 @@ BLOCK = 10  # samples per stream record
 OPEN_GOAL_S = 2.0
 SCRUB_GOAL_FPS = 30.0
 SPAN_S = 10.0
+WIDE_S = 120.0
 
 
 def write(path: Path, seconds: float) -> tuple[float, int]:
@@ -136,13 +144,36 @@ class Paints(QObject):
         return False
 
 
+@dataclass(frozen=True)
+class Frames:
+    """What ``count`` frames took: wall time, and the GUI thread's CPU time (``thread_time``:
+    on a shared machine the wall rate measures the other jobs too; the CPU time per frame
+    says what rate an idle core would give, 1 / cpu_ms)."""
+
+    count: int
+    wall_s: float
+    cpu_s: float
+
+    @property
+    def fps(self) -> float:
+        return self.count / self.wall_s
+
+    @property
+    def cpu_ms(self) -> float:
+        return 1000 * self.cpu_s / self.count
+
+    def text(self) -> str:
+        return (f"{self.fps:.0f} frames/s, GUI thread {self.cpu_ms:.1f} ms CPU per frame "
+                f"(= {1000 / self.cpu_ms:.0f} frames/s on an idle core)")
+
+
 def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], None],
-           count: int) -> float:
-    """Frames per second of ``count`` frames: ``step(k)``, the panel's refresh, and the
-    event processing that paints every plot (checked: each frame painted all of them)."""
+           count: int) -> Frames:
+    """``count`` frames: ``step(k)``, the panel's refresh, and the event processing that
+    paints every plot (checked: each frame painted all of them)."""
     paints = Paints(window)
     plots = len(window.plots.views)
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.thread_time()
     for k in range(count):
         before = paints.count
         step(k)
@@ -150,11 +181,11 @@ def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], Non
             window.plots.refresh()
         app.processEvents()
         assert paints.count - before >= plots, "a frame did not paint every plot"
-    return count / (time.perf_counter() - started)
+    return Frames(count, time.perf_counter() - started, time.thread_time() - cpu)
 
 
 def live_frames(app: QApplication, window: RecordingWindow, stride: float, count: int
-                ) -> float:
+                ) -> Frames:
     """The baseline: the live ``PlotPanel`` drawing the same curves as its timer does when
     new samples came in (its window moved by ``stride``), in a window of the same size."""
     panel = PlotPanel(None)
@@ -178,10 +209,10 @@ def live_frames(app: QApplication, window: RecordingWindow, stride: float, count
         panel.views[0].setXRange(a, a + SPAN_S, padding=0)
         panel._settle_transforms()
 
-    fps = frames(app, Live, step, count)  # type: ignore[arg-type]
+    measured = frames(app, Live, step, count)  # type: ignore[arg-type]
     panel.shutdown()
     host.close()
-    return fps
+    return measured
 
 
 def report_write(out: Path, minutes: float, took: float, messages: int) -> None:
@@ -226,7 +257,7 @@ def main() -> None:
         window.plots.show_range(t0, t0 + SPAN_S)
         settle(app)
         stride = (t1 - t0 - SPAN_S) / args.frames
-        live_fps = live_frames(app, window, stride, args.frames)
+        live = live_frames(app, window, stride, args.frames)
 
         def sweep(k: int) -> None:
             a = t0 + k * stride
@@ -242,11 +273,33 @@ def main() -> None:
             window.plots.set_cursor_positions(a, t1)
 
         cursoring = frames(app, window, cursor, args.frames)
-        print(f"scrub, {SPAN_S:g} s window sweeping: {sweeping:.0f} frames/s (goal "
-              f"{SCRUB_GOAL_FPS:g}); cursor only, whole recording in view: {cursoring:.0f} "
-              f"frames/s; baseline, the live plot panel's frame (the same 4 x 8 curves, the "
-              f"same window moving): {live_fps:.0f} frames/s -> x{sweeping / live_fps:.2f} / "
-              f"x{cursoring / live_fps:.2f}")
+
+        # Zoomed out: a 120 s window sweeping, through the pyramids and, as the baseline,
+        # through a plain store of the same arrays (every sample of the window reduced).
+        wide_stride = (t1 - t0 - WIDE_S) / args.frames
+
+        def wide(k: int) -> None:
+            a = t0 + k * wide_stride
+            window.plots.show_range(a, a + WIDE_S)
+            window.plots.set_cursor_positions(a + WIDE_S / 2, a + WIDE_S * 0.75)
+
+        window.plots.show_range(t0, t0 + WIDE_S)
+        settle(app)
+        pyramids = frames(app, window, wide, args.frames)
+        plain = SampleStore()
+        for key in window.plots.store.keys():  # noqa: SIM118 - a SampleStore, not a dict
+            add_column(plain, str(key), *window.plots.store.view(key))
+        window.plots.set_store(plain, (t0, t1))
+        settle(app)
+        flat = frames(app, window, wide, args.frames)
+        print(f"scrub (goal {SCRUB_GOAL_FPS:g} frames/s = {1000 / SCRUB_GOAL_FPS:.0f} ms per "
+              f"frame), {SPAN_S:g} s window sweeping: {sweeping.text()}")
+        print(f"scrub, cursor only, whole recording in view: {cursoring.text()}")
+        print(f"scrub, {WIDE_S:g} s window sweeping (zoomed out): {pyramids.text()}; the same "
+              f"without the min/max pyramids: {flat.text()}")
+        print(f"baseline, the live plot panel's frame (the same 4 x 8 curves, the same window "
+              f"moving): {live.text()}; CPU per frame x{sweeping.cpu_ms / live.cpu_ms:.2f} "
+              f"(sweeping) / x{cursoring.cpu_ms / live.cpu_ms:.2f} (cursor only)")
         window.close()
 
         cold = Path(tmp) / "cold.mcap"

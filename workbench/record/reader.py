@@ -27,6 +27,8 @@ from mcap.stream_reader import StreamReader
 from workbench.acquire.buffers import SampleStore
 
 from . import columns, schema
+from .pyramid import ColumnStore
+from .pyramid import column_arrays as column_arrays  # where it was first: a reader's helper
 from .schema import Variable
 
 
@@ -111,8 +113,9 @@ class Recording:
 
     def store(self, segment: int = -1) -> SampleStore:
         """Segment ``segment`` as a ``SampleStore`` holding every sample of it (its rings
-        are the recording's arrays, not copies: the store is for reading)."""
-        store = SampleStore()
+        are the recording's arrays, not copies: the store is for reading; a zoomed-out
+        window is reduced through min/max pyramids, ``ColumnStore``)."""
+        store = ColumnStore()
         for path in self.variables:
             add_column(store, path, *self.column(path, segment))
         return store
