@@ -38,10 +38,13 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 import numpy as np
 from PySide6.QtCore import QCoreApplication, QEventLoop, QStandardPaths, Qt, QTimer
-from PySide6.QtWidgets import QApplication
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gui_actions import ActionMeter, MeteredApplication
 
 HEARTBEAT_MS = 5
 BOUND_MS = 50.0  # the issue's bound on one action of the GUI thread
+SPLIT_MS = 10.0  # ticks later than this have their gap split by where the time went
 SAMPLE_AFTER_S = 0.030  # the watchdog samples the GUI thread's stack past this lateness
 PLOTTED = (["attitude_state", "robot_gyro_rad_s"],
            ["sched_stats.cycle_counter", "sched_stats.max_cycle_ns"])
@@ -58,6 +61,9 @@ class Phase:
     # thread used, which the machine's load does not stretch as it stretches the stalls.
     wall_s: float = field(default_factory=time.perf_counter)
     cpu_s: float = field(default_factory=time.thread_time)
+    # Of the ticks late by over SPLIT_MS: their gaps split into the GUI thread's own CPU
+    # time, its wait on the OS run queue and the rest, blocked (s).
+    late_split: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     def close(self) -> None:
         self.wall_s = time.perf_counter() - self.wall_s
@@ -79,25 +85,47 @@ class Phase:
 class Heartbeat:
     """A 5 ms timer on the GUI thread; each tick's lateness goes to the current phase."""
 
-    def __init__(self) -> None:
+    def __init__(self, meter: ActionMeter | None = None) -> None:
+        self.meter = meter
         self.phases: list[Phase] = []
         self.last = time.perf_counter()
         self.timer = QTimer()
         self.timer.setTimerType(Qt.TimerType.PreciseTimer)
         self.timer.setInterval(HEARTBEAT_MS)
         self.timer.timeout.connect(self._tick)
+        self.clocks = self._clocks()
+
+    def _clocks(self) -> tuple[float, float]:
+        """(own CPU s, OS run-queue wait s) of the GUI thread so far."""
+        queued = self.meter.run_queue_s() if self.meter is not None else None
+        return time.thread_time(), queued or 0.0
 
     def start(self, name: str) -> None:
         if self.phases:
             self.phases[-1].close()
         self.phases.append(Phase(name))
+        if self.meter is not None:
+            self.meter.phase = name
         self.last = time.perf_counter()
         if not self.timer.isActive():
             self.timer.start()
 
     def _tick(self) -> None:
         now = time.perf_counter()
-        self.phases[-1].stalls_ms.append(max(0.0, (now - self.last) * 1000.0 - HEARTBEAT_MS))
+        late_ms = max(0.0, (now - self.last) * 1000.0 - HEARTBEAT_MS)
+        phase = self.phases[-1]
+        phase.stalls_ms.append(late_ms)
+        clocks = self._clocks()
+        if late_ms > SPLIT_MS:
+            # The event loop does not sleep past a due timer: what the thread did not spend
+            # running or runnable after its first 5 ms (the timer's own idle wait) it spent
+            # blocked, on the GIL or a lock.
+            cpu = clocks[0] - self.clocks[0]
+            queued = clocks[1] - self.clocks[1]
+            blocked = max(0.0, now - self.last - HEARTBEAT_MS / 1000.0 - cpu - queued)
+            for k, value in enumerate((cpu, queued, blocked)):
+                phase.late_split[k] += value
+        self.clocks = clocks
         self.last = now
 
 
@@ -129,7 +157,11 @@ class Watchdog(threading.Thread):
             frame = sys._current_frames().get(self.main_id)
             if frame is None:
                 continue
-            stack = traceback.extract_stack(frame)
+            # The meter's own frames are not where the time goes.
+            stack = [f for f in traceback.extract_stack(frame)
+                     if not f.filename.endswith("gui_actions.py")]
+            if not stack:
+                continue
             chains[" < ".join(f"{_short(f.filename)}:{f.lineno} {f.name}" for f in
                               reversed([f for f in stack if "/workbench/" in f.filename][-3:]))
                    or "(outside the workbench)"] += 1
@@ -173,11 +205,12 @@ def spin(seconds: float, until: Callable[[], bool] | None = None) -> bool:
     return held[0]
 
 
-def run(seconds: float, idle_s: float, profiler: Any = None
+def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter | None = None
         ) -> tuple[list[Phase], Watchdog, dict[str, str]]:
     QStandardPaths.setTestModeEnabled(True)  # no settings or last session of the user's
     QCoreApplication.setOrganizationName("workbench-bench")
-    app = QApplication.instance() or QApplication([])
+    app = MeteredApplication.instance() or MeteredApplication([])
+    MeteredApplication.meter = meter
     from workbench.gui.main_window import MainWindow
     from workbench.model.link_worker import LinkSettings, LinkState
     from workbench.model.records import LogLevel
@@ -185,12 +218,21 @@ def run(seconds: float, idle_s: float, profiler: Any = None
     window = MainWindow(retry_interval=0.5)
     window.resize(1366, 768)
     window.show()
-    beat = Heartbeat()
+    beat = Heartbeat(meter)
+
+    def act(kind: str, action: Callable[[], object]) -> None:
+        if meter is None:
+            action()
+        else:
+            meter.user(kind, action)
+
     watchdog = Watchdog(beat, threading.main_thread().ident or 0)
     notes: dict[str, str] = {}
     spin(0.5)  # the first layout and paint: not part of any figure
 
     beat.start("idle window (baseline)")
+    if meter is not None:
+        meter.on = True
     watchdog.start()
     spin(idle_s)
 
@@ -199,7 +241,7 @@ def run(seconds: float, idle_s: float, profiler: Any = None
         profiler.enable()  # the GUI thread only: where its own time goes
     beat.start("connect to sim://")
     started = time.perf_counter()
-    window.connect_to(LinkSettings(f"sim://?storage={storage}"))
+    act("user: connect", lambda: window.connect_to(LinkSettings(f"sim://?storage={storage}")))
     if not spin(30.0, lambda: window.bridge.state is LinkState.CONNECTED
                 and window.bridge.info is not None):
         raise SystemExit("sim:// did not connect within 30 s")
@@ -208,36 +250,40 @@ def run(seconds: float, idle_s: float, profiler: Any = None
     share = max(seconds, 8.0) / 8.0
 
     beat.start("drop variables onto plots")
-    window.plots.add_plot(PLOTTED[0])
+    act("user: drop onto a new plot", lambda: window.plots.add_plot(PLOTTED[0]))
     spin(share / 2)
-    window.plots.add_to_plot(window.plots.views[0], PLOTTED[1][:1])
-    window.plots.add_plot(PLOTTED[1][1:])
+    act("user: drop onto a plot",
+        lambda: window.plots.add_to_plot(window.plots.views[0], PLOTTED[1][:1]))
+    act("user: drop onto a new plot", lambda: window.plots.add_plot(PLOTTED[1][1:]))
     spin(share)
     notes["curves"] = str(sum(len(v.state.curves) for v in window.plots.views))
 
     beat.start("tree: live on, structs opened")
     tree = window.tree
-    tree.live_box.setChecked(True)
+    act("user: tick live", lambda: tree.live_box.setChecked(True))
     for name in OPENED:
-        index = tree.model.index_of_path(name)
-        if index.isValid():
-            tree.view.expand(index)
-            tree.view.scrollTo(index)
+        def open_struct(name: str = name) -> None:
+            index = tree.model.index_of_path(name)
+            if index.isValid():
+                tree.view.expand(index)
+                tree.view.scrollTo(index)
+
+        act("user: open a struct in the tree", open_struct)
         spin(share / len(OPENED))
 
     beat.start("watch list filled")
-    window.watch.model.add_paths(WATCHED)
+    act("user: add to the watch list", lambda: window.watch.model.add_paths(WATCHED))
     spin(share)
 
     beat.start("protocol log at debug")
-    window.log_panel.set_level(LogLevel.DEBUG)
+    act("user: log level debug", lambda: window.log_panel.set_level(LogLevel.DEBUG))
     spin(share)
 
     beat.start("tuning: live push run")
     tuning = window.tuning
     tuning.push_at.setValue(0.5)
     before = len(tuning.runs)
-    tuning.run_push()
+    act("user: run a live push", tuning.run_push)
     finished = spin(20.0, lambda: len(tuning.runs) > before and tuning.live_token is None)
     notes["push run"] = "finished" if finished else "not finished within 20 s"
 
@@ -245,6 +291,8 @@ def run(seconds: float, idle_s: float, profiler: Any = None
     spin(max(share * 2, 2.0))
     beat.timer.stop()
     beat.phases[-1].close()
+    if meter is not None:
+        meter.on = False
     if profiler is not None:
         profiler.disable()
     watchdog.stop.set()
@@ -265,34 +313,64 @@ def main() -> None:
     parser.add_argument("--switch-ms", type=float, default=None,
                         help="the interpreter's thread switch interval for this run (an "
                              "experiment: the default is 5 ms)")
+    parser.add_argument("--no-actions", action="store_true",
+                        help="do not time each action (QApplication.notify left alone)")
     parser.add_argument("--profile", action="store_true",
                         help="also profile the GUI thread over the busy phases (cProfile)")
     args = parser.parse_args()
     profiler = cProfile.Profile() if args.profile else None
     if args.switch_ms is not None:
         sys.setswitchinterval(args.switch_ms / 1000.0)
+    meter = None if args.no_actions else ActionMeter()
     load_before = os.getloadavg()
-    phases, watchdog, notes = run(args.seconds, args.idle, profiler)
+    phases, watchdog, notes = run(args.seconds, args.idle, profiler, meter)
     load_after = os.getloadavg()
 
     print(f"load average before {load_before[0]:.2f} / after {load_after[0]:.2f} "
           f"(1 min) on {os.cpu_count()} CPUs")
+    print("heartbeat lateness (wall clock: the OS scheduler's share included) and, per phase, "
+          "the longest GUI-thread action by its own CPU time and by wall time")
     print(f"{'phase':34} {'max ms':>8} {'p99 ms':>8} {'ticks':>6} {'>50 ms':>7} "
-          f"{'GUI CPU':>8}")
+          f"{'GUI CPU':>8} {'act cpu':>8} {'act p99':>8} {'act wall':>8}")
     for phase in phases:
         peak, p99, ticks, over = phase.figures()
+        acts = meter.summary([phase.name]) if meter is not None else (0.0,) * 5
         print(f"{phase.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
-              f"{phase.cpu_share:7.0%}")
+              f"{phase.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f}")
+    print(f"where the lateness of ticks over {SPLIT_MS:.0f} ms late went (s): the GUI "
+          "thread's own CPU / waiting on the OS run queue / blocked (the GIL, a lock)")
+    for phase in phases:
+        cpu_s, queue_s, blocked_s = phase.late_split
+        print(f"  {phase.name:32} {cpu_s:7.2f} {queue_s:7.2f} {blocked_s:7.2f}")
     idle = phases[0]
     busy = Phase("all busy phases", [s for p in phases[1:] for s in p.stalls_ms],
                  sum(p.wall_s for p in phases[1:]), sum(p.cpu_s for p in phases[1:]))
     peak, p99, ticks, over = busy.figures()
     idle_peak, idle_p99, _, _ = idle.figures()
+    busy_names = [p.name for p in phases[1:]]
+    acts = meter.summary(busy_names) if meter is not None else (0.0,) * 5
     print(f"{busy.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
-          f"{busy.cpu_share:7.0%}")
+          f"{busy.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f}")
     print(f"busy / idle: max {peak / max(idle_peak, 0.1):.1f}×, "
           f"p99 {p99 / max(idle_p99, 0.1):.1f}× (idle max {idle_peak:.1f} ms, "
           f"p99 {idle_p99:.1f} ms)")
+    if meter is not None:
+        idle_acts = meter.summary([idle.name])
+        print(f"actions, own CPU: busy max {acts[0]:.1f} ms, p99 {acts[1]:.1f} ms over "
+              f"{acts[4]} actions; idle max {idle_acts[0]:.1f} ms, p99 {idle_acts[1]:.1f} ms "
+              f"(busy / idle p99 {acts[1] / max(idle_acts[1], 0.01):.1f}×); the bound "
+              f"{BOUND_MS:.0f} ms {'holds' if acts[0] <= BOUND_MS else 'is exceeded'} "
+              "in own CPU time")
+        cpu_s, queue_s, blocked_s = meter.split(busy_names)
+        where = "" if meter.has_run_queue else " (no schedstat: run-queue wait counted as blocked)"
+        print(f"GUI thread inside actions over the busy phases: own CPU {cpu_s:.2f} s, on the "
+              f"OS run queue {queue_s:.2f} s, blocked (GIL, locks) {blocked_s:.2f} s{where}")
+        for line in meter.report(busy_names, BOUND_MS, args.top,
+                                 "busy phases, by kind of action (ms; queue and blocked: "
+                                 "of the action with the longest wall time):"):
+            print(line)
+        for line in meter.nested_report(args.top):
+            print(line)
     for key, value in notes.items():
         print(f"{key}: {value}")
     if watchdog.sites:
