@@ -2,7 +2,8 @@
 
 A ``BodySampler`` (Qt-free, its own thread) copies the body's poses; a GUI timer at
 ``FRAME_HZ`` takes the newest snapshot and repaints two ``ProjectionCanvas`` widgets with
-QPainter (no OpenGL, so it works offscreen too) and the ground-truth label: tilt, roll, pitch,
+QPainter (no OpenGL, so it works offscreen too; the still part of each picture is a pixmap
+drawn once per size) and the ground-truth label: tilt, roll, pitch,
 height, position, foot contacts and the fallen flag. The GUI thread never touches the
 simulation's lock. For a target without a simulated body the panel says so and stops.
 """
@@ -13,7 +14,7 @@ import math
 from typing import Any
 
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QBrush, QColor, QPainter, QPaintEvent, QPen, QPolygonF
+from PySide6.QtGui import QBrush, QColor, QPainter, QPaintEvent, QPen, QPixmap, QPolygonF
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from workbench.model.body_view import (
@@ -47,6 +48,8 @@ class ProjectionCanvas(QWidget):
         self.geometry_: BodyGeometry | None = None
         self.snapshot: BodySnapshot | None = None
         self.frames_painted = 0
+        self._backdrop_pixmap: QPixmap | None = None
+        self._fills: dict[tuple[float, float, float, float], QColor] = {}
         self.setMinimumSize(140, 140)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
 
@@ -54,10 +57,38 @@ class ProjectionCanvas(QWidget):
         self.geometry_, self.snapshot = geometry, snapshot
         self.update()
 
+    def _backdrop(self) -> QPixmap:
+        """The picture's part that does not move (ground, floor line, title, axis), drawn
+        once per size: the canvas repaints 50 times a second."""
+        size = self.size() * self.devicePixelRatioF()
+        if self._backdrop_pixmap is None or self._backdrop_pixmap.size() != size:
+            pixmap = QPixmap(size)
+            pixmap.setDevicePixelRatio(self.devicePixelRatioF())
+            w, h = self.width(), self.height()
+            floor_y = h - 22.0
+            painter = QPainter(pixmap)
+            painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+            painter.fillRect(QRectF(0, 0, w, h), QColor("#f4f6f8"))
+            painter.setPen(QPen(QColor("#6b7580"), 2))
+            painter.drawLine(QPointF(0, floor_y), QPointF(w, floor_y))
+            painter.setPen(QColor("#333"))
+            axis = "y (left) →" if self.view is View.FRONT else "x (forward) →"
+            painter.drawText(QRectF(6, 2, w - 12, 16), Qt.AlignmentFlag.AlignLeft, self.title)
+            painter.drawText(QRectF(6, h - 18, w - 12, 16), Qt.AlignmentFlag.AlignRight, axis)
+            painter.end()
+            self._backdrop_pixmap = pixmap
+        return self._backdrop_pixmap
+
+    def _fill(self, rgba: tuple[float, float, float, float]) -> QColor:
+        colour = self._fills.get(rgba)
+        if colour is None:
+            colour = self._fills[rgba] = _colour(rgba)
+        return colour
+
     def paintEvent(self, event: QPaintEvent) -> None:
         painter = QPainter(self)
+        painter.drawPixmap(0, 0, self._backdrop())
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        painter.fillRect(self.rect(), QColor("#f4f6f8"))
         w, h = self.width(), self.height()
         floor_y = h - 22.0
         scale = (floor_y - 18.0) / VIEW_HEIGHT_M  # pixels per metre
@@ -73,20 +104,15 @@ class ProjectionCanvas(QWidget):
         last = math.ceil((centre + w / 2 / scale) / GRID_M)
         for k in range(first, last + 1):
             x = to_px(k * GRID_M, 0.0).x()
-            painter.drawLine(QPointF(x, floor_y), QPointF(x, floor_y + 6))
-        painter.setPen(QPen(QColor("#6b7580"), 2))
-        painter.drawLine(QPointF(0, floor_y), QPointF(w, floor_y))
-        painter.setPen(QColor("#333"))
-        axis = "y (left) →" if self.view is View.FRONT else "x (forward) →"
-        painter.drawText(QRectF(6, 2, w - 12, 16), Qt.AlignmentFlag.AlignLeft, self.title)
-        painter.drawText(QRectF(6, h - 18, w - 12, 16), Qt.AlignmentFlag.AlignRight, axis)
+            painter.drawLine(QPointF(x, floor_y + 1), QPointF(x, floor_y + 6))  # under the floor
         if snapshot is None or geometry is None:
+            painter.setPen(QColor("#333"))
             painter.drawText(self.rect(), Qt.AlignmentFlag.AlignCenter, "waiting for the body…")
             painter.end()
             return
         outline = QColor("#2d3640")
         for shape in project(geometry, snapshot, self.view):
-            fill = _colour(shape.rgba)
+            fill = self._fill(shape.rgba)
             if shape.kind is ShapeKind.STADIUM:
                 p0 = to_px(*shape.points[0])
                 p1 = to_px(*shape.points[1])
@@ -190,6 +216,8 @@ class RobotViewPanel(QWidget):
         snapshot = sampler.latest if sampler is not None else None
         if sampler is None or snapshot is None or snapshot.serial == self.last_serial:
             return
+        if not self.views.isVisible():
+            return  # a hidden dock or tab: nothing to paint, nor the label's rich text to lay out
         self.last_serial = snapshot.serial
         self.frames += 1
         for canvas in (self.front, self.side):

@@ -3,6 +3,7 @@
 The node is resolved the first time a row needs it (a big ELF's tens of thousands of rows are
 made before any of them is shown), and how many children the row will have is decided once,
 from its type: a struct's members, an array's elements, one pointee for a followable pointer.
+Whether a row has children at all is answered without reading a struct's members.
 """
 
 from __future__ import annotations
@@ -39,6 +40,22 @@ class TreeItem:
             except IntrospectError as exc:
                 self.error = str(exc)
         return self._node
+
+    def has_children(self) -> bool:
+        """Whether the row gets an expander: a struct whose members are not read yet is
+        taken to have some. The view asks this of every row it lays out, and reading a
+        struct's members (its DWARF, then a node per member) for each row in sight made the
+        first paint of the tree after loading an ELF take a large part of a second."""
+        if self.total >= 0:
+            return self.total > 0
+        node = self.node
+        if node is None:
+            return False
+        stripped = node.type.strip()
+        if stripped.kind in ("struct", "union") and (stripped.incomplete
+                                                    or stripped.member_list is None):
+            return True  # counted when the row is expanded (an empty struct then shows none)
+        return self.child_count() > 0
 
     def child_count(self) -> int:
         if self.total < 0:

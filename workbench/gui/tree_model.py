@@ -252,7 +252,7 @@ class VariableTreeModel(QAbstractItemModel):
         item = self.item(parent)
         if item is None:
             return bool(self._matching) or bool(self._roots) or self._hits is not None
-        return item.child_count() > 0
+        return item.has_children()
 
     def canFetchMore(self, parent: AnyIndex) -> bool:
         item = self.item(parent)

@@ -42,6 +42,7 @@ from .panel_exports import PlotExports
 from .panel_rows import PlotRows
 from .plot_controls import PlotToolBar, TriggerBar
 from .plot_view import DropZone, PlotView
+from .spare_view import SpareView
 
 if TYPE_CHECKING:
     from workbench.gui.link_bridge import LinkBridge
@@ -75,6 +76,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self.drawn_paths: set[str] = set()  # the curves that showed samples at the last frame
         self._readout_at = 0.0
         self.curve_dialog: CurveDialog | None = None
+        self.spare = SpareView()  # the next new plot, built while the window is idle
         self._build()
         self.timer = QTimer(self)
         self.pacer = FramePacer(self.timer)  # FRAME_HZ, less when frames cost too much
@@ -141,6 +143,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
                 self.connection.stop_plots()
             self.status.setText("no program: plots wait for a connection with an ELF")
             return
+        self.spare.prepare()  # a program to plot from: the first drop comes soon
         self.reacquire()
 
     @property
@@ -189,7 +192,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self.reacquire()
 
     def _make_view(self, plot: PlotState) -> PlotView:
-        view = PlotView(plot)
+        view = self.spare.take(plot)
         if not plot.xy:  # the live window's span from the start, not pyqtgraph's unit range
             t1 = self.store.last_time() or 0.0
             view.setXRange(t1 - self.span_s, t1, padding=0)
@@ -492,6 +495,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
 
     def shutdown(self) -> None:
         self.timer.stop()
+        self.spare.discard()
         if self.connection is not None:
             self.connection.stop_plots(now=True)
 

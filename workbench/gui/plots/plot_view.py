@@ -10,8 +10,10 @@ area below: a drop there makes a new plot.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -39,6 +41,30 @@ LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
 
 
+class BatchLegend(pg.LegendItem):
+    """A legend that can take many rows in one go: pyqtgraph's sizes the legend anew for
+    every row added (each sizing walks every row and re-anchors the legend), so a drop of
+    thirty curves cost the GUI thread thirty sizings; ``held`` sizes it once at the end."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._held = 0  # set first: the base constructor sizes the legend
+        super().__init__(*args, **kwargs)
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        self._held += 1
+        try:
+            yield
+        finally:
+            self._held -= 1
+            if not self._held:
+                self.updateSize()
+
+    def updateSize(self) -> None:
+        if not self._held:
+            super().updateSize()
+
+
 class PlotView(pg.PlotWidget):
     """One plot; accepts dropped variables."""
 
@@ -52,8 +78,10 @@ class PlotView(pg.PlotWidget):
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = self.addLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
-                                     brush=(255, 255, 255, 200))
+        self.legend = BatchLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
+                                  brush=(255, 255, 255, 200))
+        self.legend.setParentItem(self.getViewBox())
+        self.getPlotItem().legend = self.legend  # what addLegend does, with our legend
         self.items: dict[str, LiveCurve] = {}
         self.paint_s = 0.0  # GUI-thread time spent painting, summed until the dock reads it
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
@@ -163,10 +191,23 @@ class PlotView(pg.PlotWidget):
         kept = [path for path in self.items if path in wanted]
         if kept != [path for path in wanted if path in self.items]:
             kept = []  # the order changed: the legend must follow it, so start again
-        for path in [p for p in self.items if p not in kept]:
-            self.removeItem(self.items.pop(path))
-        rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
         items: dict[str, LiveCurve] = {}
+        with self.legend.held():  # the legend sized once, not once per row added or removed
+            for path in [p for p in self.items if p not in kept]:
+                self.removeItem(self.items.pop(path))
+            rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
+            self._match_items(rows, items)
+            self.items = items
+            if self.state.xy:
+                self.setLabel("bottom", self.state.x_path or "drop the X variable first")
+            self.fit_legend()
+
+    def adopt(self, state: PlotState) -> None:
+        """Become the plot of ``state`` (a time plot; this one was built empty, ahead)."""
+        self.state = state
+        self.rebuild()
+
+    def _match_items(self, rows: dict[int, Any], items: dict[str, LiveCurve]) -> None:
         for curve in self.state.curves:
             item = self.items.get(curve.path)
             if item is None:
@@ -178,10 +219,6 @@ class PlotView(pg.PlotWidget):
                 self._update_item(item, curve, rows.get(id(item)))
             item.setVisible(curve.visible)
             items[curve.path] = item
-        self.items = items
-        if self.state.xy:
-            self.setLabel("bottom", self.state.x_path or "drop the X variable first")
-        self.fit_legend()
 
     @staticmethod
     def _pen(curve: CurveState) -> Any:
@@ -205,8 +242,8 @@ class PlotView(pg.PlotWidget):
         short plot of a stack, a one-column legend runs past the bottom edge and hides the
         entries there."""
         legend = self.__dict__.get("legend")  # None while the base class is being built
-        if legend is None or not legend.items:
-            return
+        if legend is None or not legend.items or self.__dict__.get("plotItem") is None:
+            return  # (no plot item: closed, and its viewport being taken away)
         items = legend.items
         row_px = max(max(label.boundingRect().height(), sample.boundingRect().height())
                      for sample, label in items)
