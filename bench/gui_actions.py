@@ -10,8 +10,9 @@ time the thread sat runnable on the OS run queue. What is left of the wall time 
 the thread was blocked: mostly waiting for the GIL held by another thread (the simulated robot,
 the link reader, an experiment), which is the workbench's own doing, not the machine's. An
 action's kind is the event type and the receiver (for a ``QTimer``, the class of its parent,
-which names the panel; for a queued call, the receiver's class). Nested deliveries (a paint
-inside an update request) are kept too, as a second table, by the class that painted.
+which names the panel, or the timer's object name; for a queued call, the receiver's class).
+Nested deliveries (a paint inside an update request) are kept too, as a second table, by the
+class that painted. The figures are the bench's: a real session runs without the wrapper.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import shiboken6
 from PySide6.QtCore import QEvent, QObject, QTimer
 from PySide6.QtWidgets import QApplication
 
@@ -73,9 +75,19 @@ def _kind(receiver: QObject, event: QEvent) -> str:
         name = str(int(event.type()))
     if isinstance(receiver, QTimer):
         parent = receiver.parent()
-        owner = type(parent).__name__ if parent is not None else "(no parent)"
-        return f"timer of {owner}"
+        if parent is not None:
+            return f"timer of {type(parent).__name__}"
+        return f"timer {receiver.objectName() or '(no parent, no name)'}"
     return f"{name} → {type(receiver).__name__}"
+
+
+def _rewrapped(stale: object) -> QObject | None:
+    try:
+        pointer = shiboken6.getCppPointer(stale)[0]
+        fresh = shiboken6.wrapInstance(pointer, QObject)
+    except (TypeError, ValueError, RuntimeError):
+        return None
+    return fresh if isinstance(fresh, QObject) else None
 
 
 class MeteredApplication(QApplication):
@@ -85,6 +97,15 @@ class MeteredApplication(QApplication):
 
     def notify(self, receiver: QObject, event: QEvent) -> bool:
         meter = self.meter
+        if not isinstance(receiver, QObject):
+            # PySide hands a DeferredDelete's receiver over under a stale wrapper of another
+            # type (one of an event that lived at the same address); the C++ object is the
+            # right one, so it is wrapped afresh as what it is.
+            receiver = _rewrapped(receiver)
+            if receiver is None:
+                if meter is not None:
+                    meter.undelivered += 1
+                return False
         if meter is None or not meter.on:
             return QApplication.notify(self, receiver, event)
         # The kind is taken before delivery: a receiver may be gone after its event.
@@ -101,6 +122,7 @@ class ActionMeter:
 
     def __init__(self) -> None:
         self.on = False
+        self.undelivered = 0  # events whose receiver PySide could not hand over as a QObject
         self.phase = ""
         self.outer: dict[str, dict[str, Costs]] = collections.defaultdict(
             lambda: collections.defaultdict(Costs))

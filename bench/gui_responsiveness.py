@@ -65,9 +65,20 @@ class Phase:
     # time, its wait on the OS run queue and the rest, blocked (s).
     late_split: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
+    # CPU ms the GUI thread took for a fixed piece of work at the start and end of the phase.
+    reference_ms: list[float] = field(default_factory=list)
+
     def close(self) -> None:
         self.wall_s = time.perf_counter() - self.wall_s
         self.cpu_s = time.thread_time() - self.cpu_s
+        self.reference_ms.append(reference_cpu_ms())
+
+    def speed(self, idle: Phase) -> float:
+        """How fast a CPU the GUI thread got in this phase, against the idle baseline: the
+        other programs on the cores (hyperthreads, caches) stretch CPU time too, if less."""
+        if not self.reference_ms or not idle.reference_ms:
+            return 1.0
+        return min(idle.reference_ms) / (sum(self.reference_ms) / len(self.reference_ms))
 
     @property
     def cpu_share(self) -> float:
@@ -82,6 +93,22 @@ class Phase:
                 int((values > BOUND_MS).sum()))
 
 
+def reference_cpu_ms() -> float:
+    """The GUI thread's CPU time (ms) for a fixed mix of interpreter and numpy work, the
+    least of five tries (a try the OS cut into is not one the work made slower)."""
+    values = np.arange(4096, dtype=float)
+    best = float("inf")
+    for _ in range(5):
+        started = time.thread_time()
+        total = 0.0
+        for k in range(20_000):
+            total += k * 0.5
+        for _ in range(50):
+            total += float(np.sqrt(values).sum())
+        best = min(best, (time.thread_time() - started) * 1000.0)
+    return best
+
+
 class Heartbeat:
     """A 5 ms timer on the GUI thread; each tick's lateness goes to the current phase."""
 
@@ -90,6 +117,7 @@ class Heartbeat:
         self.phases: list[Phase] = []
         self.last = time.perf_counter()
         self.timer = QTimer()
+        self.timer.setObjectName("heartbeat (the bench's)")
         self.timer.setTimerType(Qt.TimerType.PreciseTimer)
         self.timer.setInterval(HEARTBEAT_MS)
         self.timer.timeout.connect(self._tick)
@@ -103,7 +131,7 @@ class Heartbeat:
     def start(self, name: str) -> None:
         if self.phases:
             self.phases[-1].close()
-        self.phases.append(Phase(name))
+        self.phases.append(Phase(name, reference_ms=[reference_cpu_ms()]))
         if self.meter is not None:
             self.meter.phase = name
         self.last = time.perf_counter()
@@ -211,10 +239,13 @@ def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter 
     QCoreApplication.setOrganizationName("workbench-bench")
     app = MeteredApplication.instance() or MeteredApplication([])
     MeteredApplication.meter = meter
+    from workbench.gui.gc_guard import collect_in_gui_thread
     from workbench.gui.main_window import MainWindow
     from workbench.model.link_worker import LinkSettings, LinkState
     from workbench.model.records import LogLevel
 
+    collect_in_gui_thread(app)  # as the window's entry point does: its collections count too
+    reference_cpu_ms()  # the first run pays for numpy's first calls: not a speed
     window = MainWindow(retry_interval=0.5)
     window.resize(1366, 768)
     window.show()
@@ -330,13 +361,18 @@ def main() -> None:
           f"(1 min) on {os.cpu_count()} CPUs")
     print("heartbeat lateness (wall clock: the OS scheduler's share included) and, per phase, "
           "the longest GUI-thread action by its own CPU time and by wall time")
+    print("(speed: how fast a CPU the GUI thread got, against the idle baseline, by a fixed "
+          "piece of work; act cpu@idle: the longest action's CPU time at the idle speed)")
     print(f"{'phase':34} {'max ms':>8} {'p99 ms':>8} {'ticks':>6} {'>50 ms':>7} "
-          f"{'GUI CPU':>8} {'act cpu':>8} {'act p99':>8} {'act wall':>8}")
+          f"{'GUI CPU':>8} {'act cpu':>8} {'act p99':>8} {'act wall':>8} {'speed':>6} "
+          f"{'cpu@idle':>8}")
     for phase in phases:
         peak, p99, ticks, over = phase.figures()
         acts = meter.summary([phase.name]) if meter is not None else (0.0,) * 5
+        speed = phase.speed(phases[0])
         print(f"{phase.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
-              f"{phase.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f}")
+              f"{phase.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f} "
+              f"{speed:6.2f} {acts[0] * speed:8.1f}")
     print(f"where the lateness of ticks over {SPLIT_MS:.0f} ms late went (s): the GUI "
           "thread's own CPU / waiting on the OS run queue / blocked (the GIL, a lock)")
     for phase in phases:
@@ -344,13 +380,16 @@ def main() -> None:
         print(f"  {phase.name:32} {cpu_s:7.2f} {queue_s:7.2f} {blocked_s:7.2f}")
     idle = phases[0]
     busy = Phase("all busy phases", [s for p in phases[1:] for s in p.stalls_ms],
-                 sum(p.wall_s for p in phases[1:]), sum(p.cpu_s for p in phases[1:]))
+                 sum(p.wall_s for p in phases[1:]), sum(p.cpu_s for p in phases[1:]),
+                 reference_ms=[r for p in phases[1:] for r in p.reference_ms])
     peak, p99, ticks, over = busy.figures()
     idle_peak, idle_p99, _, _ = idle.figures()
     busy_names = [p.name for p in phases[1:]]
     acts = meter.summary(busy_names) if meter is not None else (0.0,) * 5
+    busy_speed = busy.speed(idle)
     print(f"{busy.name:34} {peak:8.1f} {p99:8.1f} {ticks:6d} {over:7d} "
-          f"{busy.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f}")
+          f"{busy.cpu_share:7.0%} {acts[0]:8.1f} {acts[1]:8.1f} {acts[2]:8.1f} "
+          f"{busy_speed:6.2f} {acts[0] * busy_speed:8.1f}")
     print(f"busy / idle: max {peak / max(idle_peak, 0.1):.1f}×, "
           f"p99 {p99 / max(idle_p99, 0.1):.1f}× (idle max {idle_peak:.1f} ms, "
           f"p99 {idle_p99:.1f} ms)")
@@ -360,7 +399,11 @@ def main() -> None:
               f"{acts[4]} actions; idle max {idle_acts[0]:.1f} ms, p99 {idle_acts[1]:.1f} ms "
               f"(busy / idle p99 {acts[1] / max(idle_acts[1], 0.01):.1f}×); the bound "
               f"{BOUND_MS:.0f} ms {'holds' if acts[0] <= BOUND_MS else 'is exceeded'} "
-              "in own CPU time")
+              f"in own CPU time (at the idle speed: max {acts[0] * busy_speed:.1f} ms, p99 "
+              f"{acts[1] * busy_speed:.1f} ms)")
+        if meter.undelivered:
+            print(f"({meter.undelivered} events left undelivered: PySide gave their receiver "
+                  "as no QObject)")
         cpu_s, queue_s, blocked_s = meter.split(busy_names)
         where = "" if meter.has_run_queue else " (no schedstat: run-queue wait counted as blocked)"
         print(f"GUI thread inside actions over the busy phases: own CPU {cpu_s:.2f} s, on the "

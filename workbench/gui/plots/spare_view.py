@@ -24,6 +24,7 @@ class SpareView:
     def __init__(self) -> None:
         self.view: PlotView | None = None
         self._timer = QTimer()
+        self._timer.setObjectName("spare plot")
         self._timer.setSingleShot(True)
         self._timer.setInterval(PREPARE_AFTER_MS)
         self._timer.timeout.connect(self._build)
