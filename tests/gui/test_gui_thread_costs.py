@@ -19,6 +19,7 @@ from workbench.gui.robot_view import ProjectionCanvas
 from workbench.gui.tree_model import NAME
 from workbench.introspect.program import Program
 from workbench.model.body_view import View
+from workbench.model.link_worker import LinkSettings
 from workbench.plots.plot_model import CurveState, PlotState
 
 PATHS = [f"robot_joint_target[{i}]" for i in range(30)]
@@ -113,3 +114,22 @@ def test_the_robot_view_draws_its_backdrop_once_per_size(qtbot) -> None:
     image = canvas.grab().toImage()
     assert image.pixelColor(150, 100).name() == "#f4f6f8"
     assert image.pixelColor(150, canvas.height() - 22).name() == "#6b7580"
+
+
+def test_a_refresh_that_reads_the_same_value_signals_no_change(qtbot, window, sim_url) -> None:
+    window.connect_to(LinkSettings(sim_url))
+    qtbot.waitUntil(lambda: window.bridge.info is not None and window.tree.model.session
+                    is not None, timeout=30_000)
+    model = window.tree.model
+    index = model.index_of_path("fw_led_blink_ms")
+    item = model.item(index)
+    assert item is not None and item.node is not None
+    size = item.node.type.strip().byte_size
+    changes: list[object] = []
+    model.dataChanged.connect(lambda first, _last, _roles: changes.append(model.item(first)))
+    model.apply_values([item], [(250).to_bytes(size, "little")])
+    assert changes == [item] and item.text == "250"
+    model.apply_values([item], [(250).to_bytes(size, "little")])  # the same: nothing to paint
+    assert changes == [item]
+    model.apply_values([item], [(125).to_bytes(size, "little")])
+    assert changes == [item, item] and item.text == "125"

@@ -456,13 +456,17 @@ class VariableTreeModel(QAbstractItemModel):
             node = item.node
             if node is None:
                 continue
+            before = (item.text, item.error)
             try:
                 value = decode_leaf(session.codec, node, raw)
                 item.text = format_leaf(session.codec, node, value)
                 item.error = None
             except (ValueError, IndexError) as exc:
                 item.error = f"cannot decode: {exc}"
-            self._changed(item)
+            if (item.text, item.error) != before:
+                # The live refresh reads every row in sight several times a second; most
+                # values stand still, and each change signal is a repaint of its row.
+                self._changed(item)
 
     def set_item_error(self, items: list[TreeItem], message: str) -> None:
         for item in items:
