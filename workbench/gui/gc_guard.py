@@ -10,10 +10,11 @@ reference counting still frees everything that is not in a cycle at once.
 A full collection walks every object the process holds: with an ELF's program and the window's
 plots loaded, some 110,000 of them, 55-60 ms of the GUI thread each time, more than the 50 ms a
 user may wait for an answer. So each tick collects the young generations only (what was made
-since the last tick, a fraction of a millisecond), and ``settle`` (called once a connection's
-program and panels are built, and every ``SETTLE_EVERY_S``) collects everything once and then
-freezes the survivors (``gc.freeze``): the full collections every ``FULL_EVERY`` ticks walk only
-what came after. A cycle that a frozen object becomes part of is reclaimed at the next settle.
+since the last tick, a fraction of a millisecond), and ``settle`` collects everything once and
+then freezes the survivors (``gc.freeze``), so that the full collections every ``FULL_EVERY``
+ticks walk only what came after. It runs once the window is up, once a connection's program
+and panels are built, and at least every ``SETTLE_EVERY_S``, when the cycles that frozen
+objects have become part of are reclaimed.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from PySide6.QtCore import QObject, QTimer
 
 COLLECT_INTERVAL_MS = 1000
 FULL_EVERY = 30  # ticks between full collections (of what is not frozen)
+SETTLE_AT_START_MS = 5000
 SETTLE_EVERY_S = 600.0  # the frozen objects' cycles are reclaimed at least this often
 
 _installed = False
@@ -57,6 +59,8 @@ def collect_in_gui_thread(parent: QObject, interval_ms: int = COLLECT_INTERVAL_M
     timer.timeout.connect(collector.tick)
     timer._collector = collector  # type: ignore[attr-defined]  # lives as long as the timer
     timer.start()
+    # The window's own widgets, built by then, are the first long-lived objects to freeze.
+    QTimer.singleShot(SETTLE_AT_START_MS, parent, settle)
     return timer
 
 
