@@ -65,7 +65,8 @@ def test_a_tick_collects_young_cycles_and_settle_freezes_the_old(qtbot, guard) -
     kept = weakref.ref(node)
     gc_guard.settle()
     del node  # garbage now, but frozen
-    qtbot.wait(100)  # ticks
+    for _ in range(3):  # ticks, called here: no event loop, so no other window's settle
+        guard._collector.tick()
     gc.collect(1)
     assert kept() is not None  # frozen: neither the ticks nor the young collections see it
     gc_guard.settle()

@@ -376,7 +376,7 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         self.show_message(f"connected to {info.url}")
         # The program and the panels built for it live as long as the connection: frozen
         # out of the periodic full collections, once they are built (gc_guard).
-        QTimer.singleShot(SETTLE_AFTER_MS, gc_guard.settle)
+        QTimer.singleShot(SETTLE_AFTER_MS, self, gc_guard.settle)
 
     def _show_robot_docks(self, info: LinkInfo) -> None:
         """A firmware that says it is no humanoid (it has a handshake, but neither motion
