@@ -239,7 +239,7 @@ def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter 
     QCoreApplication.setOrganizationName("workbench-bench")
     app = MeteredApplication.instance() or MeteredApplication([])
     MeteredApplication.meter = meter
-    from workbench.gui.gc_guard import collect_in_gui_thread
+    from workbench.gui.gc_guard import SETTLE_AT_START_MS, collect_in_gui_thread
     from workbench.gui.main_window import MainWindow
     from workbench.model.link_worker import LinkSettings, LinkState
     from workbench.model.records import LogLevel
@@ -259,7 +259,9 @@ def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter 
 
     watchdog = Watchdog(beat, threading.main_thread().ident or 0)
     notes: dict[str, str] = {}
-    spin(0.5)  # the first layout and paint: not part of any figure
+    # The first layout and paint, and the collector's first settle (gc_guard), which the
+    # window does once at start: not part of any figure.
+    spin(SETTLE_AT_START_MS / 1000.0 + 0.5)
 
     beat.start("idle window (baseline)")
     if meter is not None:
