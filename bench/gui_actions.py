@@ -123,6 +123,7 @@ class ActionMeter:
     def __init__(self) -> None:
         self.on = False
         self.undelivered = 0  # events whose receiver PySide could not hand over as a QObject
+        self.detail: str | None = None  # what a queued delivery ran (see name_deliveries)
         self.phase = ""
         self.outer: dict[str, dict[str, Costs]] = collections.defaultdict(
             lambda: collections.defaultdict(Costs))
@@ -164,6 +165,8 @@ class ActionMeter:
                 except RuntimeError:  # the receiver was deleted by its own event
                     kind = "(deleted receiver)"
             if outermost:
+                if self.detail is not None:
+                    kind, self.detail = f"{kind} ({self.detail})", None
                 queued1 = _run_queue_ns(self._stat)
                 queued = None if queued0 is None or queued1 is None \
                     else (queued1 - queued0) / 1e6
@@ -220,3 +223,19 @@ class ActionMeter:
             lines.append(f"  {kind[:46]:46} {len(costs.cpu):6d} max {cpu_max:6.1f} ms, "
                          f"p99 {cpu_p99:6.1f} ms, total {sum(costs.cpu) / 1000:6.2f} s")
         return lines
+
+
+def name_deliveries(meter: ActionMeter) -> None:
+    """Name the link's deliveries to the GUI thread by the callback they run (a queued call to
+    ``LinkBridge`` says nothing else); to be called before the window is built."""
+    from workbench.gui.link_bridge import LinkBridge
+
+    original = LinkBridge._deliver
+
+    def deliver(self: LinkBridge, callback: Any, result: Any, error: BaseException | None
+                ) -> None:
+        name = getattr(callback, "__qualname__", type(callback).__name__)
+        meter.detail = name.replace(".<locals>", "")
+        original(self, callback, result, error)
+
+    LinkBridge._deliver = deliver  # type: ignore[method-assign]

@@ -40,7 +40,7 @@ import numpy as np
 from PySide6.QtCore import QCoreApplication, QEventLoop, QStandardPaths, Qt, QTimer
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gui_actions import ActionMeter, MeteredApplication
+from gui_actions import ActionMeter, MeteredApplication, name_deliveries
 
 HEARTBEAT_MS = 5
 BOUND_MS = 50.0  # the bound on one action of the GUI thread
@@ -246,6 +246,8 @@ def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter 
 
     collect_in_gui_thread(app)  # as the window's entry point does: its collections count too
     reference_cpu_ms()  # the first run pays for numpy's first calls: not a speed
+    if meter is not None:
+        name_deliveries(meter)
     window = MainWindow(retry_interval=0.5)
     window.resize(1366, 768)
     window.show()

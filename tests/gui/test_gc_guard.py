@@ -1,5 +1,6 @@
 """The GUI thread's garbage collections stay short (gc_guard): young generations each tick, the
-long-lived objects frozen out of the full collections once a connection's panels are built.
+long-lived objects frozen out of the full collections (``settle``, and the cheap ``freeze`` once
+a connection's panels are built).
 
 A full collection of the window on sim:// walked some 110,000 objects: 55-60 ms of the GUI
 thread, once a second, over the 50 ms bound of issue 16.
@@ -71,6 +72,20 @@ def test_a_tick_collects_young_cycles_and_settle_freezes_the_old(qtbot, guard) -
     assert kept() is not None  # frozen: neither the ticks nor the young collections see it
     gc_guard.settle()
     assert kept() is None  # the next settle does
+    del heap
+
+
+def test_freeze_after_a_build_is_cheap_and_takes_the_young_garbage_first(qtbot, guard) -> None:
+    heap = [{"k": [k]} for k in range(300_000)]
+    full_ms = min(full_collection_ms() for _ in range(3))
+    young = cycle()
+    started = time.thread_time()
+    gc_guard.freeze()
+    freeze_ms = (time.thread_time() - started) * 1000.0
+    assert young() is None  # collected, not frozen
+    assert gc.get_freeze_count() >= len(heap)
+    assert freeze_ms < full_ms / 4, (freeze_ms, full_ms)
+    assert full_collection_ms() < full_ms / 4  # and the full collections skip the heap now
     del heap
 
 

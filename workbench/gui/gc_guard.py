@@ -12,9 +12,10 @@ plots loaded, some 110,000 of them, 55-60 ms of the GUI thread each time, more t
 user may wait for an answer. So each tick collects the young generations only (what was made
 since the last tick, a fraction of a millisecond), and ``settle`` collects everything once and
 then freezes the survivors (``gc.freeze``), so that the full collections every ``FULL_EVERY``
-ticks walk only what came after. It runs once the window is up, once a connection's program
-and panels are built, and at least every ``SETTLE_EVERY_S``, when the cycles that frozen
-objects have become part of are reclaimed.
+ticks walk only what came after. It runs once the window is up and at least every
+``SETTLE_EVERY_S``, when the cycles that frozen objects have become part of are reclaimed;
+once a connection's program and panels are built, ``freeze`` freezes them without the full
+collection (which, with a program loaded, would itself take the 55-60 ms).
 """
 
 from __future__ import annotations
@@ -62,6 +63,17 @@ def collect_in_gui_thread(parent: QObject, interval_ms: int = COLLECT_INTERVAL_M
     # The window's own widgets, built by then, are the first long-lived objects to freeze.
     QTimer.singleShot(SETTLE_AT_START_MS, parent, settle)
     return timer
+
+
+def freeze() -> None:
+    """Freeze what lives now (after the young generations are collected), so that later full
+    collections skip it: the cheap half of ``settle``, for right after a big build (the
+    program and panels of a connection). What was garbage among the older objects stays
+    until the next ``settle``. A no-op unless ``collect_in_gui_thread`` is installed."""
+    if not _installed:
+        return
+    gc.collect(1)
+    gc.freeze()
 
 
 def settle() -> None:

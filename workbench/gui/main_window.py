@@ -65,7 +65,7 @@ STATS_INTERVAL_MS = 500
 PAUSE_KEY = "Ctrl+P"
 ESTOP_KEY = "Ctrl+Space"
 MESSAGE_MS = 8000
-SETTLE_AFTER_MS = 2000  # after a connect: its panels are built and the first drops made
+FREEZE_AFTER_MS = 2000  # after a connect: its panels are built and the first drops made
 def _scrolled(panel: QWidget) -> QScrollArea:
     """A panel whose minimum size must not decide the window's: on a small screen it gets
     scroll bars instead of pushing the window past the screen's edge."""
@@ -376,7 +376,7 @@ class MainWindow(WindowLayout, WindowSessions, QMainWindow):
         self.show_message(f"connected to {info.url}")
         # The program and the panels built for it live as long as the connection: frozen
         # out of the periodic full collections, once they are built (gc_guard).
-        QTimer.singleShot(SETTLE_AFTER_MS, self, gc_guard.settle)
+        QTimer.singleShot(FREEZE_AFTER_MS, self, gc_guard.freeze)
 
     def _show_robot_docks(self, info: LinkInfo) -> None:
         """A firmware that says it is no humanoid (it has a handshake, but neither motion
