@@ -133,3 +133,31 @@ def test_a_refresh_that_reads_the_same_value_signals_no_change(qtbot, window, si
     assert changes == [item]
     model.apply_values([item], [(125).to_bytes(size, "little")])
     assert changes == [item, item] and item.text == "125"
+
+
+def test_a_completion_search_cut_short_by_its_budget_goes_on(qtbot, window, sim_url,
+                                                             monkeypatch) -> None:
+    from workbench.gui import watch_dock
+    from workbench.introspect.completion import completions
+
+    # A budget so short that one go of the deep search finds little (a loaded machine, or
+    # members read from DWARF for the first time): the later goes find the rest.
+    calls: list[int] = []
+
+    def starved(program, text, limit=50):
+        found = completions(program, text, limit, budget_s=0.003)
+        calls.append(len(found))
+        return found
+
+    monkeypatch.setattr(watch_dock, "completions", starved)
+    window.connect_to(LinkSettings(sim_url))
+    qtbot.waitUntil(lambda: window.bridge.info is not None and window.watch.program
+                    is not None, timeout=30_000)
+    panel = window.watch
+    qtbot.mouseClick(panel.path_box, Qt.MouseButton.LeftButton)
+    qtbot.keyClicks(panel.path_box, "kp")
+    wanted = {f"balance_state.pid[{i}].kp" for i in range(3)}
+    model = panel.completer.completionModel()
+    qtbot.waitUntil(lambda: wanted <= {model.index(r, 0).data() for r in range(model.rowCount())}
+                    and panel.completer.popup().isVisible(), timeout=10_000)
+    assert len(calls) > 1  # further goes, an event-loop turn each

@@ -39,6 +39,8 @@ from .value_delegate import KeepEditorDelegate, ValueDelegate
 from .watch_model import FORMAT, VALUE, WatchModel
 
 COMPLETE_DELAY_MS = 120
+COMPLETION_LIMIT = 50  # paths offered at most
+COMPLETION_TRIES = 8  # more goes of the deep search while it offers fewer than the limit
 
 
 class FormatDelegate(KeepEditorDelegate):
@@ -85,6 +87,12 @@ class WatchPanel(QWidget):
         self._complete_timer.setInterval(COMPLETE_DELAY_MS)
         self._complete_timer.timeout.connect(self._update_completions)
         self.path_box.textEdited.connect(lambda _text: self._complete_timer.start())
+        self._completion_tries = COMPLETION_TRIES
+        self._retry_timer = QTimer(self)
+        self._retry_timer.setSingleShot(True)
+        self._retry_timer.setInterval(0)
+        self._retry_timer.timeout.connect(self._more_completions)
+        self.path_box.textEdited.connect(lambda _text: self._retry_timer.stop())
         add_button = QPushButton("Add")
         self.rate_box = QDoubleSpinBox()
         self.rate_box.setRange(0.2, 50.0)
@@ -159,7 +167,27 @@ class WatchPanel(QWidget):
 
     def _update_completions(self) -> None:
         text = self.path_box.text()
-        found = completions(self.program, text) if self.program is not None else []
+        found = completions(self.program, text, COMPLETION_LIMIT) \
+            if self.program is not None else []
+        self._show_completions(text, found)
+        # The deep search stops at its time budget (a busy machine, members read from DWARF
+        # for the first time): a few more goes follow, a budget an event-loop turn.
+        self._completion_tries = 0 if len(found) < COMPLETION_LIMIT else COMPLETION_TRIES
+        if self._completion_tries < COMPLETION_TRIES:
+            self._retry_timer.start()
+
+    def _more_completions(self) -> None:
+        text = self.path_box.text()
+        if self.program is None or self._completion_tries >= COMPLETION_TRIES:
+            return
+        self._completion_tries += 1
+        found = completions(self.program, text, COMPLETION_LIMIT)
+        if len(found) > self._names.rowCount():
+            self._show_completions(text, found)
+        if len(found) < COMPLETION_LIMIT:
+            self._retry_timer.start()  # each go gets further: the members read are kept
+
+    def _show_completions(self, text: str, found: list[str]) -> None:
         self._names.setStringList(found)
         if found and self.path_box.hasFocus():
             self.completer.setCompletionPrefix(text)
