@@ -38,3 +38,19 @@ def wait_for_progress(progress: Callable[[], int], target: int, what: str,
             raise AssertionError(f"{what}: stuck at {last} of {target} for {stall_s} s")
     return last
 
+
+
+def wait_while_progressing(done: Callable[[], bool], progress: Callable[[], object], what: str,
+                           stall_s: float = 10.0) -> None:
+    """Wait until ``done()``, for as long as ``progress()`` keeps changing (a firmware's cycle
+    counter, say): fail naming ``what`` only once it has stood still for ``stall_s``. A run
+    of fixed target time takes longer on a loaded machine, never for ever."""
+    last = progress()
+    moved = time.monotonic()
+    while not done():
+        time.sleep(0.02)
+        now = progress()
+        if now != last:
+            last, moved = now, time.monotonic()
+        elif time.monotonic() - moved > stall_s:
+            raise AssertionError(f"{what}: no progress for {stall_s} s (still at {last})")

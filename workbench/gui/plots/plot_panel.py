@@ -22,13 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtWidgets import (
-    QLabel,
-    QSplitter,
-    QTabWidget,
-    QVBoxLayout,
-    QWidget,
-)
+from PySide6.QtWidgets import QLabel, QSplitter, QTabWidget, QVBoxLayout, QWidget
 
 from workbench.acquire.buffers import SampleStore
 from workbench.acquire.session import Session
@@ -42,6 +36,7 @@ from .panel_exports import PlotExports
 from .panel_rows import PlotRows
 from .plot_controls import PlotToolBar, TriggerBar
 from .plot_view import DropZone, PlotView
+from .spare_view import SpareView
 
 if TYPE_CHECKING:
     from workbench.gui.link_bridge import LinkBridge
@@ -76,6 +71,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self.drawn_paths: set[str] = set()  # the curves that showed samples at the last frame
         self._readout_at = 0.0
         self.curve_dialog: CurveDialog | None = None
+        self.spare = SpareView(self.view_class)  # the next new plot, built while the window is idle
         self._build()
         self.timer = QTimer(self)
         self.pacer = FramePacer(self.timer)  # FRAME_HZ, less when frames cost too much
@@ -142,6 +138,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
                 self.connection.stop_plots()
             self.status.setText("no program: plots wait for a connection with an ELF")
             return
+        self.spare.prepare()  # a program to plot from: the first drop comes soon
         self.reacquire()
 
     @property
@@ -190,7 +187,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self.reacquire()
 
     def _make_view(self, plot: PlotState) -> PlotView:
-        view = self.view_class(plot)
+        view = self.spare.take(plot)
         if not plot.xy:  # the live window's span from the start, not pyqtgraph's unit range
             t1 = self.store.last_time() or 0.0
             view.setXRange(t1 - self.span_s, t1, padding=0)
@@ -493,6 +490,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
 
     def shutdown(self) -> None:
         self.timer.stop()
+        self.spare.discard()
         if self.connection is not None:
             self.connection.stop_plots(now=True)
 
