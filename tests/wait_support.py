@@ -27,17 +27,14 @@ def wait_for_progress(progress: Callable[[], int], target: int, what: str,
     naming ``what`` only when it has not moved for ``stall_s`` (a loaded machine is slow, a
     stuck one is stuck), so the deadline follows measured progress, not a guess of the
     whole run's length."""
-    last = progress()
-    moved = time.monotonic()
-    while last < target:
-        time.sleep(0.01)
-        now = progress()
-        if now != last:
-            last, moved = now, time.monotonic()
-        elif time.monotonic() - moved > stall_s:
-            raise AssertionError(f"{what}: stuck at {last} of {target} for {stall_s} s")
-    return last
+    reached: list[int] = []
 
+    def done() -> bool:
+        reached[:] = [progress()]
+        return reached[0] >= target
+
+    wait_while_progressing(done, progress, f"{what} (to reach {target})", stall_s)
+    return reached[0]
 
 
 def wait_while_progressing(done: Callable[[], bool], progress: Callable[[], object], what: str,
