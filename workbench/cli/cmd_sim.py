@@ -4,19 +4,25 @@
 (``stand``, ``topple``; ``workbench sim list`` shows them) or a TOML scenario file on a fresh
 simulated robot (the real firmware on the MuJoCo body) and reports the metrics: fell, fall and
 impact time, maximum tilt, distance, heading change, gyro RMS, overruns, status queries per
-cycle, real-time factor. The exit code is 0 when every expectation of the scenario holds and 1
-when one fails, so scripts and CI can use it directly.
+cycle, real-time factor. ``--platform cortex-m`` runs the same scenario on the Cortex-M build
+under QEMU driving the body in virtual-time lockstep (``firmware_bridge.hil``); the JSON then
+adds the board's figures (icount shift, stops). The exit code is 0 when every expectation of
+the scenario holds and 1 when one fails, so scripts and CI can use it directly.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from firmware_bridge.errors import LinkError
+from firmware_bridge.hil.robot import HilError
 from firmware_bridge.native import NativeBuildMissing
 from firmware_bridge.sim.library import SimLibraryError
 from firmware_bridge.sim.robot import SimRobotError
 from workbench import sim as scenarios
 from workbench.introspect.program import IntrospectError
+from workbench.sim.runner import PLATFORMS
 
 from .common import UserError, print_json
 
@@ -30,6 +36,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run_parser.add_argument("--seconds", type=float, default=None,
                             help="simulated duration (default: the scenario's)")
     run_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    run_parser.add_argument("--platform", choices=PLATFORMS, default="sim",
+                            help="sim: the firmware library in-process (default); cortex-m: "
+                                 "the Cortex-M build on QEMU driving the body in lockstep")
+    run_parser.add_argument("--elf", help="with --platform cortex-m: the image to run "
+                                          "(default: build the humanoid's)")
     run_parser.set_defaults(func=run)
     list_parser = actions.add_parser("list", help="list the built-in scenarios")
     list_parser.set_defaults(func=list_builtins)
@@ -48,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--seconds must be in (0, 3600], not {args.seconds}")
     try:
         scenario = scenarios.load(args.scenario)
-        result = scenarios.run(scenario, seed=args.seed, seconds=args.seconds)
+        result = scenarios.run(scenario, seed=args.seed, seconds=args.seconds,
+                               platform=args.platform,
+                               elf=Path(args.elf) if args.elf else None)
     except (scenarios.ScenarioError, NativeBuildMissing, SimLibraryError, SimRobotError,
-            IntrospectError) as exc:
+            IntrospectError, HilError, LinkError) as exc:
         raise UserError(str(exc)) from exc
     if args.json:
         print_json(result.as_json())

@@ -1,6 +1,8 @@
 """Runs a scenario headless on a fresh simulated robot, as fast as the CPU allows.
 
-Firmware and body advance together in 10 ms cycles; each action goes in at its exact
+Firmware and body advance together in 10 ms cycles (``platform="sim"``: the firmware library
+in-process; ``platform="cortex-m"``: the Cortex-M build under QEMU in virtual-time lockstep,
+``firmware_bridge.hil``); each action goes in at its exact
 simulated time, through the direct link (protocol requests: parameters, torque, motion
 commands) or on the body (pushes, reset, lay), so a seed fixes the whole trajectory. After
 every cycle the metrics take the ground truth and the firmware's state (``probe``); at the end
@@ -50,14 +52,30 @@ class ScenarioResult:
                 **self.metrics, "checks": self.checks, "passed": self.passed}
 
 
+PLATFORMS = ("sim", "cortex-m")
+
+
 def run(scenario: Scenario, *, seed: int = 0, seconds: float | None = None,
         record_states: bool = False, library_path: Path | None = None,
-        on_cycle: Callable[[SimRobot], None] | None = None) -> ScenarioResult:
+        on_cycle: Callable[[SimRobot], None] | None = None,
+        platform: str = "sim", elf: Path | None = None) -> ScenarioResult:
     """Run a scenario headless on a fresh simulated robot; ``on_cycle(robot)`` is called after
-    every cycle (to watch more than the metrics)."""
+    every cycle (to watch more than the metrics). ``platform="cortex-m"`` runs the Cortex-M
+    image (``elf``, default: built) on QEMU driving the body instead of the sim library."""
     duration = scenario.seconds if seconds is None else seconds
     if not duration > 0:
         raise ScenarioError(f"seconds must be positive, not {duration}")
+    if platform == "cortex-m":
+        from firmware_bridge.hil import hil_robot
+
+        with hil_robot(elf, seed) as (board_robot, board_link):
+            probe = FirmwareProbe(board_link, board_robot.elf)
+            result = _run(scenario, board_robot, board_link, probe,  # type: ignore[arg-type]
+                          seed, duration, record_states, on_cycle)
+            result.metrics.update(board_robot.board_figures())
+            return result
+    if platform != "sim":
+        raise ScenarioError(f"unknown platform {platform!r}: one of {', '.join(PLATFORMS)}")
     with headless_robot(library_path, seed) as (robot, link):
         probe = FirmwareProbe(link, robot.library.path)
         return _run(scenario, robot, link, probe, seed, duration, record_states, on_cycle)

@@ -10,7 +10,7 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/board.cmake)
 
 set(CM_ELF_NAME humanoid_cortex_m)
-add_executable(${CM_ELF_NAME} cm_main.c cm_servo_bus.c)
+add_executable(${CM_ELF_NAME} cm_main.c cm_servo_bus.c cm_hil.c)
 target_include_directories(${CM_ELF_NAME} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 foreach(lib fw_app fw_robot fw_drivers fw_control)
   if(TARGET ${lib})

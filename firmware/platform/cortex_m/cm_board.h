@@ -53,6 +53,8 @@
 #define CM_TIMER0_BASE 0x40000000u
 #define CM_TIMER1_BASE 0x40001000u
 #define CM_TIMER1_IRQ 9u
+/* CMSDK APB dual timer (both halves on one line): the lockstep run's servo reply clock. */
+#define CM_DUALTIMER_IRQ 10u
 #define CM_TIMER_CTRL 0x00u
 #define CM_TIMER_VALUE 0x04u
 #define CM_TIMER_RELOAD 0x08u

@@ -7,11 +7,13 @@
  * filters every channel. The ADC is a stub: cm_adc_stub holds the raw value of each channel,
  * and the PC (or a test) sets sensor readings by writing it through the memory commands. The
  * main loop serves the protocol and the bus masters and sleeps in WFI when nothing is due.
+ * Under a lockstep host (cm_hil.c) the body's IMU samples replace the stub's values.
  */
 #include <stddef.h>
 #include <stdint.h>
 
 #include "cm_board.h"
+#include "cm_hil.h"
 #include "cm_image.h"
 #include "cm_irq.h"
 #include "cm_storage.h"
@@ -63,6 +65,7 @@ volatile uint32_t cm_loop_passes;
 
 void cm_systick_handler(void)
 {
+    cm_hil_cycle();
     cm_timer_tick_isr();
 }
 
@@ -96,9 +99,15 @@ void cm_uart2_tx_handler(void)
     cm_servo_bus_tx_isr(&cm_servo_buses[1]);
 }
 
+void cm_dualtimer_handler(void)
+{
+    cm_hil_alarm_isr();
+}
+
 void cm_timer1_handler(void)
 {
     cm_timer_adc_ack();
+    cm_hil_adc_sample(cm_adc_stub, CM_ADC_CHANNELS);
     robot_adc_sample();
 }
 
@@ -223,6 +232,8 @@ void cm_main(void)
         cm_servo_bus_init(&cm_servo_buses[bus], &cm_uarts[CM_UART_SERVO0 + bus], CM_SERVO_BAUD);
     }
     cm_timer_init();
+    /* A lockstep host (firmware_bridge.hil) takes over the sensors and servo replies here. */
+    cm_hil_attach(&cm_uarts[CM_UART_PC], cm_servo_buses, CM_BUS_COUNT);
     if (fw_init(&cm_platform, &cm_devices) != 0) {
         for (;;) {
             /* The platform table is incomplete: a build error, nothing to run. */

@@ -8,7 +8,9 @@
 #include "cm_servo_bus.h"
 
 #include "cm_board.h"
+#include "cm_hil.h"
 #include "cm_irq.h"
+#include "cm_ring.h"
 #include "cm_timer.h"
 
 #define CM_SERVO_BITS_PER_BYTE 10u /* start, 8 data, stop */
@@ -56,6 +58,7 @@ static void settle(cm_servo_bus_t *bus)
         bus->driving = 0;
         bus->draining = 0;
         bus->turnarounds++;
+        cm_hil_bus_released(bus);
     }
 }
 
@@ -89,5 +92,14 @@ void cm_servo_bus_tx_isr(cm_servo_bus_t *bus)
     if (bus->driving && !bus->draining && !cm_uart_tx_busy(bus->uart)) {
         bus->idle_raw = cm_timer_raw();
         bus->draining = 1;
+    }
+}
+
+void cm_servo_bus_rx_byte(cm_servo_bus_t *bus, uint8_t byte)
+{
+    if (bus->driving) {
+        bus->echo_dropped++;
+    } else if (!cm_ring_put_byte(&bus->uart->rx, byte)) {
+        bus->uart->rx_overruns++;
     }
 }

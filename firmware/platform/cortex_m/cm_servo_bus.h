@@ -45,4 +45,7 @@ int cm_servo_bus_turning(const cm_servo_bus_t *bus);
 void cm_servo_bus_rx_isr(cm_servo_bus_t *bus);
 void cm_servo_bus_tx_isr(cm_servo_bus_t *bus);
 
+/* A byte that arrived on the line by another way than the UART's receiver (cm_hil.c). */
+void cm_servo_bus_rx_byte(cm_servo_bus_t *bus, uint8_t byte);
+
 #endif /* CM_SERVO_BUS_H */

@@ -47,6 +47,7 @@ CM_DEFAULT_HANDLER(cm_uart1_tx_handler);
 CM_DEFAULT_HANDLER(cm_uart2_rx_handler);
 CM_DEFAULT_HANDLER(cm_uart2_tx_handler);
 CM_DEFAULT_HANDLER(cm_timer1_handler);
+CM_DEFAULT_HANDLER(cm_dualtimer_handler);
 
 void cm_reset_handler(void)
 {
@@ -87,4 +88,5 @@ const cm_vector_t cm_vector_table[CM_SYSTEM_VECTORS + CM_IRQ_COUNT] = {
     [CM_SYSTEM_VECTORS + CM_UART2_RX_IRQ] = cm_uart2_rx_handler,
     [CM_SYSTEM_VECTORS + CM_UART2_TX_IRQ] = cm_uart2_tx_handler,
     [CM_SYSTEM_VECTORS + CM_TIMER1_IRQ] = cm_timer1_handler,
+    [CM_SYSTEM_VECTORS + CM_DUALTIMER_IRQ] = cm_dualtimer_handler,
 };

@@ -17,6 +17,7 @@ void cm_uart1_tx_handler(void);
 void cm_uart2_rx_handler(void);
 void cm_uart2_tx_handler(void);
 void cm_timer1_handler(void);
+void cm_dualtimer_handler(void);
 
 /* The firmware proper, entered once RAM is set up; never returns. */
 void cm_main(void);

@@ -43,6 +43,11 @@ SECTIONS
         *(.text .text.*)
         *(.glue_7 .glue_7t .vfp11_veneer .v4_bx)
         KEEP(*(.init)) KEEP(*(.fini))
+        /* The lockstep host's breakpoint (cm_hil.c) alone in its 4 KB: QEMU translates every
+         * block on a page holding a breakpoint one instruction at a time. */
+        . = ALIGN(4096);
+        KEEP(*(.cm_hil_stop))
+        . = ALIGN(4096);
     } > FLASH
 
     .rodata :
