@@ -1,0 +1,72 @@
+"""The Cortex-M build on QEMU drives the MuJoCo body in virtual-time lockstep.
+
+Short runs by default (a stand, a short walk, a repeat of the same run, the layout of the
+board's lockstep block); the full scenarios of the issue are in ``test_scenarios_cortex_m``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from firmware_bridge.hil import hil_robot, layout
+from firmware_bridge.hil.board import elf_symbols
+from firmware_bridge.qemu import CortexMImage
+from workbench import sim
+
+
+def test_the_lockstep_block_matches_the_image(hil_image: CortexMImage) -> None:
+    symbols = elf_symbols(hil_image.elf, ("cm_hil", "cm_hil_stop"))
+    assert symbols["cm_hil"][1] == layout.SIZE
+    # The breakpoint is alone on its page: QEMU single-steps blocks sharing it with code.
+    assert symbols["cm_hil_stop"][0] % 4096 == 0
+
+
+def test_stand_on_the_cortex_m_build(hil_image: CortexMImage) -> None:
+    result = sim.run(sim.load("stand"), seconds=1.5, platform="cortex-m", elf=hil_image.elf)
+    m = result.metrics
+    assert result.passed, result.checks
+    assert m["platform"] == "cortex-m" and m["icount_shift"] == 5
+    assert not m["fell"] and m["max_tilt_deg"] < 2.0
+    assert m["overruns"] == 0
+    # The servos answered the board's queries over its UARTs (replies per 10 ms cycle).
+    assert m["status_queries_per_cycle"] > 10
+    assert min(m["bus_packets"]) > 150 * 10
+    assert m["realtime_factor"] > 0
+
+
+def test_a_short_walk_moves_forward(hil_image: CortexMImage) -> None:
+    result = sim.run(sim.load("walk-forward"), seconds=3.0, platform="cortex-m",
+                     elf=hil_image.elf)
+    m = result.metrics
+    assert not m["fell"]
+    assert m["distance_m"] > 0.1, m["distance_m"]  # sim:// walks 0.147 m in these 3 s
+    assert abs(m["heading_change_deg"]) < 10
+
+
+def test_the_same_seed_gives_the_same_run(hil_image: CortexMImage) -> None:
+    """Virtual time: the run depends on the image and the seed, not on the host's speed."""
+    runs = [sim.run(sim.load("walk-forward"), seconds=0.6, platform="cortex-m",
+                    elf=hil_image.elf, record_states=True) for _ in range(2)]
+    first, second = (r.states for r in runs)
+    assert first is not None and second is not None and len(first) == 60
+    np.testing.assert_array_equal(first, second)
+    for name in ("max_tilt_deg", "gyro_rms", "status_queries_per_cycle", "bus_packets",
+                 "board_halts"):
+        assert runs[0].metrics[name] == runs[1].metrics[name], name
+
+
+def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
+    with hil_robot(hil_image.elf) as (robot, link):
+        assert link.hello.firmware_name == "humanoid-core"
+        before = robot.time_us()
+        status = link.status()
+        robot.advance_us(50_000)
+        assert link.status().cycle_counter - status.cycle_counter == 5
+        assert robot.time_us() - before >= 50_000
+        assert link.param_get("robot.servo_reply_timeout_us") == 600
+
+
+def test_an_unknown_platform_is_refused() -> None:
+    with pytest.raises(sim.ScenarioError, match="unknown platform"):
+        sim.run(sim.load("stand"), seconds=0.1, platform="avr")
