@@ -121,7 +121,13 @@ class HilRobot:
         self._pc_pending = 0
         self._rx_busy_until = [0.0] * layout.BUSES
         self._target_cycles = 0
-        self._adc_buffer = np.zeros((layout.ADC_QUEUE, 6), dtype=np.uint16)
+        self._adc_period_us = self.world.imu.period_s * 1e6
+        self._adc_rows = round(self.step_us / self._adc_period_us)  # samples per refill
+        self._origin_us: float | None = None  # board time of physics time 0
+        self._last_adc_us: float | None = None
+        self._held: list[np.ndarray] = [np.full(6, 512, dtype=np.uint16)]
+        self._held_times: list[float] = [0.0]
+        self.adc_ticks_missed = 0
         try:
             for line in self._lines:
                 line.accept()
@@ -176,11 +182,36 @@ class HilRobot:
         return self._next()
 
     def _physics_step(self) -> None:
+        """The ADC found no sample: step the body up to one step past the board's time and
+        queue the next step's worth of samples, the newest one taken by each tick's time (a
+        real ADC samples the sensor's present output), so the body follows the board's clock
+        even when the firmware loses ADC ticks (counted in ``adc_ticks_missed``)."""
         world = self.world
-        world.step()
-        samples = world.take_adc_samples(self._adc_buffer)
-        rows = [tuple(int(v) for v in row) for row in samples]
-        self.board.write_block(layout.OFF_ADC_HEAD, layout.adc_block(rows, self._pc_pending))
+        now_us = self.board.board_us
+        if self._origin_us is None:
+            self._origin_us = now_us
+        elif self._last_adc_us is not None:
+            ticks = round((now_us - self._last_adc_us) / self._adc_period_us)
+            self.adc_ticks_missed += max(0, ticks - self._adc_rows)
+        self._last_adc_us = now_us
+        body_us = now_us - self._origin_us
+        times: list[float] = []
+        rows: list[np.ndarray] = []
+        while world.data.time * 1e6 < body_us + self.step_us - 1e-3:
+            first_s = world.imu.next_sample_time_s
+            world.step()
+            samples = world.take_adc_samples()
+            times += [(first_s + i * world.imu.period_s) * 1e6 for i in range(len(samples))]
+            rows += list(samples)
+        if rows:
+            self._held = rows
+            self._held_times = times
+        picked = []
+        for i in range(self._adc_rows):
+            tick_us = body_us + i * self._adc_period_us
+            k = int(np.searchsorted(self._held_times, tick_us + 1e-3, side="right")) - 1
+            picked.append(tuple(int(v) for v in self._held[max(0, k)]))
+        self.board.write_block(layout.OFF_ADC_HEAD, layout.adc_block(picked, self._pc_pending))
 
     def _bus_packet(self, bus: int) -> None:
         if not 0 <= bus < layout.BUSES:
@@ -253,6 +284,7 @@ class HilRobot:
         """What the run cost: stops, board time, the instruction-time shift."""
         return {"platform": "cortex-m", "icount_shift": self.board.shift,
                 "board_halts": self.board.halts,
+                "adc_ticks_missed": self.adc_ticks_missed,
                 "bus_packets": list(self.bus_packets)}
 
     def close(self) -> None:
