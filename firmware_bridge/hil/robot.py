@@ -192,7 +192,8 @@ class HilRobot:
             self._origin_us = now_us
         elif self._last_adc_us is not None:
             ticks = round((now_us - self._last_adc_us) / self._adc_period_us)
-            self.adc_ticks_missed += max(0, ticks - self._adc_rows)
+            # Net of late ticks: one taken late shortens the next interval as much.
+            self.adc_ticks_missed += ticks - self._adc_rows
         self._last_adc_us = now_us
         body_us = now_us - self._origin_us
         times: list[float] = []

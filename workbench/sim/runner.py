@@ -73,6 +73,9 @@ def run(scenario: Scenario, *, seed: int = 0, seconds: float | None = None,
             result = _run(scenario, board_robot, board_link, probe,  # type: ignore[arg-type]
                           seed, duration, record_states, on_cycle)
             result.metrics.update(board_robot.board_figures())
+            # The firmware's own cycle time, in board time (soft-float on the M3 at 2^-shift).
+            result.metrics["board_max_cycle_ms"] = round(
+                board_link.status().max_cycle_ns / 1e6, 3)
             return result
     if platform != "sim":
         raise ScenarioError(f"unknown platform {platform!r}: one of {', '.join(PLATFORMS)}")
