@@ -6,6 +6,8 @@ board's lockstep block); the full scenarios of the issue are in ``test_scenarios
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -13,6 +15,7 @@ from firmware_bridge.hil import hil_robot, layout
 from firmware_bridge.hil.board import elf_symbols
 from firmware_bridge.qemu import CortexMImage
 from workbench import sim
+from workbench.cli import main
 
 
 def test_the_lockstep_block_matches_the_image(hil_image: CortexMImage) -> None:
@@ -70,3 +73,12 @@ def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
 def test_an_unknown_platform_is_refused() -> None:
     with pytest.raises(sim.ScenarioError, match="unknown platform"):
         sim.run(sim.load("stand"), seconds=0.1, platform="avr")
+
+
+def test_the_command_line_runs_a_scenario_on_the_board(hil_image: CortexMImage,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    assert main(["sim", "run", "stand", "--seconds", "0.3", "--platform", "cortex-m",
+                 "--elf", str(hil_image.elf), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["platform"] == "cortex-m" and report["passed"] and not report["fell"]
+    assert report["seconds"] == 0.3 and report["board_max_cycle_ms"] > 0
