@@ -7,7 +7,11 @@ runs any ELF linked for the board (one without servo buses too). It then starts
 timing, prints the ``socket://`` URL (and with ``--gdb`` the ``gdb://`` URL of QEMU's gdbstub)
 and, without ``--no-gui``, opens the workbench window on the board (with the image's ELF and
 map); QEMU is stopped when the window closes, or on Ctrl-C or SIGTERM. ``--servo emulator``
-puts the Python Dynamixel servo emulator on both servo UARTs. Without Qt (PySide6)
+puts the Python Dynamixel servo emulator on both servo UARTs; ``--body`` runs the board in
+virtual-time lockstep with the simulated body instead (``firmware_bridge.hil``: the body's IMU
+and servos on the board) and serves its PC UART on a local ``socket://`` port, which the window
+opens (plots, command bar; the robot view needs an in-process body and says so). Without Qt
+(PySide6)
 the command says so and behaves as with ``--no-gui``. Also runnable on its own as
 ``python -m workbench.cli.cmd_qemu``.
 """
@@ -63,6 +67,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the Python servo emulator (firmware_bridge.servo_bridge)")
     parser.add_argument("--icount", default=DEFAULT_ICOUNT,
                         help=f"QEMU -icount setting (default {DEFAULT_ICOUNT})")
+    parser.add_argument("--body", action="store_true",
+                        help="drive the simulated body in virtual-time lockstep "
+                             "(firmware_bridge.hil): the body's IMU and servos on the board, "
+                             "its PC UART served on the printed socket:// URL")
+    parser.add_argument("--seed", type=int, default=0, help="with --body: sensor-noise seed")
     parser.add_argument("--no-gui", action="store_true",
                         help="print the socket:// URL for the CLI instead of opening the GUI")
     parser.add_argument("--quit-after", type=float, metavar="SECONDS",
@@ -113,8 +122,46 @@ def _connect_hint(url: str, elf: Path, map_path: Path | None) -> str:
             "   (Ctrl-C stops QEMU)")
 
 
+def _run_with_body(args: argparse.Namespace, gui: Any) -> int:
+    """The board in lockstep with the body, its PC UART on a local port for the window."""
+    from firmware_bridge.hil import HilError, HilRobot
+    from firmware_bridge.hil.serve import PcServer
+
+    if args.servo:
+        raise UserError("--body puts the body's servos on both buses; give no --servo with it")
+    try:
+        image = _image(args.elf, args.build_dir)
+        robot = HilRobot(image.elf, seed=args.seed)
+    except (QemuError, HilError) as exc:
+        raise UserError(str(exc)) from None
+    server = PcServer(robot).start()
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        print(server.url, flush=True)
+        print(f"elf: {image.elf}", flush=True)
+        map_path = str(image.map) if image.map.is_file() else None
+        if gui is not None:
+            return int(gui(url=server.url, elf=str(image.elf), map_path=map_path,
+                           quit_after=args.quit_after) or 0)
+        print(_connect_hint(server.url, image.elf, image.map if map_path else None),
+              file=sys.stderr, flush=True)
+        while server.alive:
+            server.wait(0.5)
+        if server.failure is not None:
+            raise UserError(f"the lockstep run stopped: {server.failure}")
+        return 0
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        server.close()
+        robot.close()
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run(args: argparse.Namespace) -> int:
     gui = None if args.no_gui else _gui_runner()
+    if args.body:
+        return _run_with_body(args, gui)
     chardevs, bridge = _servo_chardevs(args.servo)
     try:
         elf = _image(args.elf, args.build_dir).elf
