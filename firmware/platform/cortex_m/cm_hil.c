@@ -65,7 +65,10 @@ static void take_pc_bytes(void)
 /*
  * The host's breakpoint sits on the NOP; it resumes the guest at the BX after it ("c ADDR"),
  * since QEMU's gdbstub would stop on the same breakpoint again if continued in place. The
- * arguments stay in r0-r2 for the host to read. It sits alone on its page of flash (see
+ * arguments stay in r0-r2 for the host to read. Known flaw (QEMU 7.2, -icount sleep=off):
+ * between the breakpoint and the VM's stop QEMU takes the core for idle and warps the clock to
+ * the next timer deadline, so each stop costs the firmware up to one ADC period of board time
+ * (docs/hil.md); deterministic, but not free. It sits alone on its page of flash (see
  * mps2_an385.ld), since QEMU runs code sharing a page with a breakpoint far slower.
  */
 #define CM_HIL_UNUSED __attribute__((unused))

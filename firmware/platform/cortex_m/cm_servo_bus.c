@@ -50,25 +50,31 @@ size_t cm_servo_bus_read(cm_servo_bus_t *bus, uint8_t *buf, size_t max)
     return cm_uart_read(bus->uart, buf, max);
 }
 
-/* Main loop, interrupts held off: release the line once its last byte has had time to leave. */
-static void settle(cm_servo_bus_t *bus)
+/* Main loop, interrupts held off: release the line once its last byte has had time to leave.
+ * Returns 1 when it did. */
+static int settle(cm_servo_bus_t *bus)
 {
     if (bus->driving && bus->draining &&
         (uint32_t)(bus->idle_raw - cm_timer_raw()) >= bus->byte_time_counts) {
         bus->driving = 0;
         bus->draining = 0;
         bus->turnarounds++;
-        cm_hil_bus_released(bus);
+        return 1;
     }
+    return 0;
 }
 
 int cm_servo_bus_busy(cm_servo_bus_t *bus)
 {
-    int busy;
+    int busy, released;
     cm_irq_lock();
-    settle(bus);
+    released = settle(bus);
     busy = bus->driving;
     cm_irq_unlock();
+    if (released) {
+        /* Outside the lock: a lockstep stop must not hold the board's interrupts off. */
+        cm_hil_bus_released(bus);
+    }
     return busy;
 }
 
