@@ -19,6 +19,10 @@ a status query's reply is due 0.5 ms after its request, inside the cycle. QMP ``
 would not do either: it stops at whatever instruction the guest is at when the command
 arrives. A breakpoint stops at one exact instruction.
 
+Known flaw: between the breakpoint and the VM's stop, QEMU 7.2 takes the core for idle and
+warps the clock to the next timer deadline (measured: 113-167 us per stop, 3.6 ms per 10 ms
+cycle). The runs stay repeatable, but the firmware loses that board time (docs/hil.md).
+
 :func:`hil_robot` gives a scenario what :func:`firmware_bridge.sim.headless.headless_robot`
 gives it: a body-and-firmware object (:class:`~.robot.HilRobot`) and a synchronous link
 (:class:`~.link.HilLink`).
