@@ -66,6 +66,8 @@ class World:
         n = len(JOINTS)
         self._goal = np.zeros(n)
         self._setpoint = np.zeros(n)
+        self._played: np.ndarray | None = None  # the actuators' targets behind a backlash
+        self._half_play = 0.0
         self._speed_limit = self._max_speed.copy()
         self._speed_step = self._speed_limit * self.timestep
         self._neg_speed_step = -self._speed_step
@@ -250,6 +252,8 @@ class World:
         self.command_pose(pose)
         self._setpoint[:] = self._goal
         self.data.ctrl[:] = self._setpoint
+        if self._played is not None:
+            self._played[:] = self._setpoint
         mujoco.mj_forward(self.model, self.data)
         self._push = None
         self.generation += 1
@@ -279,6 +283,14 @@ class World:
                 z = pos[2] - size[0]
             lowest = min(lowest, z)
         return lowest
+
+    def set_backlash(self, play_rad: float) -> None:
+        """Give every servo a gear backlash of ``play_rad`` (total play; 0: none, the default):
+        the actuator's target follows the servo's setpoint only once the slack is taken up."""
+        if not (math.isfinite(play_rad) and play_rad >= 0.0):
+            raise ValueError(f"backlash must be a finite non-negative angle, not {play_rad}")
+        self._half_play = play_rad / 2.0
+        self._played = self._setpoint.copy() if play_rad > 0.0 else None
 
     # -- disturbances --------------------------------------------------------------------
 
@@ -322,7 +334,12 @@ class World:
         np.maximum(delta, self._neg_speed_step, out=delta)
         np.minimum(delta, self._speed_step, out=delta)
         self._setpoint += delta
-        self._ctrl[:] = self._setpoint  # actuators are in JOINTS order (checked at construction)
+        if self._played is None:
+            self._ctrl[:] = self._setpoint  # actuators in JOINTS order (checked at construction)
+        else:  # the play operator: the output moves once the gear's slack is taken up
+            np.clip(self._played, self._setpoint - self._half_play,
+                    self._setpoint + self._half_play, out=self._played)
+            self._ctrl[:] = self._played
         if self._push is not None:
             now = d.time
             if self._push.start_s <= now < self._push.end_s - 1e-9:

@@ -146,12 +146,14 @@ def test_cma_stays_in_the_ranges_and_repeats_for_a_seed() -> None:
             return [(c["a.kp"] - 5.0) ** 2 + 100 * (c["a.kd"] + 1.0) ** 2 for c in todo]
 
     def search(seed: int) -> Analytic:
-        ev = Analytic(budget=100)
+        # From a first step of two search units (0.016 of kp, 0.0016 of kd) to the corner,
+        # 250 units away, takes cma's step-size growth about 150 evaluations.
+        ev = Analytic(budget=150)
         cma_search(gains, np.array([0.03, 0.0]), seed, ev)  # returns with the budget spent
         return ev
 
     first, again, other = search(4), search(4), search(5)
-    assert len(first.history) == 100 and first.history[0] == pytest.approx(4.97**2 + 100)
+    assert len(first.history) == 150 and first.history[0] == pytest.approx(4.97**2 + 100)
     assert first.seen == again.seen and first.history == again.history
     assert other.seen != first.seen
     for c in first.seen + other.seen:

@@ -2,12 +2,13 @@
 
 Two optimisers search within the registered ranges. ``nelder-mead`` (``scipy.optimize``)
 runs in scaled coordinates, one unit per gain being ``max(10 % of its start value, 0.2 % of
-its registered range)``, so gains of very different sizes move alike; the seed fixes the signs
-of the first simplex's steps, whose corners are evaluated together. ``cma`` (the ``cma``
-package, ``population.py``) samples a generation of candidates at a time in coordinates of a
-fraction of each range, bounded by the ranges, seeded. The seed also fixes the simulated
-sensor noise; with the same seed, budget, optimiser and firmware a search repeats exactly,
-whichever executor runs it. Evaluations (the mean cost over the training disturbances,
+its registered range)`` (``search.search_units``), so gains of very different sizes move
+alike; the seed fixes the signs of the first simplex's steps, whose corners are evaluated
+together. ``cma`` (the ``cma`` package, ``population.py``) samples a generation of
+candidates at a time in the same units, bounded by the ranges, seeded. The seed also fixes
+the simulated sensor noise (of the pushes without a seed of their own); with the same seed,
+budget, optimiser, training set and firmware a search repeats exactly, whichever executor
+runs it. Evaluations (the mean cost over the training disturbances,
 ``cost.py``) go through ``executor`` (``executors.py``: a process pool, a Dask client; none
 runs them here, one at a time), a batch at a time, and are recorded in submission order, so
 the history does not depend on which worker finishes first. Every evaluation counts against
@@ -31,9 +32,10 @@ from scipy.optimize import minimize
 
 from . import cost as costs
 from .controllers import Gain
+from .disturbances import AnyDisturbance
 from .executors import evaluate_task
-from .experiments import PushSpec
 from .run_records import RunSaver
+from .search import search_units
 from .simrun import Cancelled, CancelToken
 
 OPTIMIZERS = ("cma", "nelder-mead")
@@ -62,6 +64,7 @@ class TuneResult:
     cancelled: bool = False
     history: list[float] = field(default_factory=list)
     optimizer: str = "nelder-mead"
+    training_pushes: int = 0
 
     @property
     def evaluations_per_minute(self) -> float:
@@ -75,7 +78,7 @@ class TuneResult:
                 "elapsed_s": round(self.elapsed_s, 3),
                 "evaluations_per_minute": round(self.evaluations_per_minute, 2),
                 "cancelled": self.cancelled, "history": self.history,
-                "optimizer": self.optimizer}
+                "optimizer": self.optimizer, "training_pushes": self.training_pushes}
 
 
 class BudgetSpent(Exception):
@@ -86,7 +89,7 @@ class Evaluator:
     """Runs batches of candidate gain sets, counts them against the budget, keeps the best."""
 
     def __init__(self, names: Sequence[str], start: dict[str, float], budget: int, seed: int,
-                 training: Sequence[PushSpec], executor: Executor | None,
+                 training: Sequence[AnyDisturbance], executor: Executor | None,
                  library_path: Path | None, cancel: CancelToken | None,
                  progress: Callable[[Progress], None] | None) -> None:
         self.names = list(names)
@@ -109,7 +112,7 @@ class Evaluator:
         return self.budget - len(self.history)
 
     def costs(self, candidates: Sequence[dict[str, float]],
-              disturbances: Sequence[PushSpec] | None = None, count: bool = True
+              disturbances: Sequence[AnyDisturbance] | None = None, count: bool = True
               ) -> list[float]:
         """The costs of ``candidates`` (cut to the budget left when counted), in order."""
         todo = list(candidates)
@@ -127,7 +130,7 @@ class Evaluator:
                 self._record(candidate, value)
         return values
 
-    def _evaluate(self, todo: list[dict[str, float]], specs: tuple[PushSpec, ...]
+    def _evaluate(self, todo: list[dict[str, float]], specs: tuple[AnyDisturbance, ...]
                   ) -> Iterator[float]:
         self._batches += 1
         first = len(self.history) + 1
@@ -174,8 +177,8 @@ class Evaluator:
 
 def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
          start: Mapping[str, float] | None = None,
-         training: Sequence[PushSpec] = costs.TRAINING,
-         holdout: Sequence[PushSpec] | None = costs.HOLDOUT,
+         training: Sequence[AnyDisturbance] = costs.TRAINING,
+         holdout: Sequence[AnyDisturbance] | None = costs.HOLDOUT,
          progress: Callable[[Progress], None] | None = None,
          cancel: CancelToken | None = None, library_path: Path | None = None,
          executor: Executor | None = None, optimizer: str = "nelder-mead",
@@ -212,19 +215,18 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
     elapsed = time.perf_counter() - ev.t0
     if not ev.history:  # cancelled before the first evaluation finished
         return TuneResult(start_gains, start_gains, float("nan"), float("nan"), None, None, 0,
-                          elapsed, True, [], optimizer)
+                          elapsed, True, [], optimizer, len(training))
     default_holdout = tuned_holdout = None
     if holdout and not cancelled:
         default_holdout, tuned_holdout = ev.costs([start_gains, ev.best_gains], holdout,
                                                   count=False)
     return TuneResult(start_gains, dict(ev.best_gains), ev.history[0], float(ev.best_cost),
                       default_holdout, tuned_holdout, len(ev.history), elapsed, cancelled,
-                      list(ev.history), optimizer)
+                      list(ev.history), optimizer, len(training))
 
 
 def _nelder_mead(gains: Sequence[Gain], x0: np.ndarray, seed: int, ev: Evaluator) -> None:
-    scale = np.array([max(0.1 * abs(v), 0.002 * (g.maximum - g.minimum))
-                      for v, g in zip(x0, gains, strict=True)])
+    scale = search_units(gains, x0)
     lower = np.array([g.minimum for g in gains])
     upper = np.array([g.maximum for g in gains])
     rng = np.random.default_rng(seed)

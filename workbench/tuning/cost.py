@@ -10,7 +10,11 @@ so staying upright matters most, an earlier fall is worse than a later one (whic
 optimiser a slope even among gain sets that all fall), and among upright sets the one that
 leans least and recovers soonest wins. A set's cost is the mean over its disturbances. The
 training set is what the search sees; the held-out set uses other directions, strengths and
-timings and is only ever evaluated for the report, never searched on.
+timings and is only ever evaluated for the report, never searched on. ``training_set(n,
+seed)`` widens the training set by ``n`` disturbances drawn from a seeded generator
+(``disturbances.draw``: random pushes, noise seeds and small body variations), none near a
+held-out push; a ``Disturbance`` runs with its own noise seed and body, a plain ``PushSpec``
+with the evaluation's seed on the nominal body.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from . import simrun
+from .disturbances import AnyDisturbance, Disturbance, draw
 from .experiments import PushSpec, Run
 
 FALL_PENALTY = 100.0
@@ -45,6 +50,13 @@ HOLDOUT: tuple[PushSpec, ...] = (
 )
 
 
+
+
+def training_set(extra: int = 0, seed: int = 0) -> tuple[AnyDisturbance, ...]:
+    """The documented training pushes and ``extra`` drawn ones (seeded), none held out."""
+    return TRAINING + draw(extra, seed, avoid=HOLDOUT, seconds=RUN_S)
+
+
 @dataclass(frozen=True)
 class Evaluation:
     cost: float
@@ -64,7 +76,8 @@ def disturbance_cost(run: Run) -> float:
     return cost
 
 
-def evaluate(gains: Mapping[str, float], disturbances: Sequence[PushSpec], *, seed: int = 0,
+def evaluate(gains: Mapping[str, float], disturbances: Sequence[AnyDisturbance], *,
+             seed: int = 0,
              library_path: Path | None = None, cancel: simrun.CancelToken | None = None,
              on_run: Callable[[Run], None] | None = None) -> Evaluation:
     """Mean cost of ``gains`` over ``disturbances`` (each on a fresh robot, same seed)."""
@@ -72,9 +85,13 @@ def evaluate(gains: Mapping[str, float], disturbances: Sequence[PushSpec], *, se
         raise ValueError("a cost needs at least one disturbance")
     costs = []
     falls = 0
-    for spec in disturbances:
-        run = simrun.run(spec, gains, seed=seed, library_path=library_path, cancel=cancel,
-                         truth=False)
+    for item in disturbances:
+        if isinstance(item, Disturbance):
+            spec, run_seed, body = item.push, (seed if item.seed is None else item.seed), item.body
+        else:
+            spec, run_seed, body = item, seed, None
+        run = simrun.run(spec, gains, seed=run_seed, library_path=library_path, cancel=cancel,
+                         truth=False, body=body)
         if on_run is not None:
             on_run(run)
         costs.append(disturbance_cost(run))

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from . import cost as costs
-from .experiments import PushSpec
+from .disturbances import AnyDisturbance
 from .run_records import RunSaver
 
 CONNECT_TIMEOUT_S = 15
@@ -42,7 +42,7 @@ class InlineExecutor(Executor):
         return future
 
 
-def evaluate_task(gains: Mapping[str, float], disturbances: Sequence[PushSpec], seed: int,
+def evaluate_task(gains: Mapping[str, float], disturbances: Sequence[AnyDisturbance], seed: int,
                   library_path: str | None, record_dir: str | None = None,
                   prefix: str = "eval") -> costs.Evaluation:
     """One cost evaluation, wherever it runs (a picklable, module-level entry point); with

@@ -1,13 +1,14 @@
 """Headless runs on a fresh simulated robot, faster than real time and the same for a seed.
 
 Each run claims the process's simulated robot (``SimLibrary``), starts the firmware from its
-defaults (no parameter file), writes the gains under test through ``DirectLink`` at time 0,
-optionally starts walking, then advances body and firmware in 10 ms control cycles, applying
-the push or step at its exact cycle. Every cycle it records the ground truth (tilt, roll,
-pitch), the true body rates and, when asked, firmware variables by C path (the controllers'
-terms, joint targets), read by one protocol request per cycle at the cycle's end. There is no
-stream here because nothing runs concurrently: a read at each cycle boundary is the sample a
-stream with divider 1 would take. ``CancelToken`` stops a run between cycles.
+defaults (no parameter file), varies the body if asked (``BodyVariation``, before the first
+step), writes the gains under test through ``DirectLink`` at time 0, optionally starts
+walking, then advances body and firmware in 10 ms control cycles, applying the push or step
+at its exact cycle. Every cycle it records the ground truth (tilt, roll, pitch), the true
+body rates and, when asked, firmware variables by C path (the controllers' terms, joint
+targets), read by one protocol request per cycle at the cycle's end. There is no stream here
+because nothing runs concurrently: a read at each cycle boundary is the sample a stream with
+divider 1 would take. ``CancelToken`` stops a run between cycles.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from firmware_bridge.sim.direct import DirectLink
 from firmware_bridge.sim.headless import headless_robot
 from firmware_bridge.sim.library import SimLibrary
 from firmware_bridge.sim.robot import SimRobot
+from firmware_bridge.simbody import variations
+from firmware_bridge.simbody.variations import BodyVariation
 from workbench.acquire.channels import ChannelDecoder
 from workbench.acquire.session import load_bias
 from workbench.introspect.program import Program
@@ -94,9 +97,13 @@ class _Reader:
 
 def run(spec: Spec, gains: Mapping[str, float] | None = None, *, seed: int = 0,
         record: Sequence[str] = (), library_path: Path | None = None,
-        cancel: CancelToken | None = None, label: str = "", truth: bool = True) -> Run:
-    """One experiment on a fresh simulated robot; the ``Run`` has its metrics computed."""
+        cancel: CancelToken | None = None, label: str = "", truth: bool = True,
+        body: BodyVariation | None = None) -> Run:
+    """One experiment on a fresh simulated robot (varied as ``body`` says, if given); the
+    ``Run`` has its metrics computed."""
     with headless_robot(library_path, seed) as (robot, link):
+        if body is not None:
+            variations.apply(robot.world, body)
         applied = {}
         for name, value in (gains or {}).items():
             applied[name] = float(link.param_set(name, float(value)))
