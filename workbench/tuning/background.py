@@ -88,4 +88,5 @@ class BackgroundJob:
             elif self.on_result is not None:
                 self.on_result(self.result)
         finally:
+            process.stdout.close()  # else the pipe is left to the garbage collector
             self.done.set()

@@ -1,6 +1,6 @@
 """The tuning dock's runs as text, without a widget: which channel a run is about, the rows of
 the runs table, the names in the overlay's legend, a run back from a child process's JSON, and
-the auto-tuner's progress and result lines.
+the auto-tuner's progress (per evaluation, and the best so far) and result lines.
 
 The dock only shows what these return; they are tested on made-up runs
 (tests/tuning/test_tuning_runs.py).
@@ -79,6 +79,11 @@ def progress_text(payload: Mapping[str, Any]) -> str:
     """The auto-tuner's progress line: evaluations so far and the best cost."""
     return (f"{payload['evaluations']}/{payload['budget']}: best cost "
             f"{payload['best_cost']:.3f}")
+
+
+def evaluation_text(payload: Mapping[str, Any]) -> str:
+    """The auto-tuner's line of one evaluation: which one and its cost."""
+    return f"evaluation {payload['evaluations']}: {payload['cost']:.3f}"
 
 
 def tuned_text(payload: Mapping[str, Any]) -> str:

@@ -3,9 +3,13 @@
 The window's simulated robot (``sim://``) holds the process's one simulated-firmware library,
 so searches and headless experiments run in a child process with its own copy. The job comes
 as one JSON object on stdin: ``{"kind": "tune", "controllers": [...], "terms": [...],
-"budget": N, "seed": N, "start": {...}}`` or ``{"kind": "experiment", "spec": {...},
-"gains": {...}, "record": [...], "seed": N}``. Each line out is an object with one of
-``progress``, ``result`` or ``error``. A bad job ends in an ``error`` line and exit code 1.
+"gains": [...], "budget": N, "seed": N, "start": {...}, "optimizer": "cma", "disturbances": N,
+"workers": N, "scheduler": "tcp://HOST:PORT"}`` (all but ``kind`` optional; the search's
+evaluations run in this process unless ``workers`` > 1 asks for a local pool or
+``scheduler`` names a Dask cluster, ``executors.open_executor``) or ``{"kind":
+"experiment", "spec": {...}, "gains": {...}, "record": [...], "seed": N}``. Each line out is
+an object with one of ``progress``, ``result`` or ``error``. A bad job ends in an ``error``
+line and exit code 1.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import sys
 from typing import Any
 
 from . import autotune, simrun
+from . import cost as costs
+from .executors import open_executor
 from .experiments import PushSpec, StepSpec
 from .search import DEFAULT_TERMS, tunable_gains
 
@@ -38,15 +44,27 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     kind = job.get("kind")
     seed = int(job.get("seed", 0))
     if kind == "tune":
-        _, gains = tunable_gains(job.get("controllers", []), job.get("terms", DEFAULT_TERMS))
+        _, gains = tunable_gains(job.get("controllers", []), job.get("terms", DEFAULT_TERMS),
+                                 extra=job.get("gains", []))
+        training = costs.training_set(int(job.get("disturbances", 0)), seed)
+        workers = int(job.get("workers", 1))
+        scheduler = job.get("scheduler") or None
 
         def report(p: autotune.Progress) -> None:
             _emit(progress={"evaluations": p.evaluations, "budget": p.budget, "cost": p.cost,
-                            "best_cost": p.best_cost, "best_gains": p.best_gains})
+                            "best_cost": p.best_cost, "best_gains": p.best_gains,
+                            "elapsed_s": p.elapsed_s})
 
-        result = autotune.tune(gains, budget=int(job.get("budget", 20)), seed=seed,
-                               start=job.get("start"), progress=report)
-        return result.as_json()
+        with open_executor(workers, scheduler) as executor:
+            result = autotune.tune(gains, budget=int(job.get("budget", 20)), seed=seed,
+                                   start=job.get("start"), progress=report, training=training,
+                                   optimizer=job.get("optimizer", "nelder-mead"),
+                                   executor=None if workers <= 1 and not scheduler
+                                   else executor)
+        out = result.as_json()
+        out["executor"] = (f"Dask cluster at {scheduler}" if scheduler
+                           else f"{workers} local processes" if workers > 1 else "in-process")
+        return out
     if kind == "experiment":
         spec = spec_from_json(job["spec"])
         run = simrun.run(spec, job.get("gains", {}), seed=seed, record=job.get("record", []))

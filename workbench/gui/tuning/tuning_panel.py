@@ -28,7 +28,6 @@ from PySide6.QtWidgets import (
     QInputDialog,
     QLabel,
     QPushButton,
-    QSpinBox,
     QSplitter,
     QVBoxLayout,
     QWidget,
@@ -44,6 +43,7 @@ from workbench.tuning.experiments import PushSpec, Run, Spec, StepSpec, write_cs
 from workbench.tuning.gainsets import GainSet, GainSetError, GainSetStore
 
 from ..link_bridge import LinkBridge
+from .autotune_bar import AutoTuneBar
 from .gain_rows import GainGrid, GainRow, RowsScroll
 from .runs_view import RunsView
 from .tuning_compare import CompareDialog
@@ -148,23 +148,14 @@ class TuningPanel(QWidget):
             step.addWidget(w)
         step.addStretch(1)
 
-        tune = QHBoxLayout()
-        self.budget = QSpinBox()
-        self.budget.setRange(1, 10_000)
-        self.budget.setValue(30)
-        self.tune_button = QPushButton("Auto-tune")
+        # The Auto-tune row; its widgets keep their old names on the panel too.
+        self.autotune = bar = AutoTuneBar()
+        self.budget, self.tune_button = bar.budget, bar.tune_button
+        self.cancel_button, self.apply_best_button = bar.cancel_button, bar.apply_best_button
+        self.tune_status = bar.status
         self.tune_button.clicked.connect(self.start_tuning)
-        self.cancel_button = QPushButton("Cancel")
-        self.cancel_button.setEnabled(False)
         self.cancel_button.clicked.connect(self.cancel_job)
-        self.apply_best_button = QPushButton("Apply best")
-        self.apply_best_button.setEnabled(False)
         self.apply_best_button.clicked.connect(self.apply_best)
-        self.tune_status = QLabel("")
-        for w in (QLabel("Budget"), self.budget, self.tune_button, self.cancel_button,
-                  self.apply_best_button, self.tune_status):
-            tune.addWidget(w)
-        tune.addStretch(1)
 
         self.runs_view = RunsView()
         self.plot, self.plot_channel = self.runs_view.plot, self.runs_view.channel
@@ -186,7 +177,7 @@ class TuningPanel(QWidget):
         layout.addLayout(buttons)
         layout.addLayout(experiment)
         layout.addLayout(step)
-        layout.addLayout(tune)
+        layout.addWidget(bar)
         layout.addWidget(self.splitter, 1)
 
     # ----- controllers -----
@@ -373,11 +364,13 @@ class TuningPanel(QWidget):
         self.add_run(run)
 
     def start_tuning(self) -> None:
-        names = [c.name for c in self.controllers]
+        if self.job is not None and self.job.running:
+            self.message.emit("a tuning job is already running")
+            return
         self.best_gains = None
-        self.tune_status.setText("starting…")
-        self._start({"kind": "tune", "controllers": names, "budget": self.budget.value(),
-                     "start": self.editor.snapshot() if self.editor is not None else None})
+        self.autotune.started()
+        self._start(self.autotune.job([c.name for c in self.controllers],
+                                      self.editor.snapshot() if self.editor is not None else None))
 
     def cancel_job(self) -> None:
         if self.live_token is not None:
@@ -392,17 +385,15 @@ class TuningPanel(QWidget):
     def _on_job_event(self, kind: str, payload: Any) -> None:
         if kind == "progress":
             self.best_gains = payload["best_gains"]
-            self.apply_best_button.setEnabled(True)
-            self.tune_status.setText(run_text.progress_text(payload))
+            self.autotune.show_progress(payload)
             return
         self.cancel_button.setEnabled(False)
         if kind == "error":
-            self.tune_status.setText(str(payload))
+            self.autotune.show_error(str(payload))
             self.message.emit(f"tuning job: {payload}")
         elif kind == "tune":
             self.best_gains = payload["gains"]
-            self.apply_best_button.setEnabled(True)
-            self.tune_status.setText(run_text.tuned_text(payload))
+            self.autotune.show_result(payload)
         elif kind == "experiment":
             self.add_run(run_text.run_from_json(payload))
 
