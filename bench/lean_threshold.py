@@ -6,9 +6,14 @@ both sides the benchmark finds by bisection the largest force (N, to 0.1 N) the 
 through *and settles from*: not fallen, and in the last second of the 3 s after the push
 |roll| < 4 degrees with both feet down. It does so with ``balance.enable = 0``, with balance
 on but ``balance.lean.gain = 0`` (the PIDs alone) and with the defaults (PIDs and lean), in
-the same invocation, and prints each threshold and its ratio to the one without balance.
+the same invocation, and prints each threshold and its ratio to the one without balance. Each
+bisection (a configuration, a seed, a side) is one task for the tuner's executors
+(``workbench.tuning.executors.open_executor``): a local pool of ``--workers`` processes
+(default one per core; 1 runs them in this process) or the Dask cluster ``--scheduler``
+names; a bisection's runs depend on each other, different bisections do not.
 
-Run: ``PYTHONPATH=. .venv/bin/python bench/lean_threshold.py [--seeds 3]``
+Run: ``PYTHONPATH=. .venv/bin/python bench/lean_threshold.py [--seeds 3] [--workers N |
+--scheduler tcp://HOST:PORT]``
 (``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default: the installed build).
 """
 
@@ -24,6 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from workbench import sim as sc  # noqa: E402
+from workbench.tuning.executors import open_executor  # noqa: E402
 
 PUSH_AT_S = 3.0
 SETTLE_S = 3.0
@@ -72,16 +78,24 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--rise", type=float, default=2.0)
     parser.add_argument("--duration", type=float, default=4.0)
+    parser.add_argument("--workers", type=int, default=None,
+                        help="bisections in parallel on a local pool (default: one per core)")
+    parser.add_argument("--scheduler", default=None, help="run on this Dask cluster instead")
     args = parser.parse_args()
     started = time.perf_counter()
     worst: dict[str, float] = {}
     print(f"side push rising over {args.rise} s, held to {args.duration} s; threshold in N")
-    for name, params in CONFIGS.items():
-        found = [threshold(params, direction, seed, args.rise, args.duration)
-                 for seed in range(args.seeds) for direction in (90.0, 270.0)]
-        worst[name] = min(found)
-        print(f"  {name:26s} min {min(found):5.2f}  median {statistics.median(found):5.2f}  "
-              f"({' '.join(f'{f:.2f}' for f in found)})", flush=True)
+    with open_executor(args.workers, args.scheduler) as executor:
+        futures = {name: [executor.submit(threshold, params, direction, seed, args.rise,
+                                          args.duration)
+                          for seed in range(args.seeds) for direction in (90.0, 270.0)]
+                   for name, params in CONFIGS.items()}
+        for name in CONFIGS:
+            found = [f.result() for f in futures[name]]
+            worst[name] = min(found)
+            print(f"  {name:26s} min {min(found):5.2f}  median "
+                  f"{statistics.median(found):5.2f}  ({' '.join(f'{f:.2f}' for f in found)})",
+                  flush=True)
     base = worst["balance off"]
     for name in list(CONFIGS)[1:]:
         ratio = worst[name] / base if base else float("nan")

@@ -12,9 +12,13 @@ default balance gains and with ``balance.enable = 0`` on the same timeline, in t
   takes 15 N without balance, topples at 16).
 
 It prints, per case, the falls with and without balance and their ratio (a figure below 1 is a
-benefit). Each run is a fresh headless robot, seed 0, faster than real time.
+benefit). Each run is a fresh headless robot, seed 0, faster than real time, submitted to the
+tuner's executors (``workbench.tuning.executors.open_executor``): a local pool of
+``--workers`` processes (default one per core; 1 runs them in this process) or the Dask
+cluster ``--scheduler`` names; the figures do not depend on where the runs ran.
 
-Run: ``PYTHONPATH=. .venv/bin/python bench/push_recovery.py [--phases N]``
+Run: ``PYTHONPATH=. .venv/bin/python bench/push_recovery.py [--phases N] [--workers N |
+--scheduler tcp://HOST:PORT]``
 (``FIRMWARE_BRIDGE_NATIVE`` names the build, as for the tests; default: the installed build).
 """
 
@@ -29,6 +33,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from workbench import sim as sc  # noqa: E402
+from workbench.tuning.executors import open_executor  # noqa: E402
 
 GAIT_CYCLE_S = 0.6  # two steps of walk.x.time_per_step (300 ms): the pushes cover one cycle
 FIRST_PUSH_S = 3.0  # the walk's gentle start is over
@@ -51,21 +56,34 @@ def main() -> int:
     parser.add_argument("--force-front", type=float, default=8.5)
     parser.add_argument("--force-side", type=float, default=5.0)
     parser.add_argument("--force-stand", type=float, default=16.0)
+    parser.add_argument("--workers", type=int, default=None,
+                        help="runs in parallel on a local pool (default: one per core)")
+    parser.add_argument("--scheduler", default=None, help="run on this Dask cluster instead")
     args = parser.parse_args()
     cases = (("walking, pushed from the front", args.force_front, 180.0, True),
              ("walking, pushed from the left", args.force_side, 270.0, True),
              ("walking, pushed from the right", args.force_side, 90.0, True),
              ("standing, pushed from the left", args.force_stand, 270.0, False))
     start = time.perf_counter()
-    for label, force, direction, walking in cases:
-        times = [FIRST_PUSH_S + GAIT_CYCLE_S * i / args.phases for i in range(args.phases)]
-        on = sum(fell(True, force, direction, t, walking) for t in times)
-        off = sum(fell(False, force, direction, t, walking) for t in times)
-        ratio = f"{on / off:.2f}" if off else "n/a (no falls without balance)"
-        print(f"{label}, {force:g} N x 0.1 s at {args.phases} phases: falls with balance "
-              f"{on}/{args.phases}, without {off}/{args.phases}; ratio {ratio}", flush=True)
+    times = [FIRST_PUSH_S + GAIT_CYCLE_S * i / args.phases for i in range(args.phases)]
+    with open_executor(args.workers, args.scheduler) as executor:
+        # Every run at once: the pool works through them while the lines below wait in order.
+        futures = {(case, balance): [executor.submit(fell, balance, force, direction, t,
+                                                     walking) for t in times]
+                   for case, (_label, force, direction, walking) in enumerate(cases)
+                   for balance in (True, False)}
+        for case, (label, force, _direction, _walking) in enumerate(cases):
+            on = sum(f.result() for f in futures[case, True])
+            off = sum(f.result() for f in futures[case, False])
+            _print_case(label, force, args.phases, on, off)
     print(f"({time.perf_counter() - start:.0f} s)")
     return 0
+
+
+def _print_case(label: str, force: float, phases: int, on: int, off: int) -> None:
+    ratio = f"{on / off:.2f}" if off else "n/a (no falls without balance)"
+    print(f"{label}, {force:g} N x 0.1 s at {phases} phases: falls with balance "
+          f"{on}/{phases}, without {off}/{phases}; ratio {ratio}", flush=True)
 
 
 if __name__ == "__main__":
