@@ -1,10 +1,11 @@
 """The tuner's evaluations give the same costs in-process, on a process pool and on Dask.
 
 Each evaluation builds its own simulated robot in whatever process runs it; these tests check
-that the same gains and seed cost exactly the same there as here (nothing global leaks from
-one evaluation into the next or from the caller into a worker), and that a whole search
-repeats exactly on a pool. Needs the native build; the Dask test needs the optional
-``distributed`` package (``pip install .[cluster]``).
+that the same gains and seed cost exactly the same there as here, a drawn disturbance with a
+varied body among the pushes (nothing global leaks from one evaluation into the next or from
+the caller into a worker), and that a whole search repeats exactly on a pool. Needs the
+native build; the Dask test needs the optional ``distributed`` package (``pip install
+.[cluster]``).
 """
 
 from __future__ import annotations
@@ -19,12 +20,17 @@ from pathlib import Path
 import pytest
 
 from firmware_bridge.native import SIM_LIBRARY
+from firmware_bridge.simbody.variations import BodyVariation
 from workbench.tuning import autotune
+from workbench.tuning.disturbances import Disturbance
 from workbench.tuning.executors import InlineExecutor, evaluate_task, open_executor
 from workbench.tuning.experiments import PushSpec
 from workbench.tuning.search import tunable_gains
 
-PUSHES = (PushSpec(11.0, 0.0, 0.1, 0.5, 1.0), PushSpec(6.0, 90.0, 0.1, 0.5, 1.0, walking=True))
+# The last one drawn, as --disturbances draws them: its own noise seed, a varied body.
+PUSHES = (PushSpec(11.0, 0.0, 0.1, 0.5, 1.0), PushSpec(6.0, 90.0, 0.1, 0.5, 1.0, walking=True),
+          Disturbance(PushSpec(10.0, 200.0, 0.1, 0.5, 1.0), 12345,
+                      BodyVariation(1.03, 0.9, 1.2, 0.3, (1.0, -1.0, 0.0, 2.0, 0.0, -2.0))))
 GAIN_SETS = (
     {"balance.ankle_pitch.kp": 0.03, "balance.ankle_pitch.kd": 0.0},
     {"balance.ankle_pitch.kp": 0.4, "balance.ankle_pitch.kd": 0.01},
