@@ -70,7 +70,8 @@ def test_tuning_runs_are_recorded_while_the_record_button_is_on(qtbot, window, s
     assert len(common) > 0.8 * len(t_run)
     np.testing.assert_array_equal(v_run[i_run], v_plot[i_plot])
     push = next(c for c in rec.commands if c.kind == "push" and c.fields["args"].get("run") == 1)
-    assert push.target_s == start + live.event_s
+    # At the cycle it landed (a cycle is 10 ms; the two sums round differently in the last bit).
+    assert abs(push.target_s - (start + live.event_s)) < 1e-6
 
     saved = next(e for e in rec.events if e.kind == "run_saved")
     headless = open_recording(saved.fields["file"])
