@@ -27,7 +27,10 @@ def test_the_tree_search_finds_members_at_any_depth_and_reads_them(qtbot, window
     tree = window.tree
     qtbot.mouseClick(tree.search, Qt.MouseButton.LeftButton)
     qtbot.keyClicks(tree.search, "kp")
-    qtbot.waitUntil(lambda: set(KP) <= set(shown_rows(tree.model)), timeout=10_000)
+    # The lazy search lists its finds slice by slice, in the program's order: wait for all
+    # that this test looks at, not only the first ones (a loaded machine ends a slice sooner).
+    wanted = {*KP, "attitude_state.kp"}
+    qtbot.waitUntil(lambda: wanted <= set(shown_rows(tree.model)), timeout=10_000)
     rows = shown_rows(tree.model)
     assert "attitude_state.kp" in rows
     assert all(row.endswith("kp") for row in rows), rows
