@@ -93,6 +93,30 @@ def test_log_at_debug_level_shows_the_examples_messages(served, capsys) -> None:
     assert "DEBUG" not in out
 
 
+def test_log_hides_messages_sent_before_the_firmware_took_the_level(
+        served, capsys, monkeypatch) -> None:
+    # The firmware is left at debug level by a previous client; the new client's level
+    # change reaches it only after some DEBUG messages are already on the wire.
+    from firmware_bridge.messages import LogClient
+    _run(capsys, "params", served.url, "demo.report_every=5")
+    _run(capsys, "log", served.url, "--level", "debug", "--seconds", "0.3")
+    real_set_level = LogClient.set_level
+    in_flight: list[object] = []
+
+    def late_set_level(self: LogClient, level: object) -> None:
+        with self.subscribe() as early:
+            while not in_flight:  # until the firmware has sent one at the old level
+                item = early.get(timeout=5.0)
+                assert item is not None, "the firmware sent nothing at debug level"
+                in_flight.append(item)
+        real_set_level(self, level)
+
+    monkeypatch.setattr(LogClient, "set_level", late_set_level)
+    out = _run(capsys, "log", served.url, "--level", "info", "--seconds", "0.3")
+    assert "DEBUG" in repr(in_flight[0])
+    assert "DEBUG" not in out
+
+
 def test_capture_stream_of_the_sine(served, capsys, tmp_path) -> None:
     _run(capsys, "params", served.url, "demo.amplitude=3", "demo.frequency_hz=2")
     out_csv = tmp_path / "sine.csv"

@@ -67,7 +67,9 @@ def run(args: argparse.Namespace) -> int:
                 while deadline is None or time.monotonic() < deadline:
                     wait = 0.2 if deadline is None else min(0.2, deadline - time.monotonic())
                     item = messages.get(timeout=max(0.0, wait))
-                    if isinstance(item, LogMessage):
+                    # Messages the firmware sent before it took the new level are
+                    # still in flight; the user asked not to see them.
+                    if isinstance(item, LogMessage) and int(item.level) >= level:
                         print(format_message(item, period, time.time()), flush=True)
                     elif not target.alive:
                         firmware_log.set_level(level)  # raises the LinkError that ended the link
