@@ -26,6 +26,7 @@ def test_adding_and_editing_curves_keeps_the_other_curves_items(qtbot) -> None:
     names = [f"c{k}" for k in range(30)]
     panel = filled_panel(qtbot, [*names, "late"])
     view = panel.add_plot(names)
+    qtbot.waitUntil(lambda: not panel.curves_pending(view))  # thirty come in slices
     before = dict(view.items)
     panel.add_to_plot(view, ["late"])
     assert list(view.items) == [*names, "late"]

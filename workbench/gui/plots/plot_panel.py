@@ -20,7 +20,6 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING, Any
 
-import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import QLabel, QSplitter, QTabWidget, QVBoxLayout, QWidget
 
@@ -30,8 +29,10 @@ from workbench.plots import readout
 from workbench.plots.plot_model import CurveState, PlotsState, PlotState
 
 from .curve_dialog import CurveDialog
+from .curve_feed import CurveFeed
 from .frame_pacer import FRAME_HZ as FRAME_HZ  # where the benches and tests look for it
 from .frame_pacer import FramePacer
+from .panel_cursors import PanelCursors
 from .panel_exports import PlotExports
 from .panel_rows import PlotRows
 from .plot_controls import PlotToolBar, TriggerBar
@@ -47,7 +48,7 @@ READOUT_ROWS = 10  # the plots keep the room; the table is a summary
 DEFAULT_SPAN_S = 10.0
 
 
-class PlotPanel(PlotRows, PlotExports, QWidget):
+class PlotPanel(PlotRows, PlotExports, PanelCursors, QWidget):
     message = Signal(str)
     curve_menu_requested = Signal(object, str, object)  # see PlotRows
     view_class: type[PlotView] = PlotView  # what each plot is
@@ -72,6 +73,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         self._readout_at = 0.0
         self.curve_dialog: CurveDialog | None = None
         self.spare = SpareView(self.view_class)  # the next new plot, built while the window is idle
+        self.feed = CurveFeed(self._curves_added)  # a big drop's curves, a few per event
         self._build()
         self.timer = QTimer(self)
         self.pacer = FramePacer(self.timer)  # FRAME_HZ, less when frames cost too much
@@ -172,19 +174,30 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         return result
 
     def add_plot(self, paths: list[str], *, xy: bool = False) -> PlotView:
+        """A new plot of ``paths``; its curves come through the feed (``curves_pending``)."""
         plot = PlotState(xy=xy)
-        self.state.add_curves(plot, self.expand(paths))
+        paths = self.expand(paths)
         self.state.plots.append(plot)
-        view = self._make_view(plot)
+        view = self._make_view(plot)  # made empty: the curves come a slice at a time
+        self.state.add_curves(plot, paths)
+        self.feed.rebuild(view)
+        self._refresh_trigger_channels()
         self._place_views()
         self.reacquire()
         return view
 
     def add_to_plot(self, view: PlotView, paths: list[str]) -> None:
         self.state.add_curves(view.state, self.expand(paths))
-        view.rebuild()
+        self.feed.rebuild(view)
         self._refresh_trigger_channels()
         self.reacquire()
+
+    def curves_pending(self, view: PlotView | None = None) -> bool:
+        """Curves of a drop still to be added (to ``view``, or to any plot)."""
+        return self.feed.busy(view)
+
+    def _curves_added(self, _view: PlotView) -> None:
+        self._drawn_generation = -1  # the next frame gives the new curves their data
 
     def _make_view(self, plot: PlotState) -> PlotView:
         view = self.spare.take(plot)
@@ -232,6 +245,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
 
     def clear_plots(self) -> None:
         for view in self.views:
+            self.feed.forget(view)
             view.setParent(None)
             view.deleteLater()
         self.views = []
@@ -278,56 +292,6 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         t1 = self.store.last_time() or 0.0
         return t1 - self.span_s, t1
 
-    def set_cursors(self, on: bool) -> None:
-        self.cursors_on = self.state.cursors = on
-        if self.cursor_action.isChecked() != on:
-            self.cursor_action.setChecked(on)
-        times = readout.cursor_times(self.cursor_fractions, *self._window_or_latest())
-        for view in self.views:
-            if not view.state.xy:
-                view.show_cursors(times if on else None)
-        self._update_readout()
-
-    def set_cursor_positions(self, a: float, b: float) -> None:
-        if not self.cursors_on:
-            self.set_cursors(True)
-        for view in self.views:
-            view.place_cursors([a, b])
-        self._keep_cursor_fractions()
-        self._update_readout()
-
-    def _keep_cursor_fractions(self) -> None:
-        """Remember where in the window the cursors are, for when they ride with it again."""
-        positions = self.cursor_positions()
-        t0, t1 = self._window_or_latest()
-        if positions is not None and t1 > t0:
-            self.cursor_fractions = readout.cursor_fractions(positions, t0, t1)
-
-    def _ride_cursors(self, t0: float, t1: float) -> None:
-        # While the plots run the cursors keep their place on screen, as an oscilloscope's
-        # do; paused (or dragged, which pauses) they stay at their time for measuring.
-        if not self.cursors_on:
-            return
-        times = readout.cursor_times(self.cursor_fractions, t0, t1)
-        for view in self.views:
-            if not view.state.xy:
-                view.place_cursors(times, quiet=True)  # one read-out update per frame at most
-
-    def _cursor_dragged(self, _line: pg.InfiniteLine) -> None:
-        self.pause_action.setChecked(True)
-
-    def _cursor_moved(self, line: pg.InfiniteLine) -> None:
-        # Every plot's cursor follows the one that moved: the time axis is shared.
-        for view in self.views:
-            view.follow_cursor(line)
-        self._update_readout()
-
-    def cursor_positions(self) -> tuple[float, float] | None:
-        for view in self.views:
-            if not view.state.xy:
-                return float(view.cursors[0].value()), float(view.cursors[1].value())
-        return None
-
     # ----- legend: colour, visibility, scale, offset -----
     def edit_curve(self, view: PlotView, path: str) -> CurveDialog:
         """Open the settings of one curve (non-modal: the plots run on behind it)."""
@@ -347,13 +311,13 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
             return  # removed meanwhile (plots cleared): nothing to apply to
         curve.color, curve.visible = edited.color, edited.visible
         curve.scale, curve.offset = edited.scale, edited.offset
-        view.rebuild()
+        self.feed.rebuild(view)
         self._redraw_now()
 
     def _remove_curve(self, view: PlotView, curve: CurveState) -> None:
         if curve in view.state.curves:
             view.state.curves.remove(curve)
-            view.rebuild()
+            self.feed.rebuild(view)
             self._refresh_trigger_channels()
             self.reacquire()
             self._redraw_now()
@@ -450,7 +414,9 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
         text = readout.status_text(stats, self.paused)
         # The acquisition's count is what the link delivers; what a user sees is the curves
         # drawn: say so when some of them show nothing (hidden tabs are not counted).
-        shown = {c.path for v in self.views if v.shown() for c in v.state.curves if c.visible}
+        # (Curves of a drop still being added are not counted either.)
+        shown = {c.path for v in self.views if v.shown() for c in v.state.curves
+                 if c.visible and c.path in v.items}
         missing = sorted(shown - self.drawn_paths)
         if missing and not self.paused:
             text += f"; {len(shown) - len(missing)} of {len(shown)} curve(s) drawn, no " \
@@ -490,6 +456,7 @@ class PlotPanel(PlotRows, PlotExports, QWidget):
 
     def shutdown(self) -> None:
         self.timer.stop()
+        self.feed.stop()
         self.spare.discard()
         if self.connection is not None:
             self.connection.stop_plots(now=True)

@@ -52,13 +52,20 @@ class BatchLegend(pg.LegendItem):
 
     @contextlib.contextmanager
     def held(self) -> Iterator[None]:
-        self._held += 1
+        self.hold()
         try:
             yield
         finally:
-            self._held -= 1
-            if not self._held:
-                self.updateSize()
+            self.release()
+
+    def hold(self) -> None:
+        """No sizing until the matching ``release`` (which sizes the legend once)."""
+        self._held += 1
+
+    def release(self) -> None:
+        self._held -= 1
+        if not self._held:
+            self.updateSize()
 
     def updateSize(self) -> None:
         if not self._held:
@@ -183,11 +190,13 @@ class PlotView(pg.PlotWidget):
         # Not visibleRegion(): it stays empty on platforms that do not expose windows (offscreen).
         return self.isVisible() and self.width() > 0 and self.height() > 0
 
-    def rebuild(self) -> None:
+    def rebuild(self, limit: int | None = None) -> bool:
         """Match the curves to the state: new ones added, gone ones removed, the others kept
         with their pen, label and visibility brought up to date. Only what changed is touched:
         every curve added or removed re-lays out the legend, so dropping one variable on a
-        plot of thirty used to cost the GUI thread thirty removals and thirty additions."""
+        plot of thirty used to cost the GUI thread thirty removals and thirty additions.
+        ``limit``: add at most that many new curves, the rest at a later call (``CurveFeed``
+        spreads a big drop over turns of the event loop); returns whether all are there."""
         wanted = [curve.path for curve in self.state.curves]
         kept = [path for path in self.items if path in wanted]
         if kept != [path for path in wanted if path in self.items]:
@@ -197,21 +206,28 @@ class PlotView(pg.PlotWidget):
             for path in [p for p in self.items if p not in kept]:
                 self.removeItem(self.items.pop(path))
             rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
-            self._match_items(rows, items)
+            done = self._match_items(rows, items, limit)
             self.items = items
             if self.state.xy:
                 self.setLabel("bottom", self.state.x_path or "drop the X variable first")
-            self.fit_legend()
+            if done:  # the legend laid out once, when its last row is there
+                self.fit_legend()
+        return done
 
     def adopt(self, state: PlotState) -> None:
         """Become the plot of ``state`` (a time plot; this one was built empty, ahead)."""
         self.state = state
         self.rebuild()
 
-    def _match_items(self, rows: dict[int, Any], items: dict[str, LiveCurve]) -> None:
+    def _match_items(self, rows: dict[int, Any], items: dict[str, LiveCurve],
+                     limit: int | None) -> bool:
+        room = len(self.state.curves) if limit is None else limit
         for curve in self.state.curves:
             item = self.items.get(curve.path)
             if item is None:
+                if room <= 0:
+                    continue  # a later call adds it
+                room -= 1
                 # Not PlotDataItem: its own downsampling and bounds bookkeeping would redo, per
                 # frame, what the ring buffer's decimation already did.
                 item = self.curve_class(pen=self._pen(curve), name=self._label(curve))
@@ -220,6 +236,7 @@ class PlotView(pg.PlotWidget):
                 self._update_item(item, curve, rows.get(id(item)))
             item.setVisible(curve.visible)
             items[curve.path] = item
+        return len(items) == len(self.state.curves)
 
     @staticmethod
     def _pen(curve: CurveState) -> Any:
