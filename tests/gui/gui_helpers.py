@@ -22,6 +22,8 @@ CONNECT_TIMEOUT_MS = 15_000
 def wait_connected(qtbot, win, timeout: int = CONNECT_TIMEOUT_MS) -> None:
     qtbot.waitUntil(lambda: win.bridge.state is LinkState.CONNECTED
                     and win.bridge.info is not None, timeout=timeout)
+    # The command bar builds its groups one per event-loop turn: what it offers, once built.
+    qtbot.waitUntil(lambda: not win.commands.building(), timeout=timeout)
 
 
 def ask(qtbot, win, method: Callable[..., None], *args: Any, timeout: int = 5000) -> Any:

@@ -11,9 +11,10 @@ status-rate box sets how often the firmware sends its STATUS record. A memory-on
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
@@ -94,6 +95,11 @@ class CommandPanel(QWidget):
         self.placeholder = QLabel("Connect to a target to see its commands.")
         self._grid.addWidget(self.placeholder, 0, 0)
         self._boxes: list[QWidget] = []
+        self._steps: list[Callable[[], None]] = []  # the groups still to build, in order
+        self._build_timer = QTimer(self)
+        self._build_timer.setSingleShot(True)
+        self._build_timer.setInterval(0)
+        self._build_timer.timeout.connect(self._build_next)
         self.set_strip(True)
         self.period_box = QSpinBox()
         self.period_box.setRange(0, 60000)
@@ -112,6 +118,12 @@ class CommandPanel(QWidget):
 
     # ----- building -----
     def set_capabilities(self, capabilities: Capability | int | None) -> None:
+        """Build the bar for a target's ``capabilities`` (``None``: not connected). The
+        first group comes at once, the others one per turn of the event loop (``building``
+        says whether some are still to come): all of them at once cost the GUI thread a
+        stall of the connect, 40-80 ms on a loaded machine."""
+        self._steps.clear()
+        self._build_timer.stop()
         # The period box outlives the boxes: take it out before they are deleted.
         self.period_box.setParent(None)
         for box in self._boxes:
@@ -127,44 +139,65 @@ class CommandPanel(QWidget):
             return
         caps = Capability(capabilities)
         specs = [spec for spec in available(caps) if spec.label not in OFFERED_ELSEWHERE]
-        wanted = {spec.group for spec in specs}
         motion = bool(caps & Capability.MOTION)
-        groups: dict[str, QGridLayout] = {}
+        steps: list[Callable[[], None]] = []
         for title in GROUP_ORDER:
-            if title in wanted:
-                groups[title] = self._group(title)
+            members = [spec for spec in specs if spec.group == title]
+            if members:
+                steps.append(lambda t=title, m=members: self._spec_group(t, m, caps))
             elif motion and title == "Walk":
-                self._walk_box()
+                steps.append(self._walk_box)
             elif motion and title == "Special action":
-                self._special_box()
+                steps.append(self._special_box)
             elif motion and title == "Head":
-                self._head_box()
-        counts = dict.fromkeys(groups, 0)
-        for spec in specs:
+                steps.append(self._head_box)
+        note = None
+        if not caps & (Capability.LOG | Capability.PARAMETERS | Capability.STATUS):
+            note = MEMORY_ONLY_NOTE
+        elif not motion:
+            note = "This firmware offers no motion or robot commands."
+        if note is not None:
+            steps.append(lambda: self._note(note))
+        if motion:
+            steps.append(self._fetch_special_actions)
+        # The stretch beyond the last group from the start, so that the groups stand where
+        # they end up while the later ones come, not spread over the bar's width.
+        boxes = len(steps) - motion
+        if boxes:
+            row, column = self._cell(boxes - 1)
+            self._grid.setRowStretch(max(self._grid.rowCount(), row + 1), 1)
+            self._grid.setColumnStretch(max(self._grid.columnCount(), column + 1), 1)
+        self._steps = steps
+        self._build_next()
+
+    def building(self) -> bool:
+        """Some of the bar's groups are still to come (see ``set_capabilities``)."""
+        return bool(self._steps)
+
+    def _build_next(self) -> None:
+        if self._steps:
+            self._steps.pop(0)()
+        if self._steps:
+            self._build_timer.start()
+
+    def _spec_group(self, title: str, specs: list[CommandSpec], caps: Capability) -> None:
+        layout = self._group(title)
+        for index, spec in enumerate(specs):
             button = QPushButton(spec.label)
             button.setToolTip(spec.tooltip)
             if spec.danger:
                 button.setStyleSheet("QPushButton { background: #c62828; color: white; "
                                      "font-weight: bold; }")
             button.clicked.connect(lambda _=False, s=spec: self.run(s))
-            _place_button(groups[spec.group], counts[spec.group], button)
-            counts[spec.group] += 1
+            _place_button(layout, index, button)
             self.buttons[spec.label] = button
-        if caps & Capability.STATUS and "Firmware" in groups:
+        if title == "Firmware" and caps & Capability.STATUS:
             row = QHBoxLayout()
             row.addWidget(QLabel("every"))
             row.addWidget(self.period_box)
-            groups["Firmware"].addLayout(row, counts["Firmware"], 0)
-        if motion:
-            self._fetch_special_actions()
-        if "Simulated body" in groups:
-            self._push_controls(groups["Simulated body"])
-        if not caps & (Capability.LOG | Capability.PARAMETERS | Capability.STATUS):
-            self._note(MEMORY_ONLY_NOTE)
-        elif not motion:
-            self._note("This firmware offers no motion or robot commands.")
-        self._grid.setRowStretch(self._grid.rowCount(), 1)
-        self._grid.setColumnStretch(self._grid.columnCount(), 1)
+            layout.addLayout(row, len(specs), 0)
+        if title == "Simulated body":
+            self._push_controls(layout)
 
     def _place(self, widget: QWidget) -> None:
         self._boxes.append(widget)
