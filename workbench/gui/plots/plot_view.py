@@ -14,7 +14,7 @@ import contextlib
 import math
 import time
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyqtgraph as pg
@@ -35,6 +35,9 @@ from workbench.plots.plot_model import CurveState, PlotState
 from workbench.plots.readout import xy_points
 
 from .live_curve import LiveCurve
+
+if TYPE_CHECKING:
+    from .spare_view import ViewParts
 
 LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
 
@@ -81,23 +84,21 @@ class PlotView(pg.PlotWidget):
     legend_menu_requested = Signal(object, str, object)  # PlotView, path, global QPoint
     curve_class: type[LiveCurve] = LiveCurve  # what each curve is drawn with
 
-    def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
+    def __init__(self, state: PlotState, parent: QWidget | None = None,
+                 parts: ViewParts | None = None) -> None:
+        """``parts``: the plot item, legend and cursors built ahead (``SpareView``)."""
+        super().__init__(parent, plotItem=None if parts is None else parts.plot_item)
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
-        self.legend = BatchLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX),
-                                  brush=(255, 255, 255, 200))
+        self.legend = self.make_legend() if parts is None else parts.legend
         self.legend.setParentItem(self.getViewBox())
         self.getPlotItem().legend = self.legend  # what addLegend does, with our legend
         self.items: dict[str, LiveCurve] = {}
         self.paint_s = 0.0  # GUI-thread time spent painting, summed until the dock reads it
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
         self.refit_y = False  # fit the value axis to the data next frame, however it fits now
-        self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
-                                        label=name, labelOpts={"position": 0.95, "color": c,
-                                                               "fill": (255, 255, 255, 220)})
-                        for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
+        self.cursors = self.make_cursors() if parts is None else parts.cursors
         if not state.xy:
             self.setLabel("bottom", "target time", units="s")
         # Values as they are: an automatic SI prefix rewrites the axis labels on every range
@@ -108,6 +109,17 @@ class PlotView(pg.PlotWidget):
         if not state.xy:
             self.getViewBox().disableAutoRange(axis="y")  # follow_range does it, more cheaply
         self.rebuild()
+
+    @staticmethod
+    def make_legend() -> BatchLegend:
+        return BatchLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX), brush=(255, 255, 255, 200))
+
+    @staticmethod
+    def make_cursors() -> list[pg.InfiniteLine]:
+        return [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5), label=name,
+                                labelOpts={"position": 0.95, "color": c,
+                                           "fill": (255, 255, 255, 220)})
+                for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
 
     def draw(self, store: SampleStore, t0: float, t1: float) -> set[str]:
         """Show the samples of [t0, t1]: reduced to the plot's pixel columns, the value axis
