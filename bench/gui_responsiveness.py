@@ -281,11 +281,19 @@ def run(seconds: float, idle_s: float, profiler: Any = None, meter: ActionMeter 
                 and window.bridge.info is not None):
         raise SystemExit("sim:// did not connect within 30 s")
     notes["connect"] = f"{time.perf_counter() - started:.2f} s to connected"
+    # The command bar builds a group per event-loop turn ("timer of CommandPanel" above).
+    spin(5.0, lambda: not window.commands.building())
+    notes["connect"] += f", {time.perf_counter() - started:.2f} s to the whole command bar"
     spin(1.0)
     share = max(seconds, 8.0) / 8.0
 
     beat.start("drop variables onto plots")
+    started = time.perf_counter()
     act("user: drop onto a new plot", lambda: window.plots.add_plot(PLOTTED[0]))
+    # The drop's first curves come with it, the rest a slice per turn ("timer curve feed").
+    spin(10.0, lambda: not window.plots.curves_pending())
+    notes["big drop"] = (f"{len(window.plots.views[0].items)} curves, all there "
+                         f"{time.perf_counter() - started:.2f} s after the drop")
     spin(share / 2)
     act("user: drop onto a plot",
         lambda: window.plots.add_to_plot(window.plots.views[0], PLOTTED[1][:1]))
