@@ -3,9 +3,10 @@
 pyqtgraph costs the GUI thread a few milliseconds for every curve it adds to a plot (the item,
 its legend row, the scene's bookkeeping), so dropping a struct of thirty-two fields in one go
 held every key, click and frame back for 100–200 ms on a loaded machine. ``CurveFeed`` brings
-a plot's curves up to its state in slices of ``SLICE_CURVES``: the first slice at once, so the
-plot answers the drop visibly, the rest from a zero-interval timer, each slice its own event,
-with the other events of the window between them. A plot's legend is held while its curves
+a plot's curves up to its state in slices of at most ``SLICE_CURVES`` (fewer once a slice has
+had ``SLICE_BUDGET_S`` of the GUI thread): the first slice at once, so the plot answers the
+drop visibly, the rest from a zero-interval timer, each slice its own event, with the other
+events of the window between them. A plot's legend is held while its curves
 come and sized once, when the last is there. A later drop, an edit or a removal on a plot that
 is still being fed goes through the feed too (``rebuild``), so it sees the plot's state as it
 is then; a plot closed or cleared meanwhile is dropped from the queue (``forget``, ``stop``).
@@ -13,6 +14,7 @@ is then; a plot closed or cleared meanwhile is dropped from the queue (``forget`
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -22,7 +24,8 @@ from PySide6.QtCore import QTimer
 if TYPE_CHECKING:
     from .plot_view import PlotView
 
-SLICE_CURVES = 6  # about 3 ms each on a loaded machine: a slice stays well under 50 ms
+SLICE_CURVES = 6  # at most, per slice: 1-2 ms each on a quiet machine, 3-6 ms on a loaded one
+SLICE_BUDGET_S = 0.015  # of the GUI thread's CPU time: no more curves in a slice after it
 
 
 class CurveFeed:
@@ -62,7 +65,15 @@ class CurveFeed:
             self.forget(view)
 
     def _feed(self, view: PlotView) -> None:
-        done = view.rebuild(limit=self.slice_curves)
+        # A curve at a time until the slice is full or has had its share of the GUI thread:
+        # on a loaded machine each curve costs several times what it does on a quiet one.
+        started = time.thread_time()
+        done = view.rebuild(limit=1)
+        added = 1
+        while not done and added < self.slice_curves and \
+                time.thread_time() - started < SLICE_BUDGET_S:
+            done = view.rebuild(limit=1)
+            added += 1
         if done:
             self.forget(view)  # releasing the legend sizes it, once
         elif not self._timer.isActive():

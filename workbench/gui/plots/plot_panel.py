@@ -1,8 +1,9 @@
 """The Plots dock: live pyqtgraph plots fed from the sample store by a GUI timer. Variables
 dropped on a plot become curves of it; dropped on the area below the plots they make a new plot
-(a struct or array adds its numeric leaves). Plots are stacked with a linked time axis or
-tabbed; each curve has a colour, visibility, scale and offset (double-click its legend row:
-``CurveDialog``). The timer (``FRAME_HZ``) redraws only when the store has new samples, only
+(a struct or array adds its numeric leaves; a big one's curves come a few per turn of the
+event loop, ``CurveFeed``). Plots are stacked with a linked time axis or tabbed; each curve
+has a colour, visibility, scale and offset (double-click its legend row: ``CurveDialog``).
+The timer (``FRAME_HZ``) redraws only when the store has new samples, only
 the plots on screen, and only the visible time window, reduced on the ring buffers in place to
 min/max columns of the plot's pixel width (``decimate``), so a long history costs no drawing
 time; the value axis follows the data with hysteresis (``follow_range``) so its ticks are not
