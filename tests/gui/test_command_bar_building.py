@@ -1,6 +1,7 @@
-"""The command bar builds its groups one per turn of the event loop: the first with the
-connect itself, no event builds more than one, and at the end the bar holds what it held when
-built in one go; a new connect (or a disconnect) while groups are still coming starts over."""
+"""The command bar builds its groups a few per turn of the event loop: the first with the
+connect itself, no event builds more than ``GROUPS_PER_TURN``, and at the end the bar holds
+what it held when built in one go; a new connect (or a disconnect) while groups are still
+coming starts over."""
 
 from __future__ import annotations
 
@@ -8,7 +9,12 @@ import time
 
 from PySide6.QtWidgets import QGroupBox
 
-from workbench.gui.command_dock import GROUP_ORDER, OFFERED_ELSEWHERE, CommandPanel
+from workbench.gui.command_dock import (
+    GROUP_ORDER,
+    GROUPS_PER_TURN,
+    OFFERED_ELSEWHERE,
+    CommandPanel,
+)
 from workbench.model.commands import available
 from workbench.model.records import Capability
 
@@ -54,7 +60,7 @@ def test_the_groups_come_one_per_event_and_end_as_a_whole_bar(qtbot, monkeypatch
     panel.set_capabilities(ALL)
     cpu_s.append(time.thread_time() - started)
     groups.append(len(panel._boxes))
-    assert groups == [1] and panel.building()  # the bar answers the connect at once
+    assert groups == [GROUPS_PER_TURN] and panel.building()  # the bar answers at once
     qtbot.waitUntil(lambda: not panel.building(), timeout=5000)
 
     wanted = [spec.label for spec in available(ALL) if spec.label not in OFFERED_ELSEWHERE]
@@ -65,7 +71,7 @@ def test_the_groups_come_one_per_event_and_end_as_a_whole_bar(qtbot, monkeypatch
     assert set(panel.sliders) == {"vx", "vy", "vyaw"}
     assert len(bridge.connection.asked) == 1  # the special actions asked for, once
     steps = [b - a for a, b in zip([0, *groups], groups, strict=False)]
-    assert max(steps) <= 1 and groups[-1] == len(GROUP_ORDER)
+    assert max(steps) <= GROUPS_PER_TURN and groups[-1] == len(GROUP_ORDER)
     # One event's cost against the whole bar's in the same run: in one go it was all of it.
     assert max(cpu_s) < 0.5 * sum(cpu_s)
 

@@ -39,6 +39,8 @@ from workbench.model.records import Capability, HeadPath
 from .link_bridge import LinkBridge
 
 COLUMNS = 3  # group boxes per row in a side column; along the top they all share one row
+# Built per turn of the event loop: the biggest group (Walk) costs 15-17 ms on a loaded machine.
+GROUPS_PER_TURN = 2
 STRIP_ROWS = 3  # the tallest group's rows of controls when the bar is a strip
 # Robot and motion first: they are what a user of the simulated robot reaches for.
 GROUP_ORDER = ("Robot", "Motion", "Walk", "Special action", "Head", "Simulated body",
@@ -119,9 +121,9 @@ class CommandPanel(QWidget):
     # ----- building -----
     def set_capabilities(self, capabilities: Capability | int | None) -> None:
         """Build the bar for a target's ``capabilities`` (``None``: not connected). The
-        first group comes at once, the others one per turn of the event loop (``building``
-        says whether some are still to come): all of them at once cost the GUI thread a
-        stall of the connect, 40-80 ms on a loaded machine."""
+        first groups come at once, the others ``GROUPS_PER_TURN`` per turn of the event loop
+        (``building`` says whether some are still to come): all of them at once cost the GUI
+        thread a stall of the connect, 40-80 ms on a loaded machine."""
         self._steps.clear()
         self._build_timer.stop()
         # The period box outlives the boxes: take it out before they are deleted.
@@ -175,8 +177,9 @@ class CommandPanel(QWidget):
         return bool(self._steps)
 
     def _build_next(self) -> None:
-        if self._steps:
-            self._steps.pop(0)()
+        for _ in range(GROUPS_PER_TURN):
+            if self._steps:
+                self._steps.pop(0)()
         if self._steps:
             self._build_timer.start()
 

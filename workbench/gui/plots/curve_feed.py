@@ -24,8 +24,10 @@ from PySide6.QtCore import QTimer
 if TYPE_CHECKING:
     from .plot_view import PlotView
 
-SLICE_CURVES = 6  # at most, per slice: 1-2 ms each on a quiet machine, 3-6 ms on a loaded one
-SLICE_BUDGET_S = 0.015  # of the GUI thread's CPU time: no more curves in a slice after it
+SLICE_CURVES = 8  # at most, per slice: 1-2 ms each on a quiet machine, 3-6 ms on a loaded one
+# Of the GUI thread's CPU time: no more curves in a slice after it. Not much less: on a loaded
+# machine every turn of the event loop waits for the CPU, so more slices take longer in all.
+SLICE_BUDGET_S = 0.025
 
 
 class CurveFeed:

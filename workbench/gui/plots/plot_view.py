@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from .spare_view import ViewParts
 
 LEGEND_OFFSET_PX = 5  # from the plot's top-left corner
+CURSORS = (("#aa0000", "A"), ("#0000aa", "B"))  # colour and name of each A/B cursor line
 
 pg.setConfigOptions(antialias=False, background="w", foreground="k")
 
@@ -115,11 +116,14 @@ class PlotView(pg.PlotWidget):
         return BatchLegend(offset=(LEGEND_OFFSET_PX, LEGEND_OFFSET_PX), brush=(255, 255, 255, 200))
 
     @staticmethod
-    def make_cursors() -> list[pg.InfiniteLine]:
-        return [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5), label=name,
-                                labelOpts={"position": 0.95, "color": c,
-                                           "fill": (255, 255, 255, 220)})
-                for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
+    def make_cursor(color: str, name: str) -> pg.InfiniteLine:
+        return pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(color, width=1.5),
+                               label=name, labelOpts={"position": 0.95, "color": color,
+                                                      "fill": (255, 255, 255, 220)})
+
+    @classmethod
+    def make_cursors(cls) -> list[pg.InfiniteLine]:
+        return [cls.make_cursor(color, name) for color, name in CURSORS]
 
     def draw(self, store: SampleStore, t0: float, t1: float) -> set[str]:
         """Show the samples of [t0, t1]: reduced to the plot's pixel columns, the value axis

@@ -9,7 +9,7 @@ to an action. ``SpareView`` builds an empty ``PlotView`` a moment after it is as
 state (or builds one on the spot if none is ready, or for an XY plot, which is laid out
 differently from the start). Built in one go it was still one event of 60-100 ms on a loaded
 machine, so it is built in steps, one per turn of the event loop: the view box, the plot item
-with its axes and menus, the legend and the A/B cursors (``ViewParts``), then the plot around
+with its axes and menus, the legend, each A/B cursor (``ViewParts``), then the plot around
 them; a ``take`` meanwhile finishes the steps left.
 """
 
@@ -24,7 +24,7 @@ from PySide6.QtCore import QTimer
 
 from workbench.plots.plot_model import PlotState
 
-from .plot_view import BatchLegend, PlotView
+from .plot_view import CURSORS, BatchLegend, PlotView
 
 PREPARE_AFTER_MS = 300  # after the action that asked: not part of it
 
@@ -83,14 +83,14 @@ class SpareView:
         def legend() -> None:
             parts.legend = view_class.make_legend()
 
-        def cursors() -> None:
-            parts.cursors = view_class.make_cursors()
+        def cursor() -> None:  # one line a step: each has its own label to lay out
+            parts.cursors.append(view_class.make_cursor(*CURSORS[len(parts.cursors)]))
 
         def view() -> None:
             self.view = view_class(PlotState(), parts=parts)
             self._parts = None
 
-        self._steps = [view_box, plot_item, legend, cursors, view]
+        self._steps = [view_box, plot_item, legend, cursor, cursor, view]
 
     def take(self, state: PlotState) -> PlotView:
         """A plot of ``state``: the spare one if it is ready (its steps finished now if they
