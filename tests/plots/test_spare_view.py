@@ -62,8 +62,12 @@ def test_a_plot_taken_while_the_spare_is_half_built_is_finished_and_draws(qtbot)
     # The same plot as one built in one go: its axes, legend place, grid.
     whole = type(view)(PlotState(curves=[CurveState("a")]))
     qtbot.addWidget(whole)
-    for side in ("left", "bottom"):
+    for side in ("left", "bottom", "top", "right"):  # top and right stay hidden
+        assert view.getAxis(side).isVisible() == whole.getAxis(side).isVisible()
         assert view.getAxis(side).grid == whole.getAxis(side).grid
         assert view.getAxis(side).autoSIPrefix == whole.getAxis(side).autoSIPrefix
+        assert view.getAxis(side).linkedView() is view.getViewBox()
+    assert [view.getAxis(side).isVisible() for side in ("left", "bottom", "top", "right")] \
+        == [True, True, False, False]
     assert view.legend.opts["offset"] == whole.legend.opts["offset"]
     panel.shutdown()

@@ -39,8 +39,9 @@ from workbench.model.records import Capability, HeadPath
 from .link_bridge import LinkBridge
 
 COLUMNS = 3  # group boxes per row in a side column; along the top they all share one row
-# Built per turn of the event loop: the biggest group (Walk) costs 15-17 ms on a loaded machine.
-GROUPS_PER_TURN = 2
+# Built per turn of the event loop: the biggest group (Walk) costs 15-17 ms on a loaded machine
+# (two a turn were 44 ms, and the whole bar came no sooner: each turn waits for the CPU anyway).
+GROUPS_PER_TURN = 1
 STRIP_ROWS = 3  # the tallest group's rows of controls when the bar is a strip
 # Robot and motion first: they are what a user of the simulated robot reaches for.
 GROUP_ORDER = ("Robot", "Motion", "Walk", "Special action", "Head", "Simulated body",

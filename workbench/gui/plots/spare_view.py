@@ -8,8 +8,8 @@ to an action. ``SpareView`` builds an empty ``PlotView`` a moment after it is as
 (``prepare``), when nothing else is waiting, and ``take`` hands it over with the new plot's
 state (or builds one on the spot if none is ready, or for an XY plot, which is laid out
 differently from the start). Built in one go it was still one event of 60-100 ms on a loaded
-machine, so it is built in steps, one per turn of the event loop: the view box, the plot item
-with its axes and menus, the legend, each A/B cursor (``ViewParts``), then the plot around
+machine, so it is built in steps, one per turn of the event loop: the view box, two axes, the
+plot item with its menus, the legend, each A/B cursor (``ViewParts``), then the plot around
 them; a ``take`` meanwhile finishes the steps left.
 """
 
@@ -34,6 +34,7 @@ class ViewParts:
     """What a ``PlotView`` is built around, built ahead one piece at a time."""
 
     view_box: Any = None
+    axes: dict[str, Any] = field(default_factory=dict)
     plot_item: Any = None
     legend: BatchLegend | None = None
     cursors: list[pg.InfiniteLine] = field(default_factory=list)
@@ -77,8 +78,12 @@ class SpareView:
         def view_box() -> None:
             parts.view_box = pg.ViewBox()
 
+        def axes() -> None:
+            # Only the two shown by default: an axis given to a PlotItem is shown.
+            parts.axes = {side: pg.AxisItem(side) for side in ("left", "bottom")}
+
         def plot_item() -> None:
-            parts.plot_item = pg.PlotItem(viewBox=parts.view_box)
+            parts.plot_item = pg.PlotItem(viewBox=parts.view_box, axisItems=parts.axes)
 
         def legend() -> None:
             parts.legend = view_class.make_legend()
@@ -90,7 +95,7 @@ class SpareView:
             self.view = view_class(PlotState(), parts=parts)
             self._parts = None
 
-        self._steps = [view_box, plot_item, legend, cursor, cursor, view]
+        self._steps = [view_box, axes, plot_item, legend, cursor, cursor, view]
 
     def take(self, state: PlotState) -> PlotView:
         """A plot of ``state``: the spare one if it is ready (its steps finished now if they
