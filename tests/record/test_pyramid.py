@@ -83,3 +83,48 @@ def test_the_store_of_a_recording_draws_through_its_pyramids(column) -> None:
     check_envelope(t, v, *out, 0, N, 1000)
     assert out[1].min() == plain.decimated("x", None, None, 1000)[1].min()
     assert store.decimated("missing", None, None, 10)[0].size == 0
+
+
+def _uncached(t, v, t0, t1, columns):
+    return Pyramid(t, v).decimated(t0, t1, columns)  # a new pyramid: nothing remembered
+
+
+@pytest.mark.parametrize("columns", [1300, 40])  # from the samples / from the levels
+def test_a_sliding_window_reuses_its_columns_and_draws_the_same(column, columns) -> None:
+    t, v = column
+    pyramid = Pyramid(t, v)
+    # Sliding both ways, overlapping by various amounts, jumping, zooming (another column
+    # size), back again: every answer the same arrays as computed afresh.
+    windows = [(10.0, 20.0), (14.9, 24.9), (15.0, 25.0), (12.3, 22.3), (24.0, 34.0),
+               (100.0, 110.0), (100.0, 110.0), (50.0, 75.0), (52.0, 77.0), (10.0, 20.0),
+               (0.0, 200.0), (-5.0, 3.0), (195.0, 205.0)]
+    for t0, t1 in windows:
+        out_t, out_v = pyramid.decimated(t0, t1, columns)
+        want_t, want_v = _uncached(t, v, t0, t1, columns)
+        np.testing.assert_array_equal(out_t, want_t)
+        np.testing.assert_array_equal(out_v, want_v)
+
+
+def test_a_window_moved_a_little_reduces_only_what_it_uncovered(column) -> None:
+    t, v = column
+    pyramid = Pyramid(t, v)
+    pyramid.decimated(10.0, 20.0, 1300)  # 10,001 samples, 8 a column
+    assert pyramid.samples.reduced >= 10_000
+    pyramid.decimated(10.5, 20.5, 1300)
+    assert pyramid.samples.reduced <= 500 + 2 * 8  # the 0.5 s uncovered and the two ends
+    a_t, a_v = pyramid.decimated(10.5, 20.5, 1300)
+    assert pyramid.samples.reduced <= 2 * 8  # nothing new: only the partial end columns
+    b_t, b_v = decimate_run(t[10_500:20_501], v[10_500:20_501], 10_500, 8)
+    np.testing.assert_array_equal(a_t, b_t)
+    np.testing.assert_array_equal(a_v, b_v)
+
+
+def test_remembered_columns_are_not_changed_by_a_caller(column) -> None:
+    t, v = column
+    pyramid = Pyramid(t, v)
+    for t0, t1 in ((8.0, 15.999), (10.0, 20.0)):  # whole columns only; partial ones at the ends
+        _t, out_v = pyramid.decimated(t0, t1, 1000)
+        want = out_v.copy()
+        out_v[:] = 0.0  # a caller scaling in place must not spoil the next frame
+        _t, again_v = pyramid.decimated(t0, t1, 1000)
+        np.testing.assert_array_equal(again_v, want)
