@@ -26,7 +26,7 @@ from PySide6.QtGui import (
     QDropEvent,
     QMouseEvent,
 )
-from PySide6.QtWidgets import QLabel, QWidget
+from PySide6.QtWidgets import QGraphicsItem, QLabel, QWidget
 
 from workbench.acquire.buffers import SampleStore
 from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
@@ -65,6 +65,54 @@ class BatchLegend(pg.LegendItem):
             super().updateSize()
 
 
+class SharedTicksAxis(pg.AxisItem):
+    """An axis whose tick values are worked out once for all the axes that ask for the same:
+    the stacked plots share one time axis, so every frame of a moving window asked
+    pyqtgraph for the same ticks once per plot (a search for their spacing and a
+    deduplication of each level against the ones before). The answer depends only on
+    what the key holds; a copy is handed out, so no axis sees another's changes."""
+
+    _last: tuple[tuple[Any, ...], list[tuple[float, list[float]]]] | None = None
+
+    def tickValues(self, minVal: float, maxVal: float, size: float) -> Any:
+        key = (minVal, maxVal, size, self.scale, self.logMode, self._tickDensity,
+               repr(self._tickSpacing), self.style["maxTickLevel"], type(self))
+        last = SharedTicksAxis._last
+        if last is None or last[0] != key:
+            last = SharedTicksAxis._last = (key, super().tickValues(minVal, maxVal, size))
+        return [(spacing, list(values)) for spacing, values in last[1]]
+
+
+class CursorLabel(pg.InfLineLabel):
+    """A cursor line's name tag, cheaper to move: the text is drawn once into a pixmap that
+    is blitted as the line moves (its transform only translates), and the transform that keeps
+    the text upright is worked out again only when the line's scale or rotation changed
+    (pyqtgraph redoes it whenever the line moved; the result ignores translation anyway)."""
+
+    def __init__(self, line: pg.InfiniteLine, **options: Any) -> None:
+        super().__init__(line, **options)
+        self.textItem.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        self._last_linear: tuple[float, ...] | None = None
+
+    def updateTransform(self, force: bool = False) -> None:
+        parent = self.parentItem()
+        if not force and parent is not None and self._lastTransform is not None:
+            t = parent.sceneTransform()
+            linear = (t.m11(), t.m12(), t.m13(), t.m21(), t.m22(), t.m23(), t.m33())
+            if linear == self._last_linear:
+                return
+            self._last_linear = linear
+        super().updateTransform(force)
+
+
+def cursor_line(color: str, name: str) -> pg.InfiniteLine:
+    """A movable vertical cursor line named ``name`` near the top of the plot."""
+    line = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(color, width=1.5))
+    line.label = CursorLabel(line, text=name, position=0.95, color=color,
+                             fill=(255, 255, 255, 220))
+    return line
+
+
 class PlotView(pg.PlotWidget):
     """One plot; accepts dropped variables."""
 
@@ -75,7 +123,7 @@ class PlotView(pg.PlotWidget):
     curve_class: type[LiveCurve] = LiveCurve  # what each curve is drawn with
 
     def __init__(self, state: PlotState, parent: QWidget | None = None) -> None:
-        super().__init__(parent)
+        super().__init__(parent, axisItems={"bottom": SharedTicksAxis("bottom")})
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
@@ -87,10 +135,7 @@ class PlotView(pg.PlotWidget):
         self.paint_s = 0.0  # GUI-thread time spent painting, summed until the dock reads it
         self.follow_y = True  # the value axis follows the data until the user zooms or pans
         self.refit_y = False  # fit the value axis to the data next frame, however it fits now
-        self.cursors = [pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(c, width=1.5),
-                                        label=name, labelOpts={"position": 0.95, "color": c,
-                                                               "fill": (255, 255, 255, 220)})
-                        for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
+        self.cursors = [cursor_line(c, name) for c, name in (("#aa0000", "A"), ("#0000aa", "B"))]
         if not state.xy:
             self.setLabel("bottom", "target time", units="s")
         # Values as they are: an automatic SI prefix rewrites the axis labels on every range
