@@ -16,8 +16,9 @@ import bisect
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QMimeData, Qt
-from PySide6.QtGui import QAction, QDragEnterEvent, QDropEvent
+import numpy as np
+from PySide6.QtCore import QMimeData, QSize, Qt
+from PySide6.QtGui import QAction, QDragEnterEvent, QDropEvent, QPainter, QPaintEvent
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -38,6 +39,7 @@ from PySide6.QtWidgets import (
 from workbench.gui.var_mime import paths_to_mime
 from workbench.record import Recording, open_recording
 from workbench.record.overlay import Layer, Mark, find_mark, marks, overlay_store
+from workbench.record.pyramid import column_arrays
 from workbench.record.reader import NotARecording
 
 from .offline_plots import OfflinePlots
@@ -53,6 +55,36 @@ class _VariableTree(QTreeWidget):
     def mimeData(self, items: Any) -> QMimeData:
         keys = [item.data(0, PATH_ROLE) for item in items if item.data(0, PATH_ROLE)]
         return paths_to_mime(keys)
+
+
+class _Caption(QWidget):
+    """One line of text that changes at every cursor step: a ``QLabel`` asks its layout (and
+    the dock's, and the window's) to lay out again each time its text changes; this one
+    only repaints itself, one line high, as wide as it is given (the text elided)."""
+
+    def __init__(self, text: str = "") -> None:
+        super().__init__()
+        self._text = text
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+
+    def text(self) -> str:
+        return self._text
+
+    def setText(self, text: str) -> None:
+        if text != self._text:
+            self._text = text
+            self.update()
+
+    def sizeHint(self) -> QSize:
+        metrics = self.fontMetrics()
+        return QSize(metrics.horizontalAdvance(self._text), metrics.height() + 2)
+
+    def paintEvent(self, _event: QPaintEvent) -> None:
+        painter = QPainter(self)
+        text = self.fontMetrics().elidedText(self._text, Qt.TextElideMode.ElideRight,
+                                             self.width())
+        painter.drawText(self.rect(), int(Qt.AlignmentFlag.AlignLeft
+                                          | Qt.AlignmentFlag.AlignVCenter), text)
 
 
 def recording_urls(mime: QMimeData) -> list[str]:
@@ -75,6 +107,9 @@ class RecordingWindow(QMainWindow):
         self.marks: list[Mark] = []
         self.mark_times: list[float] = []
         self._value_items: list[tuple[QTreeWidgetItem, str]] = []  # (row, store key)
+        # The rows by the times they share (a stream's channels have one time array): one
+        # binary search per array at each cursor step; built for the store they were read from.
+        self._value_groups: tuple[object, list[tuple[np.ndarray, list[Any]]]] | None = None
         self._shown_mark = -1
         self._build()
         self._fill()
@@ -119,11 +154,7 @@ class RecordingWindow(QMainWindow):
         self.tree.setColumnWidth(0, 200)
         self.tree.setColumnWidth(1, 80)
         self.tree.setColumnWidth(2, 40)
-        self.log_label = QLabel("log at A")
-        # Its text changes at every cursor step: a width of its own would re-lay out the
-        # dock (and the window) each time.
-        self.log_label.setSizePolicy(QSizePolicy.Policy.Ignored,
-                                     QSizePolicy.Policy.Fixed)
+        self.log_label = _Caption("log at A")
         self.log_list = QListWidget()
         self.log_list.setStyleSheet("font-family: monospace; font-size: 9pt;")
         self.log_list.itemDoubleClicked.connect(self._go_to_mark)
@@ -150,6 +181,7 @@ class RecordingWindow(QMainWindow):
         self.tree.clear()
         self.marks = []
         self._value_items = []
+        self._value_groups = None
         for layer in self.layers:
             rec = layer.recording
             top = QTreeWidgetItem([f"{layer.prefix or ''}{rec.path.name}"
@@ -196,8 +228,14 @@ class RecordingWindow(QMainWindow):
         """Show the values and the log at cursor A (target time ``t``): a binary search per
         variable on the recording's columns, a row's text set only when it changed, the log
         list moved only when another line is the one at A."""
+        for times, rows in self._groups():
+            i = int(np.searchsorted(times, t, "right")) - 1
+            for item, values in rows:
+                text = "" if i < 0 else f"{float(values[i]):.6g}"
+                if item.text(1) != text:
+                    item.setText(1, text)
         store = self.plots.store
-        for item, key in self._value_items:
+        for item, key in self._other_items:
             value = store.value_at(key, t)
             text = "" if value is None else f"{value:.6g}"
             if item.text(1) != text:
@@ -214,6 +252,24 @@ class RecordingWindow(QMainWindow):
                                        QAbstractItemView.ScrollHint.PositionAtCenter)
         else:
             self.log_list.clearSelection()
+
+    def _groups(self) -> list[tuple[np.ndarray, list[Any]]]:
+        """The value rows by their columns' time arrays (the rows whose channel is not a
+        column of the store, if any, in ``_other_items``: looked up one by one)."""
+        store = self.plots.store
+        if self._value_groups is not None and self._value_groups[0] is store:
+            return self._value_groups[1]
+        groups: dict[int, tuple[np.ndarray, list[Any]]] = {}
+        self._other_items: list[tuple[QTreeWidgetItem, str]] = []
+        for item, key in self._value_items:
+            arrays = column_arrays(store, key)
+            if arrays is None or not len(arrays[0]):
+                self._other_items.append((item, key))
+                continue
+            times, values = arrays
+            groups.setdefault(id(times), (times, []))[1].append((item, values))
+        self._value_groups = (store, list(groups.values()))
+        return self._value_groups[1]
 
     def _go_to_mark(self, item: Any) -> None:
         mark = self.marks[self.log_list.row(item)]
