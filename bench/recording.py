@@ -16,8 +16,14 @@ machine is what tells whether an idle core reaches the goal (33 ms per frame for
 the baseline is the live plot panel's own frame over the same curves and the same moving
 window (what its timer draws when samples come in), in the same run. *Zoomed out*: a 120 s
 window sweeping, through the recording's min/max pyramids and through a plain store of the
-same arrays (every sample of the window reduced each frame). ``--keep FILE`` writes
-the recording once and reuses it (writing it takes minutes).
+same arrays (every sample of the window reduced each frame). ``--compare``: each sweep is
+measured also with the scrubbing's own economies switched off (``economies_off``: the
+columns a sliding window shares with the last frame reduced again, the ticks of each of the
+stacked time axes worked out by itself, the cursor labels laid out and drawn afresh each
+frame), in alternating blocks of frames in the same run, so that
+the load of other jobs falls on both alike; printed as the ratio of the two. ``--keep FILE``
+writes the recording once and reuses it (writing it takes minutes); ``--no-cold`` leaves
+out the cold open.
 
     QT_QPA_PLATFORM=offscreen PYTHONPATH=. .venv/bin/python bench/recording.py [--minutes 10]
 """
@@ -25,10 +31,11 @@ the recording once and reuses it (writing it takes minutes).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,10 +46,11 @@ from PySide6.QtCore import QEvent, QObject
 from PySide6.QtWidgets import QApplication, QMainWindow
 
 from workbench.acquire.buffers import SampleStore
+from workbench.gui.plots import plot_view
 from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.gui.recording import RecordingWindow
 from workbench.gui.recording.offline_plots import OfflinePlots
-from workbench.record import RecordingWriter, Variable, open_recording
+from workbench.record import RecordingWriter, Variable, open_recording, pyramid
 from workbench.record.columns import cache_path
 from workbench.record.reader import add_column
 
@@ -184,6 +192,55 @@ def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], Non
     return Frames(count, time.perf_counter() - started, time.thread_time() - cpu)
 
 
+@contextlib.contextmanager
+def economies_off(window: RecordingWindow) -> Iterator[None]:
+    """The scrubbing as it was without its economies (for ``--compare``): every frame's
+    columns reduced afresh, each time axis's ticks worked out by itself, the cursor labels'
+    transforms worked out and their text drawn anew whenever a line moved (pyqtgraph's own
+    behaviour)."""
+    from PySide6.QtWidgets import QGraphicsItem
+
+    labels = [line.label for view in window.plots.views for line in view.cursors]
+    run, update = pyramid._Columns.run, plot_view.CursorLabel.updateTransform
+    ticks = plot_view.SharedTicksAxis.tickValues
+    plot_view.SharedTicksAxis.tickValues = plot_view.pg.AxisItem.tickValues  # type: ignore
+    pyramid._Columns.run = (  # type: ignore[method-assign]
+        lambda self, lo, hi, per: pyramid.decimate_run(self.t[lo:hi], self.v[lo:hi], lo, per))
+    plot_view.CursorLabel.updateTransform = (  # type: ignore[method-assign]
+        plot_view.pg.InfLineLabel.updateTransform)
+    for label in labels:
+        label.textItem.setCacheMode(QGraphicsItem.CacheMode.NoCache)
+    try:
+        yield
+    finally:
+        pyramid._Columns.run = run  # type: ignore[method-assign]
+        plot_view.CursorLabel.updateTransform = update  # type: ignore[method-assign]
+        plot_view.SharedTicksAxis.tickValues = ticks  # type: ignore[method-assign]
+        for label in labels:
+            label.textItem.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+
+
+def compared(app: QApplication, window: RecordingWindow, step: Callable[[int], None],
+             count: int, blocks: int = 4) -> tuple[Frames, Frames]:
+    """``count`` frames of ``step`` with the economies and ``count`` without them, in
+    alternating blocks (the frames walk the same path both ways)."""
+    size = count // blocks
+    on, off = Frames(0, 0.0, 0.0), Frames(0, 0.0, 0.0)
+    for b in range(blocks):
+        def part(k: int, b: int = b) -> None:
+            step(b * size + k)
+        with economies_off(window):
+            f = frames(app, window, part, size)
+        off = Frames(off.count + f.count, off.wall_s + f.wall_s, off.cpu_s + f.cpu_s)
+        f = frames(app, window, part, size)
+        on = Frames(on.count + f.count, on.wall_s + f.wall_s, on.cpu_s + f.cpu_s)
+    return on, off
+
+
+def load() -> str:
+    return open("/proc/loadavg").read().split()[0] if os.path.exists("/proc/loadavg") else "?"
+
+
 def live_frames(app: QApplication, window: RecordingWindow, stride: float, count: int
                 ) -> Frames:
     """The baseline: the live ``PlotPanel`` drawing the same curves as its timer does when
@@ -230,6 +287,9 @@ def main() -> None:
     parser.add_argument("--cold-seconds", type=float, default=20.0,
                         help="length of the recording opened without a cache")
     parser.add_argument("--frames", type=int, default=120)
+    parser.add_argument("--compare", action="store_true",
+                        help="measure each sweep also without the scrubbing's economies")
+    parser.add_argument("--no-cold", action="store_true", help="leave out the cold open")
     parser.add_argument("--dir", help="where to write (default: a temporary directory)")
     parser.add_argument("--keep", metavar="FILE",
                         help="write the recording to FILE and keep it; if FILE is there "
@@ -264,7 +324,10 @@ def main() -> None:
             window.plots.show_range(a, a + SPAN_S)
             window.plots.set_cursor_positions(a + SPAN_S / 2, a + SPAN_S * 0.75)
 
-        sweeping = frames(app, window, sweep, args.frames)
+        if args.compare:
+            sweeping, sweeping_off = compared(app, window, sweep, args.frames)
+        else:
+            sweeping = frames(app, window, sweep, args.frames)
         window.plots.show_all()
         settle(app)
 
@@ -285,7 +348,10 @@ def main() -> None:
 
         window.plots.show_range(t0, t0 + WIDE_S)
         settle(app)
-        pyramids = frames(app, window, wide, args.frames)
+        if args.compare:
+            pyramids, pyramids_off = compared(app, window, wide, args.frames)
+        else:
+            pyramids = frames(app, window, wide, args.frames)
         plain = SampleStore()
         for key in window.plots.store.keys():  # noqa: SIM118 - a SampleStore, not a dict
             add_column(plain, str(key), *window.plots.store.view(key))
@@ -300,7 +366,16 @@ def main() -> None:
         print(f"baseline, the live plot panel's frame (the same 4 x 8 curves, the same window "
               f"moving): {live.text()}; CPU per frame x{sweeping.cpu_ms / live.cpu_ms:.2f} "
               f"(sweeping) / x{cursoring.cpu_ms / live.cpu_ms:.2f} (cursor only)")
+        if args.compare:
+            for name, on, off in ((f"{SPAN_S:g} s", sweeping, sweeping_off),
+                                  (f"{WIDE_S:g} s", pyramids, pyramids_off)):
+                print(f"economies, {name} window sweeping: without them {off.text()}; "
+                      f"with them x{on.cpu_ms / off.cpu_ms:.2f} the CPU per frame, "
+                      f"x{on.fps / off.fps:.2f} the frames/s")
+        print(f"load average (1 min) at the end of the scrubbing: {load()}")
         window.close()
+        if args.no_cold:
+            return
 
         cold = Path(tmp) / "cold.mcap"
         write(cold, args.cold_seconds)
