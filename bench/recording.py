@@ -19,8 +19,8 @@ window sweeping, through the recording's min/max pyramids and through a plain st
 same arrays (every sample of the window reduced each frame). ``--compare``: each sweep is
 measured also with the scrubbing's own economies switched off (``economies_off``: the
 columns a sliding window shares with the last frame reduced again, the ticks of each of the
-stacked time axes worked out by itself, the cursor labels laid out and drawn afresh each
-frame), in alternating blocks of frames in the same run, so that
+stacked time axes worked out by itself, the cursor labels and legend rows drawn afresh
+each frame), in alternating blocks of frames in the same run, so that
 the load of other jobs falls on both alike; printed as the ratio of the two. ``--keep FILE``
 writes the recording once and reuses it (writing it takes minutes); ``--no-cold`` leaves
 out the cold open.
@@ -196,11 +196,13 @@ def frames(app: QApplication, window: RecordingWindow, step: Callable[[int], Non
 def economies_off(window: RecordingWindow) -> Iterator[None]:
     """The scrubbing as it was without its economies (for ``--compare``): every frame's
     columns reduced afresh, each time axis's ticks worked out by itself, the cursor labels'
-    transforms worked out and their text drawn anew whenever a line moved (pyqtgraph's own
-    behaviour)."""
+    transforms worked out and their text drawn anew whenever a line moved, the legend's rows
+    drawn anew at every frame (pyqtgraph's own behaviour)."""
     from PySide6.QtWidgets import QGraphicsItem
 
     labels = [line.label for view in window.plots.views for line in view.cursors]
+    legend = [item for view in window.plots.views for row in view.legend.items
+              for item in (row[0], row[1].item)]
     run, update = pyramid._Columns.run, plot_view.CursorLabel.updateTransform
     ticks = plot_view.SharedTicksAxis.tickValues
     plot_view.SharedTicksAxis.tickValues = plot_view.pg.AxisItem.tickValues  # type: ignore
@@ -210,14 +212,16 @@ def economies_off(window: RecordingWindow) -> Iterator[None]:
         plot_view.pg.InfLineLabel.updateTransform)
     for label in labels:
         label.textItem.setCacheMode(QGraphicsItem.CacheMode.NoCache)
+    for item in legend:
+        item.setCacheMode(QGraphicsItem.CacheMode.NoCache)
     try:
         yield
     finally:
         pyramid._Columns.run = run  # type: ignore[method-assign]
         plot_view.CursorLabel.updateTransform = update  # type: ignore[method-assign]
         plot_view.SharedTicksAxis.tickValues = ticks  # type: ignore[method-assign]
-        for label in labels:
-            label.textItem.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        for item in [label.textItem for label in labels] + legend:
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
 
 def compared(app: QApplication, window: RecordingWindow, step: Callable[[int], None],

@@ -101,3 +101,24 @@ def test_the_values_and_log_at_cursor_a(qtbot, tmp_path: Path) -> None:
     win.at_cursor(3.45)
     assert win.value_rows()["attitude_state.pitch"] == \
         f"{win.plots.store.value_at('attitude_state.pitch', 3.45):.6g}"
+
+
+def test_a_legend_row_drawn_from_its_cache_shows_a_new_colour(qtbot, tmp_path: Path) -> None:
+    from PySide6.QtGui import QColor
+
+    win = open_window(qtbot, tmp_path)
+    view = win.plots.views[0]
+    sample, label = view.legend.items[0]
+    assert sample.cacheMode() == label.item.cacheMode() != sample.CacheMode.NoCache
+
+    def colours() -> set[str]:
+        image = view.grab(sample.sceneBoundingRect().toAlignedRect()).toImage()
+        return {QColor(image.pixel(x, y)).name() for x in range(image.width())
+                for y in range(image.height())}
+
+    before = colours()
+    curve = view.state.curves[0]
+    curve.color = "#12ab34"
+    view.rebuild()
+    qtbot.waitUntil(lambda: "#12ab34" in colours())
+    assert "#12ab34" not in before

@@ -244,6 +244,14 @@ class PlotView(pg.PlotWidget):
             rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
             self._match_items(rows, items)
             self.items = items
+            cache = QGraphicsItem.CacheMode.DeviceCoordinateCache
+            for sample, label in self.legend.items:
+                # Drawn into a pixmap once, blitted at every frame after (a row changes
+                # only when its curve's pen or label does, and that repaints it anew):
+                # text through its document and a pen sample per curve, each frame, were
+                # a millisecond or two of a moving window's frame.
+                sample.setCacheMode(cache)
+                label.item.setCacheMode(cache)
             if self.state.xy:
                 self.setLabel("bottom", self.state.x_path or "drop the X variable first")
             self.fit_legend()
