@@ -20,8 +20,9 @@ same arrays (every sample of the window reduced each frame). ``--compare``: each
 measured also with the scrubbing's own economies switched off (``economies_off``: the
 columns a sliding window shares with the last frame reduced again, the ticks of each of the
 stacked time axes worked out by itself, the cursor labels and legend rows drawn afresh
-each frame), in alternating blocks of frames in the same run, so that
-the load of other jobs falls on both alike; printed as the ratio of the two. ``--keep FILE``
+each frame, the dirty region of a frame that redrew every curve worked out item by item),
+in alternating blocks of frames in the same run, so that the load of other jobs falls on
+both alike; printed as the ratio of the two. ``--keep FILE``
 writes the recording once and reuses it (writing it takes minutes); ``--no-cold`` leaves
 out the cold open.
 
@@ -50,6 +51,7 @@ from workbench.gui.plots import plot_view
 from workbench.gui.plots.plot_panel import PlotPanel
 from workbench.gui.recording import RecordingWindow
 from workbench.gui.recording.offline_plots import OfflinePlots
+from workbench.gui.recording.offline_view import OfflineView
 from workbench.record import RecordingWriter, Variable, open_recording, pyramid
 from workbench.record.columns import cache_path
 from workbench.record.reader import add_column
@@ -197,7 +199,8 @@ def economies_off(window: RecordingWindow) -> Iterator[None]:
     """The scrubbing as it was without its economies (for ``--compare``): every frame's
     columns reduced afresh, each time axis's ticks worked out by itself, the cursor labels'
     transforms worked out and their text drawn anew whenever a line moved, the legend's rows
-    drawn anew at every frame (pyqtgraph's own behaviour)."""
+    drawn anew at every frame (pyqtgraph's own behaviour), the dirty region of a frame that
+    redrew every curve worked out from every item's bounds."""
     from PySide6.QtWidgets import QGraphicsItem
 
     labels = [line.label for view in window.plots.views for line in view.cursors]
@@ -205,6 +208,8 @@ def economies_off(window: RecordingWindow) -> Iterator[None]:
               for item in (row[0], row[1].item)]
     run, update = pyramid._Columns.run, plot_view.CursorLabel.updateTransform
     ticks = plot_view.SharedTicksAxis.tickValues
+    full = OfflineView.expect_full_repaint
+    OfflineView.expect_full_repaint = lambda self: None  # type: ignore[method-assign]
     plot_view.SharedTicksAxis.tickValues = plot_view.pg.AxisItem.tickValues  # type: ignore
     pyramid._Columns.run = (  # type: ignore[method-assign]
         lambda self, lo, hi, per: pyramid.decimate_run(self.t[lo:hi], self.v[lo:hi], lo, per))
@@ -220,6 +225,7 @@ def economies_off(window: RecordingWindow) -> Iterator[None]:
         pyramid._Columns.run = run  # type: ignore[method-assign]
         plot_view.CursorLabel.updateTransform = update  # type: ignore[method-assign]
         plot_view.SharedTicksAxis.tickValues = ticks  # type: ignore[method-assign]
+        OfflineView.expect_full_repaint = full  # type: ignore[method-assign]
         for item in [label.textItem for label in labels] + legend:
             item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 

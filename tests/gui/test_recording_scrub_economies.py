@@ -122,3 +122,19 @@ def test_a_legend_row_drawn_from_its_cache_shows_a_new_colour(qtbot, tmp_path: P
     view.rebuild()
     qtbot.waitUntil(lambda: "#12ab34" in colours())
     assert "#12ab34" not in before
+
+
+def test_a_moved_window_repaints_whole_and_a_cursor_step_its_strips(qtbot, tmp_path: Path
+                                                                     ) -> None:
+    from PySide6.QtWidgets import QGraphicsView
+
+    modes = QGraphicsView.ViewportUpdateMode
+    win = open_window(qtbot, tmp_path)
+    plots = win.plots
+    plots.show_range(2.0, 4.0)  # every curve drawn anew: the whole plot is repainted anyway
+    assert {v.viewportUpdateMode() for v in plots.views} == {modes.FullViewportUpdate}
+    qtbot.waitUntil(lambda: {v.viewportUpdateMode() for v in plots.views}
+                    == {modes.MinimalViewportUpdate})  # once painted: minimal again
+    plots.set_cursor_positions(3.0, 3.5)
+    plots.refresh()  # the window did not move: no curve drawn anew
+    assert {v.viewportUpdateMode() for v in plots.views} == {modes.MinimalViewportUpdate}

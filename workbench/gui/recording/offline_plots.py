@@ -167,6 +167,9 @@ class OfflinePlots(PlotPanel):
         if key != self._drawn_window or generation != self._drawn_generation:
             self._drawn_window, self._drawn_generation = key, generation
             if window[1] > window[0]:
+                for view in self.views:
+                    if isinstance(view, OfflineView) and view.shown():
+                        view.expect_full_repaint()
                 self._draw(*window)
                 self._settle_transforms()
                 self._update_readout()

@@ -11,7 +11,10 @@ small part of the curve, strokes only the points inside them (plus one on either
 the line runs into each strip), found by a binary search on the sorted times: a cursor
 step costs what the strips' width holds, not the whole curve. A full repaint (new data, a
 pan, a zoom) draws as before. ``OfflineView`` is the ``PlotView`` that uses it; XY plots
-(unsorted x) always draw whole.
+(unsorted x) always draw whole. A frame that gave every curve new data repaints the whole
+plot anyway, so for it the view is told so (``expect_full_repaint``) and Qt skips
+working out the dirty region from every item's bounds (a few milliseconds a frame over
+four plots); the next paint goes back to the minimal region the strips need.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QRectF
 from PySide6.QtGui import QPainterPath, QRegion
-from PySide6.QtWidgets import QGraphicsItem
+from PySide6.QtWidgets import QGraphicsItem, QGraphicsView
 
 from workbench.gui.plots.live_curve import LiveCurve
 from workbench.gui.plots.plot_view import PlotView
@@ -96,3 +99,13 @@ class StripCurve(LiveCurve):
 
 class OfflineView(PlotView):
     curve_class = StripCurve
+
+    def expect_full_repaint(self) -> None:
+        """The next paint covers the whole plot (every curve has new data)."""
+        self.setViewportUpdateMode(QGraphicsView.ViewportUpdateMode.FullViewportUpdate)
+
+    def paintEvent(self, event: Any) -> None:
+        super().paintEvent(event)
+        minimal = QGraphicsView.ViewportUpdateMode.MinimalViewportUpdate
+        if self.viewportUpdateMode() != minimal:
+            self.setViewportUpdateMode(minimal)  # cursor steps: the strips only again
