@@ -4,7 +4,10 @@
 lines, a legend spread over as many columns as it takes to fit the plot's height (a
 double-click on a row asks the dock to edit that curve, a right click asks for its menu), and
 variables dropped on it become its curves. Zooming or panning it by hand stops its value
-axis from following the data and tells the dock (which pauses). ``DropZone`` is the empty
+axis from following the data and tells the dock (which pauses). What a moving window costs
+per frame besides its curves is kept down: the stacked time axes share their ticks
+(``SharedTicksAxis``), the cursor labels (``CursorLabel``) and the legend's rows are drawn
+from pixmap caches. ``DropZone`` is the empty
 area below: a drop there makes a new plot.
 """
 
