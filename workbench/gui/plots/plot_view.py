@@ -4,7 +4,10 @@
 lines, a legend spread over as many columns as it takes to fit the plot's height (a
 double-click on a row asks the dock to edit that curve, a right click asks for its menu), and
 variables dropped on it become its curves. Zooming or panning it by hand stops its value
-axis from following the data and tells the dock (which pauses). ``DropZone`` is the empty
+axis from following the data and tells the dock (which pauses). What a moving window costs
+per frame besides its curves is kept down: the stacked time axes share their ticks
+(``SharedTicksAxis``), the cursor labels (``CursorLabel``) and the legend's rows are drawn
+from pixmap caches. ``DropZone`` is the empty
 area below: a drop there makes a new plot.
 """
 
@@ -26,7 +29,7 @@ from PySide6.QtGui import (
     QDropEvent,
     QMouseEvent,
 )
-from PySide6.QtWidgets import QLabel, QWidget
+from PySide6.QtWidgets import QGraphicsItem, QLabel, QWidget
 
 from workbench.acquire.buffers import SampleStore
 from workbench.gui.var_mime import accept_paths_drag, take_dropped_paths
@@ -76,6 +79,54 @@ class BatchLegend(pg.LegendItem):
             super().updateSize()
 
 
+class SharedTicksAxis(pg.AxisItem):
+    """An axis whose tick values are worked out once for all the axes that ask for the same:
+    the stacked plots share one time axis, so every frame of a moving window asked
+    pyqtgraph for the same ticks once per plot (a search for their spacing and a
+    deduplication of each level against the ones before). The answer depends only on
+    what the key holds; a copy is handed out, so no axis sees another's changes."""
+
+    _last: tuple[tuple[Any, ...], list[tuple[float, list[float]]]] | None = None
+
+    def tickValues(self, minVal: float, maxVal: float, size: float) -> Any:
+        key = (minVal, maxVal, size, self.scale, self.logMode, self._tickDensity,
+               repr(self._tickSpacing), self.style["maxTickLevel"], type(self))
+        last = SharedTicksAxis._last
+        if last is None or last[0] != key:
+            last = SharedTicksAxis._last = (key, super().tickValues(minVal, maxVal, size))
+        return [(spacing, list(values)) for spacing, values in last[1]]
+
+
+class CursorLabel(pg.InfLineLabel):
+    """A cursor line's name tag, cheaper to move: the text is drawn once into a pixmap that
+    is blitted as the line moves (its transform only translates), and the transform that keeps
+    the text upright is worked out again only when the line's scale or rotation changed
+    (pyqtgraph redoes it whenever the line moved; the result ignores translation anyway)."""
+
+    def __init__(self, line: pg.InfiniteLine, **options: Any) -> None:
+        super().__init__(line, **options)
+        self.textItem.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
+        self._last_linear: tuple[float, ...] | None = None
+
+    def updateTransform(self, force: bool = False) -> None:
+        parent = self.parentItem()
+        if not force and parent is not None and self._lastTransform is not None:
+            t = parent.sceneTransform()
+            linear = (t.m11(), t.m12(), t.m13(), t.m21(), t.m22(), t.m23(), t.m33())
+            if linear == self._last_linear:
+                return
+            self._last_linear = linear
+        super().updateTransform(force)
+
+
+def cursor_line(color: str, name: str) -> pg.InfiniteLine:
+    """A movable vertical cursor line named ``name`` near the top of the plot."""
+    line = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(color, width=1.5))
+    line.label = CursorLabel(line, text=name, position=0.95, color=color,
+                             fill=(255, 255, 255, 220))
+    return line
+
+
 class PlotView(pg.PlotWidget):
     """One plot; accepts dropped variables."""
 
@@ -88,7 +139,10 @@ class PlotView(pg.PlotWidget):
     def __init__(self, state: PlotState, parent: QWidget | None = None,
                  parts: ViewParts | None = None) -> None:
         """``parts``: the plot item, legend and cursors built ahead (``SpareView``)."""
-        super().__init__(parent, plotItem=None if parts is None else parts.plot_item)
+        if parts is None:
+            super().__init__(parent, axisItems={"bottom": SharedTicksAxis("bottom")})
+        else:
+            super().__init__(parent, plotItem=parts.plot_item)
         self.state = state
         self.setAcceptDrops(True)
         self.showGrid(x=True, y=True, alpha=0.25)
@@ -117,9 +171,7 @@ class PlotView(pg.PlotWidget):
 
     @staticmethod
     def make_cursor(color: str, name: str) -> pg.InfiniteLine:
-        return pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen(color, width=1.5),
-                               label=name, labelOpts={"position": 0.95, "color": color,
-                                                      "fill": (255, 255, 255, 220)})
+        return cursor_line(color, name)
 
     @classmethod
     def make_cursors(cls) -> list[pg.InfiniteLine]:
@@ -224,6 +276,14 @@ class PlotView(pg.PlotWidget):
             rows = {id(sample.item): (sample, label) for sample, label in self.legend.items}
             done = self._match_items(rows, items, limit)
             self.items = items
+            cache = QGraphicsItem.CacheMode.DeviceCoordinateCache
+            for sample, label in self.legend.items:
+                # Drawn into a pixmap once, blitted at every frame after (a row changes
+                # only when its curve's pen or label does, and that repaints it anew):
+                # text through its document and a pen sample per curve, each frame, were
+                # a millisecond or two of a moving window's frame.
+                sample.setCacheMode(cache)
+                label.item.setCacheMode(cache)
             if self.state.xy:
                 self.setLabel("bottom", self.state.x_path or "drop the X variable first")
             if done:  # the legend laid out once, when its last row is there

@@ -24,7 +24,7 @@ from PySide6.QtCore import QTimer
 
 from workbench.plots.plot_model import PlotState
 
-from .plot_view import CURSORS, BatchLegend, PlotView
+from .plot_view import CURSORS, BatchLegend, PlotView, SharedTicksAxis
 
 PREPARE_AFTER_MS = 300  # after the action that asked: not part of it
 
@@ -80,7 +80,7 @@ class SpareView:
 
         def axes() -> None:
             # Only the two shown by default: an axis given to a PlotItem is shown.
-            parts.axes = {side: pg.AxisItem(side) for side in ("left", "bottom")}
+            parts.axes = {"left": pg.AxisItem("left"), "bottom": SharedTicksAxis("bottom")}
 
         def plot_item() -> None:
             parts.plot_item = pg.PlotItem(viewBox=parts.view_box, axisItems=parts.axes)
