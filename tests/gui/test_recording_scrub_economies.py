@@ -116,12 +116,16 @@ def test_a_legend_row_drawn_from_its_cache_shows_a_new_colour(qtbot, tmp_path: P
         return {QColor(image.pixel(x, y)).name() for x in range(image.width())
                 for y in range(image.height())}
 
-    before = colours()
+    def shows(colour: str) -> bool:  # to within antialiasing's blend with the background
+        want = QColor(colour)
+        return any(max(abs(c.red() - want.red()), abs(c.green() - want.green()),
+                       abs(c.blue() - want.blue())) <= 12 for c in map(QColor, colours()))
+
+    assert not shows("#12ab34")
     curve = view.state.curves[0]
     curve.color = "#12ab34"
     view.rebuild()
-    qtbot.waitUntil(lambda: "#12ab34" in colours())
-    assert "#12ab34" not in before
+    qtbot.waitUntil(lambda: shows("#12ab34"))
 
 
 def test_a_moved_window_repaints_whole_and_a_cursor_step_its_strips(qtbot, tmp_path: Path
