@@ -25,7 +25,8 @@ cycle). The runs stay repeatable, but the firmware loses that board time (docs/h
 
 :func:`hil_robot` gives a scenario what :func:`firmware_bridge.sim.headless.headless_robot`
 gives it: a body-and-firmware object (:class:`~.robot.HilRobot`) and a synchronous link
-(:class:`~.link.HilLink`).
+(:class:`~.link.HilLink`). For the window and the CLI, :mod:`.port` is the ``hil://`` port
+(the board's PC UART, served by :mod:`.serve`, with the body as ``robot``).
 """
 
 from __future__ import annotations

@@ -6,8 +6,9 @@ package adds its own schemes with ``register_package("its.schemes")`` and may ev
 of ours by registering first. A URL without ``://`` is a serial device (``/dev/ttyUSB0``,
 ``COM3``) and goes to ``scheme_serial``. Each scheme module offers
 ``open(url: str, options: OpenOptions) -> api.LinkTarget``. Here: ``sim://`` (the in-process
-simulated robot), ``socket://HOST:PORT``, serial devices, ``gdb://HOST:PORT`` (memory through
-a GDB server) and ``elf://PATH`` (an ELF image offline). Whatever goes wrong (an empty or bad
+simulated robot), ``hil://`` (the Cortex-M build under QEMU driving that body),
+``socket://HOST:PORT``, serial devices, ``gdb://HOST:PORT`` (memory through a GDB server) and
+``elf://PATH`` (an ELF image offline). Whatever goes wrong (an empty or bad
 URL, an unknown scheme, a port that will not open, a peer that does not answer) comes back as
 one ``LinkError`` naming the URL.
 """

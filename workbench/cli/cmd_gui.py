@@ -26,8 +26,9 @@ def register(subparsers: Any) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("url", nargs="?", help="target: sim:// (default), socket://HOST:PORT, "
-                        "or a serial device; or a recording (FILE.mcap) to open offline")
+    parser.add_argument("url", nargs="?", help="target: sim:// (default), hil:// (the Cortex-M "
+                        "build under QEMU driving the body), socket://HOST:PORT, or a serial "
+                        "device; or a recording (FILE.mcap) to open offline")
     parser.add_argument("--elf", help="ELF of the running firmware (not needed for sim://)")
     parser.add_argument("--map", dest="map_path", help="GNU ld map file of the same build")
     parser.add_argument("--baud", type=int, help="serial baud rate (default 1000000)")

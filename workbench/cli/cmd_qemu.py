@@ -9,10 +9,10 @@ and, without ``--no-gui``, opens the workbench window on the board (with the ima
 map); QEMU is stopped when the window closes, or on Ctrl-C or SIGTERM. ``--servo emulator``
 puts the Python Dynamixel servo emulator on both servo UARTs; ``--body`` runs the board in
 virtual-time lockstep with the simulated body instead (``firmware_bridge.hil``: the body's IMU
-and servos on the board) and serves its PC UART on a local ``socket://`` port, which the window
-opens (plots, command bar; the robot view needs an in-process body and says so). Without Qt
-(PySide6)
-the command says so and behaves as with ``--no-gui``. Also runnable on its own as
+and servos on the board): the window opens it as ``hil://`` (the same as ``workbench gui
+hil://``: robot view, pushes, command bar, plots over the board's PC UART), ``--no-gui``
+serves the board's PC UART on a local ``socket://`` port and prints that URL. Without Qt
+(PySide6) the command says so and behaves as with ``--no-gui``. Also runnable on its own as
 ``python -m workbench.cli.cmd_qemu``.
 """
 
@@ -69,8 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"QEMU -icount setting (default {DEFAULT_ICOUNT})")
     parser.add_argument("--body", action="store_true",
                         help="drive the simulated body in virtual-time lockstep "
-                             "(firmware_bridge.hil): the body's IMU and servos on the board, "
-                             "its PC UART served on the printed socket:// URL")
+                             "(firmware_bridge.hil): the body's IMU and servos on the board; "
+                             "the window opens it as hil://, --no-gui serves its PC UART on "
+                             "the printed socket:// URL")
     parser.add_argument("--seed", type=int, default=0, help="with --body: sensor-noise seed")
     parser.add_argument("--no-gui", action="store_true",
                         help="print the socket:// URL for the CLI instead of opening the GUI")
@@ -122,28 +123,43 @@ def _connect_hint(url: str, elf: Path, map_path: Path | None) -> str:
             "   (Ctrl-C stops QEMU)")
 
 
+def _body_url(args: argparse.Namespace, image: CortexMImage) -> str:
+    """The ``hil://`` URL of the run ``--body`` asks for: the image named only when it is not
+    the humanoid's default build, which ``hil://`` builds itself."""
+    from firmware_bridge.hil.port import hil_url
+
+    default = args.elf == HUMANOID_IMAGE and args.build_dir is None
+    return hil_url(None if default else image.elf.absolute(), seed=args.seed)
+
+
 def _run_with_body(args: argparse.Namespace, gui: Any) -> int:
-    """The board in lockstep with the body, its PC UART on a local port for the window."""
+    """The board in lockstep with the body. With the window: the window opens ``hil://``,
+    which runs the board and hands the window the body (robot view, pushes). Without it: the
+    board's PC UART served on a local ``socket://`` port for the CLI."""
     from firmware_bridge.hil import HilError, HilRobot
     from firmware_bridge.hil.serve import PcServer
 
     if args.servo:
         raise UserError("--body puts the body's servos on both buses; give no --servo with it")
     try:
-        image = _image(args.elf, args.build_dir)
+        image = _image(args.elf, args.build_dir)  # built here: a build error is the CLI's
+    except QemuError as exc:
+        raise UserError(str(exc)) from None
+    if gui is not None:
+        url = _body_url(args, image)
+        print(url, flush=True)
+        print(f"elf: {image.elf}", flush=True)
+        return int(gui(url=url, elf=None, map_path=None, quit_after=args.quit_after) or 0)
+    try:
         robot = HilRobot(image.elf, seed=args.seed)
-    except (QemuError, HilError) as exc:
+    except HilError as exc:
         raise UserError(str(exc)) from None
     server = PcServer(robot).start()
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         print(server.url, flush=True)
         print(f"elf: {image.elf}", flush=True)
-        map_path = str(image.map) if image.map.is_file() else None
-        if gui is not None:
-            return int(gui(url=server.url, elf=str(image.elf), map_path=map_path,
-                           quit_after=args.quit_after) or 0)
-        print(_connect_hint(server.url, image.elf, image.map if map_path else None),
+        print(_connect_hint(server.url, image.elf, image.map if image.map.is_file() else None),
               file=sys.stderr, flush=True)
         while server.alive:
             server.wait(0.5)

@@ -31,7 +31,8 @@ from workbench.model.body_view import (
 FRAME_HZ = 50  # above the 30 Hz a moving picture needs, with room for a busy machine
 VIEW_HEIGHT_M = 0.55  # metres shown from the floor up
 GRID_M = 0.1
-NO_BODY_NOTE = "No simulated body on this target: the robot view shows the sim:// robot only."
+NO_BODY_NOTE = ("No simulated body on this target: the robot view shows the body of sim:// "
+                "and hil:// only.")
 
 
 def _colour(rgba: tuple[float, float, float, float]) -> QColor:
