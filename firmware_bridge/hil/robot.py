@@ -25,7 +25,7 @@ from __future__ import annotations
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -128,6 +128,9 @@ class HilRobot:
         self._held: list[np.ndarray] = [np.full(6, 512, dtype=np.uint16)]
         self._held_times: list[float] = [0.0]
         self.adc_ticks_missed = 0
+        #: Called with this robot after each physics step, on the stepping thread and under
+        #: its lock (as ``SimRobot.after_step``: ground truth per cycle, a push at a cycle).
+        self.after_step: Callable[[HilRobot], None] | None = None
         try:
             for line in self._lines:
                 line.accept()
@@ -201,6 +204,8 @@ class HilRobot:
         while world.data.time * 1e6 < body_us + self.step_us - 1e-3:
             first_s = world.imu.next_sample_time_s
             world.step()
+            if self.after_step is not None:
+                self.after_step(self)
             samples = world.take_adc_samples()
             times += [(first_s + i * world.imu.period_s) * 1e6 for i in range(len(samples))]
             rows += list(samples)

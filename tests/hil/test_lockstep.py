@@ -64,8 +64,14 @@ def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
         assert link.hello.firmware_name == "humanoid-core"
         before = robot.time_us()
         status = link.status()
+        steps: list[int] = []  # the hook a live experiment's ground truth hangs on
+        robot.after_step = lambda r: steps.append(r.time_us())
         robot.advance_us(50_000)
+        robot.after_step = None
         assert link.status().cycle_counter - status.cycle_counter == 5
+        # One call per 2 ms physics step, on the firmware's clock (the board's timer).
+        assert 24 <= len(steps) <= 26 and steps == sorted(steps), steps
+        assert before <= steps[0] and steps[-1] - steps[0] >= 40_000  # 24 steps apart
         assert robot.time_us() - before >= 50_000
         assert link.param_get("robot.servo_reply_timeout_us") == 600
 

@@ -73,6 +73,15 @@ def test_the_window_draws_the_body_the_board_drives(qtbot: Any, window: Any,
                     timeout=BOARD_MS)
 
 
+def test_a_hil_target_waits_for_the_slow_board(hil_image: CortexMImage) -> None:
+    """A reply due after a few ms of board time can take a second here: a 1 s timeout would
+    give the link up, and the window's reconnect would start a new board and body."""
+    with open_target(hil_url(hil_image.elf), timeout=1.0) as target:
+        assert target.timeout >= 10.0
+        assert isinstance(target.body, HilRobot) and target.body.cycles > 0
+        assert target.elf_path == hil_image.elf.absolute()
+
+
 def test_a_bad_hil_url_is_refused_naming_it() -> None:
     with pytest.raises(LinkError, match=r"hil://\?colour=red.*unknown option 'colour'"):
         open_target("hil://?colour=red")

@@ -1,10 +1,10 @@
 """Ground truth of the simulated body for a live experiment, and a push at an exact cycle.
 
-``TruthSampler`` hooks the body's physics step (``SimRobot.after_step``, on the simulation's own
-thread) and samples the ground truth once per control cycle, stamped with that cycle
-(``firmware time // cycle period``, the counter a stream stamps with), so its rows join the
-recorded samples by cycle. A scheduled push is applied in the hook at exactly its cycle. The
-hook it replaced is called first and put back by ``remove``.
+``TruthSampler`` hooks the body's physics step (``after_step`` of a ``SimRobot`` or a
+``HilRobot``, on the simulation's own thread) and samples the ground truth once per control
+cycle, stamped with that cycle (``firmware time // cycle period``, the counter a stream stamps
+with), so its rows join the recorded samples by cycle. A scheduled push is applied in the hook
+at exactly its cycle. The hook it replaced is called first and put back by ``remove``.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ class TruthSampler:
     def _hook(self, robot: Any) -> None:
         if self._previous is not None:
             self._previous(robot)
-        cycle = robot.library.time_us() // self.cycle_us
+        cycle = robot.time_us() // self.cycle_us  # the firmware's clock
         if cycle <= self._last:
             return
         self._last = cycle
