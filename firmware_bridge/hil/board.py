@@ -11,7 +11,8 @@ virtual clock stands still, so whatever the host writes into ``cm_hil`` takes ef
 exact instruction of the firmware. The PC UART is a TCP server the host connects to; the
 servo UARTs connect to the host's listeners (``servo_chardevs``). ``board_us`` is the virtual
 time since the board started its timer, tracked from timer 0 (25 MHz, counting down, its
-wrap every 171 s taken care of).
+wrap every 171 s taken care of, and a stop that reports an earlier time than the last one
+ignored: :func:`elapsed_counts`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,18 @@ from . import layout
 DEFAULT_SHIFT = 5
 COUNTS_PER_US = 25
 GDB_TIMEOUT_S = 30.0
+
+
+def elapsed_counts(last_raw: int, raw: int) -> int:
+    """Timer-0 counts from the stop at ``last_raw`` to the stop at ``raw`` (it counts down
+    and wraps every 171 s); 0 for a stop that reports an earlier time than the last one.
+    That happens: the board reads the timer, then calls the stop, and an interrupt between the
+    two (the ADC's) stops first with a later time. Taken as a wrap, it would move board time
+    on by 171.8 s, and the body with it (seen once in two minutes with the window attached).
+    Stops come every few milliseconds, so a difference of over half a wrap is such a step
+    back, never a real wrap."""
+    delta = (last_raw - raw) & 0xFFFFFFFF
+    return delta if delta < 0x80000000 else 0
 
 
 @dataclass(frozen=True)
@@ -118,8 +131,10 @@ class LockstepBoard:
             raise LinkError(f"the board stopped unexpectedly: {reply!r}")
         regs = bytes.fromhex(self.gdb.transact(b"g")[:24].decode())
         reason, arg, raw = struct.unpack("<III", regs)
-        self.counts += (self._last_raw - raw) & 0xFFFFFFFF
-        self._last_raw = raw
+        delta = elapsed_counts(self._last_raw, raw)
+        if delta:  # not on a step back: the clock keeps the later time
+            self.counts += delta
+            self._last_raw = raw
         self.halts += 1
         return Halt(reason, arg, raw)
 

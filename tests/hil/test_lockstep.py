@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from firmware_bridge.hil import hil_robot, layout
-from firmware_bridge.hil.board import elf_symbols
+from firmware_bridge.hil.board import elapsed_counts, elf_symbols
 from firmware_bridge.qemu import CortexMImage
 from workbench import sim
 from workbench.cli import main
@@ -23,6 +23,13 @@ def test_the_lockstep_block_matches_the_image(hil_image: CortexMImage) -> None:
     assert symbols["cm_hil"][1] == layout.SIZE
     # The breakpoint is alone on its page: QEMU single-steps blocks sharing it with code.
     assert symbols["cm_hil_stop"][0] % 4096 == 0
+
+
+def test_board_time_wraps_with_timer_0_and_never_steps_back() -> None:
+    assert elapsed_counts(0xFFFFFFFF, 0xFFFFFFFF - 250_000) == 250_000  # 10 ms
+    assert elapsed_counts(100, 0xFFFFFFFF - 99) == 200  # across timer 0's wrap
+    # A stop whose timer read an interrupt's stop overtook reports an earlier time: no wrap.
+    assert elapsed_counts(1_000_000, 1_000_050) == 0
 
 
 def test_stand_on_the_cortex_m_build(hil_image: CortexMImage) -> None:
