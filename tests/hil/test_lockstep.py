@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from firmware_bridge.hil import hil_robot, layout
-from firmware_bridge.hil.board import elf_symbols
+from firmware_bridge.hil.board import elapsed_counts, elf_symbols
 from firmware_bridge.qemu import CortexMImage
 from workbench import sim
 from workbench.cli import main
@@ -23,6 +23,13 @@ def test_the_lockstep_block_matches_the_image(hil_image: CortexMImage) -> None:
     assert symbols["cm_hil"][1] == layout.SIZE
     # The breakpoint is alone on its page: QEMU single-steps blocks sharing it with code.
     assert symbols["cm_hil_stop"][0] % 4096 == 0
+
+
+def test_board_time_wraps_with_timer_0_and_never_steps_back() -> None:
+    assert elapsed_counts(0xFFFFFFFF, 0xFFFFFFFF - 250_000) == 250_000  # 10 ms
+    assert elapsed_counts(100, 0xFFFFFFFF - 99) == 200  # across timer 0's wrap
+    # A stop whose timer read an interrupt's stop overtook reports an earlier time: no wrap.
+    assert elapsed_counts(1_000_000, 1_000_050) == 0
 
 
 def test_stand_on_the_cortex_m_build(hil_image: CortexMImage) -> None:
@@ -64,8 +71,14 @@ def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
         assert link.hello.firmware_name == "humanoid-core"
         before = robot.time_us()
         status = link.status()
+        steps: list[int] = []  # the hook a live experiment's ground truth hangs on
+        robot.after_step = lambda r: steps.append(r.time_us())
         robot.advance_us(50_000)
+        robot.after_step = None
         assert link.status().cycle_counter - status.cycle_counter == 5
+        # One call per 2 ms physics step, on the firmware's clock (the board's timer).
+        assert 24 <= len(steps) <= 26 and steps == sorted(steps), steps
+        assert before <= steps[0] and steps[-1] - steps[0] >= 40_000  # 24 steps apart
         assert robot.time_us() - before >= 50_000
         assert link.param_get("robot.servo_reply_timeout_us") == 600
 
