@@ -52,6 +52,8 @@ def test_a_short_walk_moves_forward(hil_image: CortexMImage) -> None:
     assert not m["fell"]
     assert m["distance_m"] > 0.1, m["distance_m"]  # sim:// walks 0.147 m in these 3 s
     assert abs(m["heading_change_deg"]) < 10
+    # The walk's targets as the cycle left them: smooth, as on sim:// (the zigzag's limit).
+    assert m["max_motion_accel"] < 500, m["max_motion_accel"]
 
 
 def test_the_same_seed_gives_the_same_run(hil_image: CortexMImage) -> None:

@@ -101,9 +101,13 @@ def _run(scenario: Scenario, robot: SimRobot, link: DirectLink, probe: FirmwareP
                 metrics.new_episode(now_s)
         robot.advance_us(CYCLE_US)
         metrics.sample(robot)
+        # The targets first, while the firmware stands at the cycle boundary: on the board the
+        # reflex counter's request runs it on until the reply is out, into the next cycle's
+        # computation, where a read saw half-made targets (a 12-degree knee "jump").
+        joint_targets, motion_targets = probe.joint_targets(), probe.motion_targets()
         # The firmware's time is the end of this cycle.
-        metrics.sample_firmware(probe.reflex_triggers(), probe.joint_targets(),
-                                probe.motion_targets(), (cycle + 1) * CYCLE_US / 1e6)
+        metrics.sample_firmware(probe.reflex_triggers(), joint_targets, motion_targets,
+                                (cycle + 1) * CYCLE_US / 1e6)
         if record_states:
             states.append(robot.world.state_vector())
         if on_cycle is not None:
