@@ -4,11 +4,14 @@
 finds one by name or path, ``runner`` plays one on a fresh simulated robot
 (``firmware_bridge.sim``), ``metrics`` gathers ground truth and firmware state per cycle and
 checks the expectations, and ``probe`` reads and writes firmware globals by access path through
-``workbench.introspect``. The format and the metrics are described in ``docs/scenarios.md``;
-the names most callers need are re-exported here.
+``workbench.introspect``; ``parts`` runs a scenario made of like parts (the fall matrix's
+falls) each on a fresh robot, on any ``concurrent.futures`` Executor. The format and the
+metrics are described in ``docs/scenarios.md``; the names most callers need are re-exported
+here.
 """
 
 from .catalogue import BUILTIN, FALL_MATRIX_FORCES_N, load
+from .parts import run_parts
 from .runner import ScenarioResult, run
 from .spec import ACTION_KINDS, METRICS, Action, Scenario, ScenarioError, parse
 
@@ -24,4 +27,5 @@ __all__ = [
     "load",
     "parse",
     "run",
+    "run_parts",
 ]

@@ -12,6 +12,7 @@ from pathlib import Path
 from .spec import Action, Scenario, ScenarioError, read_file
 
 FALL_MATRIX_FORCES_N = (20.0, 40.0, 80.0)
+FALL_MATRIX_PART_S = 4.0  # a push, its fall and a reset to standing: one part per fall
 PUSH_WALKING_FORCE_N = 8.5  # for 0.1 s
 # A side push while walking, from the robot's right, for 0.1 s, at an instant of the gait
 # where it topples the robot without balance. Measured at that instant on seeds 0-4
@@ -50,13 +51,15 @@ def _fall_matrix() -> tuple[Action, ...]:
     """Pushes to the front, left, back and right at three strengths (4, 8 and 16 N s, every
     one enough to topple the robot), each followed by a reset to standing. 2 s after the reset
     the next push comes: time for the head reflex to release and the attitude filter to settle,
-    so that every fall is judged on its own trigger."""
+    so that every fall is judged on its own trigger. Each fall is a part of its own
+    (``FALL_MATRIX_PART_S``), so ``parts.run_parts`` can run the twelve on fresh robots in
+    parallel."""
     actions: list[Action] = []
     at = 0.5
     for direction in (0.0, 90.0, 180.0, 270.0):
         for force in FALL_MATRIX_FORCES_N:
             actions += [push(at, force, direction, 0.2), Action(at + 2.0, "reset", True)]
-            at += 4.0
+            at += FALL_MATRIX_PART_S
     return tuple(actions)
 
 
@@ -135,10 +138,11 @@ BUILTIN = {
         {"fell": False, "overruns": 0},
     ),
     "fall-matrix": Scenario(
-        "fall-matrix", 4.0 * 12, _fall_matrix(),
+        "fall-matrix", FALL_MATRIX_PART_S * 12, _fall_matrix(),
         "pushes to front, left, back and right at 4, 8 and 16 N s, each toppling the robot: the "
         "head reflex must fire before the impact in every fall",
         {"reflex_before_impact": True, "reflex_triggers": 12, "overruns": 0},
+        part_s=FALL_MATRIX_PART_S,
     ),
     "kick-left": Scenario(
         "kick-left", 5.0, (Action(0.5, "special", "kick_left"),),

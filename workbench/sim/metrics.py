@@ -133,8 +133,8 @@ class RunMetrics:
             "max_joint_accel": round(max_accel(self.targets), 1),
             "max_motion_accel": round(max_accel(self.module_targets), 1),
             "falls": falls,
-            "reflex_before_impact": _reflex_before_impact(impacts),
-            "min_reflex_lead_s": _min_reflex_lead(impacts),
+            "reflex_before_impact": reflex_before_impact(impacts),
+            "min_reflex_lead_s": min_reflex_lead(impacts),
             "overruns": overruns,
             "status_queries_per_cycle": round(status_replies / max(1, cycles), 2),
             "realtime_factor": round(duration_s / wall_s, 2) if wall_s > 0 else None,
@@ -150,14 +150,14 @@ def max_accel(targets: list[np.ndarray]) -> float:
     return float(accel.max())
 
 
-def _reflex_before_impact(impacts: list[Episode]) -> bool | None:
+def reflex_before_impact(impacts: list[Episode]) -> bool | None:
     if not impacts:
         return None
     return all(e["reflex_s"] is not None and e["reflex_s"] <= e["impact_s"]  # type: ignore[operator]
                for e in impacts)
 
 
-def _min_reflex_lead(impacts: list[Episode]) -> float | None:
+def min_reflex_lead(impacts: list[Episode]) -> float | None:
     if not impacts or any(e["reflex_s"] is None for e in impacts):
         return None
     return round(min(e["impact_s"] - e["reflex_s"] for e in impacts), 4)  # type: ignore[operator]

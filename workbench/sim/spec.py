@@ -63,6 +63,9 @@ class Scenario:
     description: str = ""
     expect: dict[str, Any] = field(default_factory=dict)
     metrics: tuple[str, ...] = METRICS
+    # A timeline of like parts this long (the fall matrix's): ``parts.run_parts`` can run
+    # each on a fresh robot, on an executor. None: one part.
+    part_s: float | None = None
 
 
 def read_file(path: Path) -> Scenario:
