@@ -13,10 +13,15 @@ over the first two gains, as ratios to the defaults' (``F``: a fall). Then, unle
 over the documented training pushes and ``--disturbances`` drawn ones (seeded by the seed),
 reporting the held-out cost of the start (firmware default) gains against the tuned ones and
 their ratio. The machine's load average is printed beside the figures, as they depend on it.
+With ``--validation N``, each search keeps its last evaluations back for choosing among its
+finalists on N drawn validation pushes (``workbench/tuning/validation.py``). All the seeds'
+searches run in this one invocation, one after the other on the same pool, and each seed's
+held-out ratio is printed at the end.
 Usage: ``FIRMWARE_BRIDGE_NATIVE=... PYTHONPATH=. python bench/tuning.py [--batch N] [--rounds
-N] [--budget N] [--seeds 0,1] [--optimizer cma|nelder-mead] [--controllers a,b] [--terms
-kp,kd,ki] [--gains balance.lean.gain] [--disturbances N] [--workers N] [--landscape]``. Prints
-one JSON object; each search's figures and the landscape also on stderr as they come.
+N] [--budget N] [--seeds 0 1] [--optimizer cma|nelder-mead] [--controllers a,b] [--terms
+kp,kd,ki] [--gains balance.lean.gain] [--disturbances N] [--validation N] [--workers N]
+[--landscape]``. Prints one JSON object; each search's figures and the landscape also on stderr
+as they come.
 """
 
 from __future__ import annotations
@@ -130,18 +135,24 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=8, help="0: no throughput figures")
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--budget", type=int, default=12)
-    parser.add_argument("--seeds", default="0")
+    parser.add_argument("--seeds", nargs="+", default=["0"],
+                        help="one search per seed, all in this run: 0 1 (or 0,1)")
     parser.add_argument("--optimizer", choices=autotune.OPTIMIZERS, default="cma")
     parser.add_argument("--controllers", default="ankle_pitch,hip_pitch")
     parser.add_argument("--terms", default="kp,kd")
     parser.add_argument("--gains", default="", help="further parameters (balance.lean.gain)")
     parser.add_argument("--disturbances", type=int, default=0,
                         help="drawn training pushes beyond the documented six (per seed)")
+    parser.add_argument("--validation", type=int, default=0, metavar="N",
+                        help="drawn validation pushes the finalists are chosen on (per seed; "
+                             "their evaluations count in the budget)")
     parser.add_argument("--workers", type=int, default=2, help="the searches' pool")
     parser.add_argument("--landscape", action="store_true",
                         help="also the held-out cost around the defaults: along each "
                              "searched gain and on a grid of the first two")
     args = parser.parse_args()
+    seeds = [int(s) for part in args.seeds for s in part.split(",") if s.strip()]
+    wall0 = time.perf_counter()
     _, gains = tunable_gains([n for n in args.controllers.split(",") if n],
                              [t for t in args.terms.split(",") if t],
                              extra=[g for g in args.gains.split(",") if g])
@@ -160,17 +171,20 @@ def main() -> None:
         print_landscape(out["landscape"])
     if args.budget > 0:
         with open_executor(args.workers) as pool:
-            for seed in (int(s) for s in args.seeds.split(",") if s):
+            for seed in seeds:
                 training = cost.training_set(args.disturbances, seed)
+                validation = cost.validation_set(args.validation, seed)
                 load = os.getloadavg()[0]
                 r = autotune.tune(gains, budget=args.budget, seed=seed, executor=pool,
-                                  optimizer=args.optimizer, training=training)
+                                  optimizer=args.optimizer, training=training,
+                                  validation=validation)
                 ratio = (r.tuned_holdout_cost / r.default_holdout_cost
                          if r.default_holdout_cost and r.tuned_holdout_cost is not None
                          else None)
                 out["searches"].append({
                     "seed": seed, "optimizer": args.optimizer, "budget": args.budget,
-                    "training_pushes": len(training), "workers": args.workers,
+                    "training_pushes": len(training), "validation_pushes": len(validation),
+                    "workers": args.workers,
                     "evaluations": r.evaluations, "elapsed_s": round(r.elapsed_s, 1),
                     "evaluations_per_minute": round(r.evaluations_per_minute, 2),
                     "default_cost": round(r.default_cost, 3),
@@ -178,11 +192,23 @@ def main() -> None:
                     "default_holdout_cost": r.default_holdout_cost,
                     "tuned_holdout_cost": r.tuned_holdout_cost,
                     "holdout_ratio": None if ratio is None else round(ratio, 3),
+                    "default_validation_cost": _rounded(r.default_validation_cost),
+                    "tuned_validation_cost": _rounded(r.tuned_validation_cost),
+                    "validation_chose_another": r.best_training_gains is not None,
                     "gains": {k: round(v, 5) for k, v in r.gains.items()},
                     "load_average_1min": [round(load, 2), round(os.getloadavg()[0], 2)]})
                 # Each search as it ends, on stderr: a long run stopped early keeps its figures.
                 print(json.dumps(out["searches"][-1]), file=sys.stderr, flush=True)
+        for search in out["searches"]:
+            print(f"seed {search['seed']}: held-out {search['default_holdout_cost']:.3f} -> "
+                  f"{search['tuned_holdout_cost']:.3f}, ratio x{search['holdout_ratio']}",
+                  file=sys.stderr)
+        out["wall_s"] = round(time.perf_counter() - wall0, 1)
     print(json.dumps(out, indent=2))
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None else round(value, 3)
 
 
 if __name__ == "__main__":

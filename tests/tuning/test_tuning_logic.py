@@ -160,3 +160,17 @@ def test_cma_stays_in_the_ranges_and_repeats_for_a_seed() -> None:
         assert -2.0 <= c["a.kp"] <= 2.0 and -0.2 <= c["a.kd"] <= 0.2
     # It heads for the corner nearest the optimum, not just anywhere in the box.
     assert first.best_gains["a.kp"] > 1.5 and first.best_gains["a.kd"] < -0.15
+
+
+def test_validation_finalists_are_the_start_and_the_best_sets_no_worse_than_it() -> None:
+    from workbench.tuning.validation import finalists
+
+    sets = [{"k": 0.0}, {"k": 1.0}, {"k": 2.0}, {"k": 1.0}, {"k": 3.0}, {"k": 4.0}]
+    costs = [5.0, 3.0, 6.0, 3.0, 1.0, 4.0]
+    chosen = finalists(sets, costs, count=3)
+    # The start first, then the best by training cost, a repeated set once, none worse than
+    # the start (2.0 costs 6 > 5).
+    assert chosen == [({"k": 0.0}, 5.0), ({"k": 3.0}, 1.0), ({"k": 1.0}, 3.0)]
+    assert finalists(sets, costs, count=10) == [({"k": 0.0}, 5.0), ({"k": 3.0}, 1.0),
+                                                ({"k": 1.0}, 3.0), ({"k": 4.0}, 4.0)]
+    assert finalists([], []) == []

@@ -113,3 +113,27 @@ def test_cli_json_reports_costs_and_gains(library: Path) -> None:
                          timeout=120, env={**__import__("os").environ, "PYTHONPATH": env_root,
                                            "FIRMWARE_BRIDGE_NATIVE": str(library.parent)})
     assert bad.returncode == 1 and "unknown controller 'nope'" in bad.stderr
+
+
+def test_a_validation_set_chooses_among_the_finalists(library: Path) -> None:
+    _, gains = tunable_gains(["ankle_pitch", "hip_pitch"], library_path=library)
+    training = (PushSpec(11.0, 0.0, 0.1, 0.6, 1.8),)
+    validation = cost.validation_set(1, seed=0)
+    assert validation and validation != cost.training_set(1, seed=0)[1:]  # a stream of its own
+    result = autotune.tune(gains, budget=9, seed=0, training=training, holdout=None,
+                           validation=validation, library_path=library, optimizer="cma")
+    # Four evaluations searched, the rest of the budget on at most five finalists.
+    assert len(result.history) == 4 and result.evaluations <= 9
+    assert result.validation_pushes == 1
+    assert result.default_validation_cost is not None
+    assert result.tuned_validation_cost is not None
+    # Never worse than the start, on either set; and each figure is what the set costs.
+    assert result.tuned_cost <= result.default_cost
+    assert result.tuned_validation_cost <= result.default_validation_cost
+    assert cost.evaluate(result.gains, validation, seed=0, library_path=library).cost == \
+        pytest.approx(result.tuned_validation_cost)
+    assert cost.evaluate(result.gains, training, seed=0, library_path=library).cost == \
+        pytest.approx(result.tuned_cost)
+    with pytest.raises(ValueError, match="budget must exceed 5"):
+        autotune.tune(gains, budget=5, training=training, validation=validation,
+                      library_path=library)

@@ -1,15 +1,16 @@
 """``workbench tune``: auto-tune controller gains on the simulated robot, headless.
 
 ``workbench tune [--controllers NAMES] [--terms kp,kd] [--gains PARAMS] [--budget EVALS]
-[--seed N] [--disturbances N] [--optimizer cma|nelder-mead] [--workers N | --scheduler
-tcp://HOST:PORT] [--json]`` searches the gains of the named controllers (comma-separated,
-full or short names; all the firmware registers by default) and any other parameters
-``--gains`` names (``balance.lean.gain``) with CMA-ES (Nelder-Mead when one gain is
+[--seed N] [--disturbances N] [--validation N] [--optimizer cma|nelder-mead] [--workers N |
+--scheduler tcp://HOST:PORT] [--json]`` searches the gains of the named controllers
+(comma-separated, full or short names; all the firmware registers by default) and any other
+parameters ``--gains`` names (``balance.lean.gain``) with CMA-ES (Nelder-Mead when one gain is
 searched, or when asked) over the training pushes (widened by ``--disturbances N`` pushes
 with small body variations drawn from a generator seeded with ``--seed``, none near a
-held-out push), its evaluations on a local pool of ``--workers`` processes (default one per
-core; 1 runs them in this process) or on the Dask cluster whose scheduler ``--scheduler``
-names (the optional ``[cluster]`` extra), and prints the cost of the defaults and of the
+held-out push; with ``--validation N`` the last evaluations of the budget choose among the
+search's best sets on N more drawn pushes), its evaluations on a local pool of ``--workers``
+processes (default one per core; 1 runs them in this process) or on the Dask cluster whose
+scheduler ``--scheduler`` names (the optional ``[cluster]`` extra), and prints the cost of the defaults and of the
 tuned gains on the training and on the held-out pushes, then the tuned gains. ``--json``
 prints one object with ``default_cost``, ``tuned_cost``, ``default_holdout_cost``,
 ``tuned_holdout_cost`` and ``gains``. ``--save NAME`` stores the tuned gains as a gain set;
@@ -45,6 +46,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="comma-separated further parameters to tune (balance.lean.gain)")
     parser.add_argument("--disturbances", type=int, default=0, metavar="N",
                         help="N more training pushes, drawn with body variations (seeded)")
+    parser.add_argument("--validation", type=int, default=0, metavar="N",
+                        help="choose among the search's finalists on N drawn validation "
+                             "pushes (their evaluations count in the budget)")
     parser.add_argument("--budget", type=int, default=40,
                         help="cost evaluations the search may spend (default 40)")
     parser.add_argument("--seed", type=int, default=0,
@@ -72,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--workers must be in 1..1024, not {args.workers}")
     if not 0 <= args.disturbances <= 10_000:
         raise UserError(f"--disturbances must be in 0..10000, not {args.disturbances}")
+    if not 0 <= args.validation <= 10_000:
+        raise UserError(f"--validation must be in 0..10000, not {args.validation}")
     if args.scheduler and args.workers is not None:
         raise UserError("--workers and --scheduler exclude each other")
     names = [n for n in args.controllers.split(",") if n.strip()]
@@ -80,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         _chosen, gains = tunable_gains(names, terms, extra=extra)
         training = costs.training_set(args.disturbances, args.seed)
+        validation = costs.validation_set(args.validation, args.seed)
 
         def show(p: autotune.Progress) -> None:
             if not args.json:
@@ -90,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         with open_executor(args.workers, args.scheduler) as executor:
             result = autotune.tune(gains, budget=args.budget, seed=args.seed, progress=show,
                                    executor=executor, optimizer=optimizer, training=training,
+                                   validation=validation,
                                    record_dir=Path(args.record) if args.record else None)
         if not args.json:
             print(file=sys.stderr)

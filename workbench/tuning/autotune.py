@@ -14,8 +14,10 @@ runs them here, one at a time), a batch at a time, and are recorded in submissio
 the history does not depend on which worker finishes first. Every evaluation counts against
 ``budget``; the start point is the first. ``progress`` hears each evaluation with the best set
 so far; ``cancel`` stops the search (between disturbances here, between evaluations on an
-executor), keeping the best set found. Afterwards the start and the best set are both
-evaluated on the held-out disturbances.
+executor), keeping the best set found. With a ``validation`` set, the last evaluations of the
+budget go to the finalists of the search on it, and the one best there is returned
+(``validation.py``: against the winner's luck with the training pushes). Afterwards the start
+and the returned set are both evaluated on the held-out disturbances.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from .executors import evaluate_task
 from .run_records import RunSaver
 from .search import search_units
 from .simrun import Cancelled, CancelToken
+from .validation import FINALISTS, choose
 
 OPTIMIZERS = ("cma", "nelder-mead")
 
@@ -65,6 +68,10 @@ class TuneResult:
     history: list[float] = field(default_factory=list)
     optimizer: str = "nelder-mead"
     training_pushes: int = 0
+    validation_pushes: int = 0
+    default_validation_cost: float | None = None
+    tuned_validation_cost: float | None = None
+    best_training_gains: dict[str, float] | None = None  # when validation chose another
 
     @property
     def evaluations_per_minute(self) -> float:
@@ -78,7 +85,11 @@ class TuneResult:
                 "elapsed_s": round(self.elapsed_s, 3),
                 "evaluations_per_minute": round(self.evaluations_per_minute, 2),
                 "cancelled": self.cancelled, "history": self.history,
-                "optimizer": self.optimizer, "training_pushes": self.training_pushes}
+                "optimizer": self.optimizer, "training_pushes": self.training_pushes,
+                "validation_pushes": self.validation_pushes,
+                "default_validation_cost": self.default_validation_cost,
+                "tuned_validation_cost": self.tuned_validation_cost,
+                "best_training_gains": self.best_training_gains}
 
 
 class BudgetSpent(Exception):
@@ -101,6 +112,7 @@ class Evaluator:
         self.cancel = cancel
         self.progress = progress
         self.history: list[float] = []
+        self.candidates: list[dict[str, float]] = []  # what each history entry evaluated
         self.record_dir: Path | None = None  # each evaluation's runs saved here, if set
         self._batches = 0
         self.best_cost = float("inf")
@@ -167,6 +179,7 @@ class Evaluator:
 
     def _record(self, candidate: dict[str, float], value: float) -> None:
         self.history.append(value)
+        self.candidates.append(dict(candidate))
         if value < self.best_cost:
             self.best_cost = value
             self.best_gains = dict(candidate)
@@ -182,10 +195,13 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
          progress: Callable[[Progress], None] | None = None,
          cancel: CancelToken | None = None, library_path: Path | None = None,
          executor: Executor | None = None, optimizer: str = "nelder-mead",
-         record_dir: Path | None = None) -> TuneResult:
+         record_dir: Path | None = None,
+         validation: Sequence[AnyDisturbance] = ()) -> TuneResult:
     """Search ``gains`` (from ``start``, default their registered defaults); with
     ``record_dir`` every run of every evaluation is saved there as a recording
-    (``eval-NNNN-K-….mcap`` on the training pushes, ``batchNNN-…`` on the held-out ones)."""
+    (``eval-NNNN-K-….mcap`` on the training pushes, ``batchNNN-…`` on the others); with
+    ``validation`` the last ``FINALISTS`` evaluations of the budget choose among the best
+    sets found on those disturbances (``validation.py``)."""
     if not gains:
         raise ValueError("nothing to tune: no gains chosen")
     if budget < 1:
@@ -195,11 +211,15 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
                          f"not {optimizer!r}")
     if optimizer == "cma" and len(gains) < 2:
         raise ValueError("CMA-ES needs at least two gains; use nelder-mead for one")
+    kept = FINALISTS if validation else 0
+    if budget <= kept:
+        raise ValueError(f"with a validation set the budget must exceed {kept} evaluations "
+                         f"(the finalists'), not {budget}")
     names = [g.name for g in gains]
     x0 = np.array([g.clamp((start or {}).get(g.name, g.default)) for g in gains])
     start_gains = {n: float(v) for n, v in zip(names, x0, strict=True)}
-    ev = Evaluator(names, start_gains, budget, seed, training, executor, library_path, cancel,
-                   progress)
+    ev = Evaluator(names, start_gains, budget - kept, seed, training, executor, library_path,
+                   cancel, progress)
     ev.record_dir = record_dir
     cancelled = False
     try:
@@ -216,13 +236,29 @@ def tune(gains: Sequence[Gain], *, budget: int = 40, seed: int = 0,
     if not ev.history:  # cancelled before the first evaluation finished
         return TuneResult(start_gains, start_gains, float("nan"), float("nan"), None, None, 0,
                           elapsed, True, [], optimizer, len(training))
+    chosen, chosen_cost, evaluations = dict(ev.best_gains), float(ev.best_cost), len(ev.history)
+    extra: dict[str, Any] = {}
+    if validation and not cancelled:
+        try:
+            finals = choose(ev, validation)
+        except Cancelled:
+            cancelled, finals = True, []
+        if finals:
+            start_final = next(f for f in finals if f.gains == start_gains)
+            chosen, chosen_cost = finals[0].gains, finals[0].training_cost
+            evaluations += len(finals)
+            extra = {"validation_pushes": len(validation),
+                     "default_validation_cost": start_final.validation_cost,
+                     "tuned_validation_cost": finals[0].validation_cost,
+                     "best_training_gains": (dict(ev.best_gains)
+                                             if chosen != ev.best_gains else None)}
+        elapsed = time.perf_counter() - ev.t0
     default_holdout = tuned_holdout = None
     if holdout and not cancelled:
-        default_holdout, tuned_holdout = ev.costs([start_gains, ev.best_gains], holdout,
-                                                  count=False)
-    return TuneResult(start_gains, dict(ev.best_gains), ev.history[0], float(ev.best_cost),
-                      default_holdout, tuned_holdout, len(ev.history), elapsed, cancelled,
-                      list(ev.history), optimizer, len(training))
+        default_holdout, tuned_holdout = ev.costs([start_gains, chosen], holdout, count=False)
+    return TuneResult(start_gains, chosen, ev.history[0], chosen_cost, default_holdout,
+                      tuned_holdout, evaluations, elapsed, cancelled, list(ev.history),
+                      optimizer, len(training), **extra)
 
 
 def _nelder_mead(gains: Sequence[Gain], x0: np.ndarray, seed: int, ev: Evaluator) -> None:

@@ -14,7 +14,8 @@ timings and is only ever evaluated for the report, never searched on. ``training
 seed)`` widens the training set by ``n`` disturbances drawn from a seeded generator
 (``disturbances.draw``: random pushes, noise seeds and small body variations), none near a
 held-out push; a ``Disturbance`` runs with its own noise seed and body, a plain ``PushSpec``
-with the evaluation's seed on the nominal body.
+with the evaluation's seed on the nominal body. ``validation_set(n, seed)`` draws ``n`` more
+from another stream, for the tuner's final choice.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import simrun
-from .disturbances import AnyDisturbance, Disturbance, draw
+from .disturbances import VALIDATION_STREAM, AnyDisturbance, Disturbance, draw
 from .experiments import PushSpec, Run
 
 FALL_PENALTY = 100.0
@@ -55,6 +56,13 @@ HOLDOUT: tuple[PushSpec, ...] = (
 def training_set(extra: int = 0, seed: int = 0) -> tuple[AnyDisturbance, ...]:
     """The documented training pushes and ``extra`` drawn ones (seeded), none held out."""
     return TRAINING + draw(extra, seed, avoid=HOLDOUT, seconds=RUN_S)
+
+
+def validation_set(count: int, seed: int = 0) -> tuple[AnyDisturbance, ...]:
+    """``count`` disturbances drawn like the training ones but from a stream of their own
+    (other pushes, noise seeds and bodies for the same seed), none near a held-out push: what
+    the tuner's finalists are compared on (``validation.py``)."""
+    return draw(count, seed, avoid=HOLDOUT, seconds=RUN_S, stream=VALIDATION_STREAM)
 
 
 @dataclass(frozen=True)

@@ -61,12 +61,16 @@ def push_of(item: AnyDisturbance) -> PushSpec:
     return item.push if isinstance(item, Disturbance) else item
 
 
+TRAINING_STREAM, VALIDATION_STREAM = 0x7D15, 0x7A11
+
+
 def draw(count: int, seed: int, avoid: Sequence[AnyDisturbance] = (),
-         seconds: float = 2.5) -> tuple[Disturbance, ...]:
-    """``count`` disturbances from a generator seeded with ``seed``, none near ``avoid``."""
+         seconds: float = 2.5, stream: int = TRAINING_STREAM) -> tuple[Disturbance, ...]:
+    """``count`` disturbances from a generator seeded with ``seed``, none near ``avoid``
+    (``stream`` tells the training draws from the validation ones of the same seed)."""
     if count < 0:
         raise ValueError(f"the number of disturbances must not be negative, not {count}")
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x7D15]))
+    rng = np.random.default_rng(np.random.SeedSequence([seed, stream]))
     avoided = [push_of(a) for a in avoid]
     out: list[Disturbance] = []
     while len(out) < count:
