@@ -10,8 +10,9 @@ with small body variations drawn from a generator seeded with ``--seed``, none n
 held-out push; with ``--validation N`` the last evaluations of the budget choose among the
 search's best sets on N more drawn pushes), its evaluations on a local pool of ``--workers``
 processes (default one per core; 1 runs them in this process) or on the Dask cluster whose
-scheduler ``--scheduler`` names (the optional ``[cluster]`` extra), and prints the cost of the defaults and of the
-tuned gains on the training and on the held-out pushes, then the tuned gains. ``--json``
+scheduler ``--scheduler`` names (the optional ``[cluster]`` extra), and prints the cost of the
+defaults and of the tuned gains on the training and on the held-out pushes, then the tuned
+gains. ``--json``
 prints one object with ``default_cost``, ``tuned_cost``, ``default_holdout_cost``,
 ``tuned_holdout_cost`` and ``gains``. ``--save NAME`` stores the tuned gains as a gain set;
 ``--record DIR`` saves every run of every evaluation there as a recording (``workbench gui
