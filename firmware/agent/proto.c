@@ -12,6 +12,7 @@
 #include "fw_config.h"
 #include "fw_errors.h"
 #include "fw_identity.h"
+#include "sched.h"
 #include "wire.h"
 
 #define REPLY_HEADER 2u
@@ -270,6 +271,13 @@ void proto_poll(void)
             default:
                 break;
             }
+        }
+        /* A control cycle fell due while these requests were handled: it goes first, and the
+         * bytes still in the platform's buffer wait for the next poll. A burst of requests
+         * (the PC's pipelined parameter list, 217 of them) otherwise held the main loop here
+         * for 14 cycles on the Cortex-M board. */
+        if (sched_cycle_waiting()) {
+            break;
         }
     }
 }

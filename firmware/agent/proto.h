@@ -132,7 +132,8 @@ size_t proto_put_text(uint8_t *out, size_t pos, const char *text);
 /* A new PC connected (or the old one left): forget its SEQ and any partial frame. */
 void proto_link_reset(void);
 
-/* Read and handle every byte the platform has received. */
+/* Read and handle the bytes the platform has received: all of them, unless a control cycle
+ * falls due meanwhile (then the rest waits for the next poll, after the cycle). */
 void proto_poll(void);
 
 /* Once per control cycle: report dropped frames. */

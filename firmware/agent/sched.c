@@ -52,6 +52,11 @@ int sched_cycle_due(void)
     return 1;
 }
 
+int sched_cycle_waiting(void)
+{
+    return sched_timer_flag != 0;
+}
+
 int sched_add_hook(sched_hook_t hook)
 {
     if (hook == 0 || sched_hook_count >= FW_CYCLE_HOOKS_MAX) {

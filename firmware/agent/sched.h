@@ -36,6 +36,9 @@ void sched_timer_tick(void);
 /* Main loop: non-zero (and the flag cleared) if a cycle is due. */
 int sched_cycle_due(void);
 
+/* Non-zero if a cycle is due, the flag left as it is (for work that should give way to it). */
+int sched_cycle_waiting(void);
+
 /* Add a function the control cycle calls; 0 on success, -1 if the hook table is full. */
 int sched_add_hook(sched_hook_t hook);
 

@@ -904,6 +904,36 @@ static void test_agent_on_required_hooks_only(void **state)
     assert_int_equal(agent_init(NULL), -1);
 }
 
+static void test_a_due_cycle_goes_before_the_rest_of_a_burst(void **state)
+{
+    unsigned i, answered = 0;
+    uint32_t cycles;
+    (void)state;
+    tp_drain();
+    for (i = 0; i < 40; i++) { /* 40 STATUS_GETs: several 64-byte chunks of the RX FIFO */
+        tp_send(PROTO_CMD_STATUS_GET, (uint8_t)i, NULL, 0);
+    }
+    cycles = sched_stats.cycle_counter;
+    sched_timer_tick(); /* the tick came before the loop got to the requests */
+    fw_poll();
+    while (tp_recv(&reply)) {
+        answered += reply.cmd == (PROTO_CMD_STATUS_GET | PROTO_REPLY_FLAG);
+    }
+    assert_int_equal(sched_stats.cycle_counter, cycles + 1);
+    assert_true(answered > 0);  /* the first chunk's requests */
+    assert_true(answered < 40); /* the rest after the cycle */
+    while (answered < 40) {
+        unsigned before = answered;
+        fw_poll();
+        while (tp_recv(&reply)) {
+            answered += reply.cmd == (PROTO_CMD_STATUS_GET | PROTO_REPLY_FLAG);
+        }
+        assert_true(answered > before); /* no cycle due: the next poll takes all the rest */
+    }
+    assert_int_equal(answered, 40);
+    assert_int_equal(sched_stats.overruns, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -932,6 +962,7 @@ int main(void)
         cmocka_unit_test_setup(test_reinit_gives_fresh_state, setup),
         cmocka_unit_test_setup(test_link_reset_forgets_seq_and_partial_frame, setup),
         cmocka_unit_test_setup(test_incomplete_platform_refused, setup),
+        cmocka_unit_test_setup(test_a_due_cycle_goes_before_the_rest_of_a_burst, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -13,7 +13,9 @@ import pytest
 
 from firmware_bridge.hil import hil_robot, layout
 from firmware_bridge.hil.board import elapsed_counts, elf_symbols
+from firmware_bridge.hil.port import hil_url
 from firmware_bridge.qemu import CortexMImage
+from firmware_bridge.schemes import open_target
 from workbench import sim
 from workbench.cli import main
 
@@ -83,6 +85,15 @@ def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
         assert before <= steps[0] and steps[-1] - steps[0] >= 40_000  # 24 steps apart
         assert robot.time_us() - before >= 50_000
         assert link.param_get("robot.servo_reply_timeout_us") == 600
+
+
+def test_a_burst_of_requests_costs_the_board_no_control_cycle(hil_image: CortexMImage) -> None:
+    """The PC's pipelined parameter list (one request per parameter, sent at once) is served
+    between control cycles: the firmware handles a due cycle before the rest of the burst."""
+    with open_target(hil_url(hil_image.elf), timeout=10.0) as target:
+        before = target.status.get().overruns
+        assert len(target.params.list()) > 200
+        assert target.status.get().overruns == before  # 14 when the burst went first
 
 
 def test_an_unknown_platform_is_refused() -> None:

@@ -467,7 +467,9 @@ static void run(int listen_fd)
         }
         now = monotonic_us();
         wait_us = next_tick > now ? next_tick - now : 0;
-        if (wait_us > POSIX_BUS_POLL_US) {
+        if (host_ring_count(&rx_ring) > 0) {
+            wait_us = 0; /* requests a due cycle went before are still to be handled */
+        } else if (wait_us > POSIX_BUS_POLL_US) {
             wait_us = POSIX_BUS_POLL_US;
         }
         timeout.tv_sec = (time_t)(wait_us / 1000000u);
