@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import socket
 import struct
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,11 +51,17 @@ def elapsed_counts(last_raw: int, raw: int) -> int:
     return delta if delta < 0x80000000 else 0
 
 
+# How long the host waits for PC UART bytes the board has already sent (a loaded host's
+# loopback can be slow to deliver them; a board that sent them never takes them back).
+PC_BYTES_TIMEOUT_S = 10.0
+
+
 @dataclass(frozen=True)
 class Halt:
     reason: int
     arg: int
     raw: int
+    pc_sent: int = 0  # bytes the PC UART had sent by this stop (modulo 2^32)
 
 
 def elf_symbols(elf: Path, names: tuple[str, ...]) -> dict[str, tuple[int, int]]:
@@ -86,6 +93,7 @@ class LockstepBoard:
         layout.check_size(size)
         self.halt_address = symbols["cm_hil_stop"][0]
         self._started = False
+        self._pc_sent = self._pc_received = 0  # PC UART bytes, modulo 2^32
         self.shift = shift
         self.qemu = QemuBoard.start(
             elf, gdb=True, servo=servo_chardevs, serial_wait=False,
@@ -129,14 +137,15 @@ class LockstepBoard:
         reply = self.gdb.transact(command)
         if not reply.startswith(b"T05") and not reply.startswith(b"S05"):
             raise LinkError(f"the board stopped unexpectedly: {reply!r}")
-        regs = bytes.fromhex(self.gdb.transact(b"g")[:24].decode())
-        reason, arg, raw = struct.unpack("<III", regs)
+        regs = bytes.fromhex(self.gdb.transact(b"g")[:32].decode())
+        reason, arg, raw, pc_sent = struct.unpack("<IIII", regs)
         delta = elapsed_counts(self._last_raw, raw)
         if delta:  # not on a step back: the clock keeps the later time
             self.counts += delta
             self._last_raw = raw
         self.halts += 1
-        return Halt(reason, arg, raw)
+        self._pc_sent = pc_sent
+        return Halt(reason, arg, raw, pc_sent)
 
     def read(self, address: int, length: int) -> bytes:
         reply = self.gdb.transact(f"m{address:x},{length:x}".encode())
@@ -162,15 +171,29 @@ class LockstepBoard:
             self.pc.setblocking(False)
 
     def pc_take(self) -> bytes:
-        """Everything the firmware sent on its PC UART so far (never blocks)."""
+        """Everything the firmware sent on its PC UART up to the last stop. The stop says how
+        many bytes that is, and this waits for the last of them: QEMU has written them to its
+        socket by then, but on a loaded host they may not have reached ours yet, and a reply
+        taken a stop later let the board run on into another cycle."""
         chunks = []
+        deadline = time.monotonic() + PC_BYTES_TIMEOUT_S
         while True:
+            missing = (self._pc_sent - self._pc_received) & 0xFFFFFFFF
+            waiting = 0 < missing < 0x80000000
             try:
+                if waiting:
+                    self.pc.settimeout(max(0.001, deadline - time.monotonic()))
                 chunk = self.pc.recv(65536)
             except BlockingIOError:
                 break
+            except TimeoutError:
+                raise LinkError(f"the board's PC UART sent {missing} byte(s) that did not "
+                                f"arrive within {PC_BYTES_TIMEOUT_S:g} s") from None
+            finally:
+                self.pc.setblocking(False)
             if not chunk:
                 break
+            self._pc_received = (self._pc_received + len(chunk)) & 0xFFFFFFFF
             chunks.append(chunk)
         return b"".join(chunks)
 

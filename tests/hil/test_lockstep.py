@@ -6,6 +6,7 @@ board's lockstep block); the full scenarios of the issue are in ``test_scenarios
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -75,15 +76,24 @@ def test_the_link_answers_over_the_pc_uart(hil_image: CortexMImage) -> None:
         assert link.hello.firmware_name == "humanoid-core"
         before = robot.time_us()
         status = link.status()
+        seen = robot.cycles
         steps: list[int] = []  # the hook a live experiment's ground truth hangs on
         robot.after_step = lambda r: steps.append(r.time_us())
+        asked = robot._target_cycles + 5
         robot.advance_us(50_000)
         robot.after_step = None
-        assert link.status().cycle_counter - status.cycle_counter == 5
+        # On to the boundary 50 ms after the last one asked for (a request's reply may have
+        # taken the board past one already: the timeline stays the scenario's), and the
+        # firmware ran the cycles the host stopped at: as many, or one fewer when the first
+        # reply (its counter read before) was taken at a cycle's stop.
+        assert robot.cycles == asked
+        ran = robot.cycles - seen
+        assert link.status().cycle_counter - status.cycle_counter in (ran - 1, ran)
+        assert ran in (4, 5)
         # One call per 2 ms physics step, on the firmware's clock (the board's timer).
-        assert 24 <= len(steps) <= 26 and steps == sorted(steps), steps
-        assert before <= steps[0] and steps[-1] - steps[0] >= 40_000  # 24 steps apart
-        assert robot.time_us() - before >= 50_000
+        assert 5 * ran - 2 <= len(steps) <= 5 * ran + 1 and steps == sorted(steps), (ran, steps)
+        assert all(1_500 < b - a < 2_600 for a, b in itertools.pairwise(steps)), steps
+        assert before <= steps[0] and robot.time_us() - before >= 10_000 * ran - 2_000
         assert link.param_get("robot.servo_reply_timeout_us") == 600
 
 

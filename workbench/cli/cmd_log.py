@@ -15,7 +15,7 @@ from datetime import datetime
 from firmware_bridge.protocol import LogLevel, LogMessage
 from firmware_bridge.schemes import open_target
 
-from .common import UserError, require_part
+from .common import UserError, ctrl_c_flag, require_part
 
 _LEVEL_NAMES = [level.name.lower() for level in LogLevel]
 
@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> int:
                 flush=True,
             )
             deadline = None if args.seconds is None else time.monotonic() + args.seconds
-            try:
-                while deadline is None or time.monotonic() < deadline:
+            with ctrl_c_flag() as pressed:
+                while not pressed.is_set() and (deadline is None or time.monotonic() < deadline):
                     wait = 0.2 if deadline is None else min(0.2, deadline - time.monotonic())
                     item = messages.get(timeout=max(0.0, wait))
                     # Messages the firmware sent before it took the new level are
@@ -73,7 +73,5 @@ def run(args: argparse.Namespace) -> int:
                         print(format_message(item, period, time.time()), flush=True)
                     elif not target.alive:
                         firmware_log.set_level(level)  # raises the LinkError that ended the link
-            except KeyboardInterrupt:
-                pass
         sys.stdout.flush()
     return 0

@@ -65,7 +65,7 @@ static void take_pc_bytes(void)
 /*
  * The host's breakpoint sits on the NOP; it resumes the guest at the BX after it ("c ADDR"),
  * since QEMU's gdbstub would stop on the same breakpoint again if continued in place. The
- * arguments stay in r0-r2 for the host to read. Known flaw (QEMU 7.2, -icount sleep=off):
+ * arguments stay in r0-r3 for the host to read. Known flaw (QEMU 7.2, -icount sleep=off):
  * between the breakpoint and the VM's stop QEMU takes the core for idle and warps the clock to
  * the next timer deadline, so each stop costs the firmware up to one ADC period of board time
  * (docs/hil.md); deterministic, but not free. It sits alone on its page of flash (see
@@ -74,7 +74,8 @@ static void take_pc_bytes(void)
 #define CM_HIL_UNUSED __attribute__((unused))
 __attribute__((naked, noinline, section(".cm_hil_stop"))) void cm_hil_stop(CM_HIL_UNUSED uint32_t reason,
                                                  CM_HIL_UNUSED uint32_t arg,
-                                                 CM_HIL_UNUSED uint32_t raw)
+                                                 CM_HIL_UNUSED uint32_t raw,
+                                                 CM_HIL_UNUSED uint32_t pc_sent)
 {
     __asm__ volatile("nop\n\tbx lr\n");
 }
@@ -82,7 +83,7 @@ __attribute__((naked, noinline, section(".cm_hil_stop"))) void cm_hil_stop(CM_HI
 void cm_hil_halt(uint32_t reason, uint32_t arg, uint32_t raw)
 {
     unsigned b;
-    cm_hil_stop(reason, arg, raw);
+    cm_hil_stop(reason, arg, raw, cm_hil_pc != NULL ? cm_hil_pc->tx_bytes : 0u);
     if (!cm_hil.enabled) {
         return;
     }

@@ -54,8 +54,9 @@ extern volatile cm_hil_t cm_hil;
 void cm_hil_attach(cm_uart_t *pc, cm_servo_bus_t *buses, unsigned count);
 
 /* A stop for the host: cm_hil_stop (the one place its breakpoint stops at, with reason,
- * argument and timer-0 raw value), then the host's answers taken in. */
-void cm_hil_stop(uint32_t reason, uint32_t arg, uint32_t raw);
+ * argument, timer-0 raw value and the bytes the PC UART has sent so far, so the host knows
+ * how many to wait for), then the host's answers taken in. */
+void cm_hil_stop(uint32_t reason, uint32_t arg, uint32_t raw, uint32_t pc_sent);
 void cm_hil_halt(uint32_t reason, uint32_t arg, uint32_t raw);
 
 /* SysTick, before the tick is counted. */

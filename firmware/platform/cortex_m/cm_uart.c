@@ -92,8 +92,10 @@ static void tx_next(cm_uart_t *uart)
     if (!(UART_REG(uart, CM_UART_STATE) & CM_UART_STATE_TXFULL) &&
         cm_ring_get_byte(&uart->tx, &byte)) {
         uart->tx_active = 1;
-        uart->tx_bytes++;
         UART_REG(uart, CM_UART_DATA) = byte;
+        /* Counted once written: an interrupt in between (a lockstep stop) never reports a
+         * byte the UART has not been given yet. */
+        uart->tx_bytes++;
     } else if (!(UART_REG(uart, CM_UART_STATE) & CM_UART_STATE_TXFULL)) {
         uart->tx_active = 0;
     }
