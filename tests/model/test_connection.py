@@ -9,7 +9,7 @@ import sys
 import threading
 
 from connection_support import call, result_of
-from wait_support import wait_while_progressing
+from wait_support import wait_for_progress, wait_while_progressing
 
 from firmware_bridge.errors import LinkError, TargetError
 from workbench.acquire.acquisition import ChannelSpec
@@ -250,14 +250,17 @@ def test_a_live_step_runs_while_other_requests_are_served(connection, sim_url) -
         box.update(run=run, error=error)
         finished.set()
 
+    def cycles() -> int:
+        return result_of(link.read_path, "sched_stats.cycle_counter")
+
+    started = wait_for_progress(cycles, 1, "the simulated robot's first cycle")
     spec = StepSpec("robot_joints[3].offset_units", 10.0, 0.3, 0.3, 1.2)
     link.start_experiment(spec, done, cancel=CancelToken())
     # Served meanwhile: the run is on a thread of its own, not on the link thread.
-    assert result_of(link.read_path, "sched_stats.cycle_counter") > 0
+    assert cycles() >= started
     # The run lasts 1.8 s of target time: as long as the firmware's cycles go on.
     wait_while_progressing(finished.is_set,
-                           lambda: result_of(link.read_path, "sched_stats.cycle_counter"),
-                           "the live step")
+                           cycles, "the live step")
     assert box["error"] is None, box["error"]
     run = box["run"]
     assert run.label == spec.label and spec.variable in run.channels
